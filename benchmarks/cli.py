@@ -1,0 +1,61 @@
+"""The ``smembed`` command line.
+
+Each subcommand (and each ``bench`` target) lives in its own module that exposes
+``add_arguments(parser)`` and ``run(args) -> int``; modules are imported only when their
+subcommand runs, so ``smembed --help`` stays fast and a missing optional dependency of one
+benchmark does not break the others.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+from collections.abc import Sequence
+
+#: subcommand -> (module, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("benchmarks.demo", "render a GridWorld layout and a random rollout"),
+}
+
+#: ``smembed bench <target>`` -> (module, one-line help)
+BENCHES: dict[str, tuple[str, str]] = {
+    "env": ("benchmarks.bench_env", "environment steps/s against FrozenLake-v1"),
+}
+
+
+def _available(table: dict[str, tuple[str, str]]) -> dict[str, tuple[str, str]]:
+    return {k: v for k, v in table.items() if importlib.util.find_spec(v[0]) is not None}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the parser with every subcommand whose module is present."""
+    parser = argparse.ArgumentParser(
+        prog="smembed",
+        description="Sensorimotor embedding benchmark suite: how much geometry does a policy know?",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (module, help_) in _available(COMMANDS).items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        importlib.import_module(module).add_arguments(p)
+        p.set_defaults(_module=module)
+    bench = sub.add_parser("bench", help="performance benchmarks against peer libraries")
+    targets = bench.add_subparsers(dest="target", metavar="TARGET")
+    targets.required = True
+    for name, (module, help_) in _available(BENCHES).items():
+        p = targets.add_parser(name, help=help_, description=help_)
+        importlib.import_module(module).add_arguments(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``smembed`` console script."""
+    args = build_parser().parse_args(argv)
+    return int(importlib.import_module(args._module).run(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
