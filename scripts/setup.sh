@@ -23,9 +23,10 @@ if ! .venv/bin/python -c "import torch" >/dev/null 2>&1; then
   elif command -v nvidia-smi >/dev/null 2>&1; then
     echo "setup: NVIDIA driver found, torch comes from PyPI with the project"
   elif "${pip[@]}" install -q --no-index --no-deps torch >/dev/null 2>&1 \
-       && .venv/bin/python -c "import torch, sys; sys.exit(torch.version.cuda is not None)" 2>/dev/null; then
-    echo "setup: CPU torch from a local wheel"
-    "${pip[@]}" install -q "torch==$(.venv/bin/python -c 'import torch; print(torch.__version__)')"
+       && [[ "$(.venv/bin/python -c 'import importlib.metadata as m; print(m.version("torch"))')" == *+cpu ]]; then
+    local_torch="$(.venv/bin/python -c 'import importlib.metadata as m; print(m.version("torch"))')"
+    echo "setup: CPU torch $local_torch from a local wheel"
+    "${pip[@]}" install -q "torch==$local_torch"   # its dependencies, from the index
   else
     .venv/bin/python -m pip uninstall -q -y torch >/dev/null 2>&1 || true
     echo "setup: CPU torch from https://download.pytorch.org/whl/cpu"
