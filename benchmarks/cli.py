@@ -3,7 +3,8 @@
 Each subcommand (and each ``bench`` target) lives in its own module that exposes
 ``add_arguments(parser)`` and ``run(args) -> int``; modules are imported only when their
 subcommand runs, so ``smembed --help`` stays fast and a missing optional dependency of one
-benchmark does not break the others.
+benchmark does not break the others. Modules keep heavy imports (torch, SB3) inside ``run``.
+Entries whose module does not exist yet are left out of the parser.
 """
 
 from __future__ import annotations
@@ -16,12 +17,20 @@ from collections.abc import Sequence
 
 #: subcommand -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
+    "train": (
+        "benchmarks.train",
+        "train an agent and log its sensorimotor embedding per checkpoint",
+    ),
+    "reproduce": ("benchmarks.reproduce", "regenerate the paper's figures and table"),
     "demo": ("benchmarks.demo", "render a GridWorld layout and a random rollout"),
 }
 
 #: ``smembed bench <target>`` -> (module, one-line help)
 BENCHES: dict[str, tuple[str, str]] = {
     "env": ("benchmarks.bench_env", "environment steps/s against FrozenLake-v1"),
+    "dtw": ("benchmarks.bench_dtw", "all-pairs DTW against dtaidistance"),
+    "mds": ("benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
+    "lspi": ("benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
 }
 
 
