@@ -1,0 +1,109 @@
+"""The two protocols through which :mod:`embedding` talks to environments and policies.
+
+``embedding`` imports neither ``envs`` nor ``agents``: any environment that offers the
+:class:`SensorimotorEnv` protocol on ``env.unwrapped`` and any object with SB3's batched
+``predict`` (:class:`Policy`) can be measured.
+
+Sensorimotor environment (on ``env.unwrapped``, duck-typed)
+------------------------------------------------------------
+Required:
+
+- ``reset(options={"start": pose})`` starts the agent at ``pose``; ``reset`` and ``step`` put the
+  ground-truth pose in ``info["pose"]`` (float array of shape ``(d_pose,)``). The pose is for
+  measuring only and never part of the observation.
+- ``motor_vectors(actions) -> ndarray of shape (n, d_motor)``: the motor vector of each action of
+  a batch (discrete: a table look-up of commanded displacements; continuous: the displacement
+  that the action commands). DTW uses them as its local cost.
+- ``evaluation_starts(n=None, rng=None) -> ndarray of shape (n_starts, d_pose)``: the default
+  start poses (GridWorld: every free non-goal cell; RovingEye: ``n`` poses sampled in the goal's
+  region of attraction).
+- Reaching the perceptual goal is ``terminated=True`` with ``info["is_success"] = True``.
+
+Optional:
+
+- ``score_discount: float`` (default 1.0): a trajectory's *score* is
+  ``sum_t score_discount**t * r_t``.
+- ``shortest_path_lengths(starts) -> ndarray of int, shape (n,)``: for policy optimality.
+
+Rollouts step one copy of the environment per start (``copy.deepcopy``), so an environment that
+holds large read-only data should share it between copies (keep it in an object whose
+``__deepcopy__`` returns itself).
+
+Policy
+------
+Anything with ``predict(observation, state=None, episode_start=None, deterministic=False) ->
+(actions, state)`` that takes a batch of observations: Stable-Baselines3 models, ``LSPI`` and the
+scripted policies all qualify.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+
+REQUIRED_METHODS = ("reset", "step", "motor_vectors", "evaluation_starts")
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """SB3's prediction interface, on batches."""
+
+    def predict(
+        self,
+        observation: Any,
+        state: tuple[npt.NDArray[Any], ...] | None = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[Any, tuple[npt.NDArray[Any], ...] | None]:
+        """Actions for a batch of observations."""
+        ...
+
+
+@runtime_checkable
+class SensorimotorEnv(Protocol):
+    """What :mod:`embedding` needs from ``env.unwrapped`` (see the module docstring)."""
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Start an episode; ``options["start"]`` is a pose."""
+        ...
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        """Act once; ``info`` has ``"pose"`` and ``"is_success"``."""
+        ...
+
+    def motor_vectors(self, actions: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Motor vector of each action, shape (n, d_motor)."""
+        ...
+
+    def evaluation_starts(
+        self, n: int | None = None, rng: np.random.Generator | None = None
+    ) -> npt.NDArray[np.float64]:
+        """Default start poses, shape (n_starts, d_pose)."""
+        ...
+
+
+def check_sensorimotor_env(env: Any) -> Any:
+    """Return ``env.unwrapped`` if it offers the protocol; else say what it lacks (``ValueError``).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A (possibly wrapped) environment.
+
+    Returns
+    -------
+    The unwrapped environment.
+    """
+    base = getattr(env, "unwrapped", env)
+    missing = [m for m in REQUIRED_METHODS if not callable(getattr(base, m, None))]
+    if missing:
+        raise ValueError(
+            f"env must offer the sensorimotor protocol (see embedding.protocol); "
+            f"{type(base).__name__} lacks {', '.join(missing)}. Wrap it with an adapter that "
+            "provides them."
+        )
+    return base
