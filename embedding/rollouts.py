@@ -1,0 +1,375 @@
+"""Batched rollouts of a policy from many start poses: one ``predict`` call per time step.
+
+Each start (and each sample of it) gets its own ``copy.deepcopy`` of the environment, reset with
+``reset(seed=<drawn from the rollout's Generator>, options={"start": pose})``. At every time step
+the observations of all unfinished copies are stacked into one batch and the policy is asked
+once; a copy stops when its episode terminates (the goal, ``info["is_success"]``), is truncated
+(the env's own time limit) or reaches the step cap. A trajectory that never reaches the goal is
+kept and flagged in ``Trajectories.reached``.
+
+The sequence handed to trajectory distances
+-------------------------------------------
+:meth:`Trajectories.sequences` returns, per trajectory, the motor vectors of the actions taken
+followed by **one zero motor vector**: the agent standing still where its rollout ends (at the
+goal, unless flagged). So a start on the goal has the sequence ``[0]``, and DTW between it and any
+other trajectory is that trajectory's motor path length (the sum of its motor-vector norms); no
+sequence is empty. Every distance of :mod:`embedding.distances` receives sequences in this form.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from embedding.protocol import check_sensorimotor_env
+
+__all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
+
+#: Step cap when neither ``max_steps`` nor ``env.spec.max_episode_steps`` gives one.
+DEFAULT_MAX_STEPS = 100
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    """Rollouts of one policy from ``n_starts`` start poses, ``n_samples`` times each.
+
+    Per-trajectory lists are indexed ``[start][sample]``; per-trajectory scalars are arrays of
+    shape ``(n_starts, n_samples)``.
+
+    Attributes
+    ----------
+    starts : ndarray of shape (n_starts, d_pose)
+        The ground-truth pose of each start, as the env reported it in ``reset``'s
+        ``info["pose"]`` (sample 0).
+    actions : list of list of ndarray
+        The actions taken, shape ``(length,)`` (discrete) or ``(length, *action_shape)``.
+    motor : list of list of ndarray of shape (length, d_motor)
+        ``env.unwrapped.motor_vectors`` of those actions (without the terminal zero; see
+        :meth:`sequences`).
+    poses : list of list of ndarray of shape (length + 1, d_pose)
+        ``info["pose"]`` after ``reset`` and after every step.
+    returns, scores : ndarray of shape (n_starts, n_samples)
+        Sum of rewards, and ``sum_t score_discount**t * r_t`` (``t`` from 0).
+    lengths : ndarray of int, shape (n_starts, n_samples)
+        Number of actions taken.
+    reached : ndarray of bool, shape (n_starts, n_samples)
+        Whether the goal was reached (``info["is_success"]``; at ``reset`` for a start on it).
+    score_discount : float
+        The env's ``score_discount`` (1.0 when it has none).
+    """
+
+    starts: npt.NDArray[np.float64]
+    actions: list[list[npt.NDArray[Any]]]
+    motor: list[list[npt.NDArray[np.float64]]]
+    poses: list[list[npt.NDArray[np.float64]]]
+    returns: npt.NDArray[np.float64]
+    scores: npt.NDArray[np.float64]
+    lengths: npt.NDArray[np.int64]
+    reached: npt.NDArray[np.bool_]
+    score_discount: float = 1.0
+    d_motor: int = field(default=0)
+
+    @property
+    def n_starts(self) -> int:
+        """Number of start poses."""
+        return int(self.starts.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        """Number of trajectories per start."""
+        return int(self.lengths.shape[1])
+
+    def sequences(self, sample: int = 0) -> list[npt.NDArray[np.float64]]:
+        """Motor-vector sequences of one sample per start, each ending with one zero vector.
+
+        Parameters
+        ----------
+        sample : int, default=0
+            Which sample of every start.
+
+        Returns
+        -------
+        list of ndarray of shape (length_i + 1, d_motor)
+            One per start, in start order (see the module docstring).
+        """
+        if not 0 <= sample < self.n_samples:
+            raise ValueError(f"sample must be in [0, {self.n_samples - 1}]; got {sample!r}.")
+        zero = np.zeros((1, self.d_motor))
+        return [np.vstack([m[sample], zero]) for m in self.motor]
+
+    def best(self) -> Trajectories:
+        """Keep, per start, the sample with the highest score (the paper's epsilon-gradient).
+
+        Ties go to a sample that reached the goal, then to the shortest, then to the first.
+
+        Returns
+        -------
+        Trajectories
+            With ``n_samples == 1``.
+        """
+        idx = np.array(
+            [
+                np.lexsort(
+                    (np.arange(self.n_samples), self.lengths[i], ~self.reached[i], -self.scores[i])
+                )[0]
+                for i in range(self.n_starts)
+            ],
+            dtype=np.int64,
+        )
+        return self.select(idx)
+
+    def select(self, samples: npt.ArrayLike) -> Trajectories:
+        """Keep one given sample per start.
+
+        Parameters
+        ----------
+        samples : array-like of int, shape (n_starts,)
+
+        Returns
+        -------
+        Trajectories
+            With ``n_samples == 1``.
+        """
+        idx = np.asarray(samples, dtype=np.int64).reshape(-1)
+        if idx.shape != (self.n_starts,) or np.any((idx < 0) | (idx >= self.n_samples)):
+            raise ValueError(
+                f"samples must hold one index in [0, {self.n_samples - 1}] per start "
+                f"({self.n_starts}); got {idx!r}."
+            )
+        rows = np.arange(self.n_starts)
+        return Trajectories(
+            starts=self.starts,
+            actions=[[a[j]] for a, j in zip(self.actions, idx, strict=True)],
+            motor=[[m[j]] for m, j in zip(self.motor, idx, strict=True)],
+            poses=[[p[j]] for p, j in zip(self.poses, idx, strict=True)],
+            returns=self.returns[rows, idx][:, None],
+            scores=self.scores[rows, idx][:, None],
+            lengths=self.lengths[rows, idx][:, None],
+            reached=self.reached[rows, idx][:, None],
+            score_discount=self.score_discount,
+            d_motor=self.d_motor,
+        )
+
+
+class RandomPolicy:
+    """A random walk: uniform samples of the action space, through SB3's ``predict``.
+
+    Parameters
+    ----------
+    action_space : gymnasium.spaces.Space
+        Copied and seeded; the caller's space is left alone.
+    seed : int, optional
+        Seed of the policy's own generator.
+    """
+
+    def __init__(self, action_space: Any, seed: int | None = None) -> None:
+        self.action_space = copy.deepcopy(action_space)
+        self.action_space.seed(seed)
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], None]:
+        """One random action per observation of the batch (``deterministic`` is ignored)."""
+        n = (
+            len(observation[next(iter(observation))])
+            if isinstance(observation, dict)
+            else len(observation)
+        )
+        return np.stack([np.asarray(self.action_space.sample()) for _ in range(n)]), None
+
+
+def resolve_max_steps(env: Any, max_steps: int | None) -> int:
+    """``max_steps`` if given, else ``env.spec.max_episode_steps``, else 100."""
+    if max_steps is None:
+        spec = getattr(env, "spec", None)
+        limit = getattr(spec, "max_episode_steps", None)
+        return int(limit) if limit else DEFAULT_MAX_STEPS
+    if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1:
+        raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
+    return int(max_steps)
+
+
+def _stack(observations: Sequence[Any]) -> Any:
+    """Stack per-copy observations into one batch (dict observations key by key)."""
+    first = observations[0]
+    if isinstance(first, dict):
+        return {k: np.stack([np.asarray(o[k]) for o in observations]) for k in first}
+    return np.stack([np.asarray(o) for o in observations])
+
+
+def _pose(info: dict[str, Any], where: str) -> npt.NDArray[np.float64]:
+    if "pose" not in info:
+        raise ValueError(
+            f"env must put the ground-truth pose in info['pose'] after {where} (the sensorimotor "
+            "protocol, see embedding.protocol); it is missing."
+        )
+    return np.asarray(info["pose"], dtype=np.float64).reshape(-1)
+
+
+def _check_starts(starts: Any) -> npt.NDArray[np.float64]:
+    s = np.asarray(starts, dtype=np.float64)
+    if s.ndim == 1:
+        s = s[:, None]
+    if s.ndim != 2:
+        raise ValueError(f"starts must be an array of shape (n_starts, d_pose); got {s.shape}.")
+    if s.shape[0] == 0:
+        raise ValueError("starts is empty: there are no trajectories to roll out.")
+    if not np.all(np.isfinite(s)):
+        raise ValueError("starts must be finite; got NaN or inf.")
+    return s
+
+
+def rollout(
+    policy: Any,
+    env: Any,
+    starts: npt.ArrayLike | None = None,
+    *,
+    n_samples: int = 1,
+    deterministic: bool = True,
+    max_steps: int | None = None,
+    seed: int | None = None,
+    n_starts: int | None = None,
+) -> Trajectories:
+    """Roll ``policy`` out from each start pose until the goal or the step cap, batched.
+
+    Parameters
+    ----------
+    policy : Policy
+        Anything with SB3's ``predict(obs_batch, state, episode_start, deterministic)``.
+        Non-recurrent policies (``state`` stays None) are asked about the unfinished copies
+        only; a recurrent one (``state`` not None, e.g. sb3-contrib's ``RecurrentPPO``) about
+        every copy at every step, so that its state rows keep their order (finished copies'
+        actions are ignored).
+    env : gymnasium.Env
+        Offers the sensorimotor protocol on ``env.unwrapped`` (:mod:`embedding.protocol`).
+        It is copied, never stepped itself (``evaluation_starts`` may use its ``np_random``
+        when ``starts`` is None and ``seed`` is None).
+    starts : array-like of shape (n_starts, d_pose), optional
+        Start poses; default ``env.unwrapped.evaluation_starts(n=n_starts, rng=...)``.
+    n_samples : int, default=1
+        Trajectories per start (for stochastic policies or dynamics).
+    deterministic : bool, default=True
+        Passed to ``predict``.
+    max_steps : int, optional
+        Step cap; default ``env.spec.max_episode_steps``, else 100. The env's own truncation
+        ends a trajectory too.
+    seed : int, optional
+        Seeds the rollout's Generator, which draws every copy's reset seed (and the default
+        starts' sample).
+    n_starts : int, optional
+        Passed to ``evaluation_starts`` when ``starts`` is None.
+
+    Returns
+    -------
+    Trajectories
+
+    Raises
+    ------
+    ValueError
+        An env without the protocol (naming what it lacks), no starts, a bad ``n_samples`` or
+        ``max_steps``, or a missing ``info["pose"]``.
+    """
+    base = check_sensorimotor_env(env)
+    if not callable(getattr(policy, "predict", None)):
+        raise TypeError(
+            f"policy must have a predict(observation, state, episode_start, deterministic) "
+            f"method (SB3's interface); got {type(policy).__name__}."
+        )
+    if not isinstance(n_samples, (int, np.integer)) or isinstance(n_samples, bool) or n_samples < 1:
+        raise ValueError(f"n_samples must be an int >= 1; got {n_samples!r}.")
+    cap = resolve_max_steps(env, max_steps)
+    rng = np.random.default_rng(seed)
+    if starts is None:
+        starts = base.evaluation_starts(n=n_starts, rng=rng if seed is not None else None)
+    start_poses = _check_starts(starts)
+    n_st = start_poses.shape[0]
+    n = n_st * int(n_samples)
+    gamma = float(getattr(base, "score_discount", 1.0))
+
+    copies = [copy.deepcopy(env) for _ in range(n)]
+    seeds = rng.integers(0, 2**63 - 1, size=n)
+    obs: list[Any] = []
+    poses: list[list[npt.NDArray[np.float64]]] = []
+    reached = np.zeros(n, dtype=bool)
+    for i, e in enumerate(copies):
+        o, info = e.reset(seed=int(seeds[i]), options={"start": start_poses[i // n_samples]})
+        obs.append(o)
+        poses.append([_pose(info, "reset")])
+        reached[i] = bool(info.get("is_success", False))
+    done = reached.copy()
+    actions: list[list[Any]] = [[] for _ in range(n)]
+    returns = np.zeros(n)
+    scores = np.zeros(n)
+    state: Any = None
+    recurrent = False
+    episode_start = np.ones(n, dtype=bool)
+    for t in range(cap):
+        active = np.flatnonzero(~done)
+        if active.size == 0:
+            break
+        # The first call asks every copy: a recurrent policy's state then has a row per copy.
+        ask = np.arange(n) if recurrent or t == 0 else active
+        batch_actions, state = policy.predict(
+            _stack([obs[i] for i in ask]),
+            state=state,
+            episode_start=episode_start[ask],
+            deterministic=deterministic,
+        )
+        if t == 0:
+            recurrent = state is not None
+        episode_start[:] = False
+        batch_actions = np.asarray(batch_actions)
+        row = {i: j for j, i in enumerate(ask.tolist())}
+        discount = gamma**t
+        for i in active.tolist():
+            a = batch_actions[row[i]]
+            o, r, terminated, truncated, info = copies[i].step(a)
+            obs[i] = o
+            actions[i].append(a)
+            poses[i].append(_pose(info, "step"))
+            returns[i] += float(r)
+            scores[i] += discount * float(r)
+            if terminated or truncated:
+                done[i] = True
+                reached[i] = bool(info.get("is_success", False))
+    for e in copies:
+        e.close()
+
+    lengths = np.array([len(a) for a in actions], dtype=np.int64)
+    flat = [np.asarray(a) for a in actions]
+    taken = [f for f in flat if f.size]
+    if taken:
+        all_motor = np.asarray(base.motor_vectors(np.concatenate(taken)), dtype=np.float64)
+        all_motor = all_motor.reshape(int(lengths.sum()), -1)
+    else:  # every start on the goal: ask one action's motor vector for its dimension only
+        probe = np.asarray(copy.deepcopy(env.action_space).sample())[None]
+        d = np.asarray(base.motor_vectors(probe), dtype=np.float64).reshape(1, -1).shape[1]
+        all_motor = np.zeros((0, d))
+    d_motor = all_motor.shape[1]
+    split = np.split(all_motor, np.cumsum(lengths)[:-1])
+
+    def grid(values: list[Any]) -> list[list[Any]]:
+        return [values[i * n_samples : (i + 1) * n_samples] for i in range(n_st)]
+
+    shape = (n_st, int(n_samples))
+    return Trajectories(
+        starts=np.array([p[0] for p in poses[::n_samples]]),
+        actions=grid(flat),
+        motor=grid(split),
+        poses=grid([np.array(p) for p in poses]),
+        returns=returns.reshape(shape),
+        scores=scores.reshape(shape),
+        lengths=lengths.reshape(shape),
+        reached=reached.reshape(shape),
+        score_discount=gamma,
+        d_motor=int(d_motor),
+    )
