@@ -1,0 +1,158 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from embedding.dtw import as_sequences, dtw, pairwise_dtw
+
+
+def reference_dtw(a, b):
+    """Plain-Python full-matrix DP: Euclidean local cost, unit steps, no window."""
+    a, b = np.atleast_2d(np.asarray(a, float).T).T, np.atleast_2d(np.asarray(b, float).T).T
+    n, m = len(a), len(b)
+    D = [[math.inf] * (m + 1) for _ in range(n + 1)]
+    D[0][0] = 0.0
+    for i in range(1, n + 1):
+        for j in range(1, m + 1):
+            cost = math.sqrt(sum((x - y) ** 2 for x, y in zip(a[i - 1], b[j - 1], strict=True)))
+            D[i][j] = cost + min(D[i - 1][j - 1], D[i - 1][j], D[i][j - 1])
+    return D[n][m]
+
+
+finite = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def sequence_lists(draw, min_n=1, max_n=6, max_len=8):
+    d = draw(st.integers(1, 3))
+    n = draw(st.integers(min_n, max_n))
+    return [
+        draw(arrays(np.float64, (draw(st.integers(1, max_len)), d), elements=finite))
+        for _ in range(n)
+    ]
+
+
+# -- known answers -----------------------------------------------------------------------------
+
+
+def test_repeated_element_costs_nothing():
+    assert dtw([1, 2, 3], [1, 2, 2, 3]) == 0.0
+
+
+def test_hand_computed_2d():
+    # costs: row a0 = (0, 1, sqrt 2), row a1 = (1, sqrt 2, 1); best path (0,0)(0,1)(1,2): 0+1+1.
+    a = [[0, 0], [1, 0]]
+    b = [[0, 0], [0, 1], [1, 1]]
+    assert dtw(a, b) == pytest.approx(2.0, abs=1e-15)
+    assert dtw(b, a) == pytest.approx(2.0, abs=1e-15)
+
+
+def test_euclidean_not_squared_and_no_final_sqrt():
+    # one step, one pair: the cost is ||(3, 4)|| = 5 (squared + sqrt would also give 5, so add a
+    # second step that tells them apart: 5 + 5 = 10, whereas sqrt(25 + 25) = 7.07).
+    assert dtw([[0, 0]], [[3, 4]]) == 5.0
+    assert dtw([[0, 0], [0, 0]], [[3, 4], [3, 4]]) == 10.0
+
+
+def test_distance_to_goal_sequence_is_motor_length():
+    path = [[3, 4], [0, 1], [-1, 0], [0, 0]]
+    assert dtw(path, [[0, 0]]) == pytest.approx(5 + 1 + 1)
+
+
+def test_one_dimensional_equals_column_vectors():
+    a, b = [0.5, 2.0, -1.0], [1.0, 1.0]
+    assert dtw(a, b) == dtw(np.array(a)[:, None], np.array(b)[:, None])
+
+
+def test_pairwise_small_matches_dtw():
+    seqs = [[[0, 0], [1, 0]], [[0, 0], [0, 1], [1, 1]], [[2, 2]]]
+    D = pairwise_dtw(seqs)
+    assert D.shape == (3, 3)
+    for i in range(3):
+        for j in range(3):
+            assert D[i, j] == dtw(seqs[i], seqs[j])
+    assert D[0, 1] == pytest.approx(2.0)
+
+
+# -- properties --------------------------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(sequence_lists(min_n=2, max_n=2))
+def test_dtw_equals_reference(seqs):
+    a, b = seqs
+    assert dtw(a, b) == pytest.approx(reference_dtw(a, b), rel=1e-12, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(sequence_lists())
+def test_pairwise_properties(seqs):
+    D = pairwise_dtw(seqs)
+    n = len(seqs)
+    assert D.shape == (n, n)
+    np.testing.assert_array_equal(D, D.T)
+    np.testing.assert_array_equal(np.diag(D), 0.0)
+    assert (D >= 0).all()
+    for i in range(n):
+        for j in range(i + 1, n):
+            assert D[i, j] == dtw(seqs[i], seqs[j])
+            assert D[i, j] == pytest.approx(reference_dtw(seqs[i], seqs[j]), rel=1e-12, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(sequence_lists(min_n=2))
+def test_pairwise_equals_dtaidistance(seqs):
+    dtw_ndim = pytest.importorskip("dtaidistance.dtw_ndim")
+    ours = pairwise_dtw(seqs)
+    theirs = dtw_ndim.distance_matrix_fast(as_sequences(seqs), inner_dist="euclidean")
+    np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 50, 51])
+def test_pairwise_variable_lengths_equals_dtaidistance(n):
+    dtw_ndim = pytest.importorskip("dtaidistance.dtw_ndim")
+    rng = np.random.default_rng(n)
+    seqs = [rng.standard_normal((int(rng.integers(1, 45)), 2)) for _ in range(n)]
+    ours = pairwise_dtw(seqs)
+    theirs = dtw_ndim.distance_matrix_fast(seqs, inner_dist="euclidean")
+    np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=0)
+    for i, j in [(0, n - 1), (n // 2, n // 3)]:
+        assert ours[i, j] == pytest.approx(dtw(seqs[i], seqs[j]), rel=1e-12)
+
+
+def test_pairwise_accepts_2d_array_as_scalar_sequences():
+    X = np.array([[0.0, 1.0, 2.0], [0.0, 1.0, 1.0]])
+    D = pairwise_dtw(X)
+    assert D.shape == (2, 2)
+    assert D[0, 1] == dtw(X[0], X[1]) == 1.0
+
+
+# -- bad input ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "match"),
+    [
+        ([], [1.0], r"sequences\[0\] must have at least one step"),
+        ([[1.0, 2.0]], [[1.0]], r"same vector dimension d; got d = 2 .* d = 1 for sequences\[1\]"),
+        ([1.0, np.nan], [1.0], r"sequences\[0\] must contain only finite values"),
+        ([1.0], [np.inf], r"sequences\[1\] must contain only finite values"),
+        (np.zeros((2, 2, 2)), [1.0], r"must have shape \(length,\) or \(length, d\)"),
+    ],
+)
+def test_dtw_rejects_bad_input(a, b, match):
+    with pytest.raises(ValueError, match=match):
+        dtw(a, b)
+
+
+def test_pairwise_rejects_empty_list():
+    with pytest.raises(ValueError, match="at least one sequence; got an empty list"):
+        pairwise_dtw([])
+
+
+def test_rejects_non_numeric():
+    with pytest.raises(TypeError, match=r"sequences\[1\] must be an array of numbers"):
+        pairwise_dtw([[1.0], ["a", object()]])
