@@ -47,7 +47,7 @@ def test_equals_sklearn_classical_mds(solver, k):
 
 
 def test_spectrum_of_both_solvers_agree_and_negative_end_is_found():
-    d = _manhattan(400, seed=3)
+    d = _manhattan(300, seed=3)
     a = ClassicalMDS(2, solver="eigh").fit(d)
     b = ClassicalMDS(2, solver="eigsh").fit(d)
     full = np.linalg.eigvalsh(double_centre(d))

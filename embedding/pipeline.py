@@ -1,0 +1,479 @@
+"""The whole measurement in one call: rollouts, trajectory distances, classical MDS, Procrustes.
+
+:func:`evaluate` is the paper's pipeline (section IV): roll the policy out from every start pose
+to the goal, compare the motor-vector sequences pairwise (DTW by default), embed the distance
+matrix with classical MDS and measure the Procrustes error against the true start poses. It never
+crashes on a poor policy: what went wrong is in :attr:`EmbeddingReport.warnings`.
+:func:`evaluate_ballistic` is the paper's ballistic special case (no MDS), and
+:mod:`embedding.baselines` returns the same :class:`EmbeddingReport` for the baselines.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from embedding.distances import DISTANCES, DistanceFn, trajectory_distances
+from embedding.mds import ClassicalMDS, check_distance_matrix
+from embedding.procrustes import procrustes
+from embedding.protocol import check_sensorimotor_env
+from embedding.rollouts import Trajectories, rollout
+
+__all__ = [
+    "AGGREGATES",
+    "EmbeddingReport",
+    "embed_distances",
+    "evaluate",
+    "evaluate_ballistic",
+    "policy_quality",
+]
+
+AGGREGATES = ("best", "mean")
+
+
+@dataclass
+class EmbeddingReport:
+    """Everything one measurement produced.
+
+    Attributes
+    ----------
+    method : str
+        What was measured: ``"sensorimotor:<distance>"``, ``"ballistic"``, or a baseline's name.
+    points : ndarray of shape (n, k)
+        The embedding, one row per start (in start order).
+    aligned_points : ndarray of shape (n, d)
+        ``points`` after the Procrustes fit, in the poses' frame and scale (``d = max(k, d_pose)``;
+        the poses are zero-padded when ``k > d_pose``).
+    poses : ndarray of shape (n, d_pose)
+        Ground-truth start poses.
+    eigenvalues : ndarray of shape (m,)
+        The ``m`` (up to 10) largest eigenvalues of the double-centred matrix, descending
+        (ballistic: of the points' Gram matrix).
+    weights : ndarray of shape (m,)
+        Their normalised weights, the scree plot (:mod:`embedding.mds`).
+    negative_share : float
+        Share of the negative end of the spectrum (:mod:`embedding.mds`); 0 for ballistic.
+    procrustes_error : float
+        ``scipy.spatial.procrustes`` disparity in [0, 1]; 1.0 when the embedding has no spread.
+    success_rate, mean_length, mean_score : float or None
+        Fraction of trajectories that reached the goal, mean number of actions (capped ones
+        count their cap) and mean score, over the trajectories the embedding used (all samples
+        for ``aggregate="mean"``, the best per start for ``"best"``). None without a policy.
+    optimality : float or None
+        SPL (success weighted by path length, Anderson et al. 2018): the mean over trajectories of
+        ``reached * shortest / max(length, shortest)``, 1 exactly when every start reaches the goal
+        on a shortest path. None where the env has no ``shortest_path_lengths``.
+    timings : dict of str to float
+        Seconds per stage (``rollout``, ``distances``, ``mds``, ``procrustes``; baselines name
+        theirs) and ``total``.
+    warnings : list of str
+        What a reader of the number should know (no start reached the goal, all trajectories
+        identical, aliased starts, clipped eigenvalues, dropped starts).
+    distances : ndarray of shape (n, n) or None
+        The distance matrix that was embedded.
+    trajectories : Trajectories or None
+        The rollouts (all samples), when there were any.
+    """
+
+    method: str
+    points: npt.NDArray[np.float64]
+    aligned_points: npt.NDArray[np.float64]
+    poses: npt.NDArray[np.float64]
+    eigenvalues: npt.NDArray[np.float64]
+    weights: npt.NDArray[np.float64]
+    negative_share: float
+    procrustes_error: float
+    success_rate: float | None = None
+    mean_length: float | None = None
+    mean_score: float | None = None
+    optimality: float | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    distances: npt.NDArray[np.float64] | None = None
+    trajectories: Trajectories | None = None
+
+    @property
+    def n_points(self) -> int:
+        """Number of embedded starts."""
+        return int(self.points.shape[0])
+
+    def to_dict(self, n_weights: int = 10) -> dict[str, float]:
+        """Scalars for logging (TensorBoard, CSV), with their tag names.
+
+        ``embedding/procrustes_error``, ``embedding/negative_share``, ``embedding/weight_1`` ..
+        ``embedding/weight_<n_weights>`` (as many as were computed), ``embedding/n_points``,
+        ``embedding/n_warnings``, ``policy/success_rate``, ``policy/mean_length``,
+        ``policy/mean_score``, ``policy/optimality`` (those that are not None) and
+        ``time/<stage>`` in seconds.
+        """
+        out: dict[str, float] = {
+            "embedding/procrustes_error": float(self.procrustes_error),
+            "embedding/negative_share": float(self.negative_share),
+        }
+        for i, w in enumerate(self.weights[:n_weights], start=1):
+            out[f"embedding/weight_{i}"] = float(w)
+        out["embedding/n_points"] = float(self.n_points)
+        out["embedding/n_warnings"] = float(len(self.warnings))
+        for name in ("success_rate", "mean_length", "mean_score", "optimality"):
+            value = getattr(self, name)
+            if value is not None:
+                out[f"policy/{name}"] = float(value)
+        for stage, seconds in self.timings.items():
+            out[f"time/{stage}"] = float(seconds)
+        return out
+
+
+def embed_distances(
+    distances: npt.ArrayLike,
+    poses: npt.ArrayLike,
+    *,
+    method: str,
+    n_components: int = 2,
+    n_spectrum: int = 10,
+    solver: str = "auto",
+    timings: dict[str, float] | None = None,
+    warnings: list[str] | None = None,
+) -> EmbeddingReport:
+    """Classical MDS of ``distances`` and its Procrustes error against ``poses``.
+
+    The shared second half of :func:`evaluate` and of the baselines.
+
+    Parameters
+    ----------
+    distances : array-like of shape (n, n)
+        See :func:`embedding.mds.check_distance_matrix`.
+    poses : array-like of shape (n, d_pose)
+        Ground truth of each row of ``distances``.
+    method : str
+        Stored in the report.
+    n_components : int, default=2
+        Embedding dimension; must be smaller than ``n``.
+    n_spectrum : int, default=10
+        Eigenvalues at each end of the spectrum (for ``weights`` and ``negative_share``).
+    solver : {"auto", "eigh", "eigsh"}, default="auto"
+        See :class:`embedding.mds.ClassicalMDS`.
+    timings, warnings : optional
+        Filled in further (``mds``, ``procrustes``) and stored in the report.
+
+    Returns
+    -------
+    EmbeddingReport
+        Without policy quality.
+    """
+    timings = {} if timings is None else timings
+    warnings = [] if warnings is None else warnings
+    d = check_distance_matrix(distances)
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim != 2 or p.shape[0] != d.shape[0]:
+        raise ValueError(
+            f"poses must have shape (n, d_pose) with n = {d.shape[0]} (one per row of "
+            f"distances); got shape {p.shape}."
+        )
+    t0 = time.perf_counter()
+    mds = ClassicalMDS(n_components, n_spectrum=n_spectrum, solver=solver).fit(d)
+    timings["mds"] = time.perf_counter() - t0
+    n = d.shape[0]
+    off = ~np.eye(n, dtype=bool)
+    if not np.any(d[off] > 0):
+        warnings.append(
+            "all trajectories identical: every distance is 0, the embedding has no spread and "
+            "procrustes_error is 1.0 by definition."
+        )
+    else:
+        zero_pairs = int(np.sum(d[off] == 0)) // 2
+        if zero_pairs:
+            warnings.append(
+                f"{zero_pairs} of {n * (n - 1) // 2} pairs of starts are at distance 0 "
+                "(aliased: the distance cannot tell them apart)."
+            )
+        if mds.n_clipped_:
+            warnings.append(
+                f"{mds.n_clipped_} of the {n_components} top eigenvalues are <= 0; those "
+                "coordinates are 0."
+            )
+    t0 = time.perf_counter()
+    fit = procrustes(p, mds.embedding_)
+    timings["procrustes"] = time.perf_counter() - t0
+    return EmbeddingReport(
+        method=method,
+        points=mds.embedding_,
+        aligned_points=fit.aligned,
+        poses=p,
+        eigenvalues=mds.spectrum_,
+        weights=mds.weights_,
+        negative_share=mds.negative_share_,
+        procrustes_error=fit.error,
+        timings=timings,
+        warnings=warnings,
+        distances=d,
+    )
+
+
+def policy_quality(
+    trajectories: Trajectories, env: Any
+) -> tuple[float, float, float, float | None, list[str]]:
+    """Success rate, mean length, mean score, optimality (SPL) and warnings of rollouts.
+
+    Parameters
+    ----------
+    trajectories : Trajectories
+        Over all their samples.
+    env : gymnasium.Env
+        For ``shortest_path_lengths`` (optional protocol part).
+
+    Returns
+    -------
+    success_rate, mean_length, mean_score, optimality, warnings
+        ``optimality`` is None when the env has no ``shortest_path_lengths``; see
+        :class:`EmbeddingReport`.
+    """
+    reached, lengths = trajectories.reached, trajectories.lengths
+    warnings: list[str] = []
+    n = reached.size
+    if not reached.any():
+        warnings.append(f"no start reached the goal (0 of {n} trajectories).")
+    elif not reached.all():
+        warnings.append(f"{n - int(reached.sum())} of {n} trajectories did not reach the goal.")
+    optimality = None
+    shortest_fn = getattr(getattr(env, "unwrapped", env), "shortest_path_lengths", None)
+    if callable(shortest_fn):
+        shortest = np.asarray(shortest_fn(trajectories.starts), dtype=np.float64)[:, None]
+        longest = np.maximum(lengths, shortest)
+        ratio = np.divide(shortest, longest, out=np.ones(lengths.shape), where=longest > 0)
+        optimality = float(np.mean(reached * ratio))
+    return (
+        float(reached.mean()),
+        float(lengths.mean()),
+        float(trajectories.scores.mean()),
+        optimality,
+        warnings,
+    )
+
+
+def _check_distance(distance: Any) -> str:
+    if callable(distance):
+        return getattr(distance, "__name__", "callable")
+    if not isinstance(distance, str) or distance not in DISTANCES:
+        raise ValueError(
+            f"distance must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
+        )
+    return distance
+
+
+def evaluate(
+    policy: Any,
+    env: Any,
+    starts: npt.ArrayLike | None = None,
+    *,
+    distance: str | DistanceFn = "dtw",
+    n_components: int = 2,
+    n_samples: int = 1,
+    aggregate: str = "best",
+    deterministic: bool = True,
+    max_steps: int | None = None,
+    seed: int | None = None,
+    n_starts: int | None = None,
+    n_spectrum: int = 10,
+    solver: str = "auto",
+) -> EmbeddingReport:
+    """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
+
+    Parameters
+    ----------
+    policy : Policy
+        Anything with SB3's batched ``predict`` (:mod:`embedding.protocol`).
+    env : gymnasium.Env
+        Offers the sensorimotor protocol; copied, not stepped (:func:`embedding.rollouts.rollout`).
+    starts : array-like of shape (n, d_pose), optional
+        Start poses; default ``env.unwrapped.evaluation_starts(n=n_starts, ...)``.
+    distance : str or callable, default="dtw"
+        A name in :data:`embedding.distances.DISTANCES` (``"dtw"``, the paper's;
+        ``"dtw-remaining"``; ``"goal-aligned"``) or a function from the list of sequences to an
+        ``(n, n)`` matrix (:func:`embedding.distances.trajectory_distances`). Sequences end
+        with one zero motor vector (:mod:`embedding.rollouts`).
+    n_components : int, default=2
+        Embedding dimension.
+    n_samples : int, default=1
+        Trajectories per start.
+    aggregate : {"best", "mean"}, default="best"
+        With ``n_samples > 1``: ``"best"`` embeds the highest-scoring sample of each start (the
+        paper's epsilon-gradient), ``"mean"`` the average of the per-sample distance matrices.
+    deterministic : bool, default=True
+        Passed to ``predict``.
+    max_steps : int, optional
+        Step cap (default: the env's ``max_episode_steps``, else 100).
+    seed : int, optional
+        Seeds the rollouts (and the sample of default starts).
+    n_starts : int, optional
+        How many default starts to sample (``evaluation_starts(n=...)``).
+    n_spectrum : int, default=10
+        Eigenvalues kept for the scree weights and the negative share.
+    solver : {"auto", "eigh", "eigsh"}, default="auto"
+        Eigen-solver of classical MDS.
+
+    Returns
+    -------
+    EmbeddingReport
+
+    Raises
+    ------
+    ValueError
+        An env without the protocol (naming the missing part), no or one start,
+        ``n_components >= n``, an unknown ``distance`` or ``aggregate``.
+
+    Examples
+    --------
+    >>> import gymnasium as gym, envs                        # doctest: +SKIP
+    >>> env = gym.make("GridWorld-v0", layout="open")        # doctest: +SKIP
+    >>> report = evaluate(model, env)                        # doctest: +SKIP
+    >>> report.procrustes_error, report.to_dict()            # doctest: +SKIP
+    """
+    t_start = time.perf_counter()
+    check_sensorimotor_env(env)
+    label = _check_distance(distance)
+    if aggregate not in AGGREGATES:
+        raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    trajs = rollout(
+        policy,
+        env,
+        starts,
+        n_samples=n_samples,
+        deterministic=deterministic,
+        max_steps=max_steps,
+        seed=seed,
+        n_starts=n_starts,
+    )
+    timings["rollout"] = time.perf_counter() - t0
+    _check_count(trajs.n_starts, n_components)
+    t0 = time.perf_counter()
+    if aggregate == "best":
+        used = trajs.best()
+        d = trajectory_distances(used.sequences(0), distance=distance)
+    else:
+        used = trajs
+        d = np.mean(
+            [trajectory_distances(trajs.sequences(s), distance=distance) for s in range(n_samples)],
+            axis=0,
+        )
+    timings["distances"] = time.perf_counter() - t0
+    success, length, score, optimality, warnings = policy_quality(used, env)
+    report = embed_distances(
+        d,
+        trajs.starts,
+        method=f"sensorimotor:{label}",
+        n_components=n_components,
+        n_spectrum=n_spectrum,
+        solver=solver,
+        timings=timings,
+        warnings=warnings,
+    )
+    report.success_rate, report.mean_length, report.mean_score = success, length, score
+    report.optimality = optimality
+    report.trajectories = trajs
+    timings["total"] = time.perf_counter() - t_start
+    return report
+
+
+def _check_count(n: int, n_components: int) -> None:
+    if n == 1:
+        raise ValueError("there is one trajectory only; embedding needs at least 2 starts.")
+    if not isinstance(n_components, (int, np.integer)) or not 1 <= n_components < n:
+        raise ValueError(
+            f"n_components must be an int in [1, n - 1] = [1, {n - 1}] for {n} starts; got "
+            f"{n_components!r}."
+        )
+
+
+def evaluate_ballistic(
+    policy: Any,
+    env: Any,
+    starts: npt.ArrayLike | None = None,
+    *,
+    n_samples: int = 1,
+    aggregate: str = "best",
+    deterministic: bool = True,
+    seed: int | None = None,
+    n_starts: int | None = None,
+    n_spectrum: int = 10,
+) -> EmbeddingReport:
+    """Measure the ballistic special case (paper, IV.B): each start's jump is its coordinate.
+
+    ``policy`` is rolled out for **one** step from every start; the embedding of a start is the
+    motor vector of that single action (zero for a start on the goal), with no distances and no
+    MDS. Its ``eigenvalues`` are those of the centred points' Gram matrix (the squared singular
+    values, padded with zeros), so the scree plot compares with MDS embeddings; the
+    ``negative_share`` is 0.
+
+    Parameters
+    ----------
+    policy, env, starts, deterministic, seed, n_starts
+        As in :func:`evaluate`.
+    n_samples : int, default=1
+        Jumps per start (stochastic policies).
+    aggregate : {"best", "mean"}, default="best"
+        ``"best"``: the highest-scoring jump per start; ``"mean"``: the mean motor vector.
+    n_spectrum : int, default=10
+        Eigenvalues reported.
+
+    Returns
+    -------
+    EmbeddingReport
+        ``method="ballistic"``; ``success_rate`` tells how many jumps landed on the goal.
+    """
+    t_start = time.perf_counter()
+    if aggregate not in AGGREGATES:
+        raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    trajs = rollout(
+        policy,
+        env,
+        starts,
+        n_samples=n_samples,
+        deterministic=deterministic,
+        max_steps=1,
+        seed=seed,
+        n_starts=n_starts,
+    )
+    timings["rollout"] = time.perf_counter() - t0
+    _check_count(trajs.n_starts, 1)
+    used = trajs.best() if aggregate == "best" else trajs
+    points = np.array(
+        [np.mean([m.sum(axis=0) for m in per_start], axis=0) for per_start in used.motor]
+    ).reshape(trajs.n_starts, trajs.d_motor)
+    success, length, score, optimality, warnings = policy_quality(used, env)
+    centred = points - points.mean(axis=0)
+    sv = np.linalg.svd(centred, compute_uv=False) ** 2
+    m = min(n_spectrum, trajs.n_starts)
+    eig = np.zeros(m)
+    eig[: min(m, sv.size)] = sv[:m]
+    total = eig.sum()
+    if total == 0:
+        warnings.append("all ballistic actions identical: procrustes_error is 1.0 by definition.")
+    t0 = time.perf_counter()
+    fit = procrustes(trajs.starts, points)
+    timings["procrustes"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - t_start
+    return EmbeddingReport(
+        method="ballistic",
+        points=points,
+        aligned_points=fit.aligned,
+        poses=trajs.starts,
+        eigenvalues=eig,
+        weights=eig / total if total > 0 else np.zeros_like(eig),
+        negative_share=0.0,
+        procrustes_error=fit.error,
+        success_rate=success,
+        mean_length=length,
+        mean_score=score,
+        optimality=optimality,
+        timings=timings,
+        warnings=warnings,
+        trajectories=trajs,
+    )
