@@ -1,1 +1,16 @@
 """Agents: LSPI (an SB3 algorithm), basis functions, scripted policies, the algorithm registry."""
+
+# LSPI and its basis functions (agents/lspi.py, agents/features.py).
+from agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
+from agents.lspi import LSPI, LinearQPolicy, Samples
+
+__all__ = [
+    # LSPI and its basis functions
+    "LSPI",
+    "BasisFunction",
+    "LinearQPolicy",
+    "RBFFeatures",
+    "Samples",
+    "TabularFeatures",
+    "make_features",
+]

@@ -1,0 +1,774 @@
+"""Least-squares policy iteration (LSPI) as a Stable-Baselines3 algorithm.
+
+Lagoudakis & Parr, "Least-Squares Policy Iteration", JMLR 4:1107-1149, 2003
+(https://jmlr.org/papers/v4/lagoudakis03a.html). The paper this suite reproduces (Stober,
+Miikkulainen & Kuipers, ICDL 2011) improves its GridWorld policy with LSPI and plots the
+embedding error against policy iteration; here every policy iteration is one SB3 callback step,
+so checkpoints, TensorBoard curves and the embedding callback see each one.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+from typing import Any, ClassVar, TypeVar
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.utils import is_vectorized_observation
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from agents.features import BasisFunction, make_features
+
+__all__ = ["LSPI", "LinearQPolicy", "Samples"]
+
+SelfLSPI = TypeVar("SelfLSPI", bound="LSPI")
+
+#: Above this fraction of non-zeros the LSTDQ matrix is solved densely (LAPACK), below it
+#: with a sparse LU (SuperLU).
+DENSE_FRACTION = 0.05
+#: Observations buffered before :meth:`BasisFunction.encode` compacts them (bounds the memory
+#: of large observations such as GridWorld's one-hot variant).
+ENCODE_CHUNK = 4096
+SAMPLING_MODES = ("auto", "uniform", "random-walk")
+
+
+def greedy_actions(
+    q: npt.NDArray[np.float64],
+    priority: npt.NDArray[np.float64],
+    tie_tol: float,
+    atol: float = 0.0,
+) -> npt.NDArray[np.int64]:
+    """Greedy action indices with deterministic tie-breaking.
+
+    Actions whose value is within ``tie_tol * |max| + atol`` of a row's maximum are tied; among
+    them the one with the highest ``priority`` wins.
+
+    Parameters
+    ----------
+    q : ndarray of shape (n, n_actions)
+        Action values.
+    priority : ndarray of shape (n, n_actions)
+        Tie-breaking scores.
+    tie_tol : float
+        Relative tolerance.
+    atol : float, default=0.0
+        Absolute tolerance.
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+    """
+    best = q.max(axis=1, keepdims=True)
+    tied = q >= best - (tie_tol * np.abs(best) + atol)
+    out: npt.NDArray[np.int64] = np.where(tied, priority, -np.inf).argmax(axis=1)
+    return out
+
+
+class LinearQPolicy(BasePolicy):
+    """Greedy policy of a linear Q-function ``Q(s, a) = phi(s, a) . w``.
+
+    The weights ``w`` and the tie-breaking scores ``u`` are buffers of this module, so SB3's
+    ``save``/``load`` store them in the zip file's ``policy.pth``.
+
+    Tie-breaking: actions within ``tie_tol * |max Q|`` of the best are tied, and the tied action
+    with the largest ``phi(s, a) . u`` is taken, where ``u`` is a fixed standard-normal vector
+    drawn from the algorithm's seed. With tabular features this is a uniformly random choice
+    among the (near-)best actions, drawn once per state: deterministic, reproducible from the
+    seed, and biased toward no direction. Breaking ties by the lowest action index instead
+    would make every GridWorld path "all norths, then all wests", sequences that DTW cannot
+    tell apart; leaving them to floating-point noise makes policy iteration flip between
+    equally good actions forever (seen on an 80x80 grid).
+
+    Parameters
+    ----------
+    observation_space : gymnasium.spaces.Space
+    action_space : gymnasium.spaces.Discrete
+    basis : BasisFunction
+        The features ``phi``.
+    tie_tol : float, default=1e-3
+        Relative tolerance under which action values count as tied.
+    **kwargs
+        Passed to :class:`stable_baselines3.common.policies.BasePolicy`.
+    """
+
+    weights: th.Tensor
+    tie_scores: th.Tensor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
+        basis: BasisFunction,
+        tie_tol: float = 1e-3,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(observation_space, action_space, **kwargs)
+        self.basis = basis
+        self.tie_tol = float(tie_tol)
+        self.register_buffer("weights", th.zeros(basis.n_features, dtype=th.float64))
+        self.register_buffer("tie_scores", th.zeros(basis.n_features, dtype=th.float64))
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(basis=self.basis, tie_tol=self.tie_tol)
+        return data
+
+    @property
+    def w(self) -> npt.NDArray[np.float64]:
+        """The weights as a numpy array of shape (n_features,) (a copy when not on the CPU)."""
+        out: npt.NDArray[np.float64] = self.weights.detach().cpu().numpy()
+        return out
+
+    def set_weights(self, weights: npt.ArrayLike) -> None:
+        """Replace the weights; ``weights`` has shape (n_features,)."""
+        w = th.as_tensor(np.asarray(weights, dtype=np.float64), device=self.weights.device)
+        if w.shape != self.weights.shape:
+            raise ValueError(
+                f"weights must have shape {tuple(self.weights.shape)}; got {tuple(w.shape)}."
+            )
+        self.weights.copy_(w)
+
+    def greedy(
+        self, encoded: npt.NDArray[Any], weights: npt.NDArray[np.float64] | None = None
+    ) -> npt.NDArray[np.int64]:
+        """Greedy action indices (``0..n - 1``) of encoded observations, shape (n,)."""
+        w = self.w if weights is None else weights
+        q = self.basis.q_values(encoded, w)
+        priority = self.basis.q_values(encoded, self.tie_scores.detach().cpu().numpy())
+        atol = 1e-12 * float(np.abs(w).max()) if w.size else 0.0
+        return greedy_actions(q, priority, self.tie_tol, atol)
+
+    def _encode_batch(self, observation: Any) -> tuple[npt.NDArray[Any], bool]:
+        if isinstance(observation, dict):
+            raise TypeError("LinearQPolicy takes array observations, not dicts.")
+        obs = np.asarray(observation)
+        vectorized = is_vectorized_observation(obs, self.observation_space)
+        return self.basis.encode(obs if vectorized else obs[None]), vectorized
+
+    def q_values(self, observation: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Return the action values of a batch of observations, shape (n, n_actions)."""
+        encoded, _ = self._encode_batch(observation)
+        return self.basis.q_values(encoded, self.w)
+
+    def predict(
+        self,
+        observation: Any,
+        state: tuple[npt.NDArray[Any], ...] | None = None,
+        episode_start: npt.NDArray[Any] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], tuple[npt.NDArray[Any], ...] | None]:
+        """Greedy actions for an observation or a batch (SB3's signature).
+
+        The policy is greedy either way: ``deterministic`` is accepted for compatibility.
+        Returns actions of shape (n,) for a batch, a 0-d array for a single observation.
+        """
+        encoded, vectorized = self._encode_batch(observation)
+        actions = self.greedy(encoded) + self.basis._action_start
+        return (actions if vectorized else actions[0]), state
+
+    def _predict(self, observation: Any, deterministic: bool = False) -> th.Tensor:
+        obs = observation.cpu().numpy() if isinstance(observation, th.Tensor) else observation
+        actions = self.greedy(self.basis.encode(obs)) + self.basis._action_start
+        return th.as_tensor(actions, device=self.weights.device)
+
+    def forward(self, observation: Any, deterministic: bool = True) -> th.Tensor:
+        """Greedy actions of a batch of observations as a tensor."""
+        return self._predict(observation, deterministic)
+
+
+@dataclass
+class Samples:
+    """A batch of transitions, with observations as the basis encodes them.
+
+    Attributes
+    ----------
+    observations : ndarray of shape (n, ...)
+        ``basis.encode`` of the observations before each action.
+    actions : ndarray of int, shape (n,)
+        Action indices ``0..n_actions - 1``.
+    rewards : ndarray of float, shape (n,)
+    next_observations : ndarray of shape (n, ...)
+        ``basis.encode`` of the observations after each action.
+    terminated : ndarray of bool, shape (n,)
+        True where the episode terminated (not where it was truncated): LSTDQ takes
+        ``phi(s', a') = 0`` there.
+    """
+
+    observations: npt.NDArray[Any]
+    actions: npt.NDArray[np.int64]
+    rewards: npt.NDArray[np.float64]
+    next_observations: npt.NDArray[Any]
+    terminated: npt.NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+
+@dataclass
+class _Design:
+    """What LSTDQ needs from a batch of samples, computed once per batch.
+
+    Identical transitions are merged and weighted by their counts (A and b are sums over
+    samples, so this is exact), and each distinct non-terminal next observation appears once.
+    """
+
+    base: sp.csr_matrix  # ridge I + Phi^T C Phi, shape (k, k)
+    b: npt.NDArray[np.float64]  # Phi^T C r, shape (k,)
+    coupling: sp.csr_matrix  # Phi^T C G, shape (k, n_next): G maps merged rows to next states
+    next_observations: npt.NDArray[Any]  # distinct non-terminal next observations (n_next, ...)
+    next_priority: npt.NDArray[np.float64]  # tie scores there, shape (n_next, n_actions)
+    n_distinct: int
+
+
+def _merge_rows(*columns: npt.NDArray[Any]) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """Return the first index of each distinct row of the stacked columns, and the inverse."""
+    table = np.ascontiguousarray(
+        np.column_stack([np.asarray(c).reshape(len(c), -1).astype(np.float64) for c in columns])
+    )
+    keys = table.view(np.dtype((np.void, table.dtype.itemsize * table.shape[1]))).reshape(-1)
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    return first.astype(np.int64), inverse.reshape(-1).astype(np.int64)
+
+
+class LSPI(BaseAlgorithm):
+    """Least-Squares Policy Iteration (Lagoudakis & Parr, JMLR 2003).
+
+    LSPI alternates LSTDQ, which solves ``A w = b`` with ``A = ridge I + sum_i phi_i
+    (phi_i - gamma phi'_i)^T`` and ``b = sum_i phi_i r_i`` over a batch of samples (``phi_i =
+    phi(s_i, a_i)``, ``phi'_i = phi(s'_i, pi(s'_i))``, zero where the episode terminated), with
+    greedy improvement ``pi(s) = argmax_a phi(s, a) . w``. Paper:
+    https://jmlr.org/papers/v4/lagoudakis03a.html. ``A`` and ``b`` are built with sparse
+    matrix products (no per-sample Python loop) and solved with a sparse LU or, when ``A`` is
+    dense, with LAPACK.
+
+    Samples: ``learn(total_timesteps)`` collects ``total_timesteps`` transitions. With
+    ``sampling="uniform"`` each starts from a uniformly drawn pose of
+    ``env.unwrapped.evaluation_starts()`` (through ``reset(options={"start": pose})``) and takes
+    a uniformly random action; with ``"random-walk"`` they are consecutive steps of
+    random-action episodes (reset on termination or truncation). ``"auto"`` takes
+    ``"uniform"`` when the environment offers ``evaluation_starts``. Samples are collected from
+    the gymnasium environment below SB3's ``Monitor`` (they are not episodes).
+
+    Each policy iteration is one SB3 step: ``num_timesteps`` advances by 1 per iteration (so
+    TensorBoard's x axis is the policy iteration), the logger records ``train/iteration``,
+    ``train/weight_change`` (``||w_new - w_old||_2``), ``train/relative_weight_change``,
+    ``train/policy_changes`` (distinct sample next-states whose greedy action changed),
+    ``train/n_samples``, ``time/collect_s`` and ``time/lstdq_s``, then ``callback.on_step()``
+    is called once (returning False stops learning) and the logs are dumped. A
+    ``CheckpointCallback(save_freq=1)`` thus writes one file per iteration.
+
+    Stopping: when no greedy action changes on the samples' next states, the next LSTDQ would
+    return the same weights, so LSPI has reached its fixed point and stops. It also stops when
+    the weights change by at most ``tol`` times their norm, or after ``max_iterations``. (An
+    absolute weight-change threshold does not scale: with gamma 0.9 the values of cells 77
+    steps from the goal are about 3e-4, and a threshold of 1e-2 stopped with 91 of 1600 cells
+    of a 40x40 grid non-optimal.)
+
+    Parameters
+    ----------
+    policy : str or type[LinearQPolicy]
+        ``"LinearQPolicy"`` (the only policy; the argument is there because SB3 and
+        rl-baselines3-zoo pass one).
+    env : gymnasium.Env, DummyVecEnv of one env, or str
+        The environment (``Discrete`` actions). ``None`` only when loading.
+    gamma : float, default=0.9
+        Discount factor, in [0, 1]. 0.9 is the discount of the paper author's GridWorld code.
+    features : str or BasisFunction, default="tabular"
+        ``"tabular"`` (:class:`agents.features.TabularFeatures`), ``"rbf"``
+        (:class:`agents.features.RBFFeatures`) or a basis built for the env's spaces.
+        Tabular features are the paper author's choice.
+    features_kwargs : dict, optional
+        Keyword arguments of the named basis (e.g. ``{"n_centers": 7}``).
+    sampling : {"auto", "uniform", "random-walk"}, default="auto"
+        How samples are collected (see above).
+    resample_each_iteration : bool, default=False
+        Collect a fresh batch before each iteration after the first, acting
+        ``epsilon``-greedily with the current policy (uniform sampling keeps uniform starts).
+        Then a policy that does not change no longer proves a fixed point, and the stopping
+        rule compares greedy actions on the new batch.
+    epsilon : float, default=0.1
+        Exploration rate of re-collected batches, in [0, 1].
+    max_iterations : int, default=100
+        Most policy iterations per ``learn`` call. On open n x n GridWorlds LSPI needs about
+        0.6 n iterations (see the README).
+    tol : float, default=1e-10
+        Relative weight-change tolerance (``||dw|| <= tol ||w||`` stops); 0 disables it.
+    ridge : float, default=1e-3
+        ``A`` starts as ``ridge * I`` (the paper author's code: 0.001 I); makes ``A``
+        invertible when some feature is never sampled.
+    tie_tol : float, optional
+        Relative tolerance for tied action values (see :class:`LinearQPolicy`); default
+        ``0.01 * (1 - gamma)``, a hundredth of the relative gap between a shortest move and a
+        wasted one when the only reward is at the goal (1e-3 for gamma 0.9).
+    policy_kwargs : dict, optional
+        Extra keyword arguments of the policy.
+    tensorboard_log : str, optional
+        TensorBoard log directory.
+    verbose : int, default=0
+        0 silent, 1 logs each iteration's table to stdout.
+    seed : int, optional
+        Seeds the algorithm's ``numpy.random.Generator`` (samples, tie-breaking scores), the
+        action space and the environment. Global random states are left alone.
+    device : torch.device or str, default="cpu"
+        Where the weight buffer lives; LSPI computes with numpy and scipy on the CPU.
+    _init_setup_model : bool, default=True
+        Build the basis and the policy now (SB3's ``load`` passes False).
+
+    Attributes
+    ----------
+    basis : BasisFunction
+        The features in use.
+    samples : Samples or None
+        The latest batch (not saved by ``save``).
+    converged : bool
+        Whether the last ``learn`` stopped at a fixed point (or on ``tol``).
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearQPolicy": LinearQPolicy}
+    supported_action_spaces: ClassVar[tuple[type[spaces.Space[Any]], ...]] = (spaces.Discrete,)
+    policy: LinearQPolicy
+
+    def __init__(
+        self,
+        policy: str | type[LinearQPolicy],
+        env: GymEnv | str | None,
+        gamma: float = 0.9,
+        features: str | BasisFunction = "tabular",
+        features_kwargs: dict[str, Any] | None = None,
+        sampling: str = "auto",
+        resample_each_iteration: bool = False,
+        epsilon: float = 0.1,
+        max_iterations: int = 100,
+        tol: float = 1e-10,
+        ridge: float = 1e-3,
+        tie_tol: float | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "cpu",
+        _init_setup_model: bool = True,
+    ) -> None:
+        _check_hyperparameters(
+            gamma=gamma,
+            features=features,
+            features_kwargs=features_kwargs,
+            sampling=sampling,
+            epsilon=epsilon,
+            max_iterations=max_iterations,
+            tol=tol,
+            ridge=ridge,
+            tie_tol=tie_tol,
+        )
+        super().__init__(
+            policy=policy,
+            env=env,
+            learning_rate=0.0,
+            policy_kwargs=policy_kwargs,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            support_multi_env=False,
+            seed=seed,
+            supported_action_spaces=None,
+        )
+        if self.env is not None and not isinstance(self.action_space, self.supported_action_spaces):
+            raise TypeError(
+                f"LSPI needs a Discrete action space; got {self.action_space}. For continuous "
+                "actions use an SB3 algorithm such as SAC or PPO."
+            )
+        self.gamma = float(gamma)
+        self.features = features
+        self.features_kwargs = {} if features_kwargs is None else dict(features_kwargs)
+        self.sampling = sampling
+        self.resample_each_iteration = bool(resample_each_iteration)
+        self.epsilon = float(epsilon)
+        self.max_iterations = int(max_iterations)
+        self.tol = float(tol)
+        self.ridge = float(ridge)
+        self.tie_tol = 0.01 * (1.0 - self.gamma) if tie_tol is None else float(tie_tol)
+        self.basis: BasisFunction | None = None
+        self.samples: Samples | None = None
+        self.converged = False
+        self._rng = np.random.default_rng(seed)
+        self._tie_seed = int(self._rng.integers(2**63 - 1))
+        self._design: _Design | None = None
+        if seed is not None and self.env is not None:
+            self.action_space.seed(seed)
+            self.env.seed(seed)
+        if _init_setup_model:
+            self._setup_model()
+
+    # -- SB3 plumbing --------------------------------------------------------------------------
+    def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
+        if policy_name not in self.policy_aliases:
+            raise ValueError(
+                f"policy must be one of {sorted(self.policy_aliases)} or a LinearQPolicy "
+                f"subclass; got {policy_name!r}."
+            )
+        return self.policy_aliases[policy_name]
+
+    def _setup_model(self) -> None:
+        if not (
+            isinstance(self.policy_class, type) and issubclass(self.policy_class, LinearQPolicy)
+        ):
+            raise TypeError(f"policy must be LinearQPolicy or a subclass; got {self.policy_class}.")
+        if self.basis is None:
+            if isinstance(self.features, BasisFunction):
+                self.basis = self.features
+            else:
+                self.basis = make_features(
+                    self.features, self.observation_space, self.action_space, **self.features_kwargs
+                )
+        if self.basis.observation_space != self.observation_space or (
+            self.basis.action_space != self.action_space
+        ):
+            raise ValueError(
+                "features were built for other spaces: observation "
+                f"{self.basis.observation_space}, action {self.basis.action_space}; the env has "
+                f"{self.observation_space} and {self.action_space}."
+            )
+        self.policy = self.policy_class(
+            self.observation_space,
+            self.action_space,
+            basis=self.basis,
+            tie_tol=self.tie_tol,
+            **self.policy_kwargs,
+        )
+        self.policy = self.policy.to(self.device)
+        scores = np.random.default_rng(self._tie_seed).standard_normal(self.basis.n_features)
+        self.policy.tie_scores.copy_(th.as_tensor(scores))
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "samples", "_design"]
+
+    def set_random_seed(self, seed: int | None = None) -> None:
+        """Reseed the algorithm's generator, the action space and the env (not global state)."""
+        if seed is None:
+            return
+        self._rng = np.random.default_rng(seed)
+        self.action_space.seed(seed)
+        if self.env is not None:
+            self.env.seed(seed)
+
+    # -- samples -------------------------------------------------------------------------------
+    def _sampling_env(self) -> gym.Env[Any, Any]:
+        if not isinstance(self.env, DummyVecEnv):
+            raise TypeError(
+                "LSPI collects samples by resetting and stepping a single gymnasium env; pass a "
+                f"gymnasium env (or a DummyVecEnv of one, without VecEnv wrappers); got "
+                f"{type(self.env).__name__}."
+            )
+        env = self.env.envs[0]
+        return env.env if isinstance(env, Monitor) else env
+
+    def _sampling_mode(self, env: gym.Env[Any, Any]) -> str:
+        has_starts = callable(getattr(env.unwrapped, "evaluation_starts", None))
+        if self.sampling == "uniform" and not has_starts:
+            raise ValueError(
+                "sampling='uniform' needs env.unwrapped.evaluation_starts() and "
+                f"reset(options={{'start': pose}}); {type(env.unwrapped).__name__} has no "
+                "evaluation_starts. Use sampling='random-walk'."
+            )
+        if self.sampling == "auto":
+            return "uniform" if has_starts else "random-walk"
+        return self.sampling
+
+    def collect_samples(self, n_samples: int, epsilon: float = 1.0) -> Samples:
+        """Collect ``n_samples`` transitions from the env (see the class docstring).
+
+        Parameters
+        ----------
+        n_samples : int
+        epsilon : float, default=1.0
+            Probability of a uniformly random action; otherwise the current greedy action.
+
+        Returns
+        -------
+        Samples
+        """
+        assert self.basis is not None
+        env = self._sampling_env()
+        mode = self._sampling_mode(env)
+        rng = self._rng
+        n_actions = self.basis.n_actions
+        start = self.basis._action_start
+        random_actions = rng.integers(n_actions, size=n_samples).tolist()
+        explore = (rng.random(n_samples) < epsilon).tolist() if epsilon < 1 else None
+        reset_seed = int(rng.integers(2**31 - 1))
+        if mode == "uniform":
+            poses = np.asarray(env.unwrapped.evaluation_starts())  # type: ignore[attr-defined]
+            picks = rng.integers(len(poses), size=n_samples)
+            starts = [poses[i] for i in picks]
+
+        obs_raw: list[Any] = []
+        next_raw: list[Any] = []
+        encoded: list[npt.NDArray[Any]] = []
+        next_encoded: list[npt.NDArray[Any]] = []
+        actions = np.empty(n_samples, dtype=np.int64)
+        rewards = np.empty(n_samples, dtype=np.float64)
+        terminated = np.empty(n_samples, dtype=bool)
+        encode = self.basis.encode
+
+        def flush() -> None:
+            if obs_raw:
+                encoded.append(encode(np.asarray(obs_raw)))
+                next_encoded.append(encode(np.asarray(next_raw)))
+                obs_raw.clear()
+                next_raw.clear()
+
+        reset, step = env.reset, env.step
+        obs: Any = None
+        if mode == "random-walk":
+            obs, _ = reset(seed=reset_seed)
+        for i in range(n_samples):
+            if mode == "uniform":
+                obs, _ = reset(seed=reset_seed if i == 0 else None, options={"start": starts[i]})
+            if explore is None or explore[i]:
+                a = random_actions[i]
+            else:
+                a = int(self.policy.greedy(encode(np.asarray(obs)[None]))[0])
+            next_obs, reward, term, trunc, _ = step(a + start)
+            obs_raw.append(obs)
+            next_raw.append(next_obs)
+            actions[i] = a
+            rewards[i] = float(reward)
+            terminated[i] = bool(term)
+            if mode == "random-walk":
+                obs = reset()[0] if (term or trunc) else next_obs
+            if len(obs_raw) == ENCODE_CHUNK:
+                flush()
+        flush()
+        return Samples(
+            observations=np.concatenate(encoded),
+            actions=actions,
+            rewards=rewards,
+            next_observations=np.concatenate(next_encoded),
+            terminated=terminated,
+        )
+
+    # -- LSTDQ ---------------------------------------------------------------------------------
+    def _prepare(self, samples: Samples) -> _Design:
+        """Merge identical transitions and build the iteration-independent parts of A and b."""
+        assert self.basis is not None
+        first, _ = _merge_rows(
+            samples.observations,
+            samples.actions,
+            samples.rewards,
+            samples.next_observations,
+            samples.terminated,
+        )
+        counts = np.bincount(_, minlength=len(first)).astype(np.float64)
+        x, a = samples.observations[first], samples.actions[first]
+        r, term = samples.rewards[first], samples.terminated[first]
+        phi = self.basis.features(x, a + self.basis._action_start)
+        weighted = sp.csr_matrix(phi.T.multiply(counts[None, :]))  # Phi^T C, shape (k, m)
+        k = self.basis.n_features
+        base = sp.csr_matrix(self.ridge * sp.identity(k, format="csr") + weighted @ phi)
+        b = np.asarray(weighted @ r).reshape(-1)
+        live = np.flatnonzero(~term)
+        nxt = samples.next_observations[first][live]
+        if len(live):
+            rep, which = _merge_rows(nxt)
+            next_obs = nxt[rep]
+        else:
+            which = np.zeros(0, dtype=np.int64)
+            next_obs = nxt
+        g = sp.csr_matrix((np.ones(len(live)), (live, which)), shape=(len(first), len(next_obs)))
+        coupling = sp.csr_matrix(weighted @ g)
+        priority = self.basis.q_values(next_obs, self.policy.tie_scores.cpu().numpy())
+        return _Design(base, b, coupling, next_obs, priority, len(first))
+
+    def _next_actions(self, design: _Design, w: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+        assert self.basis is not None
+        q = self.basis.q_values(design.next_observations, w)
+        atol = 1e-12 * float(np.abs(w).max()) if w.size else 0.0
+        return greedy_actions(q, design.next_priority, self.tie_tol, atol)
+
+    def _lstdq(
+        self, design: _Design, next_actions: npt.NDArray[np.int64]
+    ) -> npt.NDArray[np.float64]:
+        """Weights of the Q-function of the policy that takes ``next_actions`` at next states."""
+        assert self.basis is not None
+        phi_next = self.basis.features(
+            design.next_observations, next_actions + self.basis._action_start
+        )
+        a = design.base - self.gamma * (design.coupling @ phi_next)
+        return _solve(sp.csr_matrix(a), design.b)
+
+    # -- learning ------------------------------------------------------------------------------
+    def learn(
+        self: SelfLSPI,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1,
+        tb_log_name: str = "LSPI",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfLSPI:
+        """Collect ``total_timesteps`` samples and run policy iteration on them.
+
+        Parameters
+        ----------
+        total_timesteps : int
+            Number of samples (transitions) per batch.
+        callback : callback(s), optional
+            Called once per policy iteration (``on_step``); returning False stops learning.
+        log_interval : int, default=1
+            Dump the logger every this many iterations (and at the end).
+        tb_log_name : str, default="LSPI"
+            TensorBoard run name.
+        reset_num_timesteps : bool, default=True
+            Restart ``num_timesteps`` (the iteration axis) at 0. The weights carry over.
+        progress_bar : bool, default=False
+            Show a progress bar over ``max_iterations`` (tqdm and rich).
+
+        Returns
+        -------
+        LSPI
+            ``self``.
+        """
+        if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, (int, np.integer)):
+            raise TypeError(f"total_timesteps must be an int; got {total_timesteps!r}.")
+        if total_timesteps < 1:
+            raise ValueError(f"total_timesteps must be >= 1 (samples); got {total_timesteps}.")
+        if not isinstance(log_interval, int) or log_interval < 1:
+            raise ValueError(f"log_interval must be an int >= 1; got {log_interval!r}.")
+        n_samples = int(total_timesteps)
+        # SB3's step axis is the policy iteration: the progress bar and schedules see
+        # max_iterations "timesteps" (ProgressBarCallback reads the local total_timesteps).
+        total_timesteps, callback = self._setup_learn(
+            self.max_iterations, callback, reset_num_timesteps, tb_log_name, progress_bar
+        )
+        callback.on_training_start(locals(), globals())
+        self.converged = False
+        iteration = 0
+        collect_s = self._collect(n_samples, callback, epsilon=1.0)
+        design = self._design
+        assert design is not None
+        w = self.policy.w.copy()
+        actions = self._next_actions(design, w)
+        while iteration < self.max_iterations:
+            t0 = time.perf_counter()
+            w_new = self._lstdq(design, actions)
+            new_actions = self._next_actions(design, w_new)
+            lstdq_s = time.perf_counter() - t0
+            policy_changes = int(np.count_nonzero(new_actions != actions))
+            weight_change = float(np.linalg.norm(w_new - w))
+            norm = float(np.linalg.norm(w_new))
+            relative_change = weight_change / norm if norm > 0 else float(weight_change > 0)
+            w, actions = w_new, new_actions
+            self.policy.set_weights(w)
+            iteration += 1
+            self._n_updates += 1
+            self.num_timesteps += 1
+            self.converged = policy_changes == 0 or relative_change <= self.tol
+            self._record(
+                iteration, weight_change, relative_change, policy_changes, collect_s, lstdq_s
+            )
+            callback.update_locals(locals())
+            keep_going = callback.on_step()
+            last = not keep_going or self.converged or iteration == self.max_iterations
+            if iteration % log_interval == 0 or last:
+                self.logger.dump(step=self.num_timesteps)
+            if last:
+                break
+            if self.resample_each_iteration:
+                collect_s = self._collect(n_samples, callback, epsilon=self.epsilon)
+                design = self._design
+                assert design is not None
+                actions = self._next_actions(design, w)
+        callback.on_training_end()
+        return self
+
+    def _collect(self, n_samples: int, callback: BaseCallback, epsilon: float) -> float:
+        callback.on_rollout_start()
+        t0 = time.perf_counter()
+        self.samples = self.collect_samples(n_samples, epsilon=epsilon)
+        self._design = self._prepare(self.samples)
+        seconds = time.perf_counter() - t0
+        callback.on_rollout_end()
+        return seconds
+
+    def _record(
+        self,
+        iteration: int,
+        weight_change: float,
+        relative_change: float,
+        policy_changes: int,
+        collect_s: float,
+        lstdq_s: float,
+    ) -> None:
+        log = self.logger.record
+        log("train/iteration", self._n_updates)
+        log("train/weight_change", weight_change)
+        log("train/relative_weight_change", relative_change)
+        log("train/policy_changes", policy_changes)
+        log("train/n_samples", 0 if self.samples is None else len(self.samples))
+        log("time/collect_s", collect_s)
+        log("time/lstdq_s", lstdq_s)
+        log("time/time_elapsed", (time.time_ns() - self.start_time) / 1e9)
+        log("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+
+
+def _solve(a: sp.csr_matrix, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """Solve ``a x = b``: sparse LU, or LAPACK when ``a`` is dense; least squares if singular."""
+    k = a.shape[0]
+    if a.nnz > DENSE_FRACTION * k * k:
+        dense = a.toarray()
+        try:
+            out: npt.NDArray[np.float64] = scipy.linalg.solve(dense, b, check_finite=False)
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+            warnings.warn("LSTDQ matrix is singular; using least squares.", stacklevel=3)
+            out = np.linalg.lstsq(dense, b, rcond=None)[0]
+        return out
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", spla.MatrixRankWarning)
+            out = spla.splu(a.tocsc()).solve(b)
+    except (RuntimeError, spla.MatrixRankWarning):
+        warnings.warn("LSTDQ matrix is singular; using least squares (LSQR).", stacklevel=3)
+        out = spla.lsqr(a, b, atol=1e-14, btol=1e-14)[0]
+    return out
+
+
+def _check_hyperparameters(**p: Any) -> None:
+    """Raise ``ValueError``/``TypeError`` naming the first bad hyperparameter."""
+
+    def number(name: str, hi: float | None) -> None:
+        v = p[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{name} must be a number; got {v!r}.")
+        if not (np.isfinite(v) and v >= 0 and (hi is None or v <= hi)):
+            must = f"in [0, {hi}]" if hi is not None else "finite and >= 0"
+            raise ValueError(f"{name} must be {must}; got {v!r}.")
+
+    number("gamma", 1)
+    number("epsilon", 1)
+    number("tol", None)
+    number("ridge", None)
+    if p["tie_tol"] is not None:
+        number("tie_tol", 1)
+    m = p["max_iterations"]
+    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
+        raise ValueError(f"max_iterations must be an int >= 1; got {m!r}.")
+    if p["sampling"] not in SAMPLING_MODES:
+        raise ValueError(f"sampling must be one of {list(SAMPLING_MODES)}; got {p['sampling']!r}.")
+    f = p["features"]
+    if not isinstance(f, (str, BasisFunction)):
+        raise TypeError(f"features must be a name or a BasisFunction; got {type(f).__name__}.")
+    if isinstance(f, BasisFunction) and p["features_kwargs"]:
+        raise ValueError("features_kwargs applies to a named basis; features is already built.")
