@@ -231,6 +231,8 @@ class _Design:
     next_observations: npt.NDArray[Any]  # distinct non-terminal next observations (n_next, ...)
     next_priority: npt.NDArray[np.float64]  # tie scores there, shape (n_next, n_actions)
     n_distinct: int
+    # diag(base) when base is diagonal (features never share a sample, as tabular ones), else None
+    diagonal: npt.NDArray[np.float64] | None
 
 
 def _merge_rows(*columns: npt.NDArray[Any]) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
@@ -251,8 +253,11 @@ class LSPI(BaseAlgorithm):
     phi(s_i, a_i)``, ``phi'_i = phi(s'_i, pi(s'_i))``, zero where the episode terminated), with
     greedy improvement ``pi(s) = argmax_a phi(s, a) . w``. Paper:
     https://jmlr.org/papers/v4/lagoudakis03a.html. ``A`` and ``b`` are built with sparse
-    matrix products (no per-sample Python loop) and solved with a sparse LU or, when ``A`` is
-    dense, with LAPACK.
+    matrix products over the distinct transitions (identical samples merged with their counts;
+    no per-sample Python loop) and solved with LAPACK when ``A`` is dense, else with a sparse
+    LU. When no two features share a sample (tabular features), only the block of features
+    that ``phi(s', pi(s'))`` uses (one per state) goes through the LU and the other weights
+    follow by one division each: exact, and 4x smaller with 4 actions.
 
     Samples: ``learn(total_timesteps)`` collects ``total_timesteps`` transitions. With
     ``sampling="uniform"`` each starts from a uniformly drawn pose of
@@ -266,7 +271,9 @@ class LSPI(BaseAlgorithm):
     TensorBoard's x axis is the policy iteration), the logger records ``train/iteration``,
     ``train/weight_change`` (``||w_new - w_old||_2``), ``train/relative_weight_change``,
     ``train/policy_changes`` (distinct sample next-states whose greedy action changed),
-    ``train/n_samples``, ``time/collect_s`` and ``time/lstdq_s``, then ``callback.on_step()``
+    ``train/n_samples``, ``time/collect_s`` (collecting the current batch), ``time/prepare_s``
+    (merging it and building the parts of A that do not change) and ``time/lstdq_s`` (this
+    iteration's LSTDQ solve and greedy step), then ``callback.on_step()``
     is called once (returning False stops learning) and the logs are dumped. A
     ``CheckpointCallback(save_freq=1)`` thus writes one file per iteration.
 
@@ -521,7 +528,9 @@ class LSPI(BaseAlgorithm):
         actions = np.empty(n_samples, dtype=np.int64)
         rewards = np.empty(n_samples, dtype=np.float64)
         terminated = np.empty(n_samples, dtype=bool)
-        encode = self.basis.encode
+        encode, q_values, tie_tol = self.basis.encode, self.basis.q_values, self.tie_tol
+        w, u = self.policy.w.copy(), self.policy.tie_scores.detach().cpu().numpy()
+        atol = 1e-12 * float(np.abs(w).max()) if w.size else 0.0
 
         def flush() -> None:
             if obs_raw:
@@ -540,7 +549,8 @@ class LSPI(BaseAlgorithm):
             if explore is None or explore[i]:
                 a = random_actions[i]
             else:
-                a = int(self.policy.greedy(encode(np.asarray(obs)[None]))[0])
+                x = encode(np.asarray(obs)[None])
+                a = int(greedy_actions(q_values(x, w), q_values(x, u), tie_tol, atol)[0])
             next_obs, reward, term, trunc, _ = step(a + start)
             obs_raw.append(obs)
             next_raw.append(next_obs)
@@ -590,7 +600,11 @@ class LSPI(BaseAlgorithm):
         g = sp.csr_matrix((np.ones(len(live)), (live, which)), shape=(len(first), len(next_obs)))
         coupling = sp.csr_matrix(weighted @ g)
         priority = self.basis.q_values(next_obs, self.policy.tie_scores.cpu().numpy())
-        return _Design(base, b, coupling, next_obs, priority, len(first))
+        diag = base.diagonal()
+        is_diagonal = base.nnz == np.count_nonzero(diag)
+        return _Design(
+            base, b, coupling, next_obs, priority, len(first), diag if is_diagonal else None
+        )
 
     def _next_actions(self, design: _Design, w: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
         assert self.basis is not None
@@ -606,8 +620,20 @@ class LSPI(BaseAlgorithm):
         phi_next = self.basis.features(
             design.next_observations, next_actions + self.basis._action_start
         )
-        a = design.base - self.gamma * (design.coupling @ phi_next)
-        return _solve(sp.csr_matrix(a), design.b)
+        a = sp.csr_matrix(design.base - self.gamma * (design.coupling @ phi_next))
+        if design.diagonal is None:
+            return _solve(a, design.b)
+        # base is diagonal, so a feature j that no phi(s', pi(s')) uses couples to nothing but
+        # the used ones J: solve the J block, then each other weight by one division (exact).
+        used = np.unique(phi_next.indices)
+        w = np.zeros(len(design.b))
+        w[used] = _solve(sp.csr_matrix(a[used][:, used]), design.b[used])
+        rest = np.ones(len(w), dtype=bool)
+        rest[used] = False
+        diag = design.diagonal[rest]
+        rhs = design.b[rest] - a[rest][:, used] @ w[used]
+        w[rest] = np.divide(rhs, diag, out=np.zeros_like(rhs), where=diag != 0)
+        return w
 
     # -- learning ------------------------------------------------------------------------------
     def learn(
@@ -656,7 +682,7 @@ class LSPI(BaseAlgorithm):
         callback.on_training_start(locals(), globals())
         self.converged = False
         iteration = 0
-        collect_s = self._collect(n_samples, callback, epsilon=1.0)
+        collect_s, prepare_s = self._collect(n_samples, callback, epsilon=1.0)
         design = self._design
         assert design is not None
         w = self.policy.w.copy()
@@ -677,7 +703,7 @@ class LSPI(BaseAlgorithm):
             self.num_timesteps += 1
             self.converged = policy_changes == 0 or relative_change <= self.tol
             self._record(
-                iteration, weight_change, relative_change, policy_changes, collect_s, lstdq_s
+                weight_change, relative_change, policy_changes, collect_s, prepare_s, lstdq_s
             )
             callback.update_locals(locals())
             keep_going = callback.on_step()
@@ -687,29 +713,33 @@ class LSPI(BaseAlgorithm):
             if last:
                 break
             if self.resample_each_iteration:
-                collect_s = self._collect(n_samples, callback, epsilon=self.epsilon)
+                collect_s, prepare_s = self._collect(n_samples, callback, epsilon=self.epsilon)
                 design = self._design
                 assert design is not None
                 actions = self._next_actions(design, w)
         callback.on_training_end()
         return self
 
-    def _collect(self, n_samples: int, callback: BaseCallback, epsilon: float) -> float:
+    def _collect(
+        self, n_samples: int, callback: BaseCallback, epsilon: float
+    ) -> tuple[float, float]:
+        """Collect a batch and prepare LSTDQ; return the seconds each took."""
         callback.on_rollout_start()
         t0 = time.perf_counter()
         self.samples = self.collect_samples(n_samples, epsilon=epsilon)
+        t1 = time.perf_counter()
         self._design = self._prepare(self.samples)
-        seconds = time.perf_counter() - t0
+        t2 = time.perf_counter()
         callback.on_rollout_end()
-        return seconds
+        return t1 - t0, t2 - t1
 
     def _record(
         self,
-        iteration: int,
         weight_change: float,
         relative_change: float,
         policy_changes: int,
         collect_s: float,
+        prepare_s: float,
         lstdq_s: float,
     ) -> None:
         log = self.logger.record
@@ -719,6 +749,7 @@ class LSPI(BaseAlgorithm):
         log("train/policy_changes", policy_changes)
         log("train/n_samples", 0 if self.samples is None else len(self.samples))
         log("time/collect_s", collect_s)
+        log("time/prepare_s", prepare_s)
         log("time/lstdq_s", lstdq_s)
         log("time/time_elapsed", (time.time_ns() - self.start_time) / 1e9)
         log("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
