@@ -147,7 +147,7 @@ class TabularFeatures(BasisFunction):
         and together with LSPI's ridge term it gives every (state, action) pair that no sample
         visits the bias weight as its Q-value: on an 80x80 GridWorld with 200k uniform samples
         that value beats the true values of far cells (about ``0.9 ** 77``) and leaves
-        thousands of cells with a wrong greedy action. Hence off by default.
+        many of them with a wrong greedy action. Hence off by default.
 
     Examples
     --------

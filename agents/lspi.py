@@ -89,8 +89,9 @@ class LinearQPolicy(BasePolicy):
     among the (near-)best actions, drawn once per state: deterministic, reproducible from the
     seed, and biased toward no direction. Breaking ties by the lowest action index instead
     would make every GridWorld path "all norths, then all wests", sequences that DTW cannot
-    tell apart; leaving them to floating-point noise makes policy iteration flip between
-    equally good actions forever (seen on an 80x80 grid).
+    tell apart. Without a tolerance, equally good actions are ranked by estimation artefacts
+    (the ridge term shrinks each value by ``n / (n + ridge)`` per step, ``n`` the sample count)
+    and by rounding, not by a draw the seed controls.
 
     Parameters
     ----------
@@ -281,8 +282,8 @@ class LSPI(BaseAlgorithm):
     return the same weights, so LSPI has reached its fixed point and stops. It also stops when
     the weights change by at most ``tol`` times their norm, or after ``max_iterations``. (An
     absolute weight-change threshold does not scale: with gamma 0.9 the values of cells 77
-    steps from the goal are about 3e-4, and a threshold of 1e-2 stopped with 91 of 1600 cells
-    of a 40x40 grid non-optimal.)
+    steps from the goal are about 3e-4, far below a threshold such as 1e-2, so such a rule
+    stops while far cells are still wrong.)
 
     Parameters
     ----------
@@ -309,8 +310,9 @@ class LSPI(BaseAlgorithm):
     epsilon : float, default=0.1
         Exploration rate of re-collected batches, in [0, 1].
     max_iterations : int, default=100
-        Most policy iterations per ``learn`` call. On open n x n GridWorlds LSPI needs about
-        0.6 n iterations (see the README).
+        Most policy iterations per ``learn`` call. From zero weights, each iteration extends
+        the region that reaches the goal: open 40x40 and 80x80 GridWorlds take 24 and 46
+        iterations (``smembed bench lspi``, seed 0).
     tol : float, default=1e-10
         Relative weight-change tolerance (``||dw|| <= tol ||w||`` stops); 0 disables it.
     ridge : float, default=1e-3

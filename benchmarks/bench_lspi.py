@@ -9,8 +9,9 @@ the final greedy policy is optimal (every start's path length equals its BFS dis
 
 The peer, MushroomRL 1.10's ``LSPI``, is fitted on the very same samples with the same features
 (one-hot state x action indicators, no bias; MushroomRL has no ridge term). Its time per
-iteration is the median interval between its successive ``set_weights`` calls (the first
-interval, which includes parsing the dataset, is left out). It builds dense
+iteration is the median interval between its successive ``set_weights`` calls over
+``--peer-repeats`` fits (the first interval of each fit, which includes parsing the dataset, is
+left out); ours is the median over the iterations of one run after the first. It builds dense
 ``n_samples x n_features`` arrays, so sizes whose estimated footprint exceeds ``--peer-max-gib``
 are skipped and the output says so. MushroomRL pins an old torch, so it is not a project
 dependency: ``pip install --no-deps mushroom-rl==1.10.2 pygame`` puts it beside ours.
@@ -44,6 +45,13 @@ class Config:
         Run MushroomRL beside ours.
     peer_max_gib : float
         Skip the peer where its dense arrays would exceed this many GiB.
+    peer_repeats : int
+        Fits of the peer per size; its time per iteration is the median over all of them.
+    logdir : str or None
+        TensorBoard directory: each size's run is logged there as ``open{n}x{n}_1``.
+    figure : str or None
+        PNG of ``train/policy_changes`` and ``train/relative_weight_change`` against the policy
+        iteration, read back from the TensorBoard event files (needs ``logdir``).
     """
 
     sizes: list[int] = field(default_factory=lambda: [10, 40, 80])
@@ -51,8 +59,15 @@ class Config:
     seed: int = 0
     peer: bool = True
     peer_max_gib: float = 4.0
+    peer_repeats: int = 3
+    logdir: str | None = None
+    figure: str | None = None
 
     def __post_init__(self) -> None:
+        if self.peer_repeats < 1:
+            raise ValueError(f"peer_repeats must be >= 1; got {self.peer_repeats}.")
+        if self.figure is not None and self.logdir is None:
+            raise ValueError("figure needs logdir (the curves are read from TensorBoard).")
         if not self.sizes or any(n < 2 for n in self.sizes):
             raise ValueError(f"sizes must be ints >= 2; got {self.sizes}.")
         if not self.samples:
@@ -75,6 +90,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--peer-max-gib", type=float, default=4.0, help="memory cap for MushroomRL's dense arrays"
     )
+    parser.add_argument("--peer-repeats", type=int, default=3, help="MushroomRL fits per size")
+    parser.add_argument("--logdir", default=None, help="TensorBoard directory for the runs")
+    parser.add_argument(
+        "--figure", default=None, help="PNG of the per-iteration TensorBoard curves (with --logdir)"
+    )
 
 
 def open_layout(n: int) -> list[str]:
@@ -91,7 +111,7 @@ def peer_gib(n_samples: int, n_states: int, n_actions: int) -> float:
     return n_samples * n_states * (2 + 3 * n_actions) * 8 / 2**30
 
 
-def ours(n: int, n_samples: int, seed: int) -> dict[str, Any]:
+def ours(n: int, n_samples: int, seed: int, logdir: str | None = None) -> dict[str, Any]:
     """Train our LSPI on an open n x n grid; return timings, the samples and optimality."""
     import gymnasium as gym
     import numpy as np
@@ -113,9 +133,9 @@ def ours(n: int, n_samples: int, seed: int) -> dict[str, Any]:
             return True
 
     env = gym.make("GridWorld-v0", layout=open_layout(n))
-    model = LSPI("LinearQPolicy", env, max_iterations=500, seed=seed)
+    model = LSPI("LinearQPolicy", env, max_iterations=500, seed=seed, tensorboard_log=logdir)
     timings = Timings()
-    model.learn(n_samples, callback=timings)
+    model.learn(n_samples, callback=timings, tb_log_name=f"open{n}x{n}")
     u = env.unwrapped
     starts = u.evaluation_starts()  # type: ignore[attr-defined]
     s = np.array([u.state_of(p) for p in starts])  # type: ignore[attr-defined]
@@ -143,11 +163,16 @@ def ours(n: int, n_samples: int, seed: int) -> dict[str, Any]:
         "goal": int(u.goal_state),  # type: ignore[attr-defined]
         "next_state": u.next_state,  # type: ignore[attr-defined]
         "distance": u.distance_to_goal,  # type: ignore[attr-defined]
+        "tb_dir": model.logger.dir if logdir else None,
     }
 
 
-def mushroom(result: dict[str, Any], gamma: float = 0.9) -> dict[str, Any]:
-    """Fit MushroomRL's LSPI on our samples; return its per-iteration time and optimality."""
+def mushroom(result: dict[str, Any], repeats: int = 3, gamma: float = 0.9) -> dict[str, Any]:
+    """Fit MushroomRL's LSPI on our samples ``repeats`` times.
+
+    Returns the median time of one of its iterations (over all fits), its iteration count and
+    whether its greedy policy is optimal.
+    """
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     import numpy as np
     from mushroom_rl.algorithms.value import LSPI as MushroomLSPI
@@ -190,10 +215,14 @@ def mushroom(result: dict[str, Any], gamma: float = 0.9) -> dict[str, Any]:
         set_weights(w)
 
     agent.approximator.set_weights = timed_set_weights
-    t0 = time.perf_counter()
-    agent.fit(dataset)
-    intervals = np.diff([t0, *stamps])
-    per_iter = intervals[1:] if len(intervals) > 1 else intervals
+    per_iter: list[float] = []
+    for _ in range(repeats):  # each fit starts from zero weights and runs to its own stop
+        agent.approximator.set_weights(np.zeros(n_states * n_actions))
+        stamps.clear()
+        t0 = time.perf_counter()
+        agent.fit(dataset)
+        intervals = np.diff([t0, *stamps]).tolist()
+        per_iter += intervals[1:] if len(intervals) > 1 else intervals
     # MushroomRL's weights are one block of n_states per action.
     w = agent.approximator.get_weights().reshape(n_actions, n_states).T
     greedy = w.argmax(axis=1)
@@ -218,7 +247,7 @@ def main(config: Config) -> dict[str, Any]:
             peer_error = f"MushroomRL is not installed ({e}); to compare: {PEER_INSTALL}"
     rows = []
     for n, n_samples in zip(config.sizes, config.samples, strict=True):
-        r = ours(n, n_samples, config.seed)
+        r = ours(n, n_samples, config.seed, config.logdir)
         row: dict[str, Any] = {"n": n, "n_samples": n_samples, **r}
         gib = peer_gib(n_samples, r["n_states"], r["n_actions"])
         if not config.peer:
@@ -228,10 +257,46 @@ def main(config: Config) -> dict[str, Any]:
         elif gib > config.peer_max_gib:
             row["peer"] = f"skipped: needs ~{gib:,.0f} GiB"
         else:
-            row["peer"] = mushroom(r)
+            row["peer"] = mushroom(r, repeats=config.peer_repeats)
         del row["samples"], row["next_state"], row["distance"]
         rows.append(row)
+    if config.figure is not None:
+        plot_curves(rows, config.figure)
     return {"rows": rows, "peer_error": peer_error}
+
+
+def plot_curves(rows: list[dict[str, Any]], path: str) -> None:
+    """Draw the per-iteration TensorBoard scalars of every run into one PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), constrained_layout=True)
+    tags = [
+        ("train/policy_changes", "states whose greedy action changed"),
+        ("train/relative_weight_change", "||w_new - w_old|| / ||w_new||"),
+    ]
+    for r in rows:
+        acc = EventAccumulator(r["tb_dir"])
+        acc.Reload()
+        for ax, (tag, _) in zip(axes, tags, strict=True):
+            events = acc.Scalars(tag)
+            ax.plot(
+                [e.step for e in events],
+                [max(e.value, 1e-16) for e in events],
+                marker=".",
+                label=f"{r['n']}x{r['n']}",
+            )
+    for ax, (tag, label) in zip(axes, tags, strict=True):
+        ax.set_yscale("symlog" if tag.endswith("changes") else "log")
+        ax.set_xlabel("policy iteration (TensorBoard step)")
+        ax.set_title(f"{tag}\n{label}", fontsize=9)
+        ax.legend(fontsize=8)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _format(result: dict[str, Any]) -> str:
@@ -302,6 +367,9 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             peer=not args.no_peer,
             peer_max_gib=args.peer_max_gib,
+            peer_repeats=args.peer_repeats,
+            logdir=args.logdir,
+            figure=args.figure,
         )
     except ValueError as e:
         raise SystemExit(str(e)) from e
@@ -319,6 +387,8 @@ def run(args: argparse.Namespace) -> int:
     print(_format(result))
     for line in _targets(result):
         print(line)
+    if config.figure is not None:
+        print(f"per-iteration TensorBoard curves: {config.figure} (runs in {config.logdir})")
     if result["peer_error"]:
         print(result["peer_error"])
     return 0

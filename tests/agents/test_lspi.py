@@ -403,8 +403,10 @@ def test_uniform_sampling_needs_evaluation_starts():
 
 
 def test_policy_is_a_sb3_policy():
+    from embedding.protocol import Policy
+
     model = LSPI(LinearQPolicy, make("open"))
-    assert isinstance(model.policy, LinearQPolicy)
+    assert isinstance(model.policy, LinearQPolicy) and isinstance(model, Policy)
     assert set(model.policy.state_dict()) == {"weights", "tie_scores"}
     with pytest.raises(ValueError, match="weights must have shape"):
         model.policy.set_weights(np.zeros(3))
