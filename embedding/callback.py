@@ -1,0 +1,308 @@
+"""``SensorimotorEmbeddingCallback``: the embedding at every checkpoint of any SB3-style training.
+
+It works with anything that calls SB3 callbacks: LSPI (one call per policy iteration), every
+Stable-Baselines3 and sb3-contrib algorithm (one call per environment step of the vectorised
+training env), a user's own algorithm built on ``BaseAlgorithm``.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from stable_baselines3.common.callbacks import BaseCallback
+
+from embedding.pipeline import EmbeddingReport, evaluate
+
+#: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
+CSV_COLUMNS = (
+    "checkpoint",
+    "timesteps",
+    "procrustes_error",
+    "success_rate",
+    "mean_length",
+    "mean_score",
+    "optimality",
+    "negative_share",
+    "n_points",
+    "eval_time",
+    "warnings",
+)
+
+
+class SensorimotorEmbeddingCallback(BaseCallback):
+    """Run :func:`embedding.evaluate` at checkpoints and log what it finds.
+
+    At each checkpoint (training start, every ``eval_freq`` calls, training end) it rolls the
+    current policy out on ``eval_env`` from the same start poses, embeds the trajectories and
+    records, then dumps at ``num_timesteps``:
+
+    - scalars ``embedding/procrustes_error``, ``embedding/negative_share``,
+      ``embedding/weight_1..k`` (scree), ``policy/success_rate``, ``policy/mean_length``,
+      ``policy/mean_score``, ``policy/optimality`` (where the env knows shortest paths),
+      ``embedding/eval_time`` (seconds) and ``embedding/n_warnings``;
+    - figures, as TensorBoard images and as PNG files under ``<log_path>/figures/``: the
+      embedding aligned on the ground truth with a segment to each true pose (the paper's Fig. 6),
+      the scree plot, and Procrustes error against policy quality over all checkpoints so far;
+    - one row per checkpoint in ``<log_path>/embedding.csv`` (flushed at once, so results
+      survive an interrupted run and need no TensorBoard).
+
+    A poor policy never stops training: what went wrong (no start reached the goal, identical
+    trajectories, a degenerate distance matrix) is printed, counted in ``embedding/n_warnings``
+    and written to the CSV's ``warnings`` column.
+
+    Parameters
+    ----------
+    eval_env : gymnasium.Env
+        Evaluation env offering the sensorimotor protocol, separate from the training env.
+    eval_freq : int, default=1
+        Checkpoint every ``eval_freq`` callback calls (LSPI: policy iterations; SB3: steps of the
+        vectorised env, so ``eval_freq * n_envs`` timesteps).
+    starts : array-like of shape (n, d_pose), optional
+        Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
+        with ``seed`` so every checkpoint uses the same starts.
+    n_eval_starts : int, optional
+        How many default starts (None: the env's default).
+    distance : str or callable, default="dtw"
+        Trajectory distance (:data:`embedding.distances.DISTANCES`; ``"dtw"`` is the paper's).
+    n_components : int, default=2
+    n_samples : int, default=1
+        Trajectories per start (for stochastic policies or dynamics).
+    aggregate : {"best", "mean"}, default="best"
+    deterministic : bool, default=True
+        Passed to the policy's ``predict``.
+    log_path : str or Path, optional
+        Run folder for ``embedding.csv`` and ``figures/``; None writes neither.
+    log_figures : bool, default=True
+        Make the figures (TensorBoard and PNG).
+    eval_at_start : bool, default=True
+        Also measure the untrained policy when training starts.
+    seed : int, optional
+        Seeds the start sample and the rollouts.
+    verbose : int, default=0
+        1 prints a row per checkpoint.
+    """
+
+    def __init__(
+        self,
+        eval_env: Any,
+        eval_freq: int = 1,
+        *,
+        starts: npt.ArrayLike | None = None,
+        n_eval_starts: int | None = None,
+        distance: Any = "dtw",
+        n_components: int = 2,
+        n_samples: int = 1,
+        aggregate: str = "best",
+        deterministic: bool = True,
+        log_path: str | Path | None = None,
+        log_figures: bool = True,
+        eval_at_start: bool = True,
+        seed: int | None = None,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose=verbose)
+        from embedding.protocol import check_sensorimotor_env
+
+        if not isinstance(eval_freq, (int, np.integer)) or eval_freq < 1:
+            raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
+        base = check_sensorimotor_env(eval_env)
+        self.eval_env = eval_env
+        self.eval_freq = int(eval_freq)
+        if starts is None:
+            rng = np.random.default_rng(seed)
+            starts = base.evaluation_starts(n_eval_starts, rng=rng)
+        self.starts = np.asarray(starts, dtype=np.float64)
+        if self.starts.ndim != 2 or len(self.starts) < 2:
+            raise ValueError(
+                f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
+            )
+        self.eval_kwargs: dict[str, Any] = {
+            "distance": distance,
+            "n_components": n_components,
+            "n_samples": n_samples,
+            "aggregate": aggregate,
+            "deterministic": deterministic,
+            "seed": seed,
+        }
+        self.log_path = None if log_path is None else Path(log_path)
+        self.log_figures = log_figures
+        self.eval_at_start = eval_at_start
+        self.history: list[dict[str, Any]] = []
+        self.last_report: EmbeddingReport | None = None
+        self.total_time = 0.0
+        self._last_step: int | None = None
+        self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
+
+    def set_log_path(self, log_path: str | Path | None) -> None:
+        """Change the run folder (before training starts)."""
+        self.log_path = None if log_path is None else Path(log_path)
+        self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
+
+    # -- SB3 hooks -----------------------------------------------------------------------------
+    def _on_training_start(self) -> None:
+        if self.eval_at_start:
+            self.checkpoint()
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.eval_freq == 0:
+            self.checkpoint()
+        return True
+
+    def _on_training_end(self) -> None:
+        # The final policy is always measured (unless its step was just measured).
+        self.checkpoint()
+
+    # -- the measurement -----------------------------------------------------------------------
+    def checkpoint(self) -> EmbeddingReport | None:
+        """Measure the current policy now and log it (skipped if this step was measured)."""
+        step = int(self.num_timesteps)
+        if step == self._last_step:
+            return self.last_report
+        self._last_step = step
+        t0 = time.perf_counter()
+        report: EmbeddingReport | None
+        try:
+            report = evaluate(self.model, self.eval_env, self.starts, **self.eval_kwargs)
+            notes = list(report.warnings)
+        except (ValueError, np.linalg.LinAlgError) as e:  # a degenerate policy, not a bug of ours
+            report, notes = None, [f"embedding failed: {e}"]
+        elapsed = time.perf_counter() - t0
+        row = self._row(report, step, elapsed, notes)
+        self.history.append(row)
+        self._record(report, row, notes)
+        if report is not None and self.log_figures:
+            self._figures(report, step)
+        self.logger.dump(step)
+        self._write_csv(row)
+        self.total_time += time.perf_counter() - t0
+        self.last_report = report
+        if self.verbose:
+            self._print(row, notes)
+        return report
+
+    def _row(
+        self, report: EmbeddingReport | None, step: int, elapsed: float, notes: list[str]
+    ) -> dict[str, Any]:
+        row: dict[str, Any] = {"checkpoint": len(self.history), "timesteps": step}
+        if report is None:
+            row.update({c: None for c in CSV_COLUMNS[2:-2]})
+            row["procrustes_error"] = 1.0  # nothing of the geometry was recovered
+        else:
+            row.update(
+                procrustes_error=report.procrustes_error,
+                success_rate=report.success_rate,
+                mean_length=report.mean_length,
+                mean_score=report.mean_score,
+                optimality=report.optimality,
+                negative_share=report.negative_share,
+                n_points=report.n_points,
+            )
+            for i, w in enumerate(report.weights[:10], start=1):
+                row[f"weight_{i}"] = float(w)
+        row["eval_time"] = elapsed
+        row["warnings"] = " | ".join(notes)
+        return row
+
+    def _record(
+        self, report: EmbeddingReport | None, row: dict[str, Any], notes: list[str]
+    ) -> None:
+        if report is not None:
+            for key, value in report.to_dict().items():
+                if not key.startswith("time/"):
+                    self.logger.record(key, value)
+        else:
+            self.logger.record("embedding/procrustes_error", row["procrustes_error"])
+            self.logger.record("embedding/failed", 1.0)
+        self.logger.record("embedding/eval_time", row["eval_time"])
+        self.logger.record("embedding/n_warnings", float(len(notes)))
+
+    def _quality(self) -> tuple[str, list[float]]:
+        for key in ("optimality", "mean_score", "success_rate"):
+            values = [r.get(key) for r in self.history]
+            if all(v is not None for v in values):
+                return key, [float(v) for v in values if v is not None]
+        return "success_rate", [float(r.get("success_rate") or 0.0) for r in self.history]
+
+    def _figures(self, report: EmbeddingReport, step: int) -> None:
+        from stable_baselines3.common.logger import Image
+
+        from embedding.figures import (
+            embedding_figure,
+            error_quality_figure,
+            render_rgb,
+            save_figure,
+            scree_figure,
+        )
+
+        name, quality = self._quality()
+        figs = {
+            "embedding": embedding_figure(
+                report.poses,
+                report.aligned_points,
+                title=f"step {step}: Procrustes error {report.procrustes_error:.3f}",
+            ),
+            "scree": scree_figure({report.method: report.weights}, title=f"step {step}"),
+            "error_vs_quality": error_quality_figure(
+                [r["timesteps"] for r in self.history],
+                [r["procrustes_error"] for r in self.history],
+                quality,
+                quality_name=name.replace("_", " "),
+            ),
+        }
+        for key, fig in figs.items():
+            rgb = render_rgb(fig)  # drawn once, for TensorBoard and the PNG files
+            self.logger.record(
+                f"figures/{key}", Image(rgb, "HWC"), exclude=("stdout", "log", "json", "csv")
+            )
+            if self.log_path is not None:
+                folder = self.log_path / "figures"
+                save_figure(rgb, folder / f"{key}.png")
+                if key == "embedding":
+                    save_figure(rgb, folder / f"embedding_{step:09d}.png")
+
+    def _write_csv(self, row: dict[str, Any]) -> None:
+        if self.csv_path is None:
+            return
+        columns = [*CSV_COLUMNS[:-1], *(f"weight_{i}" for i in range(1, 11)), CSV_COLUMNS[-1]]
+        new = not self.csv_path.exists()
+        self.csv_path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.csv_path, "a", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+            if new:
+                writer.writeheader()
+            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+
+    def _print(self, row: dict[str, Any], notes: list[str]) -> None:
+        if len(self.history) == 1:
+            print(
+                f"{'checkpoint':>10} {'timesteps':>10} {'error':>7} {'success':>7} "
+                f"{'optimal':>7} {'score':>7} {'eval s':>6}"
+            )
+
+        def fmt(v: Any) -> str:
+            return "     -" if v is None else f"{v:7.3f}"
+
+        print(
+            f"{row['checkpoint']:>10} {row['timesteps']:>10} {fmt(row['procrustes_error'])} "
+            f"{fmt(row['success_rate'])} {fmt(row['optimality'])} {fmt(row['mean_score'])} "
+            f"{row['eval_time']:6.2f}"
+        )
+        for note in notes:
+            if note.startswith("embedding failed"):
+                warnings.warn(note, stacklevel=2)
+
+
+def _free_csv_path(folder: Path) -> Path:
+    """Return ``folder/embedding.csv``, or ``embedding_<k>.csv`` if it exists (never overwrite)."""
+    path = folder / "embedding.csv"
+    k = 1
+    while path.exists():
+        path = folder / f"embedding_{k}.csv"
+        k += 1
+    return path

@@ -1,0 +1,140 @@
+"""Figures a person would rather look at than read: embedding vs truth, scree, error vs quality.
+
+Every function returns a :class:`matplotlib.figure.Figure` built without pyplot (no global
+state, no display needed); :func:`save_figure` writes it as a PNG. SB3's logger turns the same
+figures into TensorBoard images.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+
+def embedding_figure(
+    poses: npt.ArrayLike,
+    aligned: npt.ArrayLike,
+    *,
+    title: str | None = None,
+    labels: tuple[str, str] = ("ground truth", "embedding"),
+    axis_names: tuple[str, str] = ("pose[0]", "pose[1]"),
+) -> Figure:
+    """Embedded points aligned on the ground truth, each linked to its true pose (paper, Fig. 6).
+
+    Parameters
+    ----------
+    poses : array-like of shape (n, 2)
+        Ground-truth poses.
+    aligned : array-like of shape (n, >=2)
+        Embedded points after Procrustes alignment, in the poses' frame (extra columns ignored).
+    """
+    p = np.asarray(poses, dtype=float)[:, :2]
+    q = np.asarray(aligned, dtype=float)[:, :2]
+    if p.shape != q.shape:
+        raise ValueError(f"poses and aligned must have the same shape; got {p.shape}, {q.shape}.")
+    fig = Figure(figsize=(5, 5), dpi=100)
+    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.11, top=0.93)
+    ax = fig.add_subplot()
+    segments = list(np.stack([p, q], axis=1))
+    ax.add_collection(LineCollection(segments, colors="0.6", linewidths=0.8))
+    ax.scatter(p[:, 0], p[:, 1], s=14, c="black", label=labels[0], zorder=3)
+    ax.scatter(q[:, 0], q[:, 1], s=14, c="tab:red", label=labels[1], zorder=3)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(axis_names[0])
+    ax.set_ylabel(axis_names[1])
+    ax.legend(loc="best", fontsize="small")
+    if title:
+        ax.set_title(title, fontsize="medium")
+    return fig
+
+
+def scree_figure(weights: Mapping[str, npt.ArrayLike], *, title: str | None = None) -> Figure:
+    """Normalised weight of the first components, one line per method (paper, Fig. 3)."""
+    fig = Figure(figsize=(5, 3.5), dpi=100)
+    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.15, top=0.9)
+    ax = fig.add_subplot()
+    for name, w in weights.items():
+        w = np.asarray(w, dtype=float)
+        ax.plot(np.arange(1, len(w) + 1), w, marker="o", ms=4, label=name)
+    ax.set_xlabel("component")
+    ax.set_ylabel("normalised weight")
+    ax.set_ylim(bottom=0)
+    ax.xaxis.set_major_locator(_integer_locator())
+    if len(weights) > 1:
+        ax.legend(fontsize="small")
+    if title:
+        ax.set_title(title, fontsize="medium")
+    return fig
+
+
+def error_quality_figure(
+    steps: Sequence[float],
+    errors: Sequence[float],
+    quality: Sequence[float],
+    *,
+    quality_name: str = "policy quality",
+    step_name: str = "timesteps",
+    title: str | None = None,
+) -> Figure:
+    """Procrustes error and policy quality over checkpoints, and error against quality.
+
+    Left: both against ``steps`` (two y axes). Right: error against quality, one point per
+    checkpoint, coloured from first (light) to last (dark) — the paper's claim is that the
+    points fall from left to right.
+    """
+    s, e, q = (np.asarray(v, dtype=float) for v in (steps, errors, quality))
+    if not (s.shape == e.shape == q.shape):
+        raise ValueError(
+            "steps, errors and quality must have the same length; "
+            f"got {s.size}, {e.size}, {q.size}."
+        )
+    fig = Figure(figsize=(9, 3.5), dpi=100)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.88, wspace=0.45)
+    left, right = fig.subplots(1, 2)
+    left.plot(s, e, marker="o", ms=4, color="tab:red")
+    left.set_xlabel(step_name)
+    left.set_ylabel("Procrustes error", color="tab:red")
+    twin = left.twinx()
+    twin.plot(s, q, marker="s", ms=3, color="tab:blue")
+    twin.set_ylabel(quality_name, color="tab:blue")
+    order = np.linspace(0.25, 1.0, max(len(s), 1))
+    right.plot(q, e, color="0.8", zorder=1)
+    right.scatter(q, e, c=order, cmap="Reds", vmin=0, vmax=1, edgecolors="k", zorder=2)
+    right.set_xlabel(quality_name)
+    right.set_ylabel("Procrustes error")
+    if title:
+        fig.suptitle(title, fontsize="medium")
+    return fig
+
+
+def render_rgb(fig: Figure) -> npt.NDArray[np.uint8]:
+    """Draw ``fig`` once with Agg and return its pixels, shape (height, width, 3)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def save_figure(fig: Figure | npt.NDArray[np.uint8], path: str | Path) -> Path:
+    """Write a figure (or pixels from :func:`render_rgb`) as a PNG, creating folders."""
+    import cv2
+
+    rgb = render_rgb(fig) if isinstance(fig, Figure) else fig
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), np.ascontiguousarray(rgb[..., ::-1])):
+        raise OSError(f"could not write {path}")
+    return path
+
+
+def _integer_locator() -> Any:
+    from matplotlib.ticker import MaxNLocator
+
+    return MaxNLocator(integer=True)

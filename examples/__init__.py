@@ -1,0 +1,1 @@
+"""Examples users copy: a plug-in algorithm for ``smembed train --algo module:Class``."""

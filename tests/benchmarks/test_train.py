@@ -1,0 +1,190 @@
+import csv
+
+import pytest
+import yaml
+
+from benchmarks.cli import main as cli
+from benchmarks.train import (
+    TrainConfig,
+    load_hyperparams,
+    parse_key_values,
+    parse_value,
+    prepare,
+)
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("0.99", 0.99),
+        ("[64, 64]", [64, 64]),
+        ("'barrier'", "barrier"),
+        ("barrier", "barrier"),
+        ("True", True),
+        ("dict(net_arch=[32], ortho_init=False)", {"net_arch": [32], "ortho_init": False}),
+        ("{'a': (1, 2)}", {"a": (1, 2)}),
+        ("__import__('os').system('echo hi')", "__import__('os').system('echo hi')"),
+    ],
+)
+def test_parse_value_is_safe(text, value):
+    assert parse_value(text) == value
+
+
+def test_parse_activation_names():
+    import torch.nn as nn
+
+    assert parse_value("dict(activation_fn=nn.Tanh)") == {"activation_fn": nn.Tanh}
+    assert parse_value("os.system") == "os.system"  # not resolved, kept as text
+
+
+def test_parse_key_values():
+    assert parse_key_values(["layout:'barrier'", "n_actions:8"], "--env-kwargs") == {
+        "layout": "barrier",
+        "n_actions": 8,
+    }
+    with pytest.raises(ValueError, match="--env-kwargs takes key:value pairs; got 'layout'"):
+        parse_key_values(["layout"], "--env-kwargs")
+
+
+def test_hyperparams_files_are_zoo_format():
+    hp = load_hyperparams("ppo", "GridWorld-v0")
+    assert hp["policy"] == "MlpPolicy" and hp["n_timesteps"] > 0
+    assert load_hyperparams("ppo", "SomethingElse-v0") == load_hyperparams("ppo", "default")
+    assert load_hyperparams("lspi", "GridWorld-v0")["policy"] == "LinearQPolicy"
+
+
+@pytest.mark.parametrize(
+    ("algo", "extra"),
+    [
+        ("lspi", ["-n", "3000"]),
+        ("dqn", ["-n", "400", "-params", "learning_starts:100"]),
+        ("ppo", ["-n", "512", "-params", "n_steps:64", "batch_size:64", "n_epochs:1"]),
+    ],
+)
+def test_train_end_to_end_gridworld(tmp_path, capsys, algo, extra):
+    tb = tmp_path / "tb"
+    code = cli(
+        [
+            "train",
+            "--algo",
+            algo,
+            "-f",
+            str(tmp_path),
+            "-tb",
+            str(tb),
+            "--seed",
+            "1",
+            "--n-eval-starts",
+            "30",
+            *extra,
+        ]
+    )
+    assert code == 0
+    run = tmp_path / algo / "GridWorld-v0_1"
+    out = capsys.readouterr().out
+    assert "checkpoint  timesteps   error" in out and f"tensorboard --logdir {tb}" in out
+    assert (run / "GridWorld-v0.zip").exists()
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["algo"] == algo and config["seed"] == 1
+    rows = _rows(run / "embedding.csv")
+    assert len(rows) >= 2 and all(r["n_points"] == "30" for r in rows)
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (event_dir,) = tb.iterdir()
+    acc = EventAccumulator(str(event_dir), size_guidance={"scalars": 0})
+    acc.Reload()
+    steps = [e.step for e in acc.Scalars("embedding/procrustes_error")]
+    assert steps == [int(r["timesteps"]) for r in rows] and len(steps) >= 2
+    assert (run / "figures" / "error_vs_quality.png").exists()
+
+
+def test_second_run_gets_a_new_folder(tmp_path):
+    for _ in range(2):
+        cli(
+            [
+                "train",
+                "-n",
+                "2000",
+                "-f",
+                str(tmp_path),
+                "-tb",
+                "",
+                "--no-figures",
+                "--verbose",
+                "0",
+            ]
+        )
+    assert sorted(p.name for p in (tmp_path / "lspi").iterdir()) == [
+        "GridWorld-v0_1",
+        "GridWorld-v0_2",
+    ]
+
+
+def test_plugin_algorithm_trains(tmp_path):
+    code = cli(
+        [
+            "train",
+            "--algo",
+            "examples.tabular_q:TabularQLearning",
+            "-n",
+            "3000",
+            "-f",
+            str(tmp_path),
+            "-tb",
+            "",
+            "--no-figures",
+            "--verbose",
+            "0",
+        ]
+    )
+    assert code == 0
+    rows = _rows(tmp_path / "tabularqlearning" / "GridWorld-v0_1" / "embedding.csv")
+    assert float(rows[-1]["success_rate"]) > float(rows[0]["success_rate"])
+
+
+def test_interrupt_saves_model_and_keeps_csv(tmp_path):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Interrupt(BaseCallback):
+        def _on_step(self):
+            if self.n_calls == 3:
+                raise KeyboardInterrupt
+            return True
+
+    prepared = prepare(
+        TrainConfig(
+            n_timesteps=3000,
+            log_folder=str(tmp_path),
+            tensorboard_log=None,
+            figures=False,
+            verbose=0,
+        )
+    )
+    prepared.callbacks.append(Interrupt())
+    result = prepared.train()
+    assert result["interrupted"] and result["model_path"].exists()
+    rows = _rows(result["csv_path"])
+    assert [int(r["timesteps"]) for r in rows] == [0, 1, 2, 3]
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--algo", "ppp"], "Did you mean 'ppo'"),
+        (["--env", "GridWorld-v1"], "Did you mean 'GridWorld-v0'"),
+        (["--algo", "sac"], "cannot act in GridWorld-v0's action space"),
+        (["--algo", "lspi", "--env", "Pendulum-v1"], "LSPI needs a Discrete action space"),
+        (["--env-kwargs", "layout:'nope'"], "layout must be one of"),
+        (["--eval-freq", "0"], "eval_freq must be a positive int"),
+        (["-params", "gamma"], "takes key:value pairs"),
+    ],
+)
+def test_bad_input_is_a_clear_error_and_writes_nothing(tmp_path, argv, match):
+    with pytest.raises(SystemExit, match=match):
+        cli(["train", "-f", str(tmp_path), "-tb", "", *argv])
+    assert not any(tmp_path.rglob("config.yml"))

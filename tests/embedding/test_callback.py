@@ -1,0 +1,144 @@
+import csv
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.logger import configure
+
+import envs  # noqa: F401  (registers the ids)
+from agents import LSPI
+from embedding.callback import CSV_COLUMNS, SensorimotorEmbeddingCallback
+
+
+def _read_scalars(folder, tag):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(folder), size_guidance={"scalars": 0, "images": 0})
+    acc.Reload()
+    return acc, [(e.step, e.value) for e in acc.Scalars(tag)]
+
+
+def _csv_rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_lspi_checkpoint_per_iteration_tensorboard_and_csv(tmp_path):
+    env = gym.make("GridWorld-v0")
+    model = LSPI("LinearQPolicy", env, seed=0, tensorboard_log=str(tmp_path / "tb"))
+    cb = SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), log_path=tmp_path, seed=0)
+    model.learn(5000, callback=cb, tb_log_name="run")
+    rows = _csv_rows(tmp_path / "embedding.csv")
+    steps = [int(r["timesteps"]) for r in rows]
+    # one checkpoint before training and one per policy iteration, on a monotone axis
+    assert steps == list(range(len(steps))) and len(steps) >= 3
+    assert list(rows[0])[: len(CSV_COLUMNS) - 1] == list(CSV_COLUMNS[:-1])
+    errors = [float(r["procrustes_error"]) for r in rows]
+    optimality = [float(r["optimality"]) for r in rows]
+    assert optimality[-1] > optimality[0] and errors[-1] < errors[0]
+    acc, scalars = _read_scalars(tmp_path / "tb" / "run_1", "embedding/procrustes_error")
+    assert [s for s, _ in scalars] == steps
+    np.testing.assert_allclose([v for _, v in scalars], errors, rtol=1e-6)
+    for tag in (
+        "policy/optimality",
+        "policy/success_rate",
+        "embedding/weight_1",
+        "embedding/negative_share",
+        "embedding/eval_time",
+        "train/iteration",
+    ):
+        assert tag in acc.Tags()["scalars"], tag
+    assert {"figures/embedding", "figures/scree", "figures/error_vs_quality"} <= set(
+        acc.Tags()["images"]
+    )
+    figures = {p.name for p in (tmp_path / "figures").iterdir()}
+    assert {"embedding.png", "scree.png", "error_vs_quality.png"} <= figures
+    assert cb.total_time > 0
+
+
+def test_ppo_with_subproc_training_env(tmp_path):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    train_env = make_vec_env("envs:GridWorld-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    try:
+        model = PPO("MlpPolicy", train_env, n_steps=64, batch_size=64, n_epochs=1, seed=0)
+        cb = SensorimotorEmbeddingCallback(
+            gym.make("GridWorld-v0"),
+            eval_freq=32,
+            n_eval_starts=20,
+            log_path=tmp_path,
+            log_figures=False,
+            seed=0,
+        )
+        model.learn(256, callback=cb)
+    finally:
+        train_env.close()
+    steps = [r["timesteps"] for r in cb.history]
+    assert steps == [0, 64, 128, 192, 256]
+    assert len(_csv_rows(tmp_path / "embedding.csv")) == 5
+    assert all(r["n_points"] == 20 for r in cb.history)
+
+
+class _Stuck:
+    """A policy that never moves toward the goal: every trajectory is the same."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=False):
+        return np.zeros(len(obs), dtype=np.int64), None
+
+
+def test_poor_policy_is_logged_not_fatal(tmp_path):
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0", layout=["...", "..G"]), log_path=tmp_path, log_figures=True
+    )
+    cb.init_callback(_FakeModel(_Stuck(), tmp_path))
+    report = cb.checkpoint()
+    row = cb.history[-1]
+    assert row["success_rate"] == 0.0
+    assert "no start reached the goal" in row["warnings"]
+    assert report is None or report.procrustes_error == pytest.approx(1.0)
+    assert _csv_rows(tmp_path / "embedding.csv")[0]["warnings"] == row["warnings"]
+
+
+class _FakeModel:
+    """Just what BaseCallback.init_callback needs, around a scripted policy."""
+
+    def __init__(self, policy, folder):
+        self._policy = policy
+        self.num_timesteps = 0
+        self._logger = configure(str(folder / "log"), ["csv"])
+
+    def predict(self, *args, **kwargs):
+        return self._policy.predict(*args, **kwargs)
+
+    def get_env(self):
+        return None
+
+    @property
+    def logger(self):
+        return self._logger
+
+
+def test_existing_csv_is_never_overwritten(tmp_path):
+    (tmp_path / "embedding.csv").write_text("precious\n")
+    cb = SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), log_path=tmp_path)
+    assert cb.csv_path.name == "embedding_1.csv"
+    assert (tmp_path / "embedding.csv").read_text() == "precious\n"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"eval_freq": 0}, ValueError, "eval_freq must be a positive int; got 0"),
+        ({"starts": [[0, 1]]}, ValueError, r"starts must be an array of shape \(n >= 2"),
+    ],
+)
+def test_bad_arguments(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), **kwargs)
+
+
+def test_env_without_protocol():
+    with pytest.raises(ValueError, match="lacks motor_vectors, evaluation_starts"):
+        SensorimotorEmbeddingCallback(gym.make("CartPole-v1"))
