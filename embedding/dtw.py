@@ -23,7 +23,9 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 import numpy.typing as npt
-from numba import prange
+from numba import prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 __all__ = ["as_sequences", "dtw", "pairwise_dtw"]
 
@@ -109,34 +111,167 @@ def _dtw_rows(a: np.ndarray, b: np.ndarray, row: np.ndarray) -> float:  # pragma
     return float(row[m])
 
 
+@intrinsic
+def _fetch_add(typingctx, counter, value):  # pragma: no cover
+    """Atomically add ``value`` to ``counter[0]`` (an int64 array) and return the old value.
+
+    Numba has no atomics on the CPU and its ``prange`` splits the iterations statically, so this
+    counter is what lets threads take the next task when they are free (dynamic scheduling).
+    """
+    if not (isinstance(counter, types.Array) and counter.dtype == types.int64):
+        return None
+    sig = types.int64(counter, types.int64)
+
+    def codegen(context, builder, signature, args):
+        array_type = signature.args[0]
+        array = context.make_array(array_type)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        ptr = cgutils.get_item_pointer(context, builder, array_type, array, [zero])
+        return builder.atomic_rmw("add", ptr, args[1], "monotonic")
+
+    return sig, codegen
+
+
+#: Sequences compared at once against one sequence (SIMD lanes). 16 lets LLVM's loop vectoriser
+#: (4 doubles per AVX2 register, interleaved) take the vector path; more only adds padding.
+LANES = 16
+
+
 @numba.njit(cache=True, nogil=True)
-def _one_row(
-    flat: np.ndarray, offsets: np.ndarray, i: int, out: np.ndarray, row: np.ndarray
-) -> None:  # pragma: no cover
-    """Sequence ``i`` against every later sequence, into both triangles of ``out``."""
-    n = offsets.shape[0] - 1
-    a = flat[offsets[i] : offsets[i + 1]]
-    for j in range(i + 1, n):
-        v = _dtw_rows(a, flat[offsets[j] : offsets[j + 1]], row)
-        out[i, j] = v
-        out[j, i] = v
+def _block_rows_2d(
+    a: np.ndarray, block: np.ndarray, prev: np.ndarray, cur: np.ndarray, left: np.ndarray
+) -> np.ndarray:  # pragma: no cover
+    """DTW of ``a`` (n, 2) against the ``lanes`` sequences of ``block`` (m, 2, lanes).
+
+    ``prev`` and ``cur`` hold at least ``m + 1`` rows of ``lanes``; the row buffer holding
+    ``D(n, :)`` is returned (entry ``[m_w, w]`` is lane ``w``'s distance if its length is
+    ``m_w``; columns past ``m_w`` never feed back into earlier ones, so padding is harmless).
+    The lane loop is innermost and free of loop-carried dependences, so it vectorises; ``left``
+    is its own array (not ``cur[j]``) so that LLVM's run-time alias checks pass.
+    """
+    n, m, lanes = a.shape[0], block.shape[0], block.shape[2]
+    for w in range(lanes):
+        prev[0, w] = 0.0
+    for j in range(1, m + 1):
+        for w in range(lanes):
+            prev[j, w] = np.inf
+    for i in range(n):
+        a0, a1 = a[i, 0], a[i, 1]
+        for w in range(lanes):
+            left[w] = np.inf  # D(i + 1, 0)
+            cur[0, w] = np.inf  # read as D(i + 1, 0) by the next row, after the swap
+        for j in range(m):
+            b0, b1 = block[j, 0], block[j, 1]
+            diag, up, out = prev[j], prev[j + 1], cur[j + 1]
+            for w in range(lanes):
+                t0 = a0 - b0[w]
+                t1 = a1 - b1[w]
+                best = diag[w]
+                if up[w] < best:
+                    best = up[w]
+                if left[w] < best:
+                    best = left[w]
+                v = np.sqrt(t0 * t0 + t1 * t1) + best
+                out[w] = v
+                left[w] = v
+        prev, cur = cur, prev
+    return prev
+
+
+@numba.njit(cache=True, nogil=True)
+def _block_rows(
+    a: np.ndarray,
+    block: np.ndarray,
+    prev: np.ndarray,
+    cur: np.ndarray,
+    left: np.ndarray,
+    acc: np.ndarray,
+) -> np.ndarray:  # pragma: no cover
+    """:func:`_block_rows_2d` for any ``d`` (``block`` of shape (m, d, lanes))."""
+    n, m, d, lanes = a.shape[0], block.shape[0], block.shape[1], block.shape[2]
+    for w in range(lanes):
+        prev[0, w] = 0.0
+    for j in range(1, m + 1):
+        for w in range(lanes):
+            prev[j, w] = np.inf
+    for i in range(n):
+        for w in range(lanes):
+            left[w] = np.inf  # D(i + 1, 0)
+            cur[0, w] = np.inf  # read as D(i + 1, 0) by the next row, after the swap
+        for j in range(m):
+            for w in range(lanes):
+                acc[w] = 0.0
+            for k in range(d):
+                ak, bk = a[i, k], block[j, k]
+                for w in range(lanes):
+                    t = ak - bk[w]
+                    acc[w] += t * t
+            diag, up, out = prev[j], prev[j + 1], cur[j + 1]
+            for w in range(lanes):
+                best = diag[w]
+                if up[w] < best:
+                    best = up[w]
+                if left[w] < best:
+                    best = left[w]
+                v = np.sqrt(acc[w]) + best
+                out[w] = v
+                left[w] = v
+        prev, cur = cur, prev
+    return prev
 
 
 @numba.njit(cache=True, parallel=True)
-def _pairwise_kernel(
-    flat: np.ndarray, offsets: np.ndarray, out: np.ndarray
+def _pairwise_blocked(
+    flat: np.ndarray,
+    offsets: np.ndarray,
+    order: np.ndarray,
+    blocks: np.ndarray,
+    block_offsets: np.ndarray,
+    block_lengths: np.ndarray,
+    tasks: np.ndarray,
+    n_workers: int,
+    out: np.ndarray,
 ) -> None:  # pragma: no cover
-    """All pairs of the sequences ``flat[offsets[i]:offsets[i + 1]]`` into ``out`` (n, n)."""
-    n = offsets.shape[0] - 1
-    max_len = 0
-    for i in range(n):
-        max_len = max(max_len, offsets[i + 1] - offsets[i])
-    # Row i has n - 1 - i pairs: rows k and n - 1 - k together make equal tasks.
-    for k in prange((n + 1) // 2):
-        row = np.empty(max_len + 1)
-        _one_row(flat, offsets, k, out, row)
-        if n - 1 - k != k:
-            _one_row(flat, offsets, n - 1 - k, out, row)
+    """All pairs into ``out`` (n, n): each sequence against the lane blocks from its own on.
+
+    ``order`` sorts the sequences by length; block ``b`` holds sorted positions
+    ``b * lanes ... b * lanes + lanes - 1``, laid out (m_b, d, lanes) at
+    ``blocks[block_offsets[b]:block_offsets[b + 1]]``, where ``m_b`` is the longest of them, and
+    ``block_lengths[b, w]`` is lane ``w``'s length. A task is one sorted position against all
+    later blocks; ``n_workers`` threads take the ``tasks`` (most work first) one at a time from
+    an atomic counter, so a thread slowed by other processes does not hold the others up.
+    """
+    n, d = order.shape[0], flat.shape[1]
+    n_blocks, lanes = block_lengths.shape
+    max_m = 0
+    for b in range(n_blocks):
+        max_m = max(max_m, (block_offsets[b + 1] - block_offsets[b]) // (d * lanes))
+    counter = np.zeros(1, dtype=np.int64)
+    for _ in prange(n_workers):
+        prev = np.empty((max_m + 1, lanes))
+        cur = np.empty((max_m + 1, lanes))
+        left = np.empty(lanes)
+        acc = np.empty(lanes)
+        while True:
+            k: int = _fetch_add(counter, 1)  # type: ignore[call-arg]  # typingctx is implicit
+            if k >= tasks.shape[0]:
+                break
+            t = tasks[k]
+            p = order[t]
+            a = flat[offsets[p] : offsets[p + 1]]
+            for b in range(t // lanes, n_blocks):
+                m = (block_offsets[b + 1] - block_offsets[b]) // (d * lanes)
+                block = blocks[block_offsets[b] : block_offsets[b + 1]].reshape((m, d, lanes))
+                if d == 2:
+                    last = _block_rows_2d(a, block, prev, cur, left)
+                else:
+                    last = _block_rows(a, block, prev, cur, left, acc)
+                for w in range(lanes):
+                    q = b * lanes + w
+                    if t < q < n:
+                        v = last[block_lengths[b, w], w]
+                        out[p, order[q]] = v
+                        out[order[q], p] = v
 
 
 def dtw(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
@@ -171,8 +306,17 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
     """Exact DTW between all pairs of variable-length sequences, in parallel.
 
     Same definition as :func:`dtw` (Euclidean local cost, unit steps, no window, no
-    normalisation, no final square root). Only the upper triangle is computed; the result is
-    mirrored, so it is exactly symmetric with a zero diagonal.
+    normalisation, no final square root), with the same floating-point operations in the same
+    order, so the entries equal ``dtw(sequences[i], sequences[j])`` (and dtaidistance's
+    ``inner_dist="euclidean"``) bit for bit. Only the upper triangle is computed and mirrored:
+    the result is exactly symmetric with a zero diagonal.
+
+    How it is fast: the sequences are sorted by length and grouped in blocks of
+    :data:`LANES`; one sequence is compared with a whole block at once, the block's sequences
+    side by side in memory, so the inner loop runs across pairs (no dependence between
+    iterations) and vectorises, instead of along a row where each cell waits for its left
+    neighbour. The cost is then bound by the square roots of the local costs. Threads (numba's,
+    ``numba.set_num_threads`` sets how many) take one sequence's blocks at a time, biggest first.
 
     Parameters
     ----------
@@ -189,11 +333,31 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
         On an empty list, an empty sequence, different ``d`` or a NaN/inf value.
     """
     seqs = as_sequences(sequences)
-    n = len(seqs)
+    n, d = len(seqs), seqs[0].shape[1]
     lengths = np.array([s.shape[0] for s in seqs], dtype=np.int64)
     offsets = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(lengths, out=offsets[1:])
-    flat = np.ascontiguousarray(np.concatenate(seqs, axis=0))
+    flat = np.concatenate(seqs, axis=0)
+    # Blocks of LANES sequences of (nearly) the same length, padded with zeros to the longest.
+    order = np.argsort(lengths, kind="stable")
+    n_blocks = -(-n // LANES)
+    block_lengths = np.zeros((n_blocks, LANES), dtype=np.int64)
+    block_lengths.flat[:n] = lengths[order]
+    block_m = block_lengths.max(axis=1)
+    block_offsets = np.zeros(n_blocks + 1, dtype=np.int64)
+    np.cumsum(block_m * d * LANES, out=block_offsets[1:])
+    blocks = np.zeros(block_offsets[-1])
+    for b in range(n_blocks):
+        view = blocks[block_offsets[b] : block_offsets[b + 1]].reshape(block_m[b], d, LANES)
+        for lane, p in enumerate(order[b * LANES : (b + 1) * LANES]):
+            view[: lengths[p], :, lane] = seqs[p]
+    # Work of the task of sorted position t: its length times the cells of the blocks after it.
+    after = np.cumsum((block_m * LANES)[::-1])[::-1]
+    work = lengths[order] * after[np.arange(n) // LANES]
+    tasks = np.argsort(-work, kind="stable")
     out = np.zeros((n, n))
-    _pairwise_kernel(flat, offsets, out)
+    n_workers = min(n, numba.get_num_threads())
+    _pairwise_blocked(
+        flat, offsets, order, blocks, block_offsets, block_lengths, tasks, n_workers, out
+    )
     return out

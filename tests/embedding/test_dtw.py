@@ -156,3 +156,17 @@ def test_pairwise_rejects_empty_list():
 def test_rejects_non_numeric():
     with pytest.raises(TypeError, match=r"sequences\[1\] must be an array of numbers"):
         pairwise_dtw([[1.0], ["a", object()]])
+
+
+def test_pairwise_same_with_one_thread():
+    numba = pytest.importorskip("numba")
+    rng = np.random.default_rng(7)
+    seqs = [rng.standard_normal((int(rng.integers(1, 30)), 2)) for _ in range(40)]
+    many = pairwise_dtw(seqs)
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        one = pairwise_dtw(seqs)
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(one, many)
