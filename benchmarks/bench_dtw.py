@@ -8,8 +8,9 @@ same distance (Euclidean local cost, no final square root). Each repeat times ou
 after one warm-up call of each; the median of each is reported, with the ratio
 (peer time / our time), cells/s (the sum over pairs ``i < j`` of ``len_i * len_j``, divided by
 the time) and the largest relative difference between the two matrices. The first call of
-``pairwise_dtw`` in the process is timed separately: it compiles the numba kernels or loads them
-from numba's on-disk cache (the line says which).
+``pairwise_dtw`` in the process is timed separately, beside a second call on the same input: it
+compiles the numba kernels or loads them from numba's on-disk cache (the line says which), and
+pays numba's own start-up.
 """
 
 from __future__ import annotations
@@ -71,7 +72,8 @@ def main(config: Config) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``first_call_s``, ``cache`` (``"hit"``/``"miss"``), ``peer`` (bool) and ``rows``: one
+        ``first_call_s`` and ``second_call_s`` (the same 96 sequences of 40 steps twice),
+        ``cache`` (``"hit"``/``"miss"``), ``peer`` (bool) and ``rows``: one
         dict per size with ``n``, ``cells``, ``ours_s``, ``peer_s``, ``ratio``, ``max_rel_diff``
         (the last three are ``None`` without the peer).
     """
@@ -84,10 +86,15 @@ def main(config: Config) -> dict[str, Any]:
             f"max_len={config.max_len}."
         )
     rng = np.random.default_rng(config.seed)
+    # Enough work to take the parallel path (see SERIAL_BELOW), little enough to be quick.
+    warm = make_sequences(96, 40, 40, rng)
     t0 = time.perf_counter()
-    dtw_module.pairwise_dtw(make_sequences(2, 2, 3, rng))
+    dtw_module.pairwise_dtw(warm)
     first_call = time.perf_counter() - t0
-    hits = dtw_module._pairwise_blocked.stats.cache_hits
+    t0 = time.perf_counter()
+    dtw_module.pairwise_dtw(warm)
+    second_call = time.perf_counter() - t0
+    hits = dtw_module._run_tasks_parallel.stats.cache_hits
     cache = "hit" if sum(hits.values()) > 0 else "miss"
     peer = _peer()
     rows = []
@@ -115,7 +122,13 @@ def main(config: Config) -> dict[str, Any]:
         else:
             row.update(peer_s=None, ratio=None, max_rel_diff=None)
         rows.append(row)
-    return {"first_call_s": first_call, "cache": cache, "peer": peer is not None, "rows": rows}
+    return {
+        "first_call_s": first_call,
+        "second_call_s": second_call,
+        "cache": cache,
+        "peer": peer is not None,
+        "rows": rows,
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -131,9 +144,11 @@ def run(args: argparse.Namespace) -> int:
         result = main(config)
     except ValueError as e:
         raise SystemExit(str(e)) from e
+    how = "loaded from" if result["cache"] == "hit" else "compiled into"
     print(
-        f"first call of pairwise_dtw in this process: {result['first_call_s']:.2f} s "
-        f"(numba cache {result['cache']}: {'loaded' if result['cache'] == 'hit' else 'compiled'})"
+        f"first call of pairwise_dtw in this process: {result['first_call_s']:.3f} s, second "
+        f"{result['second_call_s']:.3f} s (96 x 40 steps; numba cache {result['cache']}: "
+        f"kernels {how} the on-disk cache)"
     )
     if not result["peer"]:
         print(

@@ -132,6 +132,10 @@ def _fetch_add(typingctx, counter, value):  # pragma: no cover
     return sig, codegen
 
 
+#: Below this many DP cells (~5 ms on one thread), pairwise_dtw stays on the calling thread:
+#: waking the other threads costs ~0.1 ms on an idle machine and up to ~15 ms on a busy one.
+SERIAL_BELOW = 5_000_000
+
 #: Sequences compared at once against one sequence (SIMD lanes). 16 lets LLVM's loop vectoriser
 #: (4 doubles per AVX2 register, interleaved) take the vector path; more only adds padding.
 LANES = 16
@@ -220,8 +224,60 @@ def _block_rows(
     return prev
 
 
+@numba.njit(cache=True, nogil=True)
+def _run_tasks(
+    flat: np.ndarray,
+    offsets: np.ndarray,
+    order: np.ndarray,
+    blocks: np.ndarray,
+    block_offsets: np.ndarray,
+    block_lengths: np.ndarray,
+    tasks: np.ndarray,
+    counter: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover
+    """Take tasks from ``counter`` until none is left; write their distances into ``out``.
+
+    ``order`` sorts the sequences by length; block ``b`` holds sorted positions
+    ``b * lanes ... b * lanes + lanes - 1``, laid out (m_b, d, lanes) at
+    ``blocks[block_offsets[b]:block_offsets[b + 1]]``, where ``m_b`` is the longest of them, and
+    ``block_lengths[b, w]`` is lane ``w``'s length. Task ``tasks[k]`` is one sorted position
+    against all blocks from its own on (only the later positions are written, in both
+    triangles of ``out``).
+    """
+    n, d = order.shape[0], flat.shape[1]
+    n_blocks, lanes = block_lengths.shape
+    max_m = 0
+    for b in range(n_blocks):
+        max_m = max(max_m, (block_offsets[b + 1] - block_offsets[b]) // (d * lanes))
+    prev = np.empty((max_m + 1, lanes))
+    cur = np.empty((max_m + 1, lanes))
+    left = np.empty(lanes)
+    acc = np.empty(lanes)
+    while True:
+        k: int = _fetch_add(counter, 1)  # type: ignore[call-arg]  # typingctx is implicit
+        if k >= tasks.shape[0]:
+            break
+        t = tasks[k]
+        p = order[t]
+        a = flat[offsets[p] : offsets[p + 1]]
+        for b in range(t // lanes, n_blocks):
+            m = (block_offsets[b + 1] - block_offsets[b]) // (d * lanes)
+            block = blocks[block_offsets[b] : block_offsets[b + 1]].reshape((m, d, lanes))
+            if d == 2:
+                last = _block_rows_2d(a, block, prev, cur, left)
+            else:
+                last = _block_rows(a, block, prev, cur, left, acc)
+            for w in range(lanes):
+                q = b * lanes + w
+                if t < q < n:
+                    v = last[block_lengths[b, w], w]
+                    out[p, order[q]] = v
+                    out[order[q], p] = v
+
+
 @numba.njit(cache=True, parallel=True)
-def _pairwise_blocked(
+def _run_tasks_parallel(
     flat: np.ndarray,
     offsets: np.ndarray,
     order: np.ndarray,
@@ -232,46 +288,14 @@ def _pairwise_blocked(
     n_workers: int,
     out: np.ndarray,
 ) -> None:  # pragma: no cover
-    """All pairs into ``out`` (n, n): each sequence against the lane blocks from its own on.
+    """:func:`_run_tasks` on ``n_workers`` threads sharing one counter.
 
-    ``order`` sorts the sequences by length; block ``b`` holds sorted positions
-    ``b * lanes ... b * lanes + lanes - 1``, laid out (m_b, d, lanes) at
-    ``blocks[block_offsets[b]:block_offsets[b + 1]]``, where ``m_b`` is the longest of them, and
-    ``block_lengths[b, w]`` is lane ``w``'s length. A task is one sorted position against all
-    later blocks; ``n_workers`` threads take the ``tasks`` (most work first) one at a time from
-    an atomic counter, so a thread slowed by other processes does not hold the others up.
+    Each thread takes the next task (most work first) when it is free, so a thread slowed down
+    by other processes does not hold the others up, as ``prange``'s static split would.
     """
-    n, d = order.shape[0], flat.shape[1]
-    n_blocks, lanes = block_lengths.shape
-    max_m = 0
-    for b in range(n_blocks):
-        max_m = max(max_m, (block_offsets[b + 1] - block_offsets[b]) // (d * lanes))
     counter = np.zeros(1, dtype=np.int64)
     for _ in prange(n_workers):
-        prev = np.empty((max_m + 1, lanes))
-        cur = np.empty((max_m + 1, lanes))
-        left = np.empty(lanes)
-        acc = np.empty(lanes)
-        while True:
-            k: int = _fetch_add(counter, 1)  # type: ignore[call-arg]  # typingctx is implicit
-            if k >= tasks.shape[0]:
-                break
-            t = tasks[k]
-            p = order[t]
-            a = flat[offsets[p] : offsets[p + 1]]
-            for b in range(t // lanes, n_blocks):
-                m = (block_offsets[b + 1] - block_offsets[b]) // (d * lanes)
-                block = blocks[block_offsets[b] : block_offsets[b + 1]].reshape((m, d, lanes))
-                if d == 2:
-                    last = _block_rows_2d(a, block, prev, cur, left)
-                else:
-                    last = _block_rows(a, block, prev, cur, left, acc)
-                for w in range(lanes):
-                    q = b * lanes + w
-                    if t < q < n:
-                        v = last[block_lengths[b, w], w]
-                        out[p, order[q]] = v
-                        out[order[q], p] = v
+        _run_tasks(flat, offsets, order, blocks, block_offsets, block_lengths, tasks, counter, out)
 
 
 def dtw(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
@@ -356,8 +380,10 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
     work = lengths[order] * after[np.arange(n) // LANES]
     tasks = np.argsort(-work, kind="stable")
     out = np.zeros((n, n))
+    args = (flat, offsets, order, blocks, block_offsets, block_lengths, tasks)
     n_workers = min(n, numba.get_num_threads())
-    _pairwise_blocked(
-        flat, offsets, order, blocks, block_offsets, block_lengths, tasks, n_workers, out
-    )
+    if n_workers == 1 or work.sum() < SERIAL_BELOW:
+        _run_tasks(*args, np.zeros(1, dtype=np.int64), out)
+    else:
+        _run_tasks_parallel(*args, n_workers, out)
     return out

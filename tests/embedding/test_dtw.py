@@ -170,3 +170,16 @@ def test_pairwise_same_with_one_thread():
     finally:
         numba.set_num_threads(before)
     np.testing.assert_array_equal(one, many)
+
+
+@pytest.mark.parametrize("serial_below", [0, 10**12])
+def test_parallel_and_serial_paths_agree(monkeypatch, serial_below):
+    import embedding.dtw as module
+
+    rng = np.random.default_rng(3)
+    seqs = [rng.standard_normal((int(rng.integers(1, 30)), 3)) for _ in range(37)]
+    expected = np.array([[reference_dtw(a, b) for b in seqs[:5]] for a in seqs[:5]])
+    monkeypatch.setattr(module, "SERIAL_BELOW", serial_below)
+    D = pairwise_dtw(seqs)
+    np.testing.assert_allclose(D[:5, :5], expected, rtol=1e-12, atol=1e-12)
+    assert D[3, 36] == dtw(seqs[3], seqs[36])
