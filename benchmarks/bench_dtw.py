@@ -7,7 +7,9 @@ Data: ``n`` random 2-D sequences (standard normal entries) with lengths uniform 
 same distance (Euclidean local cost, no final square root). Each repeat times ours then the peer,
 after one warm-up call of each; the median of each is reported, with the ratio
 (peer time / our time), cells/s (the sum over pairs ``i < j`` of ``len_i * len_j``, divided by
-the time) and the largest relative difference between the two matrices. The first call of
+the time) and the largest relative difference between the two matrices. The CPU-time ratio
+(process CPU time, all threads) does not depend on how much of the machine other processes take,
+nor on how well each side balances its threads: it is the per-core efficiency. The first call of
 ``pairwise_dtw`` in the process is timed separately, beside a second call on the same input: it
 compiles the numba kernels or loads them from numba's on-disk cache (the line says which), and
 pays numba's own start-up.
@@ -74,8 +76,8 @@ def main(config: Config) -> dict[str, Any]:
     dict
         ``first_call_s`` and ``second_call_s`` (the same 96 sequences of 40 steps twice),
         ``cache`` (``"hit"``/``"miss"``), ``peer`` (bool) and ``rows``: one
-        dict per size with ``n``, ``cells``, ``ours_s``, ``peer_s``, ``ratio``, ``max_rel_diff``
-        (the last three are ``None`` without the peer).
+        dict per size with ``n``, ``cells``, ``ours_s``, ``peer_s``, ``ratio``, ``cpu_ratio``,
+        ``max_rel_diff`` (the last four are ``None`` without the peer).
     """
     from embedding import dtw as dtw_module
 
@@ -104,23 +106,26 @@ def main(config: Config) -> dict[str, Any]:
         cells = float((lengths.sum() ** 2 - (lengths**2).sum()) / 2)
         ours = dtw_module.pairwise_dtw(seqs)  # warm-up
         theirs = None if peer is None else peer.distance_matrix_fast(seqs, inner_dist="euclidean")
-        t_ours, t_peer = [], []
+        t_ours, t_peer, cpu_ours, cpu_peer = [], [], [], []
         for _ in range(config.repeats):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             dtw_module.pairwise_dtw(seqs)
             t_ours.append(time.perf_counter() - t)
+            cpu_ours.append(time.process_time() - c)
             if peer is not None:
-                t = time.perf_counter()
+                t, c = time.perf_counter(), time.process_time()
                 peer.distance_matrix_fast(seqs, inner_dist="euclidean")
                 t_peer.append(time.perf_counter() - t)
+                cpu_peer.append(time.process_time() - c)
         row: dict[str, Any] = {"n": n, "cells": cells, "ours_s": statistics.median(t_ours)}
         if theirs is not None:
             row["peer_s"] = statistics.median(t_peer)
             row["ratio"] = row["peer_s"] / row["ours_s"]
+            row["cpu_ratio"] = statistics.median(cpu_peer) / statistics.median(cpu_ours)
             scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
             row["max_rel_diff"] = float(np.max(np.abs(ours - theirs) / scale))
         else:
-            row.update(peer_s=None, ratio=None, max_rel_diff=None)
+            row.update(peer_s=None, ratio=None, cpu_ratio=None, max_rel_diff=None)
         rows.append(row)
     return {
         "first_call_s": first_call,
@@ -161,17 +166,18 @@ def run(args: argparse.Namespace) -> int:
         'inner_dist="euclidean")'
     )
     header = ["N", "ours s", "ours Gcells/s", "dtaidistance s", "dtaidistance Gcells/s"]
-    header += ["ratio", "max rel diff"]
+    header += ["ratio", "CPU-time ratio", "max rel diff"]
     table = []
     for r in result["rows"]:
         cells = [str(r["n"]), f"{r['ours_s']:.3f}", f"{r['cells'] / r['ours_s'] / 1e9:.3f}"]
         if r["peer_s"] is None:
-            cells += ["-", "-", "-", "-"]
+            cells += ["-", "-", "-", "-", "-"]
         else:
             cells += [
                 f"{r['peer_s']:.3f}",
                 f"{r['cells'] / r['peer_s'] / 1e9:.3f}",
                 f"{r['ratio']:.2f}",
+                f"{r['cpu_ratio']:.2f}",
                 f"{r['max_rel_diff']:.1e}",
             ]
         table.append(cells)

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial.distance import cdist
+from scipy.spatial.distance import pdist, squareform
 
 from embedding.dtw import as_sequences, pairwise_dtw
 
@@ -98,10 +98,10 @@ def goal_aligned_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDAr
     padded = np.zeros((length, n, d))
     for i, s in enumerate(sequences):
         padded[length - s.shape[0] :, i] = s
-    out = np.zeros((n, n))
+    condensed = np.zeros(n * (n - 1) // 2)
     for step in padded:
-        out += cdist(step, step)
-    return out
+        condensed += pdist(step)
+    return squareform(condensed)
 
 
 #: Trajectory distances by name; ``"dtw"`` (the paper's) is the default.

@@ -19,7 +19,8 @@ def test_bench_dtw_prints_table(capsys):
     assert [r[1].strip() for r in rows] == ["30", "60"]
     for r in rows:
         assert float(r[6]) > 0  # ratio
-        assert float(r[7]) <= 1e-12  # max relative difference to dtaidistance
+        assert float(r[7]) > 0  # CPU-time ratio
+        assert float(r[8]) <= 1e-12  # max relative difference to dtaidistance
 
 
 def test_bench_dtw_main_returns_rows():
