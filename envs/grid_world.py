@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from enum import IntEnum
 from typing import Any, SupportsFloat
@@ -154,6 +155,20 @@ class GridWorldEnv(gym.Env[Any, np.int64]):
         self.action_space = spaces.Discrete(n_actions)
         self._starts = np.array([s for s in range(self.n_states) if s != self.goal_state])
         self.state = int(self._starts[0])
+        for table in (self.free, self.cells, self.next_state, self._index, self.distance_to_goal):
+            table.flags.writeable = False  # shared by deep copies (see __deepcopy__)
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> GridWorldEnv:
+        """Copy the episode state and generators; share the read-only layout tables.
+
+        Rollouts make one copy per start; copying the tables each time cost more than the
+        rollout itself.
+        """
+        new = copy.copy(self)
+        memo[id(self)] = new
+        for name in ("_np_random", "action_space", "observation_space"):
+            setattr(new, name, copy.deepcopy(getattr(self, name), memo))
+        return new
 
     def _observe(self, s: int) -> Any:
         # Fresh objects on every call: users may keep and modify what they are given.

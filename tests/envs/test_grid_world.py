@@ -202,3 +202,18 @@ def test_render_modes():
     assert tuple(img[45, 5]) == (60, 60, 60)  # wall cell
     assert tuple(img[5, 5]) == (60, 180, 75)  # goal cell
     assert tuple(img[95, 95]) == (220, 40, 40)  # agent
+
+
+def test_deepcopy_shares_tables_not_state():
+    import copy
+
+    env = GridWorldEnv(layout="four-rooms")
+    env.reset(seed=5, options={"start": (0, 0)})
+    twin = copy.deepcopy(env)
+    assert twin.next_state is env.next_state and twin._next is env._next
+    assert twin.np_random is not env.np_random
+    assert twin.np_random.integers(1 << 30) == env.np_random.integers(1 << 30)
+    twin.step(Action.SOUTH)
+    assert env.state == env.state_of((0, 0)) and twin.state == env.state_of((1, 0))
+    with pytest.raises(ValueError, match="read-only"):
+        env.next_state[0, 0] = 1
