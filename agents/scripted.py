@@ -1,0 +1,454 @@
+"""Scripted policies for RovingEye (and any env, for :class:`RandomPolicy`), with SB3's ``predict``.
+
+Every policy takes a batch of observations and returns ``(actions, None)``, so that one batched
+rollout code path evaluates them, SB3 models and LSPI alike. The paper's RovingEye policies
+(Stober, Miikkulainen & Kuipers, ICDL 2011, section V.B) in order of increasing score:
+
+- :class:`RandomPolicy`: uniform actions.
+- :class:`GradientPolicy`: the perceptual gradient policy that defines the goals; computed from the
+  eye's pixels alone.
+- :class:`EpsilonGradientPolicy`: the gradient policy with random actions at rate ``epsilon``; the
+  paper keeps the best of several sampled trajectories per start (the rollout layer's job).
+- :class:`HandCodedOraclePolicy`: near-optimal, reads the ground-truth pose (an oracle).
+- :class:`BallisticPolicy`: one jump to the goal, learned by stochastic estimation from rewards
+  only, generalised to new starts by nearest neighbours on the eye's pixels.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from envs.roving_eye import RovingEyeEnv
+from envs.saliency import DIRECTIONS, N_DIRECTIONS
+
+State = tuple[npt.NDArray[Any], ...] | None
+
+
+def _as_batch(observation: Any, shape: tuple[int, ...] | None) -> tuple[npt.NDArray[Any], bool]:
+    """Observations as a batch, and whether a single (unbatched) observation was given."""
+    obs = np.asarray(observation)
+    if shape is not None and obs.shape == tuple(shape):
+        return obs[None], True
+    return obs, False
+
+
+def _roving_eye(env: Any, who: str) -> RovingEyeEnv:
+    base = getattr(env, "unwrapped", env)
+    if not isinstance(base, RovingEyeEnv):
+        raise TypeError(f"{who} needs a RovingEye environment; got {type(base).__name__}.")
+    return base
+
+
+class RandomPolicy:
+    """Uniformly random actions.
+
+    Parameters
+    ----------
+    action_space : gymnasium.spaces.Discrete or gymnasium.spaces.Box
+        Space to draw from (a ``Box`` must be bounded).
+    seed : int, optional
+        Seed of the policy's own generator.
+    observation_space : gymnasium.spaces.Space, optional
+        If given, a single observation of this shape gets a single action back (as SB3 does);
+        otherwise the first axis of the observation is always the batch.
+    """
+
+    def __init__(
+        self,
+        action_space: spaces.Space[Any],
+        seed: int | None = None,
+        observation_space: spaces.Space[Any] | None = None,
+    ) -> None:
+        if isinstance(action_space, spaces.Box):
+            if not (action_space.is_bounded("both")):
+                raise ValueError(f"action_space must be bounded; got {action_space}.")
+        elif not isinstance(action_space, spaces.Discrete):
+            raise TypeError(
+                f"action_space must be a Discrete or a bounded Box space; got {action_space}."
+            )
+        self.action_space = action_space
+        self.observation_space = observation_space
+        self._rng = np.random.default_rng(seed)
+
+    def sample(self, n: int) -> npt.NDArray[Any]:
+        """Draw ``n`` actions; shape (n,) for ``Discrete``, (n, *shape) for ``Box``."""
+        space = self.action_space
+        if isinstance(space, spaces.Discrete):
+            return self._rng.integers(space.start, space.start + space.n, size=n)
+        assert isinstance(space, spaces.Box)
+        return self._rng.uniform(space.low, space.high, size=(n, *space.shape)).astype(space.dtype)
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Random actions for a batch of observations (``deterministic`` has no effect).
+
+        Parameters
+        ----------
+        observation : array-like of shape (n, ...)
+        state, episode_start : ignored
+        deterministic : bool
+            Ignored: a uniform policy has no mode.
+
+        Returns
+        -------
+        actions : ndarray of shape (n,) or (n, *action_shape)
+        state : None
+        """
+        shape = None if self.observation_space is None else self.observation_space.shape
+        obs, single = _as_batch(observation, shape)
+        actions = self.sample(len(obs))
+        return (actions[0] if single else actions), None
+
+
+class GradientPolicy:
+    """The perceptual gradient policy: move towards the strongest directional filter response.
+
+    Computed from the eye's pixels alone: the 16 derivative-of-Gaussian filters of the env's scene
+    fit inside the eye, so their responses at the eye's centre (the pose) need nothing else
+    (:meth:`envs.RovingEyeEnv.gradient_directions`). It is the policy whose ascent defines the
+    goals and regions of attraction.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A RovingEye environment (possibly wrapped); only its filters and action geometry are used.
+        ``discrete16``: the action is the direction index. ``continuous``: a move of
+        ``step_size`` pixels in that direction, ``DIRECTIONS[k] * step_size / max_displacement``
+        (clipped to [-1, 1]).
+    """
+
+    def __init__(self, env: Any) -> None:
+        base = _roving_eye(env, type(self).__name__)
+        self.scene = base.scene
+        self.action_type = base.action_type
+        self.observation_shape = base.observation_space.shape
+        scale = base.step_size / base.max_displacement
+        self._unit_moves = np.clip(DIRECTIONS * scale, -1.0, 1.0).astype(np.float32)
+
+    def _actions(self, directions: npt.NDArray[np.int64]) -> npt.NDArray[Any]:
+        if self.action_type == "discrete16":
+            return directions
+        return self._unit_moves[directions]
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Gradient actions for a batch of eyes.
+
+        Parameters
+        ----------
+        observation : ndarray of uint8, shape (n, eye_size, eye_size, 1)
+            Or one eye of shape (eye_size, eye_size, 1).
+        state, episode_start, deterministic : ignored (the policy is deterministic)
+
+        Returns
+        -------
+        actions : ndarray of shape (n,) (``discrete16``) or (n, 2) (``continuous``)
+        state : None
+        """
+        obs, single = _as_batch(observation, self.observation_shape)
+        actions = self._actions(self.scene.gradient_directions(obs))
+        return (actions[0] if single else actions), None
+
+
+class EpsilonGradientPolicy(GradientPolicy):
+    """The gradient policy, but a uniformly random action with probability ``epsilon``.
+
+    The paper (section V.B) follows the gradient "but chose random actions with a probability of
+    ?5 %" (a digit was lost; 0.15 is used here) and keeps the highest-scoring of several sampled
+    trajectories per start: that selection is done by the rollout layer (``n_samples`` with the
+    best aggregate), not by the policy.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A RovingEye environment (see :class:`GradientPolicy`).
+    epsilon : float
+        Probability of a random action, in [0, 1]. Default 0.15: with the default env a gradient
+        path has about 10 moves, so most sampled trajectories differ from the gradient one and the
+        best of ten can find a shorter path; at 0.05 most samples repeat the gradient path.
+    seed : int, optional
+        Seed of the policy's own generator.
+    """
+
+    def __init__(self, env: Any, epsilon: float = 0.15, seed: int | None = None) -> None:
+        super().__init__(env)
+        if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float, np.floating)):
+            raise TypeError(f"epsilon must be a float in [0, 1]; got {epsilon!r}.")
+        if not 0.0 <= float(epsilon) <= 1.0:
+            raise ValueError(f"epsilon must be a float in [0, 1]; got {epsilon!r}.")
+        self.epsilon = float(epsilon)
+        self._rng = np.random.default_rng(seed)
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Epsilon-gradient actions; ``deterministic=True`` gives the plain gradient actions.
+
+        Parameters
+        ----------
+        observation : ndarray of uint8, shape (n, eye_size, eye_size, 1)
+        state, episode_start : ignored
+        deterministic : bool
+            As in SB3, the policy's mode: no random actions.
+
+        Returns
+        -------
+        actions : ndarray of shape (n,) or (n, 2)
+        state : None
+        """
+        obs, single = _as_batch(observation, self.observation_shape)
+        directions = self.scene.gradient_directions(obs)
+        actions = self._actions(directions)
+        if not deterministic:
+            explore = self._rng.random(len(obs)) < self.epsilon
+            k = int(explore.sum())
+            if self.action_type == "discrete16":
+                actions[explore] = self._rng.integers(N_DIRECTIONS, size=k)
+            else:
+                actions[explore] = self._rng.uniform(-1.0, 1.0, size=(k, 2))
+        return (actions[0] if single else actions), None
+
+
+class HandCodedOraclePolicy:
+    """Near-optimal hand-coded policy. An ORACLE: it reads the ground-truth pose and the goal.
+
+    ``discrete16``: the move that brings the eye closest to the goal (greedy one-step lookahead,
+    with the pose domain's clipping), which reaches ``goal_radius`` in about
+    ``(d - goal_radius) / step_size`` moves. ``continuous``: straight towards the goal, as far as
+    ``max_displacement`` allows (a ballistic environment lands on the goal in one jump).
+
+    It observes poses, not eyes: wrap the env with :class:`envs.PoseObservation`, whose
+    observation is ``info["pose"]``, so that it is evaluated through the same batched
+    ``predict`` as every other policy. Its embeddings show what the geometry of an optimal
+    policy gives, not what an agent can learn from perception.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A RovingEye environment (wrapped or not); its goal, moves and pose domain are read.
+    """
+
+    def __init__(self, env: Any) -> None:
+        base = _roving_eye(env, type(self).__name__)
+        self.action_type = base.action_type
+        self.goal = base.goal.copy()
+        self.moves = base.motor_table
+        self.max_displacement = base.max_displacement
+        self.low, self.high = base.scene.pose_low, base.scene.pose_high
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Oracle actions for a batch of poses.
+
+        Parameters
+        ----------
+        observation : array-like of shape (n, 2) or (2,)
+            Ground-truth ``(x, y)`` poses (the observation of :class:`envs.PoseObservation`).
+        state, episode_start, deterministic : ignored (the policy is deterministic)
+
+        Returns
+        -------
+        actions : ndarray of shape (n,) or (n, 2)
+        state : None
+        """
+        poses, single = _as_batch(observation, (2,))
+        if poses.ndim != 2 or poses.shape[1] != 2:
+            raise ValueError(
+                "HandCodedOraclePolicy observes (x, y) poses: wrap the env with "
+                f"envs.PoseObservation; got observations of shape {np.shape(observation)}."
+            )
+        poses = poses.astype(np.float64)
+        if self.action_type == "discrete16":
+            after = np.clip(poses[:, None, :] + self.moves[None], self.low, self.high)
+            dist = np.hypot(*(after - self.goal).transpose(2, 0, 1))
+            actions: npt.NDArray[Any] = np.argmin(dist, axis=1)
+        else:
+            actions = np.clip((self.goal - poses) / self.max_displacement, -1, 1)
+            actions = actions.astype(np.float32)
+        return (actions[0] if single else actions), None
+
+
+class BallisticPolicy:
+    """One jump to the goal, learned by stochastic estimation from rewards only.
+
+    The paper's learned ballistic policy (after Stober, Fishgold & Kuipers 2009). :meth:`fit`
+    runs, for each training start, a cross-entropy search over jumps: sample ``n_samples`` jumps
+    from a Gaussian (mean 0, standard deviation ``init_std`` in action units), score each by the
+    reward of a one-jump episode from that start (``reset(options={"start": s})`` then ``step``;
+    nothing else is read: no pose, no goal, no ``info``), refit the Gaussian to the best
+    ``elite_fraction`` and repeat ``n_iterations`` times; the best jump found is kept. To act from
+    a new eye, :meth:`predict` interpolates the learned jumps of the training eyes nearest in pixel
+    space (``sklearn.neighbors.KNeighborsRegressor``, distance-weighted, so a training eye gets its
+    own jump back).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A ballistic RovingEye environment (``RovingEyeBallistic-v0``, or ``action_type=
+        "continuous", ballistic=True``). It is copied; the copy is what :meth:`fit` steps.
+    n_samples : int
+        Jumps sampled per start and iteration (64). Jumps past the border all land on it, so the
+        reward is flat there; with 32 samples the search sometimes settles on such a plateau.
+    n_iterations : int
+        Cross-entropy iterations (6): the spread shrinks about threefold per iteration, from half
+        the action range to jumps that land within about a pixel.
+    elite_fraction : float
+        Fraction of the samples the Gaussian is refitted to (0.2).
+    init_std : float
+        Initial standard deviation per action coordinate (0.5 of the [-1, 1] range).
+    n_neighbors : int
+        Neighbours for new eyes (5).
+    seed : int, optional
+        Seed of the policy's own generator.
+
+    Attributes
+    ----------
+    starts_ : ndarray of shape (n, 2)
+        Training starts.
+    jumps_ : ndarray of float32, shape (n, 2)
+        Best jump found for each (an action in [-1, 1]^2).
+    rewards_ : ndarray of shape (n,)
+        Its reward.
+    n_episodes_ : int
+        One-jump episodes run by :meth:`fit`.
+    """
+
+    def __init__(
+        self,
+        env: Any,
+        n_samples: int = 64,
+        n_iterations: int = 6,
+        elite_fraction: float = 0.2,
+        init_std: float = 0.5,
+        n_neighbors: int = 5,
+        seed: int | None = None,
+    ) -> None:
+        base = _roving_eye(env, type(self).__name__)
+        if not base.ballistic:
+            raise ValueError(
+                "BallisticPolicy needs a ballistic environment (one jump per episode): "
+                "gym.make('RovingEyeBallistic-v0') or action_type='continuous', ballistic=True; "
+                f"got action_type={base.action_type!r}, ballistic=False."
+            )
+        for name, v, lo in (
+            ("n_samples", n_samples, 2),
+            ("n_iterations", n_iterations, 1),
+            ("n_neighbors", n_neighbors, 1),
+        ):
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
+                raise ValueError(f"{name} must be an int >= {lo}; got {v!r}.")
+        if not 0.0 < elite_fraction <= 1.0:
+            raise ValueError(f"elite_fraction must be in (0, 1]; got {elite_fraction!r}.")
+        if not (math.isfinite(init_std) and init_std > 0):
+            raise ValueError(f"init_std must be a positive number; got {init_std!r}.")
+        self.env = copy.deepcopy(env)
+        self.observation_shape = base.observation_space.shape
+        self.n_samples = int(n_samples)
+        self.n_iterations = int(n_iterations)
+        self.elite_fraction = float(elite_fraction)
+        self.init_std = float(init_std)
+        self.n_neighbors = int(n_neighbors)
+        self._rng = np.random.default_rng(seed)
+        self._knn: Any = None
+
+    def _episode_reward(self, start: npt.NDArray[np.float64], jump: npt.NDArray[Any]) -> float:
+        self.env.reset(options={"start": start})
+        _, reward, _, _, _ = self.env.step(jump)
+        return float(reward)
+
+    def fit(self, starts: npt.ArrayLike) -> BallisticPolicy:
+        """Learn a jump for every training start, then the eye-to-jump regression.
+
+        Parameters
+        ----------
+        starts : array-like of shape (n, 2)
+            Training start poses (``(x, y)``), used only to reset the environment.
+
+        Returns
+        -------
+        self
+        """
+        from sklearn.neighbors import KNeighborsRegressor
+
+        s = np.asarray(starts, dtype=np.float64)
+        if s.ndim != 2 or s.shape[1] != 2 or len(s) == 0:
+            raise ValueError(f"starts must have shape (n, 2) with n >= 1; got {s.shape}.")
+        n_elite = max(1, math.ceil(self.elite_fraction * self.n_samples))
+        eyes, jumps, rewards = [], [], []
+        for start in s:
+            eye, _ = self.env.reset(options={"start": start})
+            eyes.append(np.asarray(eye, dtype=np.float32).reshape(-1))
+            mean, std = np.zeros(2), np.full(2, self.init_std)
+            best_jump, best_reward = np.zeros(2, dtype=np.float32), -np.inf
+            for _ in range(self.n_iterations):
+                cand = np.clip(self._rng.normal(mean, std, (self.n_samples, 2)), -1, 1)
+                cand = cand.astype(np.float32)
+                r = np.array([self._episode_reward(start, a) for a in cand])
+                elite = cand[np.argsort(-r, kind="stable")[:n_elite]]
+                if r.max() > best_reward:
+                    best_reward, best_jump = float(r.max()), cand[int(np.argmax(r))]
+                mean, std = elite.mean(axis=0), elite.std(axis=0) + 1e-4
+            jumps.append(best_jump)
+            rewards.append(best_reward)
+        self.starts_ = s.copy()
+        self.jumps_ = np.array(jumps, dtype=np.float32)
+        self.rewards_ = np.array(rewards)
+        self.n_episodes_ = len(s) * self.n_iterations * self.n_samples
+        k = min(self.n_neighbors, len(s))
+        self._knn = KNeighborsRegressor(n_neighbors=k, weights="distance").fit(
+            np.stack(eyes), self.jumps_
+        )
+        return self
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Jumps for a batch of eyes, interpolated from the nearest training eyes.
+
+        Parameters
+        ----------
+        observation : ndarray of uint8, shape (n, eye_size, eye_size, 1)
+        state, episode_start, deterministic : ignored (the policy is deterministic)
+
+        Returns
+        -------
+        actions : ndarray of float32, shape (n, 2)
+        state : None
+        """
+        if self._knn is None:
+            from sklearn.exceptions import NotFittedError
+
+            raise NotFittedError("This BallisticPolicy is not fitted yet; call fit(starts) first.")
+        obs, single = _as_batch(observation, self.observation_shape)
+        x = obs.reshape(len(obs), -1).astype(np.float32)
+        actions = np.clip(self._knn.predict(x), -1, 1).astype(np.float32)
+        return (actions[0] if single else actions), None

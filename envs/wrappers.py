@@ -1,0 +1,49 @@
+"""Wrappers for the sensorimotor environments."""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+
+class PoseObservation(gym.Wrapper[npt.NDArray[np.float64], Any, Any, Any]):
+    """Replace the observation with the ground-truth pose (for oracle policies only).
+
+    The observation becomes ``info["pose"]`` (a copy), so that a policy that is allowed to cheat,
+    such as :class:`agents.HandCodedOraclePolicy`, goes through the same batched ``predict`` path
+    as every other policy. Embeddings of such a policy measure what an oracle knows, not what can
+    be learned from perception.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An environment whose ``reset`` and ``step`` put the pose in ``info["pose"]``.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        _, info = env.reset()
+        if "pose" not in info:
+            raise ValueError(
+                f"env must report info['pose'] on reset and step; {env.unwrapped!r} does not."
+            )
+        d = np.asarray(info["pose"]).shape
+        self.observation_space = spaces.Box(-np.inf, np.inf, d, np.float64)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[npt.NDArray[np.float64], dict[str, Any]]:
+        """Reset the wrapped env; the observation is the start pose."""
+        _, info = self.env.reset(seed=seed, options=options)
+        return np.array(info["pose"], dtype=np.float64), info
+
+    def step(
+        self, action: Any
+    ) -> tuple[npt.NDArray[np.float64], SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the wrapped env; the observation is the new pose."""
+        _, reward, terminated, truncated, info = self.env.step(action)
+        return np.array(info["pose"], dtype=np.float64), reward, terminated, truncated, info

@@ -1,0 +1,188 @@
+import copy
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from sklearn.exceptions import NotFittedError
+
+from agents import (
+    BallisticPolicy,
+    EpsilonGradientPolicy,
+    GradientPolicy,
+    HandCodedOraclePolicy,
+    RandomPolicy,
+)
+from envs import PoseObservation
+
+
+def rollout(env, policy, starts, deterministic=False):
+    """Batched rollout: one predict per time step over every unfinished start.
+
+    Returns the score (sum_t score_discount**t r_t), the number of steps and the success of each.
+    """
+    copies = [copy.deepcopy(env) for _ in starts]
+    obs = np.stack([c.reset(options={"start": s})[0] for c, s in zip(copies, starts, strict=True)])
+    gamma = getattr(env.unwrapped, "score_discount", 1.0)
+    score, steps = np.zeros(len(starts)), np.zeros(len(starts), int)
+    success = np.zeros(len(starts), bool)
+    active, t = np.arange(len(starts)), 0
+    while active.size:
+        actions, _ = policy.predict(obs[active], deterministic=deterministic)
+        still = []
+        for a, i in zip(actions, active, strict=True):
+            obs[i], r, term, trunc, info = copies[i].step(a)
+            score[i] += gamma**t * r
+            steps[i] += 1
+            if term or trunc:
+                success[i] = info["is_success"]
+            else:
+                still.append(i)
+        active, t = np.array(still, dtype=int), t + 1
+    return score, steps, success
+
+
+@pytest.fixture(scope="module")
+def env():
+    return gym.make("RovingEye-v0")
+
+
+@pytest.fixture(scope="module")
+def starts(env):
+    return env.unwrapped.evaluation_starts(rng=np.random.default_rng(0))
+
+
+@pytest.fixture(scope="module")
+def gradient_result(env, starts):
+    return rollout(env, GradientPolicy(env), starts)
+
+
+def test_gradient_policy_reaches_the_goal_from_every_evaluation_start(env, starts, gradient_result):
+    score, steps, success = gradient_result
+    assert success.all()
+    # the same number of moves as the vectorised gradient rollout that chose the starts
+    base = env.unwrapped
+    index = {tuple(p): i for i, p in enumerate(base._starts)}
+    expected = base._reach_steps()[[index[tuple(p)] for p in starts]]
+    np.testing.assert_array_equal(steps, expected)
+    # score = gamma**(T - 1) * (1 - d_T / D), with d_T <= goal_radius
+    top = base.score_discount ** (steps - 1.0)
+    assert np.all(score <= top) and np.all(score >= top * (1 - base.goal_radius / base.diagonal))
+
+
+def test_gradient_policy_is_perceptual(env):
+    # the same eye gives the same action wherever it came from; here: a shifted copy of the image
+    obs, _ = env.reset(options={"start": (120, 100)})
+    policy = GradientPolicy(env)
+    a, state = policy.predict(obs)  # a single observation gives a single action
+    assert state is None and np.ndim(a) == 0
+    assert a == env.unwrapped.gradient_directions(obs[None])[0]
+    flipped = obs[:, ::-1]  # mirror the eye left-right: east and west swap
+    mirror = {k: (16 - k) % 16 for k in range(16)}
+    assert policy.predict(flipped[None])[0][0] == mirror[int(a)]
+
+
+def test_hand_coded_oracle_scores_higher_than_gradient(env, starts, gradient_result):
+    oracle_env = PoseObservation(gym.make("RovingEye-v0"))
+    score, steps, success = rollout(oracle_env, HandCodedOraclePolicy(env), starts)
+    assert success.all()
+    g_score, g_steps, _ = gradient_result
+    assert score.mean() > g_score.mean()
+    assert np.all(steps <= g_steps)  # greedy straight lines are never longer than the ascent
+    # lower bound: no path is shorter than (distance - goal_radius) / step_size moves
+    d = env.unwrapped.distances_to_goal(starts)
+    assert np.all(steps >= np.ceil((d - env.unwrapped.goal_radius) / env.unwrapped.step_size))
+
+
+def test_oracle_needs_poses(env):
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"wrap the env with envs\.PoseObservation"):
+        HandCodedOraclePolicy(env).predict(obs[None])
+    with pytest.raises(TypeError, match="needs a RovingEye environment"):
+        HandCodedOraclePolicy(gym.make("FrozenLake-v1"))
+
+
+def test_epsilon_gradient(env, starts, gradient_result):
+    eye = np.stack([env.reset(options={"start": s})[0] for s in starts])
+    greedy = GradientPolicy(env).predict(eye)[0]
+    policy = EpsilonGradientPolicy(env, epsilon=0.3, seed=0)
+    np.testing.assert_array_equal(policy.predict(eye, deterministic=True)[0], greedy)
+    many = np.concatenate([policy.predict(eye)[0] != greedy for _ in range(100)])
+    assert many.mean() == pytest.approx(0.3 * 15 / 16, abs=0.02)  # a random action can be greedy
+    a1 = EpsilonGradientPolicy(env, seed=5).predict(eye)[0]
+    a2 = EpsilonGradientPolicy(env, seed=5).predict(eye)[0]
+    np.testing.assert_array_equal(a1, a2)
+    # the paper keeps the best of several sampled trajectories: that beats the plain gradient
+    eps = EpsilonGradientPolicy(env, seed=1)
+    best = np.max([rollout(env, eps, starts[:40])[0] for _ in range(8)], axis=0)
+    assert best.mean() > gradient_result[0][:40].mean()
+    with pytest.raises(ValueError, match=r"epsilon must be a float in \[0, 1\]"):
+        EpsilonGradientPolicy(env, epsilon=1.5)
+
+
+def test_random_policy():
+    space = gym.spaces.Box(-1, 1, (2,), np.float32)
+    p = RandomPolicy(space, seed=0)
+    a, state = p.predict(np.zeros((5, 28, 28, 1)))
+    assert a.shape == (5, 2) and a.dtype == np.float32 and state is None
+    assert all(space.contains(x) for x in a)
+    np.testing.assert_array_equal(a, RandomPolicy(space, seed=0).predict(np.zeros((5, 3)))[0])
+    d = RandomPolicy(gym.spaces.Discrete(16), seed=1, observation_space=gym.spaces.Discrete(4))
+    assert np.ndim(d.predict(3)[0]) == 0
+    draws = d.sample(16_000)
+    assert set(np.unique(draws)) == set(range(16))
+    with pytest.raises(TypeError, match="Discrete or a bounded Box"):
+        RandomPolicy(gym.spaces.MultiBinary(3))
+    with pytest.raises(ValueError, match="bounded"):
+        RandomPolicy(gym.spaces.Box(-np.inf, np.inf, (2,)))
+
+
+def test_continuous_gradient_and_oracle():
+    cont = gym.make("RovingEye-v0", action_type="continuous")
+    starts = cont.unwrapped.evaluation_starts(n=30, rng=np.random.default_rng(3))
+    g_score, _, g_ok = rollout(cont, GradientPolicy(cont), starts)
+    assert g_ok.mean() > 0.9
+    o_score, _, o_ok = rollout(PoseObservation(cont), HandCodedOraclePolicy(cont), starts)
+    assert o_ok.all() and o_score.mean() > g_score.mean()
+
+
+class _NoInfo(gym.Wrapper):
+    """Hide every info key: a policy that learns from rewards only does not notice."""
+
+    def reset(self, **kwargs):
+        obs, _ = self.env.reset(**kwargs)
+        return obs, {}
+
+    def step(self, action):
+        obs, r, term, trunc, _ = self.env.step(action)
+        return obs, r, term, trunc, {}
+
+
+@pytest.mark.slow
+def test_ballistic_policy_learns_from_rewards_and_beats_random():
+    ball = gym.make("RovingEyeBallistic-v0")
+    rng = np.random.default_rng(0)
+    base = ball.unwrapped
+    train = base.evaluation_starts(n=120, rng=rng)
+    test = base.evaluation_starts(n=40, rng=np.random.default_rng(1))
+    policy = BallisticPolicy(_NoInfo(ball), seed=0).fit(train)
+    assert policy.n_episodes_ == 120 * 6 * 64
+    assert policy.rewards_.min() > 0.99  # every training start: a jump within ~3 px of the goal
+    on_train = rollout(ball, policy, train[:20])[0]
+    np.testing.assert_allclose(on_train, policy.rewards_[:20], rtol=1e-6)
+    learned = rollout(ball, policy, test)[0]
+    random = rollout(ball, RandomPolicy(ball.action_space, seed=0), test)[0]
+    assert learned.mean() > random.mean() + 0.1
+    oracle = rollout(PoseObservation(ball), HandCodedOraclePolicy(ball), test)[0]
+    assert oracle.mean() >= learned.mean()
+
+
+def test_ballistic_policy_errors(env):
+    with pytest.raises(ValueError, match="needs a ballistic environment"):
+        BallisticPolicy(env)
+    ball = gym.make("RovingEyeBallistic-v0")
+    with pytest.raises(NotFittedError, match="call fit"):
+        BallisticPolicy(ball).predict(np.zeros((1, 28, 28, 1), np.uint8))
+    with pytest.raises(ValueError, match="n_samples must be an int >= 2"):
+        BallisticPolicy(ball, n_samples=1)
+    with pytest.raises(ValueError, match=r"starts must have shape \(n, 2\)"):
+        BallisticPolicy(ball).fit(np.zeros((3, 3)))
