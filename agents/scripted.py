@@ -315,8 +315,9 @@ class BallisticPolicy:
         Jumps sampled per start and iteration (64). Jumps past the border all land on it, so the
         reward is flat there; with 32 samples the search sometimes settles on such a plateau.
     n_iterations : int
-        Cross-entropy iterations (6): the spread shrinks about threefold per iteration, from half
-        the action range to jumps that land within about a pixel.
+        Cross-entropy iterations (8): the spread shrinks about threefold per iteration, from half
+        the action range to jumps that land within a pixel of the goal (6 iterations leave the
+        odd start a few pixels off).
     elite_fraction : float
         Fraction of the samples the Gaussian is refitted to (0.2).
     init_std : float
@@ -342,7 +343,7 @@ class BallisticPolicy:
         self,
         env: Any,
         n_samples: int = 64,
-        n_iterations: int = 6,
+        n_iterations: int = 8,
         elite_fraction: float = 0.2,
         init_std: float = 0.5,
         n_neighbors: int = 5,

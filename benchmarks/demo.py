@@ -1,23 +1,54 @@
-"""``smembed demo``: render a GridWorld layout and a random rollout (text and a PNG)."""
+"""``smembed demo``: render an environment (text and a PNG).
+
+GridWorld-v0 (default): a layout and a random rollout. RovingEye-v0: the image with the regions
+of attraction tinted, the goal, and gradient and oracle trajectories from a few evaluation starts.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
+
+DEFAULT_OUTPUT = {
+    "GridWorld-v0": "results/demo/gridworld.png",
+    "RovingEye-v0": "results/demo/roving_eye.png",
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add this command's flags."""
-    parser.add_argument("--layout", default="barrier", help="a named layout (default: barrier)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the start and the actions")
-    parser.add_argument("--steps", type=int, default=50, help="length of the random rollout")
     parser.add_argument(
-        "-o", "--output", default="results/demo/gridworld.png", help="where to write the PNG"
+        "--env", default="GridWorld-v0", choices=sorted(DEFAULT_OUTPUT), help="environment to draw"
+    )
+    parser.add_argument("--layout", default="barrier", help="GridWorld layout (default: barrier)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the starts and the actions")
+    parser.add_argument("--steps", type=int, default=50, help="GridWorld: random rollout length")
+    parser.add_argument(
+        "--starts", type=int, default=4, help="RovingEye: trajectories from this many starts"
+    )
+    parser.add_argument(
+        "--scores",
+        type=int,
+        default=0,
+        metavar="N",
+        help="RovingEye: also print the mean score of every scripted policy over N starts",
+    )
+    parser.add_argument(
+        "-o", "--output", default=None, help="PNG to write (default: results/demo/<env>.png)"
     )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Render the layout, roll out random actions, draw the path, write the PNG."""
+    """Draw the chosen environment and write the PNG."""
+    out = Path(args.output or DEFAULT_OUTPUT[args.env])
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if args.env == "RovingEye-v0":
+        return _roving_eye(args, out)
+    return _grid_world(args, out)
+
+
+def _grid_world(args: argparse.Namespace, out: Path) -> int:
     import cv2
     import gymnasium as gym
     import numpy as np
@@ -41,9 +72,133 @@ def run(args: argparse.Namespace) -> int:
     k = ansi.cell_size
     pts = (np.array(poses)[:, ::-1] * k + k // 2).astype(np.int32)
     cv2.polylines(frame, [pts.reshape(-1, 1, 2)], False, (40, 90, 220), 2, lineType=cv2.LINE_AA)
-    out = Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(out), frame[..., ::-1])
     status = "reached the goal" if info["is_success"] else "did not reach the goal"
     print(f"random rollout: {len(poses) - 1} steps, {status}; picture written to {out}")
     return 0
+
+
+def _xy(p: Any) -> str:
+    """Format an ``(x, y)`` pair."""
+    return f"({p[0]:.0f}, {p[1]:.0f})"
+
+
+def _episode(
+    view: Any, policy: Any, start: Any, gamma: float
+) -> tuple[list[Any], float, int, bool]:
+    """One episode from ``start``: poses, score (sum_t gamma**t r_t), moves, success."""
+    obs, info = view.reset(options={"start": start})
+    poses, score, t, done = [info["pose"]], 0.0, 0, False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, info = view.step(action)
+        score += gamma**t * float(reward)
+        poses.append(info["pose"])
+        t, done = t + 1, terminated or truncated
+    return poses, score, t, bool(info["is_success"])
+
+
+def _roving_eye(args: argparse.Namespace, out: Path) -> int:
+    import cv2
+    import gymnasium as gym
+    import numpy as np
+
+    from agents import GradientPolicy, HandCodedOraclePolicy
+    from envs import PoseObservation, RovingEyeEnv
+
+    env = gym.make("RovingEye-v0", render_mode="rgb_array")
+    base = env.unwrapped
+    assert isinstance(base, RovingEyeEnv)
+    h, w = base.image.shape
+    sizes = base.region_sizes
+    print(
+        f"image {w} x {h}, eye {base.eye_size} x {base.eye_size}, {len(base.goals)} goals; "
+        f"largest region {sizes[0]:,} pixels, goal at (x, y) = {_xy(base.goal)}, "
+        f"next regions {', '.join(f'{s:,}' for s in sizes[1:4])}"
+    )
+    starts = base.evaluation_starts(n=args.starts, rng=np.random.default_rng(args.seed))
+    k = base.render_scale
+    _, _ = env.reset(options={"start": starts[np.argmax(base.distances_to_goal(starts))]})
+    frame = np.ascontiguousarray(env.render())
+    policies: list[tuple[str, Any, gym.Env[Any, Any], tuple[int, int, int]]] = [
+        ("gradient", GradientPolicy(env), env, (60, 110, 255)),
+        ("oracle", HandCodedOraclePolicy(env), PoseObservation(env), (255, 210, 40)),
+    ]
+    for name, policy, view, colour in policies:
+        for start in starts:
+            poses, score, t, success = _episode(view, policy, start, base.score_discount)
+            pts = np.rint((np.array(poses) + 0.5) * k).astype(np.int32).reshape(-1, 1, 2)
+            cv2.polylines(frame, [pts], False, colour, max(1, k // 2), lineType=cv2.LINE_AA)
+            status = "reached the goal" if success else "did not reach the goal"
+            print(f"{name:>8} from {_xy(start)}: {t} moves, score {score:.3f}, {status}")
+    cv2.imwrite(str(out), frame[..., ::-1])
+    print(
+        f"picture written to {out} (red: the largest region, green: its goal, blue: gradient, "
+        "yellow: oracle, red square: the eye at the farthest start)"
+    )
+    if args.scores:
+        _score_table(args.scores, args.seed)
+    return 0
+
+
+def _score_table(n: int, seed: int) -> None:
+    """Mean score of every scripted policy over ``n`` evaluation starts of the default image."""
+    import gymnasium as gym
+    import numpy as np
+
+    from agents import (
+        BallisticPolicy,
+        EpsilonGradientPolicy,
+        GradientPolicy,
+        HandCodedOraclePolicy,
+        RandomPolicy,
+    )
+    from benchmarks.timing import format_table
+    from envs import PoseObservation
+
+    eye, jump = gym.make("RovingEye-v0"), gym.make("RovingEyeBallistic-v0")
+    base: Any = eye.unwrapped
+    rng = np.random.default_rng(seed)
+    both = rng.permutation(base.evaluation_starts(n=2 * n, rng=rng))  # distinct poses
+    starts, train = both[:n], both[n:]  # the ballistic policy is fit on the other half
+    gamma = base.score_discount
+    eps = EpsilonGradientPolicy(eye, seed=seed)
+
+    def run(view: Any, policy: Any, best_of: int = 1) -> tuple[Any, Any, Any]:
+        res = np.array(
+            [[_episode(view, policy, s, gamma)[1:] for s in starts] for _ in range(best_of)]
+        )
+        best = np.argmax(res[:, :, 0], axis=0)  # the highest-scoring sample of each start
+        pick = res[best, np.arange(len(starts))]
+        return pick[:, 0], pick[:, 1], pick[:, 2]
+
+    cases = [
+        (
+            "random",
+            "RovingEye-v0",
+            run(eye, RandomPolicy(eye.action_space, seed, eye.observation_space)),
+        ),
+        ("gradient", "RovingEye-v0", run(eye, GradientPolicy(eye))),
+        (f"epsilon-gradient ({eps.epsilon}), best of 10", "RovingEye-v0", run(eye, eps, 10)),
+        (
+            "hand-coded oracle",
+            "RovingEye-v0",
+            run(PoseObservation(eye), HandCodedOraclePolicy(eye)),
+        ),
+        (
+            "random jump",
+            "RovingEyeBallistic-v0",
+            run(jump, RandomPolicy(jump.action_space, seed, jump.observation_space)),
+        ),
+        (
+            f"ballistic (fit on {n} other starts)",
+            "RovingEyeBallistic-v0",
+            run(jump, BallisticPolicy(jump, seed=seed).fit(train)),
+        ),
+    ]
+    rows = [
+        [name, env_id, f"{sc.mean():.3f}", f"{t.mean():.1f}", f"{ok.mean():.0%}"]
+        for name, env_id, (sc, t, ok) in cases
+    ]
+    print(f"\nscores over {n} evaluation starts of the largest region (seed {seed})")
+    print(format_table(["policy", "env", "mean score", "mean moves", "success"], rows))

@@ -129,6 +129,21 @@ def _positive(name: str, v: Any) -> float:
     return float(v)
 
 
+_UNKNOWN = -2  # reach_steps not computed yet
+
+
+class _Starts:
+    """Start candidates (read-only), shared between copies like the scene."""
+
+    def __init__(self, pixels: npt.NDArray[np.float64]) -> None:
+        pixels.flags.writeable = False
+        self.pixels = pixels
+        self.poses: list[tuple[float, float]] = [(float(x), float(y)) for x, y in pixels]
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> _Starts:
+        return self
+
+
 def _goal_index(goal: Any, n_goals: int) -> int:
     if goal == "largest" and isinstance(goal, str):
         return 0
@@ -385,12 +400,12 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         self._off = (self.eye_size - 1) / 2 - self.eye_size // 2
         self._patch = (self.eye_size, self.eye_size)
         self._shape = (self.eye_size, self.eye_size, 1)
-        self._starts = self._start_pixels()
-        self.pose = (float(self._starts[0, 0]), float(self._starts[0, 1]))
+        self._candidates = self._start_pixels()  # shared by copies, like the scene
+        self.pose = self._candidates.poses[0]
         self.elapsed_steps = 0
 
     # -- derived, cached in the shared scene ---------------------------------------------------
-    def _start_pixels(self) -> npt.NDArray[np.float64]:
+    def _start_pixels(self) -> _Starts:
         key = ("starts", self.goal_index, self.goal_radius)
         starts = self.scene.memo.get(key)
         if starts is None:
@@ -402,27 +417,59 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
                     f"goal_radius={self.goal_radius} from the goal; choose another goal or a "
                     "smaller goal_radius."
                 )
-            starts = px[far]
-            starts.flags.writeable = False
+            starts = _Starts(px[far])
             self.scene.memo[key] = starts
         return starts
 
-    def _reach_steps(self) -> npt.NDArray[np.int64]:
-        """Gradient-policy steps from each start pixel to the goal (-1: does not arrive)."""
+    @property
+    def _starts(self) -> npt.NDArray[np.float64]:
+        return self._candidates.pixels
+
+    def reach_steps(self, index: npt.ArrayLike | None = None) -> npt.NDArray[np.int64]:
+        """Count the moves the 16-way gradient policy needs from start candidates to the goal.
+
+        The candidates are the pixels of the goal's region of attraction farther than
+        ``goal_radius`` from the goal, row-major. Results are computed on demand
+        (:func:`gradient_rollout`) and memoised in the shared scene.
+
+        Parameters
+        ----------
+        index : array-like of int, optional
+            Candidates to return (default: all of them, which runs every rollout once).
+
+        Returns
+        -------
+        ndarray of int
+            Moves to come within ``goal_radius``; -1 where the policy does not arrive within
+            ``max_steps``.
+        """
         key = ("reach", self.goal_index, self.goal_radius, self.step_size, self.max_steps)
-        steps = self.scene.memo.get(key)
-        if steps is None:
-            steps = gradient_rollout(
+        status = self.scene.memo.get(key)
+        if status is None:
+            status = np.full(len(self._starts), _UNKNOWN, dtype=np.int64)
+            self.scene.memo[key] = status
+        idx = np.arange(len(self._starts)) if index is None else np.asarray(index, dtype=np.int64)
+        todo = np.unique(idx[status[idx] == _UNKNOWN])
+        if todo.size:
+            status[todo] = gradient_rollout(
                 self.scene,
-                self._starts,
+                self._starts[todo],
                 self.step_size,
                 self.goal,
                 self.goal_radius,
                 self.max_steps,
             )
-            steps.flags.writeable = False
-            self.scene.memo[key] = steps
-        return steps
+        out: npt.NDArray[np.int64] = status[idx].copy()
+        return out
+
+    @property
+    def start_candidates(self) -> npt.NDArray[np.float64]:
+        """Pixels of the goal's region farther than ``goal_radius`` from the goal; (n, 2), (x, y).
+
+        Random resets draw from them; :meth:`reach_steps` and :meth:`evaluation_starts` index
+        them.
+        """
+        return self._starts
 
     @property
     def goals(self) -> npt.NDArray[np.float64]:
@@ -462,8 +509,9 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         super().reset(seed=seed)
         start = None if options is None else options.get("start")
         if start is None:
-            x, y = self._starts[self.np_random.integers(len(self._starts))]
-            self.pose = (float(x), float(y))
+            # floor(u * n) is a uniform index (a scalar random() is 5x cheaper than integers())
+            poses = self._candidates.poses
+            self.pose = poses[int(self.np_random.random() * len(poses))]
         else:
             self.pose = self._check_start(start)
         self.elapsed_steps = 0
@@ -586,8 +634,10 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         within ``max_steps``: the pixel-grid ascent that defines the region and the policy's
         5-pixel moves disagree near the region's border (about 5 % of the default region), and a
         start the gradient policy cannot finish from would make its trajectory meaningless. The
-        candidates do not depend on ``action_type``, so discrete, continuous and ballistic
-        environments on the same image share their evaluation starts.
+        sample is drawn by rejection (pixels in a random order, the first ``n`` the policy
+        finishes from, :meth:`reach_steps`), so only about ``n`` rollouts run. The candidates do
+        not depend on ``action_type``, so discrete, continuous and ballistic environments on the
+        same image and ``rng`` share their evaluation starts.
 
         Parameters
         ----------
@@ -601,13 +651,24 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         ndarray of shape (n, 2)
             Integer-valued ``(x, y)`` poses as floats, row-major.
         """
-        cand = self._starts[self._reach_steps() > 0]
-        if n is None:
-            n = min(100, len(cand))
-        if not _is_int(n) or not 1 <= n <= len(cand):
-            raise ValueError(f"n must be an int in [1, {len(cand)}]; got {n!r}.")
+        if n is not None and (not _is_int(n) or n < 1):
+            raise ValueError(f"n must be an int >= 1; got {n!r}.")
+        want = 100 if n is None else int(n)
         rng = self.np_random if rng is None else rng
-        return cand[np.sort(rng.choice(len(cand), size=int(n), replace=False))]
+        # Rejection sampling in a random order: a uniform sample of the candidates the gradient
+        # policy finishes from, running only about n rollouts instead of one per region pixel.
+        order = rng.permutation(len(self._starts))
+        chosen: list[npt.NDArray[np.int64]] = []
+        found, i = 0, 0
+        while found < want and i < len(order):
+            batch = order[i : i + max(64, 2 * (want - found))]
+            ok = batch[self.reach_steps(batch) > 0][: want - found]
+            chosen.append(ok)
+            found, i = found + len(ok), i + len(batch)
+        if n is not None and found < want:
+            n_ok = int(np.count_nonzero(self.reach_steps() > 0))
+            raise ValueError(f"n must be an int in [1, {n_ok}]; got {n!r}.")
+        return self._starts[np.sort(np.concatenate(chosen))]
 
     def gradient_directions(self, observations: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """Give the gradient policy's move: the strongest of the 16 directional filters of each eye.

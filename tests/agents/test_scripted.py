@@ -13,6 +13,7 @@ from agents import (
     RandomPolicy,
 )
 from envs import PoseObservation
+from envs.roving_eye import gradient_rollout
 
 
 def rollout(env, policy, starts, deterministic=False):
@@ -61,8 +62,9 @@ def test_gradient_policy_reaches_the_goal_from_every_evaluation_start(env, start
     assert success.all()
     # the same number of moves as the vectorised gradient rollout that chose the starts
     base = env.unwrapped
-    index = {tuple(p): i for i, p in enumerate(base._starts)}
-    expected = base._reach_steps()[[index[tuple(p)] for p in starts]]
+    expected = gradient_rollout(
+        base.scene, starts, base.step_size, base.goal, base.goal_radius, base.max_steps
+    )
     np.testing.assert_array_equal(steps, expected)
     # score = gamma**(T - 1) * (1 - d_T / D), with d_T <= goal_radius
     top = base.score_discount ** (steps - 1.0)
@@ -165,8 +167,8 @@ def test_ballistic_policy_learns_from_rewards_and_beats_random():
     train = base.evaluation_starts(n=120, rng=rng)
     test = base.evaluation_starts(n=40, rng=np.random.default_rng(1))
     policy = BallisticPolicy(_NoInfo(ball), seed=0).fit(train)
-    assert policy.n_episodes_ == 120 * 6 * 64
-    assert policy.rewards_.min() > 0.99  # every training start: a jump within ~3 px of the goal
+    assert policy.n_episodes_ == 120 * 8 * 64
+    assert policy.rewards_.min() > 0.995  # every training start: a jump within ~2 px of the goal
     on_train = rollout(ball, policy, train[:20])[0]
     np.testing.assert_allclose(on_train, policy.rewards_[:20], rtol=1e-6)
     learned = rollout(ball, policy, test)[0]

@@ -16,7 +16,7 @@ def test_help_lists_subcommands(capsys):
 
 def test_bench_env_prints_ratio(capsys, monkeypatch):
     monkeypatch.setattr(bench_env, "CASES", bench_env.CASES[:1])
-    assert main(["bench", "env", "--steps", "500", "--repeats", "1"]) == 0
+    assert main(["bench", "env", "--steps", "500", "--repeats", "1", "--no-goals"]) == 0
     out = capsys.readouterr().out
     assert "FrozenLake-v1 (peer)" in out and "GridWorld-v0 open" in out
     ratio = float(out.strip().splitlines()[-1].split("|")[3])

@@ -205,15 +205,21 @@ def test_evaluation_starts(env):
     # the same candidates whatever the action type
     cont = RovingEyeEnv(action_type="continuous", ballistic=True)
     np.testing.assert_array_equal(cont.evaluation_starts(rng=np.random.default_rng(0)), starts)
-    with pytest.raises(ValueError, match=r"n must be an int in \[1, "):
+    with pytest.raises(ValueError, match=r"n must be an int >= 1; got 0"):
         env.evaluation_starts(n=0)
+    n_ok = int(np.count_nonzero(env.reach_steps() > 0))
+    with pytest.raises(ValueError, match=rf"n must be an int in \[1, {n_ok}\]; got 100000"):
+        env.evaluation_starts(n=100_000)
+    assert len(env.evaluation_starts(n=n_ok)) == n_ok
 
 
 def test_most_of_the_region_is_reachable_by_the_gradient_policy(env):
     # evaluation starts are the part of the region the 16-way gradient policy finishes from
-    reach = env._reach_steps()
-    assert reach.shape == (len(env._starts),)
+    reach = env.reach_steps()
+    assert reach.shape == (len(env.start_candidates),) and reach.min() >= -1
     assert np.mean(reach > 0) > 0.9
+    # memoised in the shared scene, and the same through any index
+    np.testing.assert_array_equal(RovingEyeEnv().reach_steps([5, 3, 5]), reach[[5, 3, 5]])
 
 
 def test_perception_equals_the_filter_field(env):
@@ -231,6 +237,9 @@ def test_deepcopy_and_make_share_the_scene():
     env = gym.make("RovingEye-v0")
     twin = copy.deepcopy(env)
     assert twin.unwrapped.scene is env.unwrapped.scene
+    assert twin.unwrapped._candidates is env.unwrapped._candidates  # no per-copy start lists
+    big = [k for k, v in vars(twin.unwrapped).items() if getattr(v, "nbytes", 0) > 1000]
+    assert big == []
     assert gym.make("RovingEye-v0").unwrapped.scene is env.unwrapped.scene
     twin.reset(options={"start": (100, 100)})
     env.reset(options={"start": (200, 100)})
