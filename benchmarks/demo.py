@@ -116,6 +116,13 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
         f"largest region {sizes[0]:,} pixels, goal at (x, y) = {_xy(base.goal)}, "
         f"next regions {', '.join(f'{s:,}' for s in sizes[1:4])}"
     )
+    ys, xs = np.nonzero(base.region_map == base.goal_index)
+    reach = base.reach_steps()
+    print(
+        f"largest region: x {xs.min()}..{xs.max()}, y {ys.min()}..{ys.max()}; the gradient "
+        f"policy reaches the goal from {np.mean(reach > 0):.1%} of its {len(reach):,} pixels "
+        f"farther than goal_radius (in at most {reach.max()} moves): the evaluation starts"
+    )
     starts = base.evaluation_starts(n=args.starts, rng=np.random.default_rng(args.seed))
     k = base.render_scale
     _, _ = env.reset(options={"start": starts[np.argmax(base.distances_to_goal(starts))]})

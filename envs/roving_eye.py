@@ -279,7 +279,7 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     214 x 320, :func:`default_image`), a path or an array (:func:`load_image`). ``eye_size``: int
     in [3, min(H, W)] (28: the paper's "?8x?8" lost a digit; 28 leaves room for filters of scale
     4.3 inside the eye). ``step_size``: pixels per discrete move (5, the paper's "?5px"; one move
-    is then small against a region of attraction about 80 pixels across). ``action_type``:
+    is then small against the default region of attraction, 90 pixels across). ``action_type``:
     ``"discrete16"`` or ``"continuous"``. ``ballistic``: one jump per episode (continuous only).
     ``max_displacement``: the largest continuous move per coordinate (default ``step_size``;
     ballistic: the larger side of the pose domain, so that any pose can jump to any other).
