@@ -1,5 +1,9 @@
 """Agents: LSPI (an SB3 algorithm), basis functions, scripted policies, the algorithm registry."""
 
+# LSPI and its basis functions (agents/lspi.py, agents/features.py).
+from agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
+from agents.lspi import LSPI, LinearQPolicy, Samples
+
 # Scripted policies (RovingEye; RandomPolicy works with any env).
 from agents.scripted import (
     BallisticPolicy,
@@ -10,6 +14,17 @@ from agents.scripted import (
 )
 
 __all__ = [
+    # LSPI and its basis functions
+    "LSPI",
+    "BasisFunction",
+    "LinearQPolicy",
+    "RBFFeatures",
+    "Samples",
+    "TabularFeatures",
+    "make_features",
+]
+# scripted policies
+__all__ += [
     "BallisticPolicy",
     "EpsilonGradientPolicy",
     "GradientPolicy",
