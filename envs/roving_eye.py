@@ -665,6 +665,11 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
             ok = batch[self.reach_steps(batch) > 0][: want - found]
             chosen.append(ok)
             found, i = found + len(ok), i + len(batch)
+        if found == 0:
+            raise ValueError(
+                f"the gradient policy reaches goal {self.goal_index} from none of its region's "
+                f"pixels within max_steps={self.max_steps}: there is no evaluation start."
+            )
         if n is not None and found < want:
             n_ok = int(np.count_nonzero(self.reach_steps() > 0))
             raise ValueError(f"n must be an int in [1, {n_ok}]; got {n!r}.")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -21,12 +22,13 @@ class PoseObservation(gym.Wrapper[npt.NDArray[np.float64], Any, Any, Any]):
     Parameters
     ----------
     env : gymnasium.Env
-        An environment whose ``reset`` and ``step`` put the pose in ``info["pose"]``.
+        An environment whose ``reset`` and ``step`` put the pose in ``info["pose"]`` (a copy of
+        it is reset once to read the pose's shape).
     """
 
     def __init__(self, env: gym.Env[Any, Any]) -> None:
         super().__init__(env)
-        _, info = env.reset()
+        _, info = copy.deepcopy(env).reset()  # a copy: wrapping does not reset the env
         if "pose" not in info:
             raise ValueError(
                 f"env must report info['pose'] on reset and step; {env.unwrapped!r} does not."

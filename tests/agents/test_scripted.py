@@ -188,3 +188,21 @@ def test_ballistic_policy_errors(env):
         BallisticPolicy(ball, n_samples=1)
     with pytest.raises(ValueError, match=r"starts must have shape \(n, 2\)"):
         BallisticPolicy(ball).fit(np.zeros((3, 3)))
+
+
+@pytest.mark.slow
+def test_better_scripted_policies_embed_with_lower_error(env, starts):
+    # the paper's RovingEye claim (Table I): as the score rises, the Procrustes error falls
+    from embedding import evaluate, evaluate_ballistic
+
+    few = starts[::2]
+    gradient = evaluate(GradientPolicy(env), env, few)
+    oracle = evaluate(HandCodedOraclePolicy(env), PoseObservation(env), few)
+    ball = gym.make("RovingEyeBallistic-v0")
+    ballistic = evaluate_ballistic(BallisticPolicy(ball, seed=0).fit(few), ball, few)
+    reports = [gradient, oracle, ballistic]
+    assert [r.success_rate for r in reports] == [1.0, 1.0, 1.0]
+    scores = [r.mean_score for r in reports]
+    errors = [r.procrustes_error for r in reports]
+    assert scores == sorted(scores) and errors == sorted(errors, reverse=True)
+    assert ballistic.procrustes_error < 1e-3  # jumps fit on these starts are their coordinates

@@ -213,6 +213,13 @@ def test_evaluation_starts(env):
     assert len(env.evaluation_starts(n=n_ok)) == n_ok
 
 
+def test_no_evaluation_start_when_the_gradient_policy_never_arrives(monkeypatch):
+    env = RovingEyeEnv()
+    monkeypatch.setattr(env, "reach_steps", lambda index=None: np.full(np.size(index), -1))
+    with pytest.raises(ValueError, match="there is no evaluation start"):
+        env.evaluation_starts()
+
+
 def test_most_of_the_region_is_reachable_by_the_gradient_policy(env):
     # evaluation starts are the part of the region the 16-way gradient policy finishes from
     reach = env.reach_steps()
