@@ -18,6 +18,7 @@ cost and a square root of the total). The kernels are compiled by numba and cach
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 
 import numba
@@ -26,6 +27,13 @@ import numpy.typing as npt
 from numba import prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+# Numba's OpenMP threading layer keeps its workers spinning after a parallel region; beside
+# torch (SB3 policies predict between our calls) that made a GridWorld rollout 10x slower
+# (0.03 s -> 0.33 s on 2 cores). TBB and the workqueue layer let their workers sleep, and the
+# kernels schedule their own work, so they lose nothing. A user's explicit choice wins.
+if not {"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(os.environ):
+    numba.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]
 
 __all__ = ["as_sequences", "dtw", "pairwise_dtw"]
 

@@ -183,3 +183,28 @@ def test_parallel_and_serial_paths_agree(monkeypatch, serial_below):
     D = pairwise_dtw(seqs)
     np.testing.assert_allclose(D[:5, :5], expected, rtol=1e-12, atol=1e-12)
     assert D[3, 36] == dtw(seqs[3], seqs[36])
+
+
+def test_parallel_kernel_avoids_spinning_openmp_layer():
+    """Numba's OpenMP workers spin after a region and slow torch down 10x beside them."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, numba\n"
+        "from embedding.dtw import pairwise_dtw\n"
+        "rng = np.random.default_rng(0)\n"
+        "pairwise_dtw([rng.random((40, 2)) for _ in range(1500)])\n"
+        "print(numba.threading_layer())\n"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_THREADING")}
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+        cwd=os.path.dirname(os.path.dirname(os.path.dirname(__file__))),
+    )
+    assert out.stdout.strip() in ("tbb", "workqueue")
