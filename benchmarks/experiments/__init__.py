@@ -1,0 +1,1 @@
+"""One module per ``smembed reproduce`` experiment: ``run(config, out) -> Summary``."""
