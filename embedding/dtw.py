@@ -33,7 +33,7 @@ from numba.extending import intrinsic
 # (0.03 s -> 0.33 s on 2 cores). TBB and the workqueue layer let their workers sleep, and the
 # kernels schedule their own work, so they lose nothing. A user's explicit choice wins.
 if not {"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(os.environ):
-    numba.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]
+    numba.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]  # type: ignore[attr-defined]
 
 __all__ = ["as_sequences", "dtw", "pairwise_dtw"]
 
