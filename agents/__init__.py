@@ -23,6 +23,7 @@ __all__ = [
     "TabularFeatures",
     "make_features",
 ]
+__all__ += ["PooledEyeExtractor"]
 # scripted policies
 __all__ += [
     "BallisticPolicy",

@@ -20,6 +20,8 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 
 #: Activation functions the hyperparameter values may name (``nn.ReLU``): no ``eval``.
 _SAFE_NAMES = ("ReLU", "Tanh", "ELU", "LeakyReLU", "GELU", "SiLU", "Sigmoid")
+#: Classes of ours the values may name bare (``features_extractor_class=PooledEyeExtractor``).
+_SAFE_CLASSES = {"PooledEyeExtractor": "agents.extractors"}
 
 
 @dataclass
@@ -62,8 +64,8 @@ def parse_value(text: str) -> Any:
     """Parse a command-line value without ``eval``.
 
     Python literals (``0.99``, ``[64, 64]``, ``{'a': 1}``, ``True``), ``dict(a=1)`` calls with
-    literal arguments (the zoo's ``policy_kwargs`` style), ``nn.<Activation>`` names and
-    otherwise the plain string.
+    literal arguments (the zoo's ``policy_kwargs`` style), ``nn.<Activation>`` names, our
+    feature extractors by name (``PooledEyeExtractor``) and otherwise the plain string.
     """
     try:
         node = ast.parse(text, mode="eval").body
@@ -86,6 +88,10 @@ def _literal(node: ast.AST) -> Any:
 
             return getattr(nn, node.attr)
         raise ValueError(f"name {node.value.id}.{node.attr} is not allowed")
+    if isinstance(node, ast.Name) and node.id in _SAFE_CLASSES:
+        import importlib
+
+        return getattr(importlib.import_module(_SAFE_CLASSES[node.id]), node.id)
     if isinstance(node, ast.Dict):
         return {_literal(k): _literal(v) for k, v in zip(node.keys, node.values, strict=True)}  # type: ignore[arg-type]
     if isinstance(node, (ast.List, ast.Tuple)):
