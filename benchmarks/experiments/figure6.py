@@ -1,0 +1,135 @@
+"""``figure6``: ground truth, gradient and ballistic embeddings of the same points (Figure 6).
+
+Seed 0's evaluation starts (random points of the largest region of attraction, those of
+``table1``), each embedding aligned on the truth by Procrustes and every point linked to its true
+pose. Both ballistic variants are drawn: fit on these starts (the paper's, presumably) and fit on
+other starts of the region (new eyes get interpolated jumps).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.experiments import _eye
+from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+
+CLAIM = (
+    "The ballistic embedding approximates the ground-truth arrangement of the points better "
+    "than the gradient embedding."
+)
+PANELS = (_eye.GRADIENT, _eye.BALLISTIC_FIT, _eye.BALLISTIC_OTHER)
+
+
+def run(config: ReproduceConfig, out: Path) -> Summary:
+    """Embed seed 0's starts (and measure every seed); write the figure, points and table."""
+    from matplotlib.figure import Figure
+
+    from embedding.figures import save_figure
+
+    b = _eye.budget(config)
+    errors: dict[str, list[float]] = {m: [] for m in PANELS}
+    shown = {}
+    for seed in config.progress_bar(range(config.seeds), desc="figure6"):
+        reports = _eye.method_reports(seed, b)
+        for m in PANELS:
+            errors[m].append(float(reports[m].procrustes_error))
+        if seed == 0:
+            shown = {m: reports[m] for m in PANELS}
+    poses = shown[_eye.GRADIENT].poses
+    for m in PANELS:  # every panel embeds the same starts, in the same order
+        np.testing.assert_array_equal(shown[m].poses, poses)
+    eye, _ = _eye.make_envs()
+    goal = eye.unwrapped.goal
+    colors = _eye.pose_colors(poses)
+
+    fig = Figure(figsize=(13, 3.9), dpi=100)
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.14, top=0.86, wspace=0.3)
+    axes = fig.subplots(1, 1 + len(PANELS))
+    _eye.draw_embedding(
+        axes[0], poses, None, goal, title=f"ground truth ({len(poses)} starts)", colors=colors
+    )
+    for ax, m in zip(axes[1:], PANELS, strict=True):
+        r = shown[m]
+        _eye.draw_embedding(
+            ax,
+            poses,
+            r.aligned_points,
+            goal,
+            colors=colors,
+            title=f"{m}\nProcrustes error {r.procrustes_error:.3f}",
+        )
+    axes[1].legend(loc="lower left", fontsize="x-small", framealpha=0.8)
+    fig.suptitle(
+        "RovingEye-v0, seed 0: embeddings aligned on the true poses (star: the goal)",
+        fontsize="medium",
+    )
+    save_figure(fig, out / "figure6.png")
+
+    rows = []
+    for i, (x, y) in enumerate(poses):
+        for m in ("ground truth", *PANELS):
+            r = None if m == "ground truth" else shown[m]
+            rows.append(
+                {
+                    "method": m,
+                    "seed": 0,
+                    "point": i,
+                    "true_x": float(x),
+                    "true_y": float(y),
+                    "aligned_x": float(x if r is None else r.aligned_points[i, 0]),
+                    "aligned_y": float(y if r is None else r.aligned_points[i, 1]),
+                    "embedding_0": None if r is None else float(r.points[i, 0]),
+                    "embedding_1": None if r is None else float(r.points[i, 1]),
+                }
+            )
+    write_csv(out / "figure6_points.csv", rows)
+    write_csv(
+        out / "figure6_errors.csv",
+        [
+            {"method": m, "seed": s, "procrustes_error": e}
+            for m in PANELS
+            for s, e in enumerate(errors[m])
+        ],
+    )
+
+    mean = {m: float(np.mean(errors[m])) for m in PANELS}
+    wins = {
+        m: int(np.sum(np.array(errors[m]) < np.array(errors[_eye.GRADIENT])))
+        for m in (_eye.BALLISTIC_FIT, _eye.BALLISTIC_OTHER)
+    }
+    fit, other = _eye.BALLISTIC_FIT, _eye.BALLISTIC_OTHER
+
+    def verdict_part(m: str, name: str) -> str:
+        better = mean[m] < mean[_eye.GRADIENT]
+        return (
+            f"{name} {'beats' if better else 'does not beat'} gradient "
+            f"({mean[m]:.3f} against {mean[_eye.GRADIENT]:.3f}, lower in {wins[m]}/{config.seeds} "
+            "seeds)"
+        )
+
+    held = mean[fit] < mean[_eye.GRADIENT]
+    verdict = (
+        f"{'Held' if held else 'Did not hold'} for the ballistic policy fit on these starts: "
+        f"{verdict_part(fit, 'it')}; fit on other starts, "
+        f"{verdict_part(other, 'it')}."
+    )
+    table = markdown_table(
+        ["embedding", "Procrustes error (seed 0, drawn)", "mean ± sd over seeds"],
+        [[m, float(errors[m][0]), mean_sd(errors[m])] for m in PANELS],
+    )
+    return Summary(
+        title="Figure 6: ground truth, gradient and ballistic embeddings, RovingEye-v0",
+        claim=CLAIM,
+        verdict=verdict,
+        tables=[table],
+        figures=["figure6.png"],
+        notes=[
+            f"Points: seed 0's {len(poses)} evaluation starts (`table1`'s); colour = position "
+            "about their centre, the same in every panel; grey segments join each aligned point "
+            "to its true pose.",
+            "`figure6_points.csv`: true pose, aligned point and raw embedding per point and "
+            "panel; `figure6_errors.csv`: the error per seed.",
+        ],
+    )

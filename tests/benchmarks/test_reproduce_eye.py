@@ -1,0 +1,235 @@
+"""The RovingEye reproductions (``table1``, ``scree``, ``figure6``, ``beyond-eye``) and training
+SB3 agents on RovingEye with ``smembed train``."""
+
+import csv
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import envs  # noqa: F401
+from agents import GradientPolicy, PooledEyeExtractor
+from benchmarks.cli import main as cli
+from benchmarks.experiments import _eye
+from benchmarks.train import load_hyperparams, parse_value
+from embedding import evaluate
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def _reproduce(name, tmp_path):
+    out = tmp_path / "results"
+    code = cli(
+        ["reproduce", name, "--quick", "--seeds", "1", "--output", str(out), "--no-progress"]
+    )
+    assert code == 0
+    folder = out / name
+    summary = (folder / "summary.md").read_text()
+    assert "**Here:**" in summary and f"smembed reproduce {name} --seeds 1 --quick" in summary
+    return folder
+
+
+METHODS = [
+    "MDS (sensor)",
+    "gradient",
+    "epsilon-gradient",
+    "hand-coded (oracle)",
+    "ballistic (fit on these starts)",
+    "ballistic (fit on other starts)",
+    "PPO (16 moves)",
+    "PPO (ballistic)",
+]
+
+
+@pytest.mark.slow
+def test_table1_quick(tmp_path):
+    folder = _reproduce("table1", tmp_path)
+    assert (folder / "table1.png").stat().st_size > 0
+    agg = _rows(folder / "table1.csv")  # one row per method, aggregated over seeds
+    assert [r["method"] for r in agg] == METHODS
+    for column in ("group", "env", "n_seeds", "mean_score_mean", "mean_score_sd",
+                   "procrustes_error_mean", "procrustes_error_sd", "error_reached_mean",
+                   "success_rate_mean", "mean_length_mean", "seconds_mean"):  # fmt: skip
+        assert column in agg[0]
+    seeds = _rows(folder / "table1_seeds.csv")  # one row per method and seed
+    assert [r["method"] for r in seeds] == METHODS and {r["seed"] for r in seeds} == {"0"}
+    by = {r["method"]: r for r in seeds}
+    assert by["MDS (sensor)"]["mean_score"] == ""  # no policy, no score
+    assert all(r["n_starts"] == "30" for r in seeds)
+    assert float(by["hand-coded (oracle)"]["success_rate"]) == 1.0
+    # jumps learned on the evaluation starts land on the goal: they are the starts' coordinates
+    assert float(by["ballistic (fit on these starts)"]["procrustes_error"]) < 1e-3
+    assert by["PPO (16 moves)"]["env"] == "RovingEye-v0"
+    assert by["PPO (ballistic)"]["env"] == "RovingEyeBallistic-v0"
+    assert int(by["PPO (16 moves)"]["timesteps"]) >= 1024
+    for r in seeds:
+        assert 0.0 <= float(r["procrustes_error"]) <= 1.0
+
+
+def test_scree_quick(tmp_path):
+    folder = _reproduce("scree", tmp_path)
+    assert (folder / "scree.png").exists()
+    rows = _rows(folder / "scree.csv")
+    assert list(rows[0]) == ["method", "component", "weight_mean", "weight_sd", "n_seeds"]
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    assert methods == ["ballistic (fit on these starts)", "hand-coded (oracle)", "MDS (sensor)"]
+    for m in methods:
+        w = [float(r["weight_mean"]) for r in rows if r["method"] == m]
+        assert len(w) == 10 and w == sorted(w, reverse=True)
+        assert sum(w) == pytest.approx(1.0)
+    ballistic = [float(r["weight_mean"]) for r in rows if r["method"] == methods[0]]
+    assert ballistic[2:] == [0.0] * 8  # 2-D jumps: no third component
+
+
+def test_figure6_quick(tmp_path):
+    folder = _reproduce("figure6", tmp_path)
+    assert (folder / "figure6.png").exists()
+    points = _rows(folder / "figure6_points.csv")
+    panels = ["ground truth", "gradient", "ballistic (fit on these starts)",
+              "ballistic (fit on other starts)"]  # fmt: skip
+    assert list(dict.fromkeys(r["method"] for r in points)) == panels
+    assert len(points) == 4 * 30
+    for column in ("seed", "point", "true_x", "true_y", "aligned_x", "aligned_y",
+                   "embedding_0", "embedding_1"):  # fmt: skip
+        assert column in points[0]
+    truth = [r for r in points if r["method"] == "ground truth"]
+    assert all(r["aligned_x"] == r["true_x"] and r["embedding_0"] == "" for r in truth)
+    # every panel embeds the same points in the same order
+    for m in panels[1:]:
+        mine = [r for r in points if r["method"] == m]
+        assert [(r["true_x"], r["true_y"]) for r in mine] == [
+            (r["true_x"], r["true_y"]) for r in truth
+        ]
+    errors = _rows(folder / "figure6_errors.csv")
+    assert [r["method"] for r in errors] == panels[1:]
+
+
+@pytest.mark.slow
+def test_beyond_eye_quick(tmp_path):
+    folder = _reproduce("beyond-eye", tmp_path)
+    assert (folder / "beyond-eye.png").exists() and (folder / "beyond-eye_distances.png").exists()
+    rows = _rows(folder / "beyond-eye_checkpoints.csv")
+    assert list(rows[0]) == ["agent", "env", "seed", "checkpoint", "timesteps",
+                             "procrustes_error", "error_reached", "mean_score", "success_rate",
+                             "mean_length"]  # fmt: skip
+    for agent in ("PPO (16 moves)", "PPO (ballistic)"):
+        steps = [int(r["timesteps"]) for r in rows if r["agent"] == agent]
+        assert len(steps) >= 3 and steps[0] == 0 and steps == sorted(steps)
+    spear = _rows(folder / "beyond-eye_spearman.csv")
+    assert [(r["agent"], r["seed"]) for r in spear] == [
+        ("PPO (16 moves)", "0"), ("PPO (16 moves)", "pooled"),
+        ("PPO (ballistic)", "0"), ("PPO (ballistic)", "pooled"),
+    ]  # fmt: skip
+    for r in spear:
+        assert r["spearman"] == "" or -1.0 <= float(r["spearman"]) <= 1.0
+    dist = _rows(folder / "beyond-eye_distances.csv")
+    assert {(r["policy"], r["distance"]) for r in dist} == {
+        (p, d)
+        for p in ("gradient", "epsilon-gradient", "hand-coded (oracle)", "PPO (16 moves)")
+        for d in ("dtw", "dtw-remaining", "goal-aligned")
+    }
+    assert len(dist) == 12
+
+
+def test_reached_error_is_the_error_of_the_starts_that_reached():
+    env = gym.make("RovingEye-v0")
+    starts = _eye.evaluation_starts(0, 40)
+    policy = GradientPolicy(env)
+    # a cap of 8 moves: the starts farther away do not reach the goal
+    report = evaluate(policy, env, starts, max_steps=8)
+    reached = report.trajectories.reached[:, 0]
+    assert 5 < reached.sum() < len(starts)
+    alone = evaluate(policy, env, starts[reached], max_steps=8)
+    assert _eye.reached_error(report) == pytest.approx(alone.procrustes_error)
+    full = evaluate(policy, env, starts)
+    assert full.trajectories.reached.all()
+    assert _eye.reached_error(full) == full.procrustes_error
+
+
+def test_other_starts_are_disjoint_from_the_evaluation_starts():
+    starts = _eye.evaluation_starts(3, 50)
+    other = _eye.other_starts(3, 50, starts)
+    assert other.shape == (50, 2)
+    assert not {tuple(p) for p in starts} & {tuple(p) for p in other}
+    np.testing.assert_array_equal(starts, _eye.evaluation_starts(3, 50))  # seeded
+
+
+# -- the feature extractor ------------------------------------------------------------------
+def test_pooled_eye_extractor_shapes_and_invariance():
+    space = gym.spaces.Box(0, 255, (1, 28, 28), np.uint8)  # as SB3 hands it (channels first)
+    fx = PooledEyeExtractor(space)
+    assert fx.features_dim == 14 * 14
+    x = torch.rand(5, 1, 28, 28)
+    f = fx(x)
+    assert f.shape == (5, 196)
+    # standardised: a change of brightness and contrast leaves the features unchanged
+    torch.testing.assert_close(fx(0.3 * x + 0.2), f, atol=1e-4, rtol=1e-4)
+    assert torch.allclose(f.mean(dim=1), torch.zeros(5), atol=1e-5)  # pooling keeps the mean 0
+    # a channels-last space gives the same features for the same images
+    last = PooledEyeExtractor(gym.spaces.Box(0, 255, (28, 28, 1), np.uint8))
+    torch.testing.assert_close(last(x.permute(0, 2, 3, 1)), f)
+    # partial blocks at the border are averaged, not dropped
+    assert PooledEyeExtractor(space, pool=3).features_dim == 10 * 10
+    assert PooledEyeExtractor(space, pool=3)(x).shape == (5, 100)
+    # a uniform eye has no contrast: all zeros, not NaN
+    assert torch.equal(fx(torch.full((1, 1, 28, 28), 0.5)), torch.zeros(1, 196))
+
+
+def test_pooled_eye_extractor_errors():
+    space = gym.spaces.Box(0, 255, (1, 28, 28), np.uint8)
+    with pytest.raises(ValueError, match="pool must be an int >= 1; got 0"):
+        PooledEyeExtractor(space, pool=0)
+    with pytest.raises(ValueError, match="eps must be a positive number; got 0"):
+        PooledEyeExtractor(space, eps=0)
+    with pytest.raises(ValueError, match="observation_space must be an image Box"):
+        PooledEyeExtractor(gym.spaces.Box(0, 1, (4,)))
+
+
+def test_hyperparams_name_the_extractor():
+    assert parse_value("dict(features_extractor_class=PooledEyeExtractor)") == {
+        "features_extractor_class": PooledEyeExtractor
+    }
+    assert parse_value("Unknown") == "Unknown"  # other bare names stay text
+    for algo, env_id in (("ppo", "RovingEye-v0"), ("ppo", "RovingEyeBallistic-v0"),
+                         ("sac", "RovingEye-v0"), ("sac", "RovingEyeBallistic-v0")):  # fmt: skip
+        hp = load_hyperparams(algo, env_id)
+        assert hp["policy_kwargs"]["features_extractor_class"] is PooledEyeExtractor
+        assert hp["n_timesteps"] > 0
+    assert load_hyperparams("sac", "RovingEye-v0")["env_kwargs"] == {"action_type": "continuous"}
+
+
+# -- smembed train on RovingEye (issue 6's end-to-end check) ---------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("algo", "env_id", "extra"),
+    [
+        ("ppo", "RovingEye-v0", ["-n", "512", "-params", "n_envs:4", "n_steps:32", "batch_size:64"]),
+        ("sac", "RovingEye-v0", ["-n", "200", "-params", "learning_starts:100", "batch_size:64"]),
+        ("sac", "RovingEyeBallistic-v0", ["-n", "200", "-params", "learning_starts:100"]),
+    ],
+)
+def test_train_end_to_end_roving_eye(tmp_path, capsys, algo, env_id, extra):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tb = tmp_path / "tb"
+    code = cli(
+        ["train", "--algo", algo, "--env", env_id, "-f", str(tmp_path), "-tb", str(tb),
+         "--seed", "2", "--n-eval-starts", "20", "--no-figures", *extra]
+    )  # fmt: skip
+    assert code == 0
+    assert "checkpoint  timesteps   error" in capsys.readouterr().out
+    run = tmp_path / algo / f"{env_id}_1"
+    assert (run / f"{env_id}.zip").exists()
+    rows = _rows(run / "embedding.csv")
+    assert len(rows) >= 2 and all(r["n_points"] == "20" for r in rows)
+    assert all(0.0 <= float(r["procrustes_error"]) <= 1.0 for r in rows)
+    (event_dir,) = tb.iterdir()
+    acc = EventAccumulator(str(event_dir), size_guidance={"scalars": 0})
+    acc.Reload()
+    steps = [e.step for e in acc.Scalars("embedding/procrustes_error")]
+    assert steps == [int(r["timesteps"]) for r in rows] and len(steps) >= 2
+    assert [e.step for e in acc.Scalars("policy/mean_score")] == steps
