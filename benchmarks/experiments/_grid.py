@@ -1,0 +1,177 @@
+"""What the GridWorld experiments (``figure1``, ``figure2``, ``beyond-grid``) share.
+
+Layouts, optimal LSPI policies, evaluation starts, seed-wise curves and the panels that draw a
+GridWorld embedding over its walls.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from envs.layouts import LAYOUTS
+
+__all__ = [
+    "LAYOUTS_COMPARED",
+    "band",
+    "carry_forward",
+    "draw_embedding",
+    "evaluation_starts",
+    "layout_rows",
+    "make_env",
+    "train_lspi",
+]
+
+
+def _move_goal(name: str, goal: tuple[int, int]) -> tuple[str, ...]:
+    rows = [list(r.replace("G", ".")) for r in LAYOUTS[name]]
+    rows[goal[0]][goal[1]] = "G"
+    return tuple("".join(r) for r in rows)
+
+
+#: Every layout ``figure2`` reports, in order (named ones from :data:`envs.layouts.LAYOUTS` and
+#: two goal placements on the ``barrier`` wall). These are all the layouts that were tried;
+#: none was dropped or changed after its result was seen.
+LAYOUTS_COMPARED: dict[str, str | tuple[str, ...]] = {
+    "open": "open",
+    "open-center": "open-center",
+    "barrier": "barrier",
+    # The same wall, goal in the bottom-left corner: starts above the wall walk around it.
+    "barrier-goal-below": _move_goal("barrier", (9, 0)),
+    # The same wall, goal just above its west end: cells right below the goal (2 rows away in
+    # the world) are 18 steps away along any path.
+    "barrier-goal-beside": _move_goal("barrier", (3, 0)),
+    "four-rooms": "four-rooms",
+    "u-maze": "u-maze",
+}
+
+
+def layout_rows(layout: str | Sequence[str]) -> tuple[str, ...]:
+    """Return the rows of a layout given by name or as rows."""
+    return LAYOUTS[layout] if isinstance(layout, str) else tuple(layout)
+
+
+def make_env(layout: str | Sequence[str] = "open") -> Any:
+    """``gym.make("GridWorld-v0", layout=layout)`` (100-step cap, 4 actions, index observations)."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers GridWorld-v0)
+
+    return gym.make("GridWorld-v0", layout=list(layout_rows(layout)))
+
+
+def evaluation_starts(env: Any, n: int | None, seed: int) -> npt.NDArray[np.float64]:
+    """All free non-goal cells (``n=None``) or ``n`` of them drawn with ``seed``."""
+    base = env.unwrapped
+    if n is None or n >= len(base.evaluation_starts()):
+        return np.asarray(base.evaluation_starts(), dtype=np.float64)
+    return np.asarray(base.evaluation_starts(n, rng=np.random.default_rng(seed)), dtype=np.float64)
+
+
+def train_lspi(env: Any, seed: int, n_samples: int | None = None) -> Any:
+    """LSPI with ``benchmarks/hyperparams/lspi.yml``'s GridWorld entry, trained to its fixed point.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A GridWorld (any layout).
+    seed : int
+    n_samples : int, optional
+        Samples (uniform random states and actions); default the file's ``n_timesteps``.
+
+    Returns
+    -------
+    LSPI
+        Check ``converged``: LSPI stops at a fixed point or after ``max_iterations``.
+    """
+    from agents import LSPI
+    from benchmarks.train import load_hyperparams
+
+    hp = load_hyperparams("lspi", "GridWorld-v0")
+    n = int(n_samples or hp.pop("n_timesteps"))
+    hp.pop("n_timesteps", None)
+    policy = hp.pop("policy")
+    return LSPI(policy, env, seed=seed, **hp).learn(n)
+
+
+def carry_forward(
+    histories: Sequence[Sequence[float]],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """Stack per-seed curves of different lengths, repeating each one's last value.
+
+    LSPI stops at its fixed point, where the policy no longer changes: its last value is what
+    every later iteration would measure.
+
+    Returns
+    -------
+    values : ndarray of shape (n_seeds, max_length)
+    measured : ndarray of bool, shape (n_seeds, max_length)
+        False where a value was carried forward.
+    """
+    length = max(len(h) for h in histories)
+    values = np.empty((len(histories), length))
+    measured = np.zeros((len(histories), length), dtype=bool)
+    for i, h in enumerate(histories):
+        values[i, : len(h)] = h
+        values[i, len(h) :] = h[-1]
+        measured[i, : len(h)] = True
+    return values, measured
+
+
+def band(ax: Any, x: npt.ArrayLike, values: npt.ArrayLike, *, color: str, label: str) -> None:
+    """Mean over seeds (rows of ``values``) as a line and mean ± 1 sd as a shaded band."""
+    v = np.asarray(values, dtype=float)
+    mean = v.mean(axis=0)
+    sd = v.std(axis=0, ddof=1) if v.shape[0] > 1 else np.zeros_like(mean)
+    ax.plot(x, mean, color=color, marker="o", ms=3, label=label)
+    ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, linewidth=0)
+
+
+def draw_embedding(
+    ax: Any,
+    layout: str | Sequence[str],
+    poses: npt.ArrayLike,
+    aligned: npt.ArrayLike,
+    *,
+    title: str,
+) -> None:
+    """One panel: walls, goal, true poses, aligned embedding and a segment from each to its pose.
+
+    The picture is the grid as rendered (column to the right, row downward); ``aligned`` are the
+    points after Procrustes in the poses' frame (only their first two coordinates are drawn).
+    """
+    from matplotlib.collections import LineCollection
+
+    rows = layout_rows(layout)
+    grid = np.array([list(r) for r in rows])
+    walls = np.argwhere(grid == "#")
+    goal = np.argwhere(grid == "G")[0]
+    p = np.asarray(poses, dtype=float)[:, :2]
+    q = np.asarray(aligned, dtype=float)[:, :2]
+    for r, c in walls:
+        ax.add_patch(_square(r, c))
+    segments = np.stack([p[:, ::-1], q[:, ::-1]], axis=1)
+    ax.add_collection(LineCollection(list(segments), colors="0.65", linewidths=0.6))
+    ax.scatter(p[:, 1], p[:, 0], s=5, c="black", label="true pose", zorder=3)
+    ax.scatter(q[:, 1], q[:, 0], s=7, c="tab:red", label="embedding", zorder=4)
+    ax.scatter([goal[1]], [goal[0]], s=60, marker="*", c="tab:green", label="goal", zorder=5)
+    n_rows, n_cols = grid.shape
+    lo = min(-0.5, float(q[:, 1].min()) - 0.5), min(-0.5, float(q[:, 0].min()) - 0.5)
+    hi = (
+        max(n_cols - 0.5, float(q[:, 1].max()) + 0.5),
+        max(n_rows - 0.5, float(q[:, 0].max()) + 0.5),
+    )
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(hi[1], lo[1])  # row 0 on top, as rendered
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize="small")
+    ax.tick_params(labelsize="x-small")
+
+
+def _square(r: int, c: int) -> Any:
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((c - 0.5, r - 0.5), 1, 1, color="0.3", zorder=1)

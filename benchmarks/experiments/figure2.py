@@ -1,0 +1,206 @@
+"""Figure 2: the barrier situation, embodied Isomap in 2-D and 3-D against sensorimotor 2-D.
+
+For every layout of :data:`benchmarks.experiments._grid.LAYOUTS_COMPARED` and seed: LSPI trained
+to its fixed point gives the (optimal) policy; its sensorimotor embedding (the paper's DTW,
+2-D classical MDS) and embodied Isomap in 2-D and 3-D (the same starts, 10 000 random
+exploration steps) are measured by Procrustes against the true poses. For 3-D Isomap the poses
+are zero-padded (:func:`embedding.evaluate_isomap`), so the error is that of the best rotation
+of the 3-D points onto the floor plane.
+
+Files: ``figure2.png`` (seed 0: one column per layout, one row per method); ``figure2.csv`` (one
+row per layout, seed and method); ``figure2_points.csv`` (the plotted points: each start's
+true pose and aligned embedding, seed 0).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.experiments._grid import (
+    LAYOUTS_COMPARED,
+    draw_embedding,
+    evaluation_starts,
+    layout_rows,
+    make_env,
+    train_lspi,
+)
+from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+
+CLAIM = (
+    "Where a barrier separates states that are adjacent in the world, embodied Isomap needs "
+    "three dimensions, while sensorimotor embedding of trajectories to the shared goal gives a "
+    "good two-dimensional map."
+)
+METHODS = ("sensorimotor 2-D", "Isomap 2-D", "Isomap 3-D")
+
+
+def run(config: ReproduceConfig, out: Path) -> Summary:
+    """Measure every layout and seed, draw seed 0, summarise per layout (module docstring)."""
+    from embedding import evaluate, evaluate_isomap
+
+    n_samples = 4000 if config.quick else None  # None: lspi.yml's 20000
+    n_starts = 30 if config.quick else None
+    tasks = [(name, seed) for name in LAYOUTS_COMPARED for seed in range(config.seeds)]
+    rows: list[dict[str, Any]] = []
+    points: list[dict[str, Any]] = []
+    shown: dict[tuple[str, str], Any] = {}
+    for name, seed in config.progress_bar(tasks, desc="figure2 (layouts x seeds)"):
+        env = make_env(LAYOUTS_COMPARED[name])
+        model = train_lspi(env, seed, n_samples)
+        starts = evaluation_starts(env, n_starts, seed)
+        reports = {
+            "sensorimotor 2-D": evaluate(model, env, starts, seed=seed),
+            "Isomap 2-D": evaluate_isomap(env, starts, seed=seed),
+            "Isomap 3-D": evaluate_isomap(env, starts, n_components=3, seed=seed),
+        }
+        for method, report in reports.items():
+            rows.append(
+                {
+                    "layout": name,
+                    "seed": seed,
+                    "method": method,
+                    "procrustes_error": report.procrustes_error,
+                    "optimality": report.optimality,
+                    "success_rate": report.success_rate,
+                    "n_points": report.n_points,
+                    **{f"weight_{k}": float(report.weights[k - 1]) for k in (1, 2, 3)},
+                    "lspi_iterations": int(model.num_timesteps),
+                    "lspi_converged": bool(model.converged),
+                    "warnings": " | ".join(report.warnings),
+                }
+            )
+            if seed == 0:
+                shown[name, method] = report
+                for pose, q in zip(report.poses, report.aligned_points, strict=True):
+                    point = {
+                        "layout": name, "method": method, "row": float(pose[0]),
+                        "col": float(pose[1]),
+                    }  # fmt: skip
+                    point.update({f"aligned_{k}": float(v) for k, v in enumerate(q)})
+                    points.append(point)
+    write_csv(out / "figure2.csv", rows)
+    write_csv(out / "figure2_points.csv", points)
+    from embedding.figures import save_figure
+
+    save_figure(_figure(shown), out / "figure2.png")
+    return _summary(rows, n_starts, config)
+
+
+def _figure(shown: dict[tuple[str, str], Any]) -> Any:
+    from matplotlib.figure import Figure
+
+    names = list(dict.fromkeys(name for name, _ in shown))
+    fig = Figure(figsize=(2.3 * len(names), 2.5 * len(METHODS) + 0.6), dpi=100)
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.07, top=0.9, wspace=0.25, hspace=0.35)
+    axes = fig.subplots(len(METHODS), len(names), squeeze=False)
+    for j, name in enumerate(names):
+        for i, method in enumerate(METHODS):
+            report = shown[name, method]
+            draw_embedding(
+                axes[i, j],
+                LAYOUTS_COMPARED[name],
+                report.poses,
+                report.aligned_points,
+                title=f"{name}\n{method}: error {report.procrustes_error:.3f}",
+            )
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize="small", frameon=False)
+    fig.suptitle(
+        "Figure 2: embeddings of an optimal LSPI policy (seed 0) aligned on the true cells "
+        "(Procrustes); walls grey, goal green; 3-D Isomap drawn in the floor plane",
+        fontsize="medium",
+    )
+    return fig
+
+
+def _summary(rows: list[dict[str, Any]], n_starts: int | None, config: ReproduceConfig) -> Summary:
+    names = list(dict.fromkeys(r["layout"] for r in rows))
+    n = config.seeds
+
+    def errors(name: str, method: str, key: str = "procrustes_error") -> np.ndarray:
+        return np.array([r[key] for r in rows if r["layout"] == name and r["method"] == method])
+
+    table_rows = []
+    beats: dict[str, list[str]] = {"Isomap 2-D": [], "Isomap 3-D": []}
+    for name in names:
+        sm = errors(name, "sensorimotor 2-D")
+        cells: list[Any] = [name, *(mean_sd(list(errors(name, m))) for m in METHODS)]
+        for other in beats:
+            iso = errors(name, other)
+            wins = int(np.sum(sm < iso))
+            if sm.mean() < iso.mean():
+                beats[other].append(name)
+            cells.append(f"{'yes' if sm.mean() < iso.mean() else 'no'} ({wins}/{n} seeds)")
+        third = {m: float(errors(name, m, "weight_3").mean()) for m in METHODS[:2]}
+        cells.append(f"{third['sensorimotor 2-D']:.3f} / {third['Isomap 2-D']:.3f}")
+        table_rows.append(cells)
+    header = ["layout", *(f"{m} error" for m in METHODS),
+              "sensorimotor < Isomap 2-D", "sensorimotor < Isomap 3-D",
+              "3rd-component weight, sensorimotor / Isomap"]  # fmt: skip
+    table = markdown_table(header, table_rows)
+    walled = [x for x in names if any("#" in r for r in layout_rows(LAYOUTS_COMPARED[x]))]
+    controls = [x for x in names if x not in walled]
+    both = [x for x in walled if x in beats["Isomap 2-D"] and x in beats["Isomap 3-D"]]
+    if len(both) == len(walled):
+        word = f"held on all {len(walled)} layouts with walls"
+    elif not both:
+        word = f"did not hold on any of the {len(walled)} layouts with walls"
+    else:
+        word = f"held on {len(both)} of the {len(walled)} layouts with walls ({', '.join(both)})"
+    lost = [x for x in walled if x not in both]
+    verdict = (
+        f"{word}: there sensorimotor 2-D has a lower mean error than both embodied Isomap 2-D "
+        f"and 3-D" + (f"; not on {', '.join(lost)}" if lost and both else "")
+    )
+    if controls:
+        c2 = [x for x in controls if x in beats["Isomap 2-D"]]
+        verdict += (
+            f"; on the wall-free controls ({', '.join(controls)}) it beats Isomap 2-D on "
+            f"{len(c2)} of {len(controls)}"
+        )
+    verdict += "."
+    heavier = [
+        x
+        for x in walled
+        if errors(x, "Isomap 2-D", "weight_3").mean()
+        > errors(x, "sensorimotor 2-D", "weight_3").mean()
+    ]
+    sm_rows = [r for r in rows if r["method"] == "sensorimotor 2-D"]
+    optimal = sum(1 for r in sm_rows if r["optimality"] == 1.0)
+    iso_sd = max(float(np.std(errors(x, m))) for x in names for m in METHODS[1:])
+    starts = "all free non-goal cells" if n_starts is None else f"{n_starts} random cells"
+    notes = [
+        f"Starts: {starts} per layout. LSPI (`benchmarks/hyperparams/lspi.yml`) reached its "
+        f"fixed point in {sum(r['lspi_converged'] for r in sm_rows)} of {len(sm_rows)} runs; "
+        f"its policy is optimal (SPL 1: every start on a shortest path) in {optimal} of "
+        f"{len(sm_rows)}.",
+        "Every layout tried is reported; none was tuned or dropped. `open` and `open-center` "
+        "have no wall and are the control; `barrier-goal-below` and `barrier-goal-beside` are "
+        "the `barrier` wall with the goal moved (bottom-left corner; row 3 at the wall's west "
+        "end).",
+        f"Embodied Isomap's largest sd over seeds is {iso_sd:.3f}: with 10 000 exploration steps "
+        "the graph holds every transition, whatever the seed.",
+        "3-D Isomap is scored against the poses zero-padded to 3-D: a third coordinate that the "
+        "floor has not can only add error, so this measure cannot show Isomap gaining from a "
+        "third dimension, only how far its 3-D map is from the floor plan.",
+        "Whether a map *needs* a third dimension shows in its spectrum instead: the last column "
+        "is the normalised weight of the third MDS component (of the ten largest eigenvalues; "
+        "the scree plot's third point). Isomap's third component weighs more than the "
+        f"sensorimotor one on {len(heavier)} of the {len(walled)} layouts with walls"
+        f"{_listing(heavier)}.",
+    ]
+    return Summary(
+        title="Figure 2: the barrier situation, Isomap 2-D / 3-D against sensorimotor 2-D",
+        claim=CLAIM,
+        verdict=verdict,
+        tables=[table],
+        figures=["figure2.png"],
+        notes=notes,
+    )
+
+
+def _listing(names: list[str]) -> str:
+    return f" ({', '.join(names)})" if names else ""
