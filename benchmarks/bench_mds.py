@@ -11,13 +11,19 @@ large negative eigenvalues, as DTW's has). Both sides get the same precomputed m
   ``k`` top eigenpairs plus the 10 largest and 10 most negative eigenvalues, for the scree
   weights and the negative share).
 
-Each time is the median of ``--repeats`` runs after a warm-up; the ratio is peer / ours. The last
+Each time is the median of ``--repeats`` runs after a warm-up, the three interleaved round by
+round (so that load from other processes falls on all alike); the ratio is peer / ours in wall
+time, the CPU ratio the same in process CPU time (all threads: the work done, which waiting for
+a core on a shared machine does not inflate). The last
 column is the largest difference between our embedding and the peer's (same sign convention).
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
+import time
+from collections.abc import Callable
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,6 +36,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the random points")
 
 
+def _interleaved(fns: list[Callable[[], object]], repeats: int) -> list[tuple[float, float]]:
+    """Median (wall, CPU) seconds of each function; one run of each per round, after a warm-up.
+
+    Interleaving puts load from other processes on a shared machine on all functions alike; the
+    process CPU time (all threads) is the work done, which waiting for a core does not inflate.
+    """
+    for fn in fns:
+        fn()
+    wall: list[list[float]] = [[] for _ in fns]
+    cpu: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            w0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[i].append(time.perf_counter() - w0)
+            cpu[i].append(time.process_time() - c0)
+    return [(statistics.median(w), statistics.median(c)) for w, c in zip(wall, cpu, strict=True)]
+
+
 def run(args: argparse.Namespace) -> int:
     """Time both on every ``n``; print a table with the ratios."""
     from functools import partial
@@ -38,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from scipy.spatial.distance import pdist, squareform
     from sklearn.manifold import ClassicalMDS as PeerMDS
 
-    from benchmarks.timing import format_table, median_time
+    from benchmarks.timing import format_table
     from embedding.mds import ClassicalMDS, classical_mds
 
     if args.repeats < 1 or args.k < 1 or min(args.n) <= max(args.k, 21):
@@ -51,33 +76,39 @@ def run(args: argparse.Namespace) -> int:
     for n in args.n:
         d = squareform(pdist(rng.uniform(0, 10, size=(n, 2)), "cityblock"))
         peer = PeerMDS(n_components=args.k, metric="precomputed")
-        t_peer = median_time(partial(peer.fit, d), repeats=args.repeats)
-        t_top = median_time(partial(classical_mds, d, args.k), repeats=args.repeats)
         ours = ClassicalMDS(args.k)
-        t_scree = median_time(partial(ours.fit, d), repeats=args.repeats)
+        (p_w, p_c), (t_w, t_c), (s_w, s_c) = _interleaved(
+            [partial(peer.fit, d), partial(classical_mds, d, args.k), partial(ours.fit, d)],
+            args.repeats,
+        )
         diff = float(np.max(np.abs(ours.embedding_ - peer.embedding_)))
         rows.append(
             [
                 f"{n:,}",
-                f"{t_peer:.3f}",
-                f"{t_top:.4f}",
-                f"{t_peer / t_top:.1f}",
-                f"{t_scree:.4f}",
-                f"{t_peer / t_scree:.1f}",
+                f"{p_w:.3f}",
+                f"{t_w:.4f}",
+                f"{p_w / t_w:.1f}",
+                f"{p_c / t_c:.1f}",
+                f"{s_w:.4f}",
+                f"{p_w / s_w:.1f}",
+                f"{p_c / s_c:.1f}",
                 f"{diff:.1e}",
             ]
         )
     print(
         f"classical MDS, k = {args.k}, city-block distances of random points, median of "
-        f"{args.repeats}"
+        f"{args.repeats} interleaved rounds; ratio = sklearn / ours in wall time, CPU ratio in "
+        "process CPU time"
     )
     header = [
         "n",
-        "sklearn ClassicalMDS (s)",
-        "ours top-k (s)",
+        "sklearn ClassicalMDS s",
+        "ours top-k s",
         "ratio",
-        "ours + scree (s)",
+        "CPU ratio",
+        "ours + scree s",
         "ratio",
+        "CPU ratio",
         "max |ours - sklearn|",
     ]
     print(format_table(header, rows))

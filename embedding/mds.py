@@ -38,13 +38,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
+import scipy.linalg.blas
 import scipy.sparse.linalg
 
 __all__ = ["ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
 
 SOLVERS = ("auto", "eigh", "eigsh")
 #: ``solver="auto"`` uses dense ``eigh`` up to this many points, ``eigsh`` above.
-DENSE_MAX_N = 200
+DENSE_MAX_N = 100
 
 
 def check_distance_matrix(
@@ -122,13 +123,19 @@ def _centre_squared(b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
 
 
 def _centred_operator(sq: npt.NDArray[np.float64]) -> scipy.sparse.linalg.LinearOperator:
-    """``x -> -1/2 J S J x`` without forming ``B`` (saves the centring passes over ``S``)."""
+    """``x -> -1/2 J S J x`` without forming ``B`` (saves the centring passes over ``S``).
+
+    The product with the symmetric ``S`` is BLAS ``dsymv``, which reads one triangle: half the
+    memory traffic of a general matrix-vector product, which is what bounds Lanczos here.
+    """
+    # For a symmetric C-ordered S, S.T is the same matrix in Fortran order: no copy.
+    symv = scipy.linalg.blas.get_blas_funcs("symv", (sq,))
+    upper = sq.T
 
     def matvec(x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         x = np.ravel(x)
-        y = sq @ (x - x.mean())
+        y = symv(-0.5, upper, x - x.mean())
         y -= y.mean()
-        y *= -0.5
         return y
 
     n = sq.shape[0]
@@ -196,7 +203,7 @@ class ClassicalMDS:
     solver : {"auto", "eigh", "eigsh"}, default="auto"
         ``"eigh"``: ``scipy.linalg.eigh`` with ``subset_by_index`` (dense, exact);
         ``"eigsh"``: ``scipy.sparse.linalg.eigsh(which="BE")`` (Lanczos, fast for large ``n``);
-        ``"auto"``: ``eigh`` for ``n <= 200``, else ``eigsh``.
+        ``"auto"``: ``eigh`` for ``n <= 100``, else ``eigsh``.
 
     Attributes
     ----------
