@@ -128,10 +128,11 @@ def test_recurrent_policy_is_asked_about_every_copy():
 def test_samples_use_the_rollout_generator_for_reset_seeds():
     env = SlipperyActions(gym.make("GridWorld-v0", layout="open"), p=0.5)
     greedy = GreedyPolicy(env)
-    a = rollout(greedy, env, n_samples=3, seed=1)
-    b = rollout(greedy, env, n_samples=3, seed=1)
-    c = rollout(greedy, env, n_samples=3, seed=2)
-    assert a.lengths.shape == (99, 3)
+    starts = env.unwrapped.evaluation_starts()[40:70]
+    a = rollout(greedy, env, starts, n_samples=3, seed=1)
+    b = rollout(greedy, env, starts, n_samples=3, seed=1)
+    c = rollout(greedy, env, starts, n_samples=3, seed=2)
+    assert a.lengths.shape == (30, 3)
     np.testing.assert_array_equal(a.lengths, b.lengths)
     assert all(np.array_equal(x, y) for x, y in zip(a.actions[5], b.actions[5], strict=True))
     assert not np.array_equal(a.lengths, c.lengths)
@@ -141,7 +142,9 @@ def test_samples_use_the_rollout_generator_for_reset_seeds():
 
 def test_best_keeps_the_highest_scoring_sample():
     env = SlipperyActions(gym.make("GridWorld-v0", layout="open"), p=0.5)
-    tr = rollout(GreedyPolicy(env), env, n_samples=4, seed=0)
+    tr = rollout(
+        GreedyPolicy(env), env, env.unwrapped.evaluation_starts()[40:70], n_samples=4, seed=0
+    )
     best = tr.best()
     assert best.n_samples == 1
     np.testing.assert_array_equal(best.scores[:, 0], tr.scores.max(axis=1))
