@@ -58,8 +58,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
     Parameters
     ----------
-    eval_env : gymnasium.Env
-        Evaluation env offering the sensorimotor protocol, separate from the training env.
+    eval_env : gymnasium.Env or str
+        Evaluation env offering the sensorimotor protocol, separate from the training env; or a
+        gymnasium id (``"envs:GridWorld-v0"``) made with ``eval_env_kwargs``, which is how
+        rl-baselines3-zoo's ``callback:`` YAML key can pass it.
+    eval_env_kwargs : dict, optional
+        Keyword arguments of ``gym.make`` when ``eval_env`` is an id.
     eval_freq : int, default=1
         Checkpoint every ``eval_freq`` callback calls (LSPI: policy iterations; SB3: steps of the
         vectorised env, so ``eval_freq * n_envs`` timesteps).
@@ -77,7 +81,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     deterministic : bool, default=True
         Passed to the policy's ``predict``.
     log_path : str or Path, optional
-        Run folder for ``embedding.csv`` and ``figures/``; None writes neither.
+        Run folder for ``embedding.csv`` and ``figures/``; None: the SB3 logger's folder when
+        training starts (the TensorBoard run folder, or SB3's default temporary folder).
     log_figures : bool, default=True
         Make the figures (TensorBoard and PNG).
     eval_at_start : bool, default=True
@@ -93,6 +98,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         eval_env: Any,
         eval_freq: int = 1,
         *,
+        eval_env_kwargs: dict[str, Any] | None = None,
         starts: npt.ArrayLike | None = None,
         n_eval_starts: int | None = None,
         distance: Any = "dtw",
@@ -111,6 +117,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
         if not isinstance(eval_freq, (int, np.integer)) or eval_freq < 1:
             raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
+        if isinstance(eval_env, str):
+            import gymnasium as gym
+
+            eval_env = gym.make(eval_env, **(eval_env_kwargs or {}))
+        elif eval_env_kwargs:
+            raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
         base = check_sensorimotor_env(eval_env)
         self.eval_env = eval_env
         self.eval_freq = int(eval_freq)
@@ -146,6 +158,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
     # -- SB3 hooks -----------------------------------------------------------------------------
     def _on_training_start(self) -> None:
+        if self.log_path is None and self.logger is not None and self.logger.get_dir():
+            self.set_log_path(self.logger.get_dir())
         if self.eval_at_start:
             self.checkpoint()
 

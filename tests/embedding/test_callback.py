@@ -142,3 +142,25 @@ def test_bad_arguments(kwargs, exc, match):
 def test_env_without_protocol():
     with pytest.raises(ValueError, match="lacks motor_vectors, evaluation_starts"):
         SensorimotorEmbeddingCallback(gym.make("CartPole-v1"))
+
+
+def test_zoo_style_construction_from_yaml(tmp_path):
+    """rl-baselines3-zoo builds callbacks from YAML kwargs: the env comes as an id."""
+    import yaml
+
+    kwargs = yaml.safe_load(
+        "eval_env: envs:GridWorld-v0\n"
+        "eval_env_kwargs: {layout: barrier}\n"
+        "eval_freq: 2\n"
+        "n_eval_starts: 10\n"
+        "log_figures: false\n"
+    )
+    cb = SensorimotorEmbeddingCallback(**kwargs)
+    assert cb.eval_env.unwrapped.free.sum() == 92 and len(cb.starts) == 10
+    model = LSPI("LinearQPolicy", gym.make("GridWorld-v0", layout="barrier"), seed=0)
+    model.set_logger(configure(str(tmp_path / "zoo_run"), ["csv"]))
+    model.learn(2000, callback=cb)
+    # no log_path given: the CSV goes to the SB3 logger's folder
+    assert (tmp_path / "zoo_run" / "embedding.csv").exists()
+    with pytest.raises(ValueError, match="eval_env_kwargs only applies"):
+        SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), eval_env_kwargs={"layout": "open"})
