@@ -4,6 +4,15 @@
 from agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
 from agents.lspi import LSPI, LinearQPolicy, Samples
 
+# Scripted policies (RovingEye; RandomPolicy works with any env).
+from agents.scripted import (
+    BallisticPolicy,
+    EpsilonGradientPolicy,
+    GradientPolicy,
+    HandCodedOraclePolicy,
+    RandomPolicy,
+)
+
 __all__ = [
     # LSPI and its basis functions
     "LSPI",
@@ -13,4 +22,12 @@ __all__ = [
     "Samples",
     "TabularFeatures",
     "make_features",
+]
+# scripted policies
+__all__ += [
+    "BallisticPolicy",
+    "EpsilonGradientPolicy",
+    "GradientPolicy",
+    "HandCodedOraclePolicy",
+    "RandomPolicy",
 ]
