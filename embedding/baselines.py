@@ -10,7 +10,8 @@
 - ``"random-walk"``: a uniform random policy through the ordinary :func:`evaluate` path.
 
 Node identity in embodied Isomap is the ground-truth pose: the baseline is granted perfect
-recognition of revisited states, which can only help it.
+recognition of revisited states, which can only help it. It needs poses that repeat (a grid, a
+pixel lattice reached from every start); where they do not, it raises ``ValueError``.
 """
 
 from __future__ import annotations
@@ -213,7 +214,9 @@ def evaluate_isomap(
     if seen.size < 2:
         raise ValueError(
             f"embodied Isomap needs at least 2 connected starts; got {seen.size} of "
-            f"{len(poses)}. Increase n_steps."
+            f"{len(poses)} ({int(np.sum(node_of < 0))} never visited). Increase n_steps; nodes "
+            "are exact poses, so on an env whose poses rarely repeat (continuous or sub-pixel "
+            "moves) the exploration graph does not join the starts at all."
         )
     geodesic = scipy.sparse.csgraph.shortest_path(
         graph, method="D", directed=False, indices=node_of[seen]

@@ -211,3 +211,16 @@ def test_bad_input_raises(open_env):
         evaluate(greedy, gym.make("CartPole-v1"))
     with pytest.raises(ValueError, match="aggregate must be one of"):
         evaluate_ballistic(greedy, open_env, aggregate="max")
+
+
+def test_roving_eye_gradient_policy_beats_a_random_walk():
+    from agents.scripted import GradientPolicy
+
+    env = gym.make("envs:RovingEye-v0")
+    starts = env.unwrapped.evaluation_starts(n=40, rng=np.random.default_rng(0))
+    grad = evaluate(GradientPolicy(env), env, starts, seed=0)
+    rand = evaluate(RandomPolicy(env.action_space, seed=0), env, starts, seed=0, max_steps=30)
+    assert grad.success_rate == 1.0 and rand.success_rate < 0.5
+    assert grad.mean_score > rand.mean_score
+    assert grad.procrustes_error < 0.5 * rand.procrustes_error
+    assert grad.points.shape == (40, 2) and grad.poses.shape == (40, 2)
