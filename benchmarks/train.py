@@ -266,7 +266,7 @@ def prepare(config: TrainConfig) -> TrainingRun:
     hp.pop("n_timesteps", None)
     if n_timesteps < 1:
         raise ValueError(f"n_timesteps must be a positive int; got {n_timesteps}.")
-    policy = hp.pop("policy", "MlpPolicy")
+    policy = hp.pop("policy", None) or _default_policy(algo_cls)
     n_envs = int(hp.pop("n_envs", 1))
     env_kwargs = {**hp.pop("env_kwargs", {}), **config.env_kwargs}
     config = replace(config, env=env_id)
@@ -348,6 +348,12 @@ def prepare(config: TrainConfig) -> TrainingRun:
         tb_log_name=f"{algo_label}_{env_id}_{run_dir.name.rsplit('_', 1)[1]}",
         algo_label=algo_label,
     )
+
+
+def _default_policy(algo_cls: type[Any]) -> str:
+    """``MlpPolicy`` where the algorithm has one, else its first policy alias."""
+    aliases = list(getattr(algo_cls, "policy_aliases", {}))
+    return "MlpPolicy" if "MlpPolicy" in aliases or not aliases else aliases[0]
 
 
 def main(config: TrainConfig) -> dict[str, Any]:

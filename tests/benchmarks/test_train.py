@@ -188,3 +188,32 @@ def test_bad_input_is_a_clear_error_and_writes_nothing(tmp_path, argv, match):
     with pytest.raises(SystemExit, match=match):
         cli(["train", "-f", str(tmp_path), "-tb", "", *argv])
     assert not any(tmp_path.rglob("config.yml"))
+
+
+@pytest.mark.parametrize("algo", ["qrdqn", "ppo_lstm"])
+def test_sb3_contrib_algorithms_train(tmp_path, algo):
+    pytest.importorskip("sb3_contrib")
+    params = {"qrdqn": ["learning_starts:100"], "ppo_lstm": ["n_steps:64", "batch_size:64"]}[algo]
+    code = cli(
+        [
+            "train",
+            "--algo",
+            algo,
+            "-n",
+            "256",
+            "-f",
+            str(tmp_path),
+            "-tb",
+            "",
+            "--no-figures",
+            "--verbose",
+            "0",
+            "--n-eval-starts",
+            "20",
+            "-params",
+            *params,
+        ]
+    )
+    assert code == 0
+    rows = _rows(tmp_path / algo / "GridWorld-v0_1" / "embedding.csv")
+    assert len(rows) >= 2 and rows[-1]["n_points"] == "20"
