@@ -4,13 +4,12 @@
 from agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
 from agents.lspi import LSPI, LinearQPolicy, Samples
 
-# Scripted policies (RovingEye; RandomPolicy works with any env).
+# Scripted policies (RovingEye). The random walk is embedding.RandomPolicy.
 from agents.scripted import (
     BallisticPolicy,
     EpsilonGradientPolicy,
     GradientPolicy,
     HandCodedOraclePolicy,
-    RandomPolicy,
 )
 
 __all__ = [
@@ -29,5 +28,4 @@ __all__ += [
     "EpsilonGradientPolicy",
     "GradientPolicy",
     "HandCodedOraclePolicy",
-    "RandomPolicy",
 ]

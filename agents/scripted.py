@@ -1,10 +1,11 @@
-"""Scripted policies for RovingEye (and any env, for :class:`RandomPolicy`), with SB3's ``predict``.
+"""Scripted policies for RovingEye, with SB3's ``predict``.
 
 Every policy takes a batch of observations and returns ``(actions, None)``, so that one batched
 rollout code path evaluates them, SB3 models and LSPI alike. The paper's RovingEye policies
 (Stober, Miikkulainen & Kuipers, ICDL 2011, section V.B) in order of increasing score:
 
-- :class:`RandomPolicy`: uniform actions.
+- a random walk: :class:`embedding.RandomPolicy` (it is the embedding's random-walk baseline, and
+  ``embedding`` may not import ``agents``).
 - :class:`GradientPolicy`: the perceptual gradient policy that defines the goals; computed from the
   eye's pixels alone.
 - :class:`EpsilonGradientPolicy`: the gradient policy with random actions at rate ``epsilon``; the
@@ -22,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from gymnasium import spaces
 
 from envs.roving_eye import RovingEyeEnv
 from envs.saliency import DIRECTIONS, N_DIRECTIONS
@@ -43,72 +43,6 @@ def _roving_eye(env: Any, who: str) -> RovingEyeEnv:
     if not isinstance(base, RovingEyeEnv):
         raise TypeError(f"{who} needs a RovingEye environment; got {type(base).__name__}.")
     return base
-
-
-class RandomPolicy:
-    """Uniformly random actions.
-
-    Parameters
-    ----------
-    action_space : gymnasium.spaces.Discrete or gymnasium.spaces.Box
-        Space to draw from (a ``Box`` must be bounded).
-    seed : int, optional
-        Seed of the policy's own generator.
-    observation_space : gymnasium.spaces.Space, optional
-        If given, a single observation of this shape gets a single action back (as SB3 does);
-        otherwise the first axis of the observation is always the batch.
-    """
-
-    def __init__(
-        self,
-        action_space: spaces.Space[Any],
-        seed: int | None = None,
-        observation_space: spaces.Space[Any] | None = None,
-    ) -> None:
-        if isinstance(action_space, spaces.Box):
-            if not (action_space.is_bounded("both")):
-                raise ValueError(f"action_space must be bounded; got {action_space}.")
-        elif not isinstance(action_space, spaces.Discrete):
-            raise TypeError(
-                f"action_space must be a Discrete or a bounded Box space; got {action_space}."
-            )
-        self.action_space = action_space
-        self.observation_space = observation_space
-        self._rng = np.random.default_rng(seed)
-
-    def sample(self, n: int) -> npt.NDArray[Any]:
-        """Draw ``n`` actions; shape (n,) for ``Discrete``, (n, *shape) for ``Box``."""
-        space = self.action_space
-        if isinstance(space, spaces.Discrete):
-            return self._rng.integers(space.start, space.start + space.n, size=n)
-        assert isinstance(space, spaces.Box)
-        return self._rng.uniform(space.low, space.high, size=(n, *space.shape)).astype(space.dtype)
-
-    def predict(
-        self,
-        observation: Any,
-        state: State = None,
-        episode_start: npt.NDArray[np.bool_] | None = None,
-        deterministic: bool = False,
-    ) -> tuple[npt.NDArray[Any], State]:
-        """Random actions for a batch of observations (``deterministic`` has no effect).
-
-        Parameters
-        ----------
-        observation : array-like of shape (n, ...)
-        state, episode_start : ignored
-        deterministic : bool
-            Ignored: a uniform policy has no mode.
-
-        Returns
-        -------
-        actions : ndarray of shape (n,) or (n, *action_shape)
-        state : None
-        """
-        shape = None if self.observation_space is None else self.observation_space.shape
-        obs, single = _as_batch(observation, shape)
-        actions = self.sample(len(obs))
-        return (actions[0] if single else actions), None
 
 
 class GradientPolicy:

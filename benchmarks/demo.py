@@ -158,9 +158,9 @@ def _score_table(n: int, seed: int) -> None:
         EpsilonGradientPolicy,
         GradientPolicy,
         HandCodedOraclePolicy,
-        RandomPolicy,
     )
     from benchmarks.timing import format_table
+    from embedding import RandomPolicy
     from envs import PoseObservation
 
     eye, jump = gym.make("RovingEye-v0"), gym.make("RovingEyeBallistic-v0")

@@ -10,8 +10,8 @@ from agents import (
     EpsilonGradientPolicy,
     GradientPolicy,
     HandCodedOraclePolicy,
-    RandomPolicy,
 )
+from embedding import RandomPolicy
 from envs import PoseObservation
 from envs.roving_eye import gradient_rollout
 
@@ -119,23 +119,6 @@ def test_epsilon_gradient(env, starts, gradient_result):
     assert best.mean() > gradient_result[0][:40].mean()
     with pytest.raises(ValueError, match=r"epsilon must be a float in \[0, 1\]"):
         EpsilonGradientPolicy(env, epsilon=1.5)
-
-
-def test_random_policy():
-    space = gym.spaces.Box(-1, 1, (2,), np.float32)
-    p = RandomPolicy(space, seed=0)
-    a, state = p.predict(np.zeros((5, 28, 28, 1)))
-    assert a.shape == (5, 2) and a.dtype == np.float32 and state is None
-    assert all(space.contains(x) for x in a)
-    np.testing.assert_array_equal(a, RandomPolicy(space, seed=0).predict(np.zeros((5, 3)))[0])
-    d = RandomPolicy(gym.spaces.Discrete(16), seed=1, observation_space=gym.spaces.Discrete(4))
-    assert np.ndim(d.predict(3)[0]) == 0
-    draws = d.sample(16_000)
-    assert set(np.unique(draws)) == set(range(16))
-    with pytest.raises(TypeError, match="Discrete or a bounded Box"):
-        RandomPolicy(gym.spaces.MultiBinary(3))
-    with pytest.raises(ValueError, match="bounded"):
-        RandomPolicy(gym.spaces.Box(-np.inf, np.inf, (2,)))
 
 
 def test_continuous_gradient_and_oracle():

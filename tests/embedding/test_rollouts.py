@@ -193,3 +193,22 @@ class _NoPose(PlaneEnv):
 def test_missing_pose_in_info_says_so():
     with pytest.raises(ValueError, match=r"info\['pose'\] after reset"):
         rollout(ConstantPolicy([0.0, 0.0]), _NoPose(), [[1.0, 1.0], [2.0, 2.0]])
+
+
+def test_random_policy():
+    space = gym.spaces.Box(-1, 1, (2,), np.float32)
+    p = RandomPolicy(space, seed=0)
+    a, state = p.predict(np.zeros((5, 28, 28, 1)))
+    assert a.shape == (5, 2) and a.dtype == np.float32 and state is None
+    assert all(space.contains(x) for x in a)
+    np.testing.assert_array_equal(a, RandomPolicy(space, seed=0).predict(np.zeros((5, 3)))[0])
+    d = RandomPolicy(gym.spaces.Discrete(16), seed=1, observation_space=gym.spaces.Discrete(4))
+    assert np.ndim(d.predict(3)[0]) == 0
+    draws = d.sample(16_000)
+    assert set(np.unique(draws)) == set(range(16))
+    other = RandomPolicy(gym.spaces.MultiBinary(3), seed=0).predict(np.zeros((4, 1)))[0]
+    assert other.shape == (4, 3) and set(np.unique(other)) <= {0, 1}
+    with pytest.raises(TypeError, match="must be a gymnasium space"):
+        RandomPolicy("Discrete(3)")
+    with pytest.raises(ValueError, match="bounded"):
+        RandomPolicy(gym.spaces.Box(-np.inf, np.inf, (2,)))
