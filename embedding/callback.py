@@ -85,6 +85,10 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         training starts (the TensorBoard run folder, or SB3's default temporary folder).
     log_figures : bool, default=True
         Make the figures (TensorBoard and PNG).
+    figure_freq : int, default=5
+        Draw them at every ``figure_freq``-th checkpoint (the first is checkpoint 0) and always at
+        the end of training. Drawing costs more than measuring (about 0.3 s against 0.1 s per
+        checkpoint on GridWorld), so 1 may take a short run's share of time well past 10%.
     eval_at_start : bool, default=True
         Also measure the untrained policy when training starts.
     seed : int, optional
@@ -108,6 +112,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         deterministic: bool = True,
         log_path: str | Path | None = None,
         log_figures: bool = True,
+        figure_freq: int = 5,
         eval_at_start: bool = True,
         seed: int | None = None,
         verbose: int = 0,
@@ -143,7 +148,11 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "seed": seed,
         }
         self.log_path = None if log_path is None else Path(log_path)
+        if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
+            raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")
         self.log_figures = log_figures
+        self.figure_freq = int(figure_freq)
+        self._training_ended = False
         self.eval_at_start = eval_at_start
         self.history: list[dict[str, Any]] = []
         self.last_report: EmbeddingReport | None = None
@@ -169,7 +178,13 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        # The final policy is always measured (unless its step was just measured).
+        # The final policy is always measured (unless its step was just measured) and drawn.
+        self._training_ended = True
+        if self._last_step == int(self.num_timesteps) and self.last_report is not None:
+            if self.log_figures and (len(self.history) - 1) % self.figure_freq != 0:
+                self._figures(self.last_report, self._last_step)
+                self.logger.dump(self._last_step)
+            return
         self.checkpoint()
 
     # -- the measurement -----------------------------------------------------------------------
@@ -190,7 +205,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         row = self._row(report, step, elapsed, notes)
         self.history.append(row)
         self._record(report, row, notes)
-        if report is not None and self.log_figures:
+        draw = self._training_ended or (len(self.history) - 1) % self.figure_freq == 0
+        if report is not None and self.log_figures and draw:
             self._figures(report, step)
         self.logger.dump(step)
         self._write_csv(row)

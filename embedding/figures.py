@@ -16,6 +16,9 @@ import numpy.typing as npt
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+#: Resolution of every figure: enough for TensorBoard and the README, cheap to rasterise.
+DPI = 80
+
 
 def embedding_figure(
     poses: npt.ArrayLike,
@@ -38,7 +41,7 @@ def embedding_figure(
     q = np.asarray(aligned, dtype=float)[:, :2]
     if p.shape != q.shape:
         raise ValueError(f"poses and aligned must have the same shape; got {p.shape}, {q.shape}.")
-    fig = Figure(figsize=(5, 5), dpi=100)
+    fig = Figure(figsize=(5, 5), dpi=DPI)
     fig.subplots_adjust(left=0.14, right=0.97, bottom=0.11, top=0.93)
     ax = fig.add_subplot()
     segments = list(np.stack([p, q], axis=1))
@@ -56,7 +59,7 @@ def embedding_figure(
 
 def scree_figure(weights: Mapping[str, npt.ArrayLike], *, title: str | None = None) -> Figure:
     """Normalised weight of the first components, one line per method (paper, Fig. 3)."""
-    fig = Figure(figsize=(5, 3.5), dpi=100)
+    fig = Figure(figsize=(5, 3.5), dpi=DPI)
     fig.subplots_adjust(left=0.14, right=0.97, bottom=0.15, top=0.9)
     ax = fig.add_subplot()
     for name, w in weights.items():
@@ -94,7 +97,7 @@ def error_quality_figure(
             "steps, errors and quality must have the same length; "
             f"got {s.size}, {e.size}, {q.size}."
         )
-    fig = Figure(figsize=(9, 3.5), dpi=100)
+    fig = Figure(figsize=(9, 3.5), dpi=DPI)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.88, wspace=0.45)
     left, right = fig.subplots(1, 2)
     left.plot(s, e, marker="o", ms=4, color="tab:red")

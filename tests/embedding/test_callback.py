@@ -164,3 +164,16 @@ def test_zoo_style_construction_from_yaml(tmp_path):
     assert (tmp_path / "zoo_run" / "embedding.csv").exists()
     with pytest.raises(ValueError, match="eval_env_kwargs only applies"):
         SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), eval_env_kwargs={"layout": "open"})
+
+
+def test_figures_every_figure_freq_checkpoints_and_at_the_end(tmp_path):
+    model = LSPI("LinearQPolicy", gym.make("GridWorld-v0"), seed=0)
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), log_path=tmp_path, n_eval_starts=15, figure_freq=3, seed=0
+    )
+    model.learn(5000, callback=cb)
+    steps = [r["timesteps"] for r in cb.history]
+    drawn = sorted(int(p.stem.split("_")[1]) for p in (tmp_path / "figures").glob("embedding_*"))
+    assert drawn == sorted({*steps[::3], steps[-1]})
+    with pytest.raises(ValueError, match="figure_freq must be a positive int; got 0"):
+        SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), figure_freq=0)
