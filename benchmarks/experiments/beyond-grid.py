@@ -28,9 +28,11 @@ from benchmarks.experiments._grid import (
     band,
     evaluation_starts,
     make_env,
+    save_png,
     train_lspi,
 )
 from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+from embedding.figures import DPI
 
 CLAIM = (
     "Not in the paper, but what its claim implies: the error falls as any learner's policy "
@@ -45,7 +47,7 @@ COLORS = {"dqn": "tab:orange", "ppo": "tab:blue"}
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
     """Train, measure, correlate, compare distances, draw and summarise (module docstring)."""
-    n_timesteps = 2048 if config.quick else 12_000
+    n_timesteps = 1024 if config.quick else 12_000
     n_checkpoints = 4 if config.quick else 20
     n_starts = 30 if config.quick else None
     checkpoints: list[dict[str, Any]] = []
@@ -74,10 +76,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     write_csv(out / "beyond-grid_spearman.csv", spearman)
     distances = _distances(finals, config, n_starts)
     write_csv(out / "beyond-grid_distances.csv", distances)
-    from embedding.figures import save_figure
-
-    save_figure(_training_figure(checkpoints, config.seeds), out / "beyond-grid.png")
-    save_figure(_distance_figure(distances, config.seeds), out / "beyond-grid_distances.png")
+    save_png(_training_figure(checkpoints, config.seeds), out / "beyond-grid.png")
+    save_png(_distance_figure(distances, config.seeds), out / "beyond-grid_distances.png")
     return _summary(checkpoints, spearman, distances, config, n_timesteps, n_starts)
 
 
@@ -181,7 +181,7 @@ def _curves(checkpoints: list[dict[str, Any]], algo: str, n_seeds: int) -> dict[
 def _training_figure(checkpoints: list[dict[str, Any]], n_seeds: int) -> Any:
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(13, 4), dpi=100)
+    fig = Figure(figsize=(13, 4), dpi=DPI)
     fig.subplots_adjust(left=0.05, right=0.98, bottom=0.13, top=0.85, wspace=0.42)
     axes = fig.subplots(1, len(ALGOS) + 1)
     for ax, algo in zip(axes, ALGOS, strict=False):
@@ -228,7 +228,7 @@ def _distance_figure(distances: list[dict[str, Any]], n_seeds: int) -> Any:
 
     table = _distance_table(distances)
     policies = list(table)
-    fig = Figure(figsize=(10, 4), dpi=100)
+    fig = Figure(figsize=(10, 4), dpi=DPI)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.2, top=0.88)
     ax = fig.add_subplot()
     width = 0.8 / len(DISTANCE_NAMES)

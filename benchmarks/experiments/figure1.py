@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments._grid import band, carry_forward, make_env
+from benchmarks.experiments._grid import band, carry_forward, make_env, save_png
 from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+from embedding.figures import DPI
 
 CLAIM = (
     "As LSPI improves the GridWorld policy, the Procrustes error of the sensorimotor embedding "
@@ -82,9 +83,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     means = _means(curves, iterations)
     write_csv(out / "figure1_mean.csv", means)
     write_csv(out / "figure1_references.csv", refs)
-    from embedding.figures import save_figure
-
-    save_figure(_figure(curves, iterations, refs, config.seeds), out / "figure1.png")
+    save_png(_figure(curves, iterations, refs, config.seeds), out / "figure1.png")
     return _summary(curves, iterations, refs, converged_at, n_starts, config)
 
 
@@ -113,7 +112,7 @@ def _figure(
 ) -> Any:
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(7, 6), dpi=100)
+    fig = Figure(figsize=(7, 6), dpi=DPI)
     fig.subplots_adjust(left=0.11, right=0.97, bottom=0.09, top=0.91, hspace=0.12)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     band(top, iterations, curves["procrustes_error"][0], color="tab:red",

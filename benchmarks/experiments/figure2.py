@@ -25,9 +25,11 @@ from benchmarks.experiments._grid import (
     evaluation_starts,
     layout_rows,
     make_env,
+    save_png,
     train_lspi,
 )
 from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+from embedding.figures import DPI
 
 CLAIM = (
     "Where a barrier separates states that are adjacent in the world, embodied Isomap needs "
@@ -83,9 +85,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
                     points.append(point)
     write_csv(out / "figure2.csv", rows)
     write_csv(out / "figure2_points.csv", points)
-    from embedding.figures import save_figure
-
-    save_figure(_figure(shown), out / "figure2.png")
+    save_png(_figure(shown), out / "figure2.png")
     return _summary(rows, n_starts, config)
 
 
@@ -93,7 +93,7 @@ def _figure(shown: dict[tuple[str, str], Any]) -> Any:
     from matplotlib.figure import Figure
 
     names = list(dict.fromkeys(name for name, _ in shown))
-    fig = Figure(figsize=(2.3 * len(names), 2.5 * len(METHODS) + 0.6), dpi=100)
+    fig = Figure(figsize=(2.3 * len(names), 2.5 * len(METHODS) + 0.6), dpi=DPI)
     fig.subplots_adjust(left=0.04, right=0.99, bottom=0.07, top=0.9, wspace=0.25, hspace=0.35)
     axes = fig.subplots(len(METHODS), len(names), squeeze=False)
     for j, name in enumerate(names):
