@@ -321,7 +321,8 @@ def _summary(
         f"({len(table)} policies): {ranking}."
     )
     starts = "all 99 free non-goal cells" if n_starts is None else f"{n_starts} random cells"
-    notes = [
+    notes = [_failing_note(checkpoints)] if _failing_note(checkpoints) else []
+    notes += [
         f"DQN and PPO: the GridWorld-v0 entries of `benchmarks/hyperparams/` with "
         f"n_timesteps {n_timesteps} (the files say 20000; cut to fit the 30-minute budget of "
         "`smembed reproduce all`: the final optimality above shows whether it sufficed); starts: "
@@ -345,3 +346,23 @@ def _summary(
         figures=["beyond-grid.png", "beyond-grid_distances.png"],
         notes=notes,
     )
+
+
+def _failing_note(checkpoints: list[dict[str, Any]]) -> str:
+    """Pooled rank correlation over the checkpoints where some start fails (empty if undefined)."""
+    from scipy.stats import spearmanr
+
+    failing = [r for r in checkpoints if r["success_rate"] < 1]
+    q = np.array([r["optimality"] for r in failing], dtype=float)
+    e = np.array([r["procrustes_error"] for r in failing], dtype=float)
+    if len(failing) < 3 or np.ptp(q) == 0 or np.ptp(e) == 0:
+        return ""
+    rho = float(spearmanr(q, e).statistic)
+    text = (
+        f"Over the {len(failing)} checkpoints (both agents, all seeds) where some start fails to "
+        f"reach the goal, the error {'rises' if rho > 0 else 'falls'} with optimality (pooled "
+        f"Spearman rho {rho:+.2f})"
+    )
+    if rho > 0:
+        text += ": the better such a policy, the fewer and the more dominant its capped ones"
+    return text + "."
