@@ -1,6 +1,7 @@
 """``smembed reproduce <name>``: regenerate the paper's figures and table, with seeds and spread.
 
-Each experiment is a module ``benchmarks.experiments.<name>`` with a function
+Each experiment is a module ``benchmarks.experiments.<name>`` (``-`` in a name is ``_`` in the
+module's) with a function
 ``run(config: ReproduceConfig, out: Path) -> Summary``; it writes its PNG figures and CSVs into
 ``out`` (``results/<name>/``) and returns what the summary says. This module adds what every
 experiment shares: the ``summary.md`` (tables, figures, the claim and whether it held, the exact
@@ -162,7 +163,7 @@ def run_experiment(name: str, config: ReproduceConfig) -> Summary:
         raise ValueError(f"name must be one of {[*EXPERIMENTS, 'all', 'readme']}; got {name!r}.")
     out = config.output / name
     out.mkdir(parents=True, exist_ok=True)
-    module = importlib.import_module(f"benchmarks.experiments.{name}")
+    module = importlib.import_module(f"benchmarks.experiments.{name.replace('-', '_')}")
     t0 = time.perf_counter()
     summary: Summary = module.run(config, out)
     elapsed = time.perf_counter() - t0

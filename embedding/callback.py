@@ -158,6 +158,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self.last_report: EmbeddingReport | None = None
         self.total_time = 0.0
         self._last_step: int | None = None
+        self._measured_fingerprint: str | None = None
         self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
 
     def set_log_path(self, log_path: str | Path | None) -> None:
@@ -178,22 +179,45 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        # The final policy is always measured (unless its step was just measured) and drawn.
+        # The final policy is always measured and drawn. SB3 algorithms update after the last
+        # callback call of a rollout (PPO's epochs, DQN's gradient steps), so "this step was
+        # just measured" is not enough: the parameters must be the ones that were measured.
         self._training_ended = True
-        if self._last_step == int(self.num_timesteps) and self.last_report is not None:
+        same = self._last_step == int(self.num_timesteps) and self.last_report is not None
+        if same and self._fingerprint() == self._measured_fingerprint:
             if self.log_figures and (len(self.history) - 1) % self.figure_freq != 0:
-                self._figures(self.last_report, self._last_step)
-                self.logger.dump(self._last_step)
+                assert self.last_report is not None
+                self._figures(self.last_report, int(self.num_timesteps))
+                self.logger.dump(int(self.num_timesteps))
             return
-        self.checkpoint()
+        self.checkpoint(force=True)
+
+    def _fingerprint(self) -> str | None:
+        """Digest of the policy's parameters (None when the model has no torch policy)."""
+        import hashlib
+
+        policy = getattr(self.model, "policy", None)
+        state = getattr(policy, "state_dict", None)
+        if state is None:
+            return None
+        digest = hashlib.blake2b(digest_size=16)
+        for name, tensor in sorted(state().items()):
+            digest.update(name.encode())
+            digest.update(tensor.detach().cpu().numpy().tobytes())
+        return digest.hexdigest()
 
     # -- the measurement -----------------------------------------------------------------------
-    def checkpoint(self) -> EmbeddingReport | None:
-        """Measure the current policy now and log it (skipped if this step was measured)."""
+    def checkpoint(self, force: bool = False) -> EmbeddingReport | None:
+        """Measure the current policy now and log it.
+
+        Skipped when this step was measured already, unless ``force`` (the policy changed
+        without the step count moving: the final gradient step of off-policy algorithms).
+        """
         step = int(self.num_timesteps)
-        if step == self._last_step:
+        if step == self._last_step and not force:
             return self.last_report
         self._last_step = step
+        self._measured_fingerprint = self._fingerprint()
         t0 = time.perf_counter()
         report: EmbeddingReport | None
         try:

@@ -76,8 +76,9 @@ def test_ppo_with_subproc_training_env(tmp_path):
     finally:
         train_env.close()
     steps = [r["timesteps"] for r in cb.history]
-    assert steps == [0, 64, 128, 192, 256]
-    assert len(_csv_rows(tmp_path / "embedding.csv")) == 5
+    # PPO updates after its last rollout, so the saved model is measured once more at the end
+    assert steps == [0, 64, 128, 192, 256, 256]
+    assert len(_csv_rows(tmp_path / "embedding.csv")) == 6
     assert all(r["n_points"] == 20 for r in cb.history)
 
 
@@ -177,3 +178,23 @@ def test_figures_every_figure_freq_checkpoints_and_at_the_end(tmp_path):
     assert drawn == sorted({*steps[::3], steps[-1]})
     with pytest.raises(ValueError, match="figure_freq must be a positive int; got 0"):
         SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), figure_freq=0)
+
+
+def test_final_model_of_off_policy_agent_is_measured(tmp_path):
+    """DQN trains after the last callback call of a rollout: the end must measure again."""
+    from stable_baselines3 import DQN
+
+    model = DQN("MlpPolicy", gym.make("GridWorld-v0"), learning_starts=50, train_freq=4, seed=0)
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), eval_freq=100, n_eval_starts=10, log_figures=False, seed=0
+    )
+    model.learn(200, callback=cb)
+    steps = [r["timesteps"] for r in cb.history]
+    assert steps == [0, 100, 200, 200]  # the last row: after DQN's final gradient step
+    assert cb._measured_fingerprint == cb._fingerprint()
+
+    lspi = LSPI("LinearQPolicy", gym.make("GridWorld-v0"), seed=0)
+    cb = SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), n_eval_starts=10, seed=0)
+    lspi.learn(3000, callback=cb)
+    steps = [r["timesteps"] for r in cb.history]
+    assert len(steps) == len(set(steps))  # LSPI's last iteration was measured: no repeat
