@@ -58,8 +58,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
     Parameters
     ----------
-    eval_env : gymnasium.Env
-        Evaluation env offering the sensorimotor protocol, separate from the training env.
+    eval_env : gymnasium.Env or str
+        Evaluation env offering the sensorimotor protocol, separate from the training env; or a
+        gymnasium id (``"envs:GridWorld-v0"``) made with ``eval_env_kwargs``, which is how
+        rl-baselines3-zoo's ``callback:`` YAML key can pass it.
+    eval_env_kwargs : dict, optional
+        Keyword arguments of ``gym.make`` when ``eval_env`` is an id.
     eval_freq : int, default=1
         Checkpoint every ``eval_freq`` callback calls (LSPI: policy iterations; SB3: steps of the
         vectorised env, so ``eval_freq * n_envs`` timesteps).
@@ -77,9 +81,14 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     deterministic : bool, default=True
         Passed to the policy's ``predict``.
     log_path : str or Path, optional
-        Run folder for ``embedding.csv`` and ``figures/``; None writes neither.
+        Run folder for ``embedding.csv`` and ``figures/``; None: the SB3 logger's folder when
+        training starts (the TensorBoard run folder, or SB3's default temporary folder).
     log_figures : bool, default=True
         Make the figures (TensorBoard and PNG).
+    figure_freq : int, default=5
+        Draw them at every ``figure_freq``-th checkpoint (the first is checkpoint 0) and always at
+        the end of training. Drawing costs more than measuring (about 0.3 s against 0.1 s per
+        checkpoint on GridWorld), so 1 may take a short run's share of time well past 10%.
     eval_at_start : bool, default=True
         Also measure the untrained policy when training starts.
     seed : int, optional
@@ -93,6 +102,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         eval_env: Any,
         eval_freq: int = 1,
         *,
+        eval_env_kwargs: dict[str, Any] | None = None,
         starts: npt.ArrayLike | None = None,
         n_eval_starts: int | None = None,
         distance: Any = "dtw",
@@ -102,6 +112,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         deterministic: bool = True,
         log_path: str | Path | None = None,
         log_figures: bool = True,
+        figure_freq: int = 5,
         eval_at_start: bool = True,
         seed: int | None = None,
         verbose: int = 0,
@@ -111,6 +122,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
         if not isinstance(eval_freq, (int, np.integer)) or eval_freq < 1:
             raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
+        if isinstance(eval_env, str):
+            import gymnasium as gym
+
+            eval_env = gym.make(eval_env, **(eval_env_kwargs or {}))
+        elif eval_env_kwargs:
+            raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
         base = check_sensorimotor_env(eval_env)
         self.eval_env = eval_env
         self.eval_freq = int(eval_freq)
@@ -131,12 +148,17 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "seed": seed,
         }
         self.log_path = None if log_path is None else Path(log_path)
+        if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
+            raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")
         self.log_figures = log_figures
+        self.figure_freq = int(figure_freq)
+        self._training_ended = False
         self.eval_at_start = eval_at_start
         self.history: list[dict[str, Any]] = []
         self.last_report: EmbeddingReport | None = None
         self.total_time = 0.0
         self._last_step: int | None = None
+        self._measured_fingerprint: str | None = None
         self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
 
     def set_log_path(self, log_path: str | Path | None) -> None:
@@ -146,6 +168,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
     # -- SB3 hooks -----------------------------------------------------------------------------
     def _on_training_start(self) -> None:
+        if self.log_path is None and self.logger is not None and self.logger.get_dir():
+            self.set_log_path(self.logger.get_dir())
         if self.eval_at_start:
             self.checkpoint()
 
@@ -155,16 +179,45 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        # The final policy is always measured (unless its step was just measured).
-        self.checkpoint()
+        # The final policy is always measured and drawn. SB3 algorithms update after the last
+        # callback call of a rollout (PPO's epochs, DQN's gradient steps), so "this step was
+        # just measured" is not enough: the parameters must be the ones that were measured.
+        self._training_ended = True
+        same = self._last_step == int(self.num_timesteps) and self.last_report is not None
+        if same and self._fingerprint() == self._measured_fingerprint:
+            if self.log_figures and (len(self.history) - 1) % self.figure_freq != 0:
+                assert self.last_report is not None
+                self._figures(self.last_report, int(self.num_timesteps))
+                self.logger.dump(int(self.num_timesteps))
+            return
+        self.checkpoint(force=True)
+
+    def _fingerprint(self) -> str | None:
+        """Digest of the policy's parameters (None when the model has no torch policy)."""
+        import hashlib
+
+        policy = getattr(self.model, "policy", None)
+        state = getattr(policy, "state_dict", None)
+        if state is None:
+            return None
+        digest = hashlib.blake2b(digest_size=16)
+        for name, tensor in sorted(state().items()):
+            digest.update(name.encode())
+            digest.update(tensor.detach().cpu().numpy().tobytes())
+        return digest.hexdigest()
 
     # -- the measurement -----------------------------------------------------------------------
-    def checkpoint(self) -> EmbeddingReport | None:
-        """Measure the current policy now and log it (skipped if this step was measured)."""
+    def checkpoint(self, force: bool = False) -> EmbeddingReport | None:
+        """Measure the current policy now and log it.
+
+        Skipped when this step was measured already, unless ``force`` (the policy changed
+        without the step count moving: the final gradient step of off-policy algorithms).
+        """
         step = int(self.num_timesteps)
-        if step == self._last_step:
+        if step == self._last_step and not force:
             return self.last_report
         self._last_step = step
+        self._measured_fingerprint = self._fingerprint()
         t0 = time.perf_counter()
         report: EmbeddingReport | None
         try:
@@ -176,7 +229,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         row = self._row(report, step, elapsed, notes)
         self.history.append(row)
         self._record(report, row, notes)
-        if report is not None and self.log_figures:
+        draw = self._training_ended or (len(self.history) - 1) % self.figure_freq == 0
+        if report is not None and self.log_figures and draw:
             self._figures(report, step)
         self.logger.dump(step)
         self._write_csv(row)
