@@ -1,5 +1,8 @@
 """Agents: LSPI (an SB3 algorithm), basis functions, scripted policies, the algorithm registry."""
 
+# A feature extractor for SB3 policies on RovingEye's eye images (agents/extractors.py).
+from agents.extractors import PooledEyeExtractor
+
 # LSPI and its basis functions (agents/lspi.py, agents/features.py).
 from agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
 from agents.lspi import LSPI, LinearQPolicy, Samples
@@ -22,6 +25,7 @@ __all__ = [
     "TabularFeatures",
     "make_features",
 ]
+# the feature extractor
 __all__ += ["PooledEyeExtractor"]
 # scripted policies
 __all__ += [

@@ -34,6 +34,7 @@ __all__ = [
     "agent_run",
     "budget",
     "draw_embedding",
+    "is_trained",
     "make_envs",
     "method_reports",
     "reached_error",
@@ -68,6 +69,16 @@ class Budget:
     epsilon_samples: int
     """Epsilon-gradient trajectories per start (the best is embedded)."""
     quick: bool
+
+    @property
+    def ballistic_kwargs(self) -> dict[str, int]:
+        """``BallisticPolicy`` search sizes (its defaults; quick: a quarter of the episodes)."""
+        return {"n_samples": 32, "n_iterations": 4} if self.quick else {}
+
+    @property
+    def checkpoints(self) -> int | None:
+        """Checkpoints during training (None: ``smembed train``'s 10; quick: 2)."""
+        return 2 if self.quick else None
 
     def agent_overrides(self, algo: str, env_id: str) -> tuple[int | None, dict[str, Any]]:
         """Timesteps (None: the hyperparameter file's) and hyperparameter overrides."""
@@ -180,12 +191,16 @@ def method_reports(seed: int, b: Budget) -> dict[str, Any]:
     timed(HAND_CODED, lambda: evaluate(HandCodedOraclePolicy(eye), PoseObservation(eye), starts))
     timed(
         BALLISTIC_FIT,
-        lambda: evaluate_ballistic(BallisticPolicy(ball, seed=seed).fit(starts), ball, starts),
+        lambda: evaluate_ballistic(
+            BallisticPolicy(ball, seed=seed, **b.ballistic_kwargs).fit(starts), ball, starts
+        ),
     )
     train = other_starts(seed, b.n_starts, starts)
     timed(
         BALLISTIC_OTHER,
-        lambda: evaluate_ballistic(BallisticPolicy(ball, seed=seed).fit(train), ball, starts),
+        lambda: evaluate_ballistic(
+            BallisticPolicy(ball, seed=seed, **b.ballistic_kwargs).fit(train), ball, starts
+        ),
     )
     _METHODS[key] = out
     return out
@@ -212,6 +227,11 @@ class AgentRun:
 
 
 _AGENTS: dict[tuple[str, int, Budget], AgentRun] = {}
+
+
+def is_trained(label: str, seed: int, b: Budget) -> bool:
+    """Whether :func:`agent_run` has this agent already (trained earlier in this process)."""
+    return (label, seed, b) in _AGENTS
 
 
 def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
@@ -261,6 +281,10 @@ def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
         def _on_training_end(self) -> None:
             self._sync()
 
+    eval_freq = None
+    if b.checkpoints is not None:
+        n_envs = int(overrides.get("n_envs", 1))
+        eval_freq = max(1, int(n_timesteps or 0) // (b.checkpoints * n_envs))
     with tempfile.TemporaryDirectory(prefix="smembed-reproduce-") as folder:
         run = prepare(
             TrainConfig(
@@ -269,6 +293,7 @@ def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
                 n_timesteps=n_timesteps,
                 seed=seed,
                 hyperparams=overrides,
+                eval_freq=eval_freq,
                 n_eval_starts=b.n_starts,
                 tensorboard_log=None,
                 log_folder=folder,

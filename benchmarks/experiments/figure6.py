@@ -26,7 +26,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     """Embed seed 0's starts (and measure every seed); write the figure, points and table."""
     from matplotlib.figure import Figure
 
-    from embedding.figures import save_figure
+    from embedding.figures import DPI, save_figure
 
     b = _eye.budget(config)
     errors: dict[str, list[float]] = {m: [] for m in PANELS}
@@ -44,7 +44,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     goal = eye.unwrapped.goal
     colors = _eye.pose_colors(poses)
 
-    fig = Figure(figsize=(13, 3.9), dpi=100)
+    fig = Figure(figsize=(13, 3.9), dpi=DPI)
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.14, top=0.86, wspace=0.3)
     axes = fig.subplots(1, 1 + len(PANELS))
     _eye.draw_embedding(

@@ -99,9 +99,9 @@ def _aggregate(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def _figure(agg: list[dict[str, Any]], out: Path) -> str:
     from matplotlib.figure import Figure
 
-    from embedding.figures import save_figure
+    from embedding.figures import DPI, save_figure
 
-    fig = Figure(figsize=(7.5, 4.8), dpi=100)
+    fig = Figure(figsize=(7.5, 4.8), dpi=DPI)
     fig.subplots_adjust(left=0.1, right=0.66, bottom=0.12, top=0.92)
     ax = fig.add_subplot()
     markers = {"paper": "o", "extra": "D", "SB3": "s"}
@@ -263,7 +263,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         "starts' learns on as many other starts of the region and interpolates the jumps of the "
         "5 nearest training eyes (pixel space).",
         f"SB3 agents: `smembed train` with `benchmarks/hyperparams/ppo.yml` ({trained}), "
-        "measured at the end of training, deterministic actions.",
+        "measured at the end of training, deterministic actions; training took "
+        f"{sum(r['seconds'] for r in rows if r['group'] == 'SB3'):.0f} s of this run.",
         "'error, starts that reached the goal' re-embeds the same DTW distances without the "
         "starts whose trajectory did not reach the goal (a diagnostic, not the paper's measure): "
         "a single failed 100-step trajectory among 100 starts can dominate classical MDS.",

@@ -13,7 +13,7 @@ GridWorld-v0:
   gamma: 0.95
 # RovingEye-v0 (16 moves): PooledEyeExtractor standardises each eye and pools it to 14 x 14 (on
 # the raw 784 pixels PPO mostly collapses to one action everywhere); gamma 0.9 is the env's
-# score_discount, so the return is the score. About 30-40 s on a 2-core CPU.
+# score_discount, so the return is the score. About 20-40 s on a 2-core CPU.
 RovingEye-v0:
   n_timesteps: 100000
   policy: MlpPolicy
@@ -26,7 +26,7 @@ RovingEye-v0:
   policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=PooledEyeExtractor)"
 # RovingEyeBallistic-v0 (one jump per episode: a contextual bandit): the jump's initial spread
 # (log_std_init -2, about 40 px) is what makes it learn; the default (std 1, the whole image)
-# drowns the reward in noise. About 25 s.
+# drowns the reward in noise. About 15-25 s.
 RovingEyeBallistic-v0:
   n_timesteps: 50000
   policy: MlpPolicy

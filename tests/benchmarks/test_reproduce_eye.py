@@ -61,8 +61,9 @@ def test_table1_quick(tmp_path):
     assert by["MDS (sensor)"]["mean_score"] == ""  # no policy, no score
     assert all(r["n_starts"] == "30" for r in seeds)
     assert float(by["hand-coded (oracle)"]["success_rate"]) == 1.0
-    # jumps learned on the evaluation starts land on the goal: they are the starts' coordinates
-    assert float(by["ballistic (fit on these starts)"]["procrustes_error"]) < 1e-3
+    # jumps learned on the evaluation starts land near the goal: nearly the starts' coordinates
+    # (--quick searches a quarter of the jumps, so "near" is within a few pixels)
+    assert float(by["ballistic (fit on these starts)"]["procrustes_error"]) < 0.05
     assert by["PPO (16 moves)"]["env"] == "RovingEye-v0"
     assert by["PPO (ballistic)"]["env"] == "RovingEyeBallistic-v0"
     assert int(by["PPO (16 moves)"]["timesteps"]) >= 1024
@@ -207,7 +208,11 @@ def test_hyperparams_name_the_extractor():
 @pytest.mark.parametrize(
     ("algo", "env_id", "extra"),
     [
-        ("ppo", "RovingEye-v0", ["-n", "512", "-params", "n_envs:4", "n_steps:32", "batch_size:64"]),
+        (
+            "ppo",
+            "RovingEye-v0",
+            ["-n", "512", "-params", "n_envs:4", "n_steps:32", "batch_size:64"],
+        ),
         ("sac", "RovingEye-v0", ["-n", "200", "-params", "learning_starts:100", "batch_size:64"]),
         ("sac", "RovingEyeBallistic-v0", ["-n", "200", "-params", "learning_starts:100"]),
     ],

@@ -99,10 +99,10 @@ def _distance_rows(config: ReproduceConfig, b: _eye.Budget) -> list[dict[str, An
 def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out: Path) -> str:
     from matplotlib.figure import Figure
 
-    from embedding.figures import save_figure
+    from embedding.figures import DPI, save_figure
 
     agents = list(dict.fromkeys(r["agent"] for r in rows))
-    fig = Figure(figsize=(5.2 * len(agents), 7.2), dpi=100)
+    fig = Figure(figsize=(5.2 * len(agents), 7.2), dpi=DPI)
     fig.subplots_adjust(left=0.08, right=0.92, bottom=0.08, top=0.93, hspace=0.38, wspace=0.42)
     axes = np.asarray(fig.subplots(2, len(agents), squeeze=False))
     for j, agent in enumerate(agents):
@@ -170,9 +170,9 @@ def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out:
 def _distances_figure(rows: list[dict[str, Any]], out: Path) -> str:
     from matplotlib.figure import Figure
 
-    from embedding.figures import save_figure
+    from embedding.figures import DPI, save_figure
 
-    fig = Figure(figsize=(8, 4), dpi=100)
+    fig = Figure(figsize=(8, 4), dpi=DPI)
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.14, top=0.9)
     ax = fig.add_subplot()
     width = 0.8 / len(DISTANCES)
@@ -201,6 +201,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     """Train (or reuse) the agents, compare the distances; write CSVs, figures and tables."""
     b = _eye.budget(config)
     jobs = [(label, seed) for seed in range(config.seeds) for label in _eye.AGENTS]
+    reused = all(_eye.is_trained(label, seed, b) for label, seed in jobs)
     runs = [
         _eye.agent_run(label, seed, b)
         for label, seed in config.progress_bar(jobs, desc="beyond-eye agents")
@@ -289,6 +290,13 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         tables=[table_agents, table_dist],
         figures=figures,
         notes=[
+            f"Training: {sum(r.wall_time for r in runs):.0f} s for the {len(runs)} agents"
+            + (
+                " (trained by `table1` earlier in this process, as in `smembed reproduce all`; "
+                "run alone, this command trains them itself)."
+                if reused
+                else "."
+            ),
             "Agents as in `table1` (`benchmarks/hyperparams/ppo.yml`, budgets there); the "
             "embedding callback measures the deterministic policy on the seed's "
             f"{b.n_starts} evaluation starts at the start, 10 times during training and at the "
