@@ -3,10 +3,10 @@
 An SB3 ``MlpPolicy`` flattens the 28 x 28 eye into 784 inputs scaled to [0, 1]. Those inputs are
 dominated by the eye's mean brightness, which changes little across the region of attraction,
 while what tells the way to the goal is the eye's local contrast (the gradient policy is a
-handful of linear filters, :mod:`envs.saliency`). PPO on the raw inputs mostly collapses to one
-action everywhere within 100k steps (README, "Training SB3 agents on RovingEye").
-:class:`PooledEyeExtractor` standardises each eye and average-pools it: PPO then reaches the goal
-from nearly every start in that budget. It is part of the policy (``policy_kwargs``), so the
+handful of linear filters, :mod:`envs.saliency`). :class:`PooledEyeExtractor` standardises each
+eye and average-pools it: with it, PPO's 100k-step runs reached the goal from every evaluation
+start in all five seeds, against 88-100 % on the raw pixels (README, "Training SB3 agents on
+RovingEye"). It is part of the policy (``policy_kwargs``), so the
 model acts on the environment's own observations and the environment is unchanged.
 """
 

@@ -12,8 +12,9 @@ GridWorld-v0:
   ent_coef: 0.01
   gamma: 0.95
 # RovingEye-v0 (16 moves): PooledEyeExtractor standardises each eye and pools it to 14 x 14 (on
-# the raw 784 pixels PPO mostly collapses to one action everywhere); gamma 0.9 is the env's
-# score_discount, so the return is the score. About 20-40 s on a 2-core CPU.
+# the raw 784 pixels the same settings reached the goal from 88-100 % of the starts in 3 seeds;
+# with it, from all of them in 5 of 5); gamma 0.9 is the env's score_discount, so the return is
+# the score. About 20-40 s on a 2-core CPU.
 RovingEye-v0:
   n_timesteps: 100000
   policy: MlpPolicy
