@@ -305,7 +305,8 @@ def evaluate(
     deterministic : bool, default=True
         Passed to ``predict``.
     max_steps : int, optional
-        Step cap (default: the env's ``max_episode_steps``, else 100).
+        Step cap (default: the env's ``max_episode_steps``, else ``env.unwrapped.max_steps``,
+        else 100; :func:`embedding.rollouts.resolve_max_steps`).
     seed : int, optional
         Seeds the rollouts (and the sample of default starts).
     n_starts : int, optional

@@ -24,6 +24,8 @@ Optional:
 - ``score_discount: float`` (default 1.0): a trajectory's *score* is
   ``sum_t score_discount**t * r_t``.
 - ``shortest_path_lengths(starts) -> ndarray of int, shape (n,)``: for policy optimality.
+- ``max_steps: int``: the episode limit of an env that counts its own steps (no
+  ``max_episode_steps`` in its spec); rollouts then cap at it instead of 100.
 
 Rollouts step one copy of the environment per start (``copy.deepcopy``), so an environment that
 holds large read-only data should share it between copies (keep it in an object whose

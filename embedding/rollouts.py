@@ -30,7 +30,8 @@ from embedding.protocol import check_sensorimotor_env
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
 
-#: Step cap when neither ``max_steps`` nor ``env.spec.max_episode_steps`` gives one.
+#: Step cap when neither ``max_steps``, ``env.spec.max_episode_steps`` nor
+#: ``env.unwrapped.max_steps`` gives one.
 DEFAULT_MAX_STEPS = 100
 
 
@@ -225,11 +226,20 @@ class RandomPolicy:
 
 
 def resolve_max_steps(env: Any, max_steps: int | None) -> int:
-    """``max_steps`` if given, else ``env.spec.max_episode_steps``, else 100."""
+    """``max_steps`` if given, else ``env.spec.max_episode_steps``, else the env's own limit.
+
+    The env's own limit is ``env.unwrapped.max_steps`` (an int >= 1), for environments that
+    count their steps themselves (RovingEye, Minigrid); without any of these, 100.
+    """
     if max_steps is None:
         spec = getattr(env, "spec", None)
         limit = getattr(spec, "max_episode_steps", None)
-        return int(limit) if limit else DEFAULT_MAX_STEPS
+        if limit:
+            return int(limit)
+        own = getattr(getattr(env, "unwrapped", env), "max_steps", None)
+        if isinstance(own, (int, np.integer)) and not isinstance(own, bool) and own >= 1:
+            return int(own)
+        return DEFAULT_MAX_STEPS
     if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1:
         raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
     return int(max_steps)
@@ -297,8 +307,9 @@ def rollout(
     deterministic : bool, default=True
         Passed to ``predict``.
     max_steps : int, optional
-        Step cap; default ``env.spec.max_episode_steps``, else 100. The env's own truncation
-        ends a trajectory too.
+        Step cap; default ``env.spec.max_episode_steps``, else ``env.unwrapped.max_steps`` (an
+        env that counts its own steps, as RovingEye), else 100. The env's own truncation ends a
+        trajectory too.
     seed : int, optional
         Seeds the rollout's Generator, which draws every copy's reset seed (and the default
         starts' sample).

@@ -71,6 +71,21 @@ def test_step_cap_comes_from_the_spec_or_defaults_to_100():
     assert rollout(ConstantPolicy(2), short, start, max_steps=50).lengths[0, 0] == 6
 
 
+def test_step_cap_defaults_to_the_limit_of_an_env_that_counts_its_own_steps():
+    # RovingEye is registered without max_episode_steps and truncates at its own max_steps; a
+    # cap of 100 used to cut a max_steps=150 episode short, before the env paid its reward.
+    env = gym.make("envs:RovingEye-v0", max_steps=150)
+    assert env.spec.max_episode_steps is None
+    policy = RandomPolicy(env.action_space, seed=0)
+    tr = rollout(policy, env, n_starts=3, seed=0, deterministic=False)
+    assert tr.lengths.max() > 100
+    long = tr.lengths[:, 0] == 150
+    assert np.all(tr.lengths[:, 0][~tr.reached[:, 0]] == 150)
+    assert long.any() and np.all(tr.scores[long] > 0)  # the truncating step paid 1 - d / D
+    # An explicit max_steps still wins.
+    assert rollout(policy, env, n_starts=3, seed=0, max_steps=20).lengths.max() <= 20
+
+
 def test_the_env_itself_is_not_stepped(open_env):
     open_env.reset(options={"start": (7, 7)})
     rollout(GreedyPolicy(open_env), open_env)
