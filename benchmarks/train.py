@@ -268,8 +268,8 @@ def prepare(config: TrainConfig) -> TrainingRun:
 
     hp = load_hyperparams(algo_label, env_id)
     hp.update(config.hyperparams)
-    n_timesteps = int(config.n_timesteps or hp.get("n_timesteps", 10_000))
-    hp.pop("n_timesteps", None)
+    budget = hp.pop("n_timesteps", 10_000)
+    n_timesteps = int(budget if config.n_timesteps is None else config.n_timesteps)
     if n_timesteps < 1:
         raise ValueError(f"n_timesteps must be a positive int; got {n_timesteps}.")
     policy = hp.pop("policy", None) or _default_policy(algo_cls)

@@ -181,6 +181,7 @@ def test_interrupt_saves_model_and_keeps_csv(tmp_path):
         (["--algo", "lspi", "--env", "Pendulum-v1"], "LSPI needs a Discrete action space"),
         (["--env-kwargs", "layout:'nope'"], "layout must be one of"),
         (["--eval-freq", "0"], "eval_freq must be a positive int"),
+        (["-n", "0"], "n_timesteps must be a positive int; got 0"),
         (["-params", "gamma"], "takes key:value pairs"),
     ],
 )
