@@ -87,9 +87,9 @@ def resolve_algorithm(name: str) -> type[Any]:
 
 def algorithm_name(cls: type[Any]) -> str:
     """Return the registry name of a class, or its ``module:Class`` path."""
-    path = f"{cls.__module__}:{cls.__qualname__}"
+    owner = cls.__module__
     for key, target in ALGOS.items():
         module, _, klass = target.partition(":")
-        if klass == cls.__name__ and path.startswith(module):
+        if klass == cls.__name__ and (owner == module or owner.startswith(module + ".")):
             return key
-    return path
+    return f"{owner}:{cls.__qualname__}"

@@ -11,6 +11,15 @@ def test_known_names_resolve():
     assert algorithm_name(PPO) == "ppo"
 
 
+def test_a_plugin_named_like_a_known_class_keeps_its_path():
+    # Its module only starts with "stable_baselines3": it is not SB3's PPO (train.py would
+    # otherwise load ppo.yml for it, and a plug-in "LSPI" would be run as ours).
+    plugin = type("PPO", (), {"__module__": "stable_baselines3_plugins.algo"})
+    assert algorithm_name(plugin) == "stable_baselines3_plugins.algo:PPO"
+    lspi_like = type("LSPI", (), {"__module__": "agents.lspi_v2"})
+    assert algorithm_name(lspi_like) == "agents.lspi_v2:LSPI"
+
+
 def test_sb3_contrib_names_resolve():
     pytest.importorskip("sb3_contrib")
     from sb3_contrib import QRDQN
