@@ -113,16 +113,10 @@ class Trajectories:
         Trajectories
             With ``n_samples == 1``.
         """
-        idx = np.array(
-            [
-                np.lexsort(
-                    (np.arange(self.n_samples), self.lengths[i], ~self.reached[i], -self.scores[i])
-                )[0]
-                for i in range(self.n_starts)
-            ],
-            dtype=np.int64,
-        )
-        return self.select(idx)
+        # One lexsort along the samples of every start; it is stable, so equal keys keep the
+        # first sample.
+        order = np.lexsort((self.lengths, ~self.reached, -self.scores), axis=1)
+        return self.select(order[:, 0])
 
     def select(self, samples: npt.ArrayLike) -> Trajectories:
         """Keep one given sample per start.

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401  (registers GridWorld-v0)
-from embedding.rollouts import RandomPolicy, rollout
+from embedding.rollouts import RandomPolicy, Trajectories, rollout
 from envs import GridWorldEnv
 from tests.embedding.helpers import (
     ConstantPolicy,
@@ -166,6 +166,29 @@ def test_best_keeps_the_highest_scoring_sample():
     i = int(np.argmax(tr.scores.max(axis=1) - tr.scores.min(axis=1)))
     j = int(np.argmax(tr.scores[i]))
     np.testing.assert_array_equal(best.sequences()[i][:-1], tr.motor[i][j])
+
+
+def test_best_breaks_ties_by_reached_then_length_then_first_sample():
+    # Per start: 0 ties on score, one unreached; 1 none reached, two shortest; 2 all reached,
+    # two shortest; 3 two highest scores, equal otherwise. Sample 1 wins each time.
+    scores = np.array([[0.5, 0.5, 0.4], [0.0, 0.0, 0.0], [0.3, 0.3, 0.3], [0.1, 0.2, 0.2]])
+    reached = np.array([[0, 1, 1], [0, 0, 0], [1, 1, 1], [1, 1, 1]], dtype=bool)
+    lengths = np.array([[3, 3, 1], [9, 7, 7], [4, 2, 2], [5, 5, 5]])
+    runs = [[np.zeros((int(n), 2)) for n in row] for row in lengths]
+    tr = Trajectories(
+        starts=np.zeros((4, 2)),
+        actions=runs,
+        motor=runs,
+        poses=runs,
+        returns=scores,
+        scores=scores,
+        lengths=lengths,
+        reached=reached,
+        d_motor=2,
+    )
+    best = tr.best()
+    assert all(best.motor[i][0] is runs[i][1] for i in range(4))
+    np.testing.assert_array_equal(best.lengths[:, 0], [3, 7, 2, 5])
 
 
 def test_a_foreign_continuous_env():
