@@ -77,6 +77,14 @@ def greedy_actions(
     return out
 
 
+def tie_atol(weights: npt.NDArray[np.float64]) -> float:
+    """Absolute tie tolerance for :func:`greedy_actions`: ``1e-12 * max |w|`` (0 without weights).
+
+    Near a value of 0 the relative ``tie_tol`` vanishes; this keeps rounding noise there tied.
+    """
+    return 1e-12 * float(np.abs(weights).max()) if weights.size else 0.0
+
+
 class LinearQPolicy(BasePolicy):
     """Greedy policy of a linear Q-function ``Q(s, a) = phi(s, a) . w``.
 
@@ -149,7 +157,7 @@ class LinearQPolicy(BasePolicy):
         w = self.w if weights is None else weights
         q = self.basis.q_values(encoded, w)
         priority = self.basis.q_values(encoded, self.tie_scores.detach().cpu().numpy())
-        atol = 1e-12 * float(np.abs(w).max()) if w.size else 0.0
+        atol = tie_atol(w)
         return greedy_actions(q, priority, self.tie_tol, atol)
 
     def _encode_batch(self, observation: Any) -> tuple[npt.NDArray[Any], bool]:
@@ -532,7 +540,7 @@ class LSPI(BaseAlgorithm):
         terminated = np.empty(n_samples, dtype=bool)
         encode, q_values, tie_tol = self.basis.encode, self.basis.q_values, self.tie_tol
         w, u = self.policy.w.copy(), self.policy.tie_scores.detach().cpu().numpy()
-        atol = 1e-12 * float(np.abs(w).max()) if w.size else 0.0
+        atol = tie_atol(w)
 
         def flush() -> None:
             if obs_raw:
@@ -576,14 +584,14 @@ class LSPI(BaseAlgorithm):
     def _prepare(self, samples: Samples) -> _Design:
         """Merge identical transitions and build the iteration-independent parts of A and b."""
         assert self.basis is not None
-        first, _ = _merge_rows(
+        first, inverse = _merge_rows(
             samples.observations,
             samples.actions,
             samples.rewards,
             samples.next_observations,
             samples.terminated,
         )
-        counts = np.bincount(_, minlength=len(first)).astype(np.float64)
+        counts = np.bincount(inverse, minlength=len(first)).astype(np.float64)
         x, a = samples.observations[first], samples.actions[first]
         r, term = samples.rewards[first], samples.terminated[first]
         phi = self.basis.features(x, a + self.basis._action_start)
@@ -611,7 +619,7 @@ class LSPI(BaseAlgorithm):
     def _next_actions(self, design: _Design, w: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
         assert self.basis is not None
         q = self.basis.q_values(design.next_observations, w)
-        atol = 1e-12 * float(np.abs(w).max()) if w.size else 0.0
+        atol = tie_atol(w)
         return greedy_actions(q, design.next_priority, self.tie_tol, atol)
 
     def _lstdq(
