@@ -147,7 +147,6 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "deterministic": deterministic,
             "seed": seed,
         }
-        self.log_path = None if log_path is None else Path(log_path)
         if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
             raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")
         self.log_figures = log_figures
@@ -159,7 +158,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self.total_time = 0.0
         self._last_step: int | None = None
         self._measured_fingerprint: str | None = None
-        self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
+        self.log_path: Path | None
+        self.csv_path: Path | None
+        self.set_log_path(log_path)
 
     def set_log_path(self, log_path: str | Path | None) -> None:
         """Change the run folder (before training starts)."""
