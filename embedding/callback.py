@@ -120,7 +120,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         super().__init__(verbose=verbose)
         from embedding.protocol import check_sensorimotor_env
 
-        if not isinstance(eval_freq, (int, np.integer)) or eval_freq < 1:
+        if isinstance(eval_freq, bool) or not isinstance(eval_freq, (int, np.integer)):
+            raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
+        if eval_freq < 1:
             raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
         if isinstance(eval_env, str):
             import gymnasium as gym

@@ -132,6 +132,7 @@ def test_existing_csv_is_never_overwritten(tmp_path):
     ("kwargs", "exc", "match"),
     [
         ({"eval_freq": 0}, ValueError, "eval_freq must be a positive int; got 0"),
+        ({"eval_freq": True}, ValueError, "eval_freq must be a positive int; got True"),
         ({"starts": [[0, 1]]}, ValueError, r"starts must be an array of shape \(n >= 2"),
     ],
 )
