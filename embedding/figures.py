@@ -125,13 +125,25 @@ def render_rgb(fig: Figure) -> npt.NDArray[np.uint8]:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
-def save_figure(fig: Figure | npt.NDArray[np.uint8], path: str | Path) -> Path:
-    """Write a figure (or pixels from :func:`render_rgb`) as a PNG, creating folders."""
+def save_figure(
+    fig: Figure | npt.NDArray[np.uint8], path: str | Path, *, palette: bool = False
+) -> Path:
+    """Write a figure (or pixels from :func:`render_rgb`) as a PNG, creating folders.
+
+    ``palette=True`` writes a 256-colour PNG (Pillow's median cut, Pillow being matplotlib's
+    own dependency): the plots' few colours and their anti-aliased blends fit, and the file is
+    about a third of the RGB one's size, which matters for figures committed to a repository.
+    """
     import cv2
 
     rgb = render_rgb(fig) if isinstance(fig, Figure) else fig
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    if palette:
+        from PIL import Image
+
+        Image.fromarray(np.ascontiguousarray(rgb)).quantize(256).save(path, optimize=True)
+        return path
     if not cv2.imwrite(str(path), np.ascontiguousarray(rgb[..., ::-1])):
         raise OSError(f"could not write {path}")
     return path

@@ -7,7 +7,6 @@ GridWorld embedding over its walls.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,7 +22,6 @@ __all__ = [
     "evaluation_starts",
     "layout_rows",
     "make_env",
-    "save_png",
     "train_lspi",
 ]
 
@@ -171,22 +169,6 @@ def draw_embedding(
     ax.set_aspect("equal")
     ax.set_title(title, fontsize="small")
     ax.tick_params(labelsize="x-small")
-
-
-def save_png(fig: Any, path: Path) -> Path:
-    """Write ``fig`` as a 256-colour PNG (a third of the RGB file's size for these plots).
-
-    Pixels come from :func:`embedding.figures.render_rgb`, as :func:`~embedding.figures.save_figure`
-    would write them; the palette (Pillow's median cut) holds the few plot colours and their
-    anti-aliased blends, so the picture looks the same.
-    """
-    from PIL import Image
-
-    from embedding.figures import render_rgb
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(render_rgb(fig)).quantize(256).save(path, optimize=True)
-    return path
 
 
 def _square(r: int, c: int) -> Any:

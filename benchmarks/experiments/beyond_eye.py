@@ -163,7 +163,7 @@ def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out:
         bottom.set_title(f"one point per checkpoint; Spearman (pooled) {rho}", fontsize="small")
         bottom.legend(fontsize="x-small", ncol=2)
     name = "beyond-eye.png"
-    save_figure(fig, out / name)
+    save_figure(fig, out / name, palette=True)
     return name
 
 
@@ -193,7 +193,7 @@ def _distances_figure(rows: list[dict[str, Any]], out: Path) -> str:
     ax.set_title("RovingEye-v0: trajectory distances on the same policies", fontsize="medium")
     ax.legend(fontsize="small")
     name = "beyond-eye_distances.png"
-    save_figure(fig, out / name)
+    save_figure(fig, out / name, palette=True)
     return name
 
 

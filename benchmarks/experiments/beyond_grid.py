@@ -28,11 +28,10 @@ from benchmarks.experiments._grid import (
     band,
     evaluation_starts,
     make_env,
-    save_png,
     train_lspi,
 )
 from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
-from embedding.figures import DPI
+from embedding.figures import DPI, save_figure
 
 CLAIM = (
     "Not in the paper, but what its claim implies: the error falls as any learner's policy "
@@ -76,8 +75,10 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     write_csv(out / "beyond-grid_spearman.csv", spearman)
     distances = _distances(finals, config, n_starts)
     write_csv(out / "beyond-grid_distances.csv", distances)
-    save_png(_training_figure(checkpoints, config.seeds), out / "beyond-grid.png")
-    save_png(_distance_figure(distances, config.seeds), out / "beyond-grid_distances.png")
+    save_figure(_training_figure(checkpoints, config.seeds), out / "beyond-grid.png", palette=True)
+    save_figure(
+        _distance_figure(distances, config.seeds), out / "beyond-grid_distances.png", palette=True
+    )
     return _summary(checkpoints, spearman, distances, config, n_timesteps, n_starts)
 
 

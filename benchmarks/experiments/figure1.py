@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments._grid import band, carry_forward, make_env, save_png
+from benchmarks.experiments._grid import band, carry_forward, make_env
 from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
-from embedding.figures import DPI
+from embedding.figures import DPI, save_figure
 
 CLAIM = (
     "As LSPI improves the GridWorld policy, the Procrustes error of the sensorimotor embedding "
@@ -83,7 +83,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     means = _means(curves, iterations)
     write_csv(out / "figure1_mean.csv", means)
     write_csv(out / "figure1_references.csv", refs)
-    save_png(_figure(curves, iterations, refs, config.seeds), out / "figure1.png")
+    save_figure(_figure(curves, iterations, refs, config.seeds), out / "figure1.png", palette=True)
     return _summary(curves, iterations, refs, converged_at, n_starts, config)
 
 

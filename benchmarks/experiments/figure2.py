@@ -25,11 +25,10 @@ from benchmarks.experiments._grid import (
     evaluation_starts,
     layout_rows,
     make_env,
-    save_png,
     train_lspi,
 )
 from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
-from embedding.figures import DPI
+from embedding.figures import DPI, save_figure
 
 CLAIM = (
     "Where a barrier separates states that are adjacent in the world, embodied Isomap needs "
@@ -85,7 +84,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
                     points.append(point)
     write_csv(out / "figure2.csv", rows)
     write_csv(out / "figure2_points.csv", points)
-    save_png(_figure(shown), out / "figure2.png")
+    save_figure(_figure(shown), out / "figure2.png", palette=True)
     return _summary(rows, n_starts, config)
 
 

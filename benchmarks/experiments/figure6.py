@@ -65,7 +65,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         "RovingEye-v0, seed 0: embeddings aligned on the true poses (star: the goal)",
         fontsize="medium",
     )
-    save_figure(fig, out / "figure6.png")
+    save_figure(fig, out / "figure6.png", palette=True)
 
     rows = []
     for i, (x, y) in enumerate(poses):

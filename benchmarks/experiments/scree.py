@@ -55,7 +55,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     fig = scree_figure(
         mean, title=f"RovingEye-v0: scree, mean over {config.seeds} seed(s) ({b.n_starts} starts)"
     )
-    save_figure(fig, out / "scree.png")
+    save_figure(fig, out / "scree.png", palette=True)
 
     # The poses are 2-D: a compact embedding puts its weight in the first two components.
     beyond = {m: float(1.0 - stacked[m][:, :2].sum(axis=1).mean()) for m in METHODS}

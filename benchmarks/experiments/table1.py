@@ -130,7 +130,7 @@ def _figure(agg: list[dict[str, Any]], out: Path) -> str:
     ax.set_title("RovingEye-v0, mean ± sd over seeds", fontsize="medium")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
     name = "table1.png"
-    save_figure(fig, out / name)
+    save_figure(fig, out / name, palette=True)
     return name
 
 
