@@ -1,14 +1,14 @@
 """Agents: LSPI (an SB3 algorithm), basis functions, scripted policies, the algorithm registry."""
 
 # A feature extractor for SB3 policies on RovingEye's eye images (agents/extractors.py).
-from agents.extractors import PooledEyeExtractor
+from smembed.agents.extractors import PooledEyeExtractor
 
 # LSPI and its basis functions (agents/lspi.py, agents/features.py).
-from agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
-from agents.lspi import LSPI, LinearQPolicy, Samples
+from smembed.agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
+from smembed.agents.lspi import LSPI, LinearQPolicy, Samples
 
 # Scripted policies (RovingEye). The random walk is embedding.RandomPolicy.
-from agents.scripted import (
+from smembed.agents.scripted import (
     BallisticPolicy,
     EpsilonGradientPolicy,
     GradientPolicy,

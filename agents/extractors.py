@@ -44,7 +44,7 @@ class PooledEyeExtractor(BaseFeaturesExtractor):
     >>> from agents.extractors import PooledEyeExtractor
     >>> from stable_baselines3 import PPO                                     # doctest: +SKIP
     >>> kwargs = dict(features_extractor_class=PooledEyeExtractor, net_arch=[128, 128])
-    >>> PPO("MlpPolicy", "envs:RovingEye-v0", policy_kwargs=kwargs)           # doctest: +SKIP
+    >>> PPO("MlpPolicy", "smembed.envs:RovingEye-v0", policy_kwargs=kwargs)   # doctest: +SKIP
     """
 
     def __init__(self, observation_space: gym.spaces.Box, pool: int = 2, eps: float = 1e-3) -> None:

@@ -30,7 +30,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import is_vectorized_observation
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from agents.features import BasisFunction, make_features
+from smembed.agents.features import BasisFunction, make_features
 
 __all__ = ["LSPI", "LinearQPolicy", "Samples"]
 

@@ -14,7 +14,7 @@ from typing import Any
 
 #: Known algorithms. sb3-contrib's are listed too; they resolve only when it is installed.
 ALGOS: dict[str, str] = {
-    "lspi": "agents.lspi:LSPI",
+    "lspi": "smembed.agents.lspi:LSPI",
     "a2c": "stable_baselines3:A2C",
     "ddpg": "stable_baselines3:DDPG",
     "dqn": "stable_baselines3:DQN",

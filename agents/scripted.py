@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from envs.roving_eye import RovingEyeEnv
-from envs.saliency import DIRECTIONS, N_DIRECTIONS
+from smembed.envs.roving_eye import RovingEyeEnv
+from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS
 
 State = tuple[npt.NDArray[Any], ...] | None
 

@@ -79,7 +79,7 @@ def main(config: Config) -> dict[str, Any]:
         dict per size with ``n``, ``cells``, ``ours_s``, ``peer_s``, ``ratio``, ``cpu_ratio``,
         ``max_rel_diff`` (the last four are ``None`` without the peer).
     """
-    from embedding import dtw as dtw_module
+    from smembed.embedding import dtw as dtw_module
 
     if config.repeats < 1 or min(config.n) < 2 or not 1 <= config.min_len <= config.max_len:
         raise ValueError(
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
     import numba
 
-    from benchmarks.timing import format_table
+    from smembed.benchmarks.timing import format_table
 
     config = Config(
         n=args.n, min_len=args.min_len, max_len=args.max_len, repeats=args.repeats, seed=args.seed

@@ -46,8 +46,8 @@ def steps_per_second(env_id: str, kwargs: dict[str, Any], steps: int, repeats: i
     """Median steps/s of ``gym.make(env_id, **kwargs)`` under pre-drawn random actions."""
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers our ids)
-    from benchmarks.timing import median_time
+    from smembed import envs  # noqa: F401  (registers our ids)
+    from smembed.benchmarks.timing import median_time
 
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
@@ -70,9 +70,9 @@ def goal_timings(repeats: int) -> list[tuple[str, float]]:
     """Seconds of each stage of RovingEye's goal computation on the default image (uncached)."""
     import numpy as np
 
-    from benchmarks.timing import median_time
-    from envs.roving_eye import RovingEyeEnv, default_image, gradient_rollout
-    from envs.saliency import compute_scene
+    from smembed.benchmarks.timing import median_time
+    from smembed.envs.roving_eye import RovingEyeEnv, default_image, gradient_rollout
+    from smembed.envs.saliency import compute_scene
 
     env = RovingEyeEnv()  # warms the imports up; its scene is not reused below
     image = default_image()
@@ -98,7 +98,7 @@ def goal_timings(repeats: int) -> list[tuple[str, float]]:
 
 def run(args: argparse.Namespace) -> int:
     """Measure every case and the peer; print a table with the ratios, then the goal timings."""
-    from benchmarks.timing import format_table
+    from smembed.benchmarks.timing import format_table
 
     if args.steps < 1 or args.repeats < 1:
         raise SystemExit(f"--steps and --repeats must be >= 1; got {args.steps}, {args.repeats}.")

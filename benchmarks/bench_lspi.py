@@ -117,8 +117,8 @@ def ours(n: int, n_samples: int, seed: int, logdir: str | None = None) -> dict[s
     import numpy as np
     from stable_baselines3.common.callbacks import BaseCallback
 
-    import envs  # noqa: F401  (registers GridWorld-v0)
-    from agents import LSPI
+    from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+    from smembed.agents import LSPI
 
     class Timings(BaseCallback):
         def __init__(self) -> None:
@@ -300,7 +300,7 @@ def plot_curves(rows: list[dict[str, Any]], path: str) -> None:
 
 
 def _format(result: dict[str, Any]) -> str:
-    from benchmarks.timing import format_table
+    from smembed.benchmarks.timing import format_table
 
     table = []
     for r in result["rows"]:

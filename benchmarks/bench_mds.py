@@ -63,8 +63,8 @@ def run(args: argparse.Namespace) -> int:
     from scipy.spatial.distance import pdist, squareform
     from sklearn.manifold import ClassicalMDS as PeerMDS
 
-    from benchmarks.timing import format_table
-    from embedding.mds import ClassicalMDS, classical_mds
+    from smembed.benchmarks.timing import format_table
+    from smembed.embedding.mds import ClassicalMDS, classical_mds
 
     if args.repeats < 1 or args.k < 1 or min(args.n) <= max(args.k, 21):
         raise SystemExit(

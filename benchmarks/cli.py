@@ -18,19 +18,19 @@ from collections.abc import Sequence
 #: subcommand -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "train": (
-        "benchmarks.train",
+        "smembed.benchmarks.train",
         "train an agent and log its sensorimotor embedding per checkpoint",
     ),
-    "reproduce": ("benchmarks.reproduce", "regenerate the paper's figures and table"),
-    "demo": ("benchmarks.demo", "render a GridWorld layout and a random rollout"),
+    "reproduce": ("smembed.benchmarks.reproduce", "regenerate the paper's figures and table"),
+    "demo": ("smembed.benchmarks.demo", "render a GridWorld layout and a random rollout"),
 }
 
 #: ``smembed bench <target>`` -> (module, one-line help)
 BENCHES: dict[str, tuple[str, str]] = {
-    "env": ("benchmarks.bench_env", "environment steps/s against FrozenLake-v1"),
-    "dtw": ("benchmarks.bench_dtw", "all-pairs DTW against dtaidistance"),
-    "mds": ("benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
-    "lspi": ("benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
+    "env": ("smembed.benchmarks.bench_env", "environment steps/s against FrozenLake-v1"),
+    "dtw": ("smembed.benchmarks.bench_dtw", "all-pairs DTW against dtaidistance"),
+    "mds": ("smembed.benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
+    "lspi": ("smembed.benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
 }
 
 

@@ -53,7 +53,7 @@ def _grid_world(args: argparse.Namespace, out: Path) -> int:
     import gymnasium as gym
     import numpy as np
 
-    from envs import GridWorldEnv
+    from smembed.envs import GridWorldEnv
 
     env = gym.make("GridWorld-v0", layout=args.layout, render_mode="rgb_array")
     ansi = GridWorldEnv(layout=args.layout, render_mode="ansi")
@@ -103,8 +103,8 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
     import gymnasium as gym
     import numpy as np
 
-    from agents import GradientPolicy, HandCodedOraclePolicy
-    from envs import PoseObservation, RovingEyeEnv
+    from smembed.agents import GradientPolicy, HandCodedOraclePolicy
+    from smembed.envs import PoseObservation, RovingEyeEnv
 
     env = gym.make("RovingEye-v0", render_mode="rgb_array")
     base = env.unwrapped
@@ -153,15 +153,15 @@ def _score_table(n: int, seed: int) -> None:
     import gymnasium as gym
     import numpy as np
 
-    from agents import (
+    from smembed.agents import (
         BallisticPolicy,
         EpsilonGradientPolicy,
         GradientPolicy,
         HandCodedOraclePolicy,
     )
-    from benchmarks.timing import format_table
-    from embedding import RandomPolicy
-    from envs import PoseObservation
+    from smembed.benchmarks.timing import format_table
+    from smembed.embedding import RandomPolicy
+    from smembed.envs import PoseObservation
 
     eye, jump = gym.make("RovingEye-v0"), gym.make("RovingEyeBallistic-v0")
     base: Any = eye.unwrapped

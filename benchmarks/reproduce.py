@@ -163,7 +163,7 @@ def run_experiment(name: str, config: ReproduceConfig) -> Summary:
         raise ValueError(f"name must be one of {[*EXPERIMENTS, 'all', 'readme']}; got {name!r}.")
     out = config.output / name
     out.mkdir(parents=True, exist_ok=True)
-    module = importlib.import_module(f"benchmarks.experiments.{name.replace('-', '_')}")
+    module = importlib.import_module(f"smembed.benchmarks.experiments.{name.replace('-', '_')}")
     t0 = time.perf_counter()
     summary: Summary = module.run(config, out)
     elapsed = time.perf_counter() - t0

@@ -21,7 +21,7 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 #: Activation functions the hyperparameter values may name (``nn.ReLU``): no ``eval``.
 _SAFE_NAMES = ("ReLU", "Tanh", "ELU", "LeakyReLU", "GELU", "SiLU", "Sigmoid")
 #: Classes of ours the values may name bare (``features_extractor_class=PooledEyeExtractor``).
-_SAFE_CLASSES = {"PooledEyeExtractor": "agents.extractors"}
+_SAFE_CLASSES = {"PooledEyeExtractor": "smembed.agents.extractors"}
 
 
 @dataclass
@@ -132,7 +132,7 @@ def check_env_id(env_id: str) -> str:
     """Return the id if gymnasium knows it, else raise ``ValueError`` with the close matches."""
     import gymnasium as gym
 
-    import envs  # registers ours
+    from smembed import envs  # registers ours
 
     if env_id in gym.registry:
         return env_id
@@ -251,9 +251,9 @@ def prepare(config: TrainConfig) -> TrainingRun:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    import envs
-    from agents.registry import algorithm_name, resolve_algorithm
-    from embedding.callback import SensorimotorEmbeddingCallback
+    from smembed import envs
+    from smembed.agents.registry import algorithm_name, resolve_algorithm
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback
 
     if config.num_threads < 0:
         raise ValueError(f"num_threads must be >= 0; got {config.num_threads}.")

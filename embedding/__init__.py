@@ -9,8 +9,8 @@ Talks to environments only through the sensorimotor protocol and to policies onl
 case and :func:`evaluate_baseline` runs the baselines (embodied Isomap, sensor MDS, random walk).
 """
 
-from embedding.adapter import SensorimotorAdapter
-from embedding.baselines import (
+from smembed.embedding.adapter import SensorimotorAdapter
+from smembed.embedding.baselines import (
     BASELINES,
     evaluate_baseline,
     evaluate_isomap,
@@ -18,12 +18,17 @@ from embedding.baselines import (
     evaluate_sensor_mds,
     exploration_graph,
 )
-from embedding.distances import DISTANCES, trajectory_distances
-from embedding.mds import ClassicalMDS, classical_mds
-from embedding.pipeline import EmbeddingReport, embed_distances, evaluate, evaluate_ballistic
-from embedding.procrustes import ProcrustesResult, procrustes
-from embedding.protocol import Policy, SensorimotorEnv, check_sensorimotor_env
-from embedding.rollouts import RandomPolicy, Trajectories, rollout
+from smembed.embedding.distances import DISTANCES, trajectory_distances
+from smembed.embedding.mds import ClassicalMDS, classical_mds
+from smembed.embedding.pipeline import (
+    EmbeddingReport,
+    embed_distances,
+    evaluate,
+    evaluate_ballistic,
+)
+from smembed.embedding.procrustes import ProcrustesResult, procrustes
+from smembed.embedding.protocol import Policy, SensorimotorEnv, check_sensorimotor_env
+from smembed.embedding.rollouts import RandomPolicy, Trajectories, rollout
 
 __all__ = [
     "BASELINES",

@@ -28,9 +28,9 @@ import scipy.sparse.csgraph
 from gymnasium.spaces.utils import flatten
 from scipy.spatial.distance import pdist, squareform
 
-from embedding.pipeline import EmbeddingReport, embed_distances, evaluate
-from embedding.protocol import check_sensorimotor_env
-from embedding.rollouts import RandomPolicy
+from smembed.embedding.pipeline import EmbeddingReport, embed_distances, evaluate
+from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.rollouts import RandomPolicy
 
 __all__ = [
     "BASELINES",

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
-from embedding.pipeline import EmbeddingReport, evaluate
+from smembed.embedding.pipeline import EmbeddingReport, evaluate
 
 #: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
 CSV_COLUMNS = (
@@ -60,7 +60,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     ----------
     eval_env : gymnasium.Env or str
         Evaluation env offering the sensorimotor protocol, separate from the training env; or a
-        gymnasium id (``"envs:GridWorld-v0"``) made with ``eval_env_kwargs``, which is how
+        gymnasium id (``"smembed.envs:GridWorld-v0"``) made with ``eval_env_kwargs``, which is how
         rl-baselines3-zoo's ``callback:`` YAML key can pass it.
     eval_env_kwargs : dict, optional
         Keyword arguments of ``gym.make`` when ``eval_env`` is an id.
@@ -118,7 +118,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose=verbose)
-        from embedding.protocol import check_sensorimotor_env
+        from smembed.embedding.protocol import check_sensorimotor_env
 
         if isinstance(eval_freq, bool) or not isinstance(eval_freq, (int, np.integer)):
             raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
@@ -289,7 +289,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     def _figures(self, report: EmbeddingReport, step: int) -> None:
         from stable_baselines3.common.logger import Image
 
-        from embedding.figures import (
+        from smembed.embedding.figures import (
             embedding_figure,
             error_quality_figure,
             render_rgb,

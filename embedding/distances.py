@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.distance import pdist, squareform
 
-from embedding.dtw import as_sequences, pairwise_dtw
+from smembed.embedding.dtw import as_sequences, pairwise_dtw
 
 __all__ = [
     "DISTANCES",

@@ -17,11 +17,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from embedding.distances import DISTANCES, DistanceFn, trajectory_distances
-from embedding.mds import ClassicalMDS, check_distance_matrix
-from embedding.procrustes import procrustes
-from embedding.protocol import check_sensorimotor_env
-from embedding.rollouts import Trajectories, rollout
+from smembed.embedding.distances import DISTANCES, DistanceFn, trajectory_distances
+from smembed.embedding.mds import ClassicalMDS, check_distance_matrix
+from smembed.embedding.procrustes import procrustes
+from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.rollouts import Trajectories, rollout
 
 __all__ = [
     "AGGREGATES",

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import check_sensorimotor_env
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
 

@@ -1,15 +1,15 @@
 """Sensorimotor environments: ``GridWorld-v0`` and ``RovingEye-v0``.
 
-Importing this package registers them with gymnasium; ``gym.make("envs:GridWorld-v0")`` imports it
-for you.
+Importing this package registers them with gymnasium; ``gym.make("smembed.envs:GridWorld-v0")``
+imports it for you.
 """
 
 from gymnasium.envs.registration import register, registry
 
-from envs.grid_world import Action, GridWorldEnv
-from envs.layouts import LAYOUTS
-from envs.roving_eye import EyeAction, RovingEyeEnv, default_image, load_image
-from envs.wrappers import PoseObservation
+from smembed.envs.grid_world import Action, GridWorldEnv
+from smembed.envs.layouts import LAYOUTS
+from smembed.envs.roving_eye import EyeAction, RovingEyeEnv, default_image, load_image
+from smembed.envs.wrappers import PoseObservation
 
 __all__ = [
     "LAYOUTS",
@@ -26,14 +26,16 @@ __all__ = [
 ENV_IDS: tuple[str, ...] = ("GridWorld-v0", "RovingEye-v0", "RovingEyeBallistic-v0")
 
 if "GridWorld-v0" not in registry:
-    register(id="GridWorld-v0", entry_point="envs.grid_world:GridWorldEnv", max_episode_steps=100)
+    register(
+        id="GridWorld-v0", entry_point="smembed.envs.grid_world:GridWorldEnv", max_episode_steps=100
+    )
 # RovingEye counts its own steps (max_steps=100): its last step pays the distance reward, which a
 # TimeLimit wrapper could not do, so it is registered without max_episode_steps.
 if "RovingEye-v0" not in registry:
-    register(id="RovingEye-v0", entry_point="envs.roving_eye:RovingEyeEnv")
+    register(id="RovingEye-v0", entry_point="smembed.envs.roving_eye:RovingEyeEnv")
 if "RovingEyeBallistic-v0" not in registry:
     register(
         id="RovingEyeBallistic-v0",
-        entry_point="envs.roving_eye:RovingEyeEnv",
+        entry_point="smembed.envs.roving_eye:RovingEyeEnv",
         kwargs={"action_type": "continuous", "ballistic": True},
     )

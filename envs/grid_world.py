@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from envs.layouts import bfs_distances, parse_layout, transitions
+from smembed.envs.layouts import bfs_distances, parse_layout, transitions
 
 
 class Action(IntEnum):
@@ -89,7 +89,7 @@ class GridWorldEnv(gym.Env[Any, np.int64]):
     ## Arguments
     ```python
     import gymnasium as gym
-    env = gym.make("envs:GridWorld-v0", layout="barrier", n_actions=8, obs_type="onehot",
+    env = gym.make("smembed.envs:GridWorld-v0", layout="barrier", n_actions=8, obs_type="onehot",
                    render_mode="rgb_array", max_episode_steps=200)
     ```
     ``layout``: a name or a list of strings. ``n_actions``: 4 or 8. ``obs_type``: ``"index"`` or

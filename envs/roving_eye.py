@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from envs.saliency import DIRECTIONS, N_DIRECTIONS, Scene, get_scene, kernel_radius
+from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS, Scene, get_scene, kernel_radius
 
 #: The default photograph (shipped inside scikit-learn) and the factor it is downscaled by.
 DEFAULT_IMAGE = "china.jpg"
@@ -271,9 +271,9 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     ## Arguments
     ```python
     import gymnasium as gym
-    env = gym.make("envs:RovingEye-v0", image=None, eye_size=28, step_size=5.0,
+    env = gym.make("smembed.envs:RovingEye-v0", image=None, eye_size=28, step_size=5.0,
                    action_type="discrete16", goal="largest", render_mode="rgb_array")
-    jump = gym.make("envs:RovingEyeBallistic-v0")   # continuous, one jump per episode
+    jump = gym.make("smembed.envs:RovingEyeBallistic-v0")   # continuous, one jump per episode
     ```
     ``image``: ``None`` (the scikit-learn photograph ``china.jpg`` in grayscale at half size,
     214 x 320, :func:`default_image`), a path or an array (:func:`load_image`). ``eye_size``: int

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from benchmarks.reproduce import ReproduceConfig
+from smembed.benchmarks.reproduce import ReproduceConfig
 
 __all__ = [
     "AGENTS",
@@ -100,7 +100,7 @@ def make_envs() -> tuple[Any, Any]:
     """``RovingEye-v0`` and ``RovingEyeBallistic-v0`` on their defaults."""
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers them)
+    from smembed import envs  # noqa: F401  (registers them)
 
     return gym.make("RovingEye-v0"), gym.make("RovingEyeBallistic-v0")
 
@@ -129,7 +129,7 @@ def reached_error(report: Any, n_components: int = 2) -> float | None:
     100 can lift the error from 0.04 to 0.6. None when fewer than ``n_components + 2`` starts
     reached the goal, or the report has no distances.
     """
-    from embedding.pipeline import embed_distances
+    from smembed.embedding.pipeline import embed_distances
 
     trajs, d = getattr(report, "trajectories", None), getattr(report, "distances", None)
     if report is None or trajs is None or d is None:
@@ -160,9 +160,14 @@ def method_reports(seed: int, b: Budget) -> dict[str, Any]:
     key = (seed, b)
     if key in _METHODS:
         return _METHODS[key]
-    from agents import BallisticPolicy, EpsilonGradientPolicy, GradientPolicy, HandCodedOraclePolicy
-    from embedding import evaluate, evaluate_ballistic, evaluate_sensor_mds
-    from envs import PoseObservation
+    from smembed.agents import (
+        BallisticPolicy,
+        EpsilonGradientPolicy,
+        GradientPolicy,
+        HandCodedOraclePolicy,
+    )
+    from smembed.embedding import evaluate, evaluate_ballistic, evaluate_sensor_mds
+    from smembed.envs import PoseObservation
 
     eye, ball = make_envs()
     starts = evaluation_starts(seed, b.n_starts)
@@ -246,7 +251,7 @@ def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
         return _AGENTS[key]
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from benchmarks.train import TrainConfig, prepare
+    from smembed.benchmarks.train import TrainConfig, prepare
 
     algo, env_id = AGENTS[label]
     n_timesteps, overrides = b.agent_overrides(algo, env_id)
@@ -307,7 +312,7 @@ def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
     # One jump: measured like the scripted ballistic policies (the jumps are the embedding; the
     # callback's DTW between one-jump sequences is their Euclidean distance, so MDS of it gives
     # the same points up to a rotation, which Procrustes removes).
-    from embedding import evaluate_ballistic
+    from smembed.embedding import evaluate_ballistic
 
     report = (
         evaluate_ballistic(run.model, ball, starts)

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from envs.layouts import LAYOUTS
+from smembed.envs.layouts import LAYOUTS
 
 __all__ = [
     "LAYOUTS_COMPARED",
@@ -58,7 +58,7 @@ def make_env(layout: str | Sequence[str] = "open") -> Any:
     """``gym.make("GridWorld-v0", layout=layout)`` (100-step cap, 4 actions, index observations)."""
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers GridWorld-v0)
+    from smembed import envs  # noqa: F401  (registers GridWorld-v0)
 
     return gym.make("GridWorld-v0", layout=list(layout_rows(layout)))
 
@@ -87,8 +87,8 @@ def train_lspi(env: Any, seed: int, n_samples: int | None = None) -> Any:
     LSPI
         Check ``converged``: LSPI stops at a fixed point or after ``max_iterations``.
     """
-    from agents import LSPI
-    from benchmarks.train import load_hyperparams
+    from smembed.agents import LSPI
+    from smembed.benchmarks.train import load_hyperparams
 
     hp = load_hyperparams("lspi", "GridWorld-v0")
     n = int(n_samples or hp.pop("n_timesteps"))

@@ -14,8 +14,14 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments import _eye
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.reproduce import (
+    ReproduceConfig,
+    Summary,
+    markdown_table,
+    mean_sd,
+    write_csv,
+)
 
 CLAIM = (
     "(Beyond the paper.) As a learning agent's policy improves, the error of its embedding "
@@ -61,9 +67,9 @@ def _spearman_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _distance_rows(config: ReproduceConfig, b: _eye.Budget) -> list[dict[str, Any]]:
-    from agents import EpsilonGradientPolicy, GradientPolicy, HandCodedOraclePolicy
-    from embedding import evaluate
-    from envs import PoseObservation
+    from smembed.agents import EpsilonGradientPolicy, GradientPolicy, HandCodedOraclePolicy
+    from smembed.embedding import evaluate
+    from smembed.envs import PoseObservation
 
     eye, _ = _eye.make_envs()
     rows = []
@@ -99,7 +105,7 @@ def _distance_rows(config: ReproduceConfig, b: _eye.Budget) -> list[dict[str, An
 def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out: Path) -> str:
     from matplotlib.figure import Figure
 
-    from embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI, save_figure
 
     agents = list(dict.fromkeys(r["agent"] for r in rows))
     fig = Figure(figsize=(5.2 * len(agents), 7.2), dpi=DPI)
@@ -170,7 +176,7 @@ def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out:
 def _distances_figure(rows: list[dict[str, Any]], out: Path) -> str:
     from matplotlib.figure import Figure
 
-    from embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI, save_figure
 
     fig = Figure(figsize=(8, 4), dpi=DPI)
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.14, top=0.9)

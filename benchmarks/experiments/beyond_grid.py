@@ -24,14 +24,20 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments._grid import (
+from smembed.benchmarks.experiments._grid import (
     band,
     evaluation_starts,
     make_env,
     train_lspi,
 )
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
-from embedding.figures import DPI, save_figure
+from smembed.benchmarks.reproduce import (
+    ReproduceConfig,
+    Summary,
+    markdown_table,
+    mean_sd,
+    write_csv,
+)
+from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
     "Not in the paper, but what its claim implies: the error falls as any learner's policy "
@@ -85,7 +91,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
 def _train(
     algo: str, seed: int, n_timesteps: int, n_checkpoints: int, n_starts: int | None, tmp: str
 ) -> tuple[list[dict[str, Any]], Any]:
-    from benchmarks.train import TrainConfig, load_hyperparams, prepare
+    from smembed.benchmarks.train import TrainConfig, load_hyperparams, prepare
 
     n_envs = int(load_hyperparams(algo, "GridWorld-v0").get("n_envs", 1))
     every = max(1, n_timesteps // (n_checkpoints * n_envs))  # callback calls = vec-env steps
@@ -129,7 +135,7 @@ def _spearman(checkpoints: list[dict[str, Any]], n_seeds: int) -> list[dict[str,
 def _distances(
     finals: dict[tuple[str, int], Any], config: ReproduceConfig, n_starts: int | None
 ) -> list[dict[str, Any]]:
-    from embedding import evaluate, evaluate_random_walk
+    from smembed.embedding import evaluate, evaluate_random_walk
 
     n_samples = 4000 if config.quick else None
     rows: list[dict[str, Any]] = []

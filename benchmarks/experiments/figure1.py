@@ -20,9 +20,15 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments._grid import band, carry_forward, make_env
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
-from embedding.figures import DPI, save_figure
+from smembed.benchmarks.experiments._grid import band, carry_forward, make_env
+from smembed.benchmarks.reproduce import (
+    ReproduceConfig,
+    Summary,
+    markdown_table,
+    mean_sd,
+    write_csv,
+)
+from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
     "As LSPI improves the GridWorld policy, the Procrustes error of the sensorimotor embedding "
@@ -33,8 +39,8 @@ QUANTITIES = ("procrustes_error", "optimality", "success_rate", "mean_length", "
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
     """Train LSPI per seed, measure every iteration, draw and summarise (module docstring)."""
-    from benchmarks.train import TrainConfig, prepare
-    from embedding import evaluate_isomap, evaluate_random_walk
+    from smembed.benchmarks.train import TrainConfig, prepare
+    from smembed.embedding import evaluate_isomap, evaluate_random_walk
 
     n_samples = 4000 if config.quick else None  # None: lspi.yml's 20000
     n_starts = 30 if config.quick else None  # None: all 99 free non-goal cells

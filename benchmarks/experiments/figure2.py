@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments._grid import (
+from smembed.benchmarks.experiments._grid import (
     LAYOUTS_COMPARED,
     draw_embedding,
     evaluation_starts,
@@ -27,8 +27,14 @@ from benchmarks.experiments._grid import (
     make_env,
     train_lspi,
 )
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
-from embedding.figures import DPI, save_figure
+from smembed.benchmarks.reproduce import (
+    ReproduceConfig,
+    Summary,
+    markdown_table,
+    mean_sd,
+    write_csv,
+)
+from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
     "Where a barrier separates states that are adjacent in the world, embodied Isomap needs "
@@ -40,7 +46,7 @@ METHODS = ("sensorimotor 2-D", "Isomap 2-D", "Isomap 3-D")
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
     """Measure every layout and seed, draw seed 0, summarise per layout (module docstring)."""
-    from embedding import evaluate, evaluate_isomap
+    from smembed.embedding import evaluate, evaluate_isomap
 
     n_samples = 4000 if config.quick else None  # None: lspi.yml's 20000
     n_starts = 30 if config.quick else None

@@ -12,8 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.experiments import _eye
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.reproduce import (
+    ReproduceConfig,
+    Summary,
+    markdown_table,
+    mean_sd,
+    write_csv,
+)
 
 CLAIM = (
     "The ballistic embedding approximates the ground-truth arrangement of the points better "
@@ -26,7 +32,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     """Embed seed 0's starts (and measure every seed); write the figure, points and table."""
     from matplotlib.figure import Figure
 
-    from embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI, save_figure
 
     b = _eye.budget(config)
     errors: dict[str, list[float]] = {m: [] for m in PANELS}

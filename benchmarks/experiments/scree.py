@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.experiments import _eye
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, write_csv
+from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, write_csv
 
 CLAIM = (
     "A compact representation (ballistic trajectories) has a small number of high-weight "
@@ -23,7 +23,7 @@ N_COMPONENTS = 10
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
     """Collect the scree weights per method and seed; write the CSV, figure and table."""
-    from embedding.figures import save_figure, scree_figure
+    from smembed.embedding.figures import save_figure, scree_figure
 
     b = _eye.budget(config)
     weights: dict[str, list[np.ndarray]] = {m: [] for m in METHODS}

@@ -15,8 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.experiments import _eye
-from benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, mean_sd, write_csv
+from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.reproduce import (
+    ReproduceConfig,
+    Summary,
+    markdown_table,
+    mean_sd,
+    write_csv,
+)
 
 CLAIM = (
     "As the mean trajectory score rises, the Procrustes error falls; MDS on sensor distances has "
@@ -99,7 +105,7 @@ def _aggregate(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def _figure(agg: list[dict[str, Any]], out: Path) -> str:
     from matplotlib.figure import Figure
 
-    from embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI, save_figure
 
     fig = Figure(figsize=(7.5, 4.8), dpi=DPI)
     fig.subplots_adjust(left=0.1, right=0.66, bottom=0.12, top=0.92)

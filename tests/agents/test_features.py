@@ -5,7 +5,7 @@ from gymnasium import spaces
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agents import BasisFunction, RBFFeatures, TabularFeatures, make_features
+from smembed.agents import BasisFunction, RBFFeatures, TabularFeatures, make_features
 
 D4 = spaces.Discrete(4)
 

@@ -10,9 +10,9 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 
-import envs  # noqa: F401  (registers GridWorld-v0)
-from agents import LSPI, LinearQPolicy, RBFFeatures, TabularFeatures
-from agents.lspi import greedy_actions
+from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+from smembed.agents import LSPI, LinearQPolicy, RBFFeatures, TabularFeatures
+from smembed.agents.lspi import greedy_actions
 
 GAMMA = 0.9
 SMALL = (  # 3 x 4 with a wall: 11 states, the goal in a corner
@@ -403,7 +403,7 @@ def test_uniform_sampling_needs_evaluation_starts():
 
 
 def test_policy_is_a_sb3_policy():
-    from embedding.protocol import Policy
+    from smembed.embedding.protocol import Policy
 
     model = LSPI(LinearQPolicy, make("open"))
     assert isinstance(model.policy, LinearQPolicy) and isinstance(model, Policy)

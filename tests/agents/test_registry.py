@@ -1,7 +1,7 @@
 import pytest
 from stable_baselines3 import DQN, PPO
 
-from agents.registry import ALGOS, algorithm_name, resolve_algorithm
+from smembed.agents.registry import ALGOS, algorithm_name, resolve_algorithm
 
 
 def test_known_names_resolve():
@@ -16,8 +16,8 @@ def test_a_plugin_named_like_a_known_class_keeps_its_path():
     # otherwise load ppo.yml for it, and a plug-in "LSPI" would be run as ours).
     plugin = type("PPO", (), {"__module__": "stable_baselines3_plugins.algo"})
     assert algorithm_name(plugin) == "stable_baselines3_plugins.algo:PPO"
-    lspi_like = type("LSPI", (), {"__module__": "agents.lspi_v2"})
-    assert algorithm_name(lspi_like) == "agents.lspi_v2:LSPI"
+    lspi_like = type("LSPI", (), {"__module__": "smembed.agents.lspi_v2"})
+    assert algorithm_name(lspi_like) == "smembed.agents.lspi_v2:LSPI"
 
 
 def test_sb3_contrib_names_resolve():

@@ -5,15 +5,15 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from agents import (
+from smembed.agents import (
     BallisticPolicy,
     EpsilonGradientPolicy,
     GradientPolicy,
     HandCodedOraclePolicy,
 )
-from embedding import RandomPolicy
-from envs import PoseObservation
-from envs.roving_eye import gradient_rollout
+from smembed.embedding import RandomPolicy
+from smembed.envs import PoseObservation
+from smembed.envs.roving_eye import gradient_rollout
 
 
 def rollout(env, policy, starts, deterministic=False):
@@ -176,7 +176,7 @@ def test_ballistic_policy_errors(env):
 @pytest.mark.slow
 def test_better_scripted_policies_embed_with_lower_error(env, starts):
     # the paper's RovingEye claim (Table I): as the score rises, the Procrustes error falls
-    from embedding import evaluate, evaluate_ballistic
+    from smembed.embedding import evaluate, evaluate_ballistic
 
     few = starts[::2]
     gradient = evaluate(GradientPolicy(env), env, few)

@@ -2,8 +2,8 @@ import sys
 
 import pytest
 
-from benchmarks import bench_dtw
-from benchmarks.cli import main
+from smembed.benchmarks import bench_dtw
+from smembed.benchmarks.cli import main
 
 
 def test_bench_dtw_prints_table(capsys):

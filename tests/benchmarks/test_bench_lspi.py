@@ -2,8 +2,8 @@ import importlib.util
 
 import pytest
 
-from benchmarks import bench_lspi
-from benchmarks.cli import main
+from smembed.benchmarks import bench_lspi
+from smembed.benchmarks.cli import main
 
 HAS_PEER = importlib.util.find_spec("mushroom_rl") is not None
 

@@ -1,8 +1,8 @@
 import subprocess
 import sys
 
-from benchmarks import bench_env
-from benchmarks.cli import main
+from smembed.benchmarks import bench_env
+from smembed.benchmarks.cli import main
 
 
 def test_help_lists_subcommands(capsys):

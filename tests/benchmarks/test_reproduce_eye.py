@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import torch
 
-import envs  # noqa: F401
-from agents import GradientPolicy, PooledEyeExtractor
-from benchmarks.cli import main as cli
-from benchmarks.experiments import _eye
-from benchmarks.train import load_hyperparams, parse_value
-from embedding import evaluate
+from smembed import envs  # noqa: F401
+from smembed.agents import GradientPolicy, PooledEyeExtractor
+from smembed.benchmarks.cli import main as cli
+from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.train import load_hyperparams, parse_value
+from smembed.embedding import evaluate
 
 
 def _rows(path):

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from scipy.stats import spearmanr
 
-from benchmarks.cli import main as cli
-from benchmarks.experiments._grid import LAYOUTS_COMPARED, carry_forward, layout_rows
-from benchmarks.reproduce import (
+from smembed.benchmarks.cli import main as cli
+from smembed.benchmarks.experiments._grid import LAYOUTS_COMPARED, carry_forward, layout_rows
+from smembed.benchmarks.reproduce import (
     README_END,
     README_START,
     ReproduceConfig,
@@ -189,10 +189,12 @@ def test_carry_forward_repeats_the_fixed_point():
 
 
 def test_every_compared_layout_is_a_valid_gridworld():
-    from envs import GridWorldEnv
+    from smembed.envs import GridWorldEnv
 
     for name, layout in LAYOUTS_COMPARED.items():
         env = GridWorldEnv(layout=list(layout_rows(layout)))
         assert env.n_states > 50, name
-    moved = importlib.import_module("benchmarks.experiments._grid")._move_goal("barrier", (9, 0))
+    moved = importlib.import_module("smembed.benchmarks.experiments._grid")._move_goal(
+        "barrier", (9, 0)
+    )
     assert moved[9][0] == "G" and "G" not in "".join(moved[:9]) and moved[4] == "########.."

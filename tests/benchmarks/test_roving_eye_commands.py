@@ -3,8 +3,8 @@ import sys
 
 import cv2
 
-from benchmarks import bench_env
-from benchmarks.cli import main
+from smembed.benchmarks import bench_env
+from smembed.benchmarks.cli import main
 
 
 def test_bench_env_times_roving_eye_steps_and_goals(capsys, monkeypatch):

@@ -3,8 +3,8 @@ import csv
 import pytest
 import yaml
 
-from benchmarks.cli import main as cli
-from benchmarks.train import (
+from smembed.benchmarks.cli import main as cli
+from smembed.benchmarks.train import (
     TrainConfig,
     load_hyperparams,
     parse_key_values,

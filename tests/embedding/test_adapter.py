@@ -2,7 +2,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from embedding import RandomPolicy, SensorimotorAdapter, check_sensorimotor_env, evaluate, rollout
+from smembed.embedding import (
+    RandomPolicy,
+    SensorimotorAdapter,
+    check_sensorimotor_env,
+    evaluate,
+    rollout,
+)
 
 MOVES = np.array([(0, -1), (1, 0), (0, 1), (-1, 0)], dtype=float)  # FrozenLake: L, D, R, U
 

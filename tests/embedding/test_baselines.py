@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist, squareform
 
-import envs  # noqa: F401  (registers GridWorld-v0)
-from embedding import (
+from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+from smembed.embedding import (
     BASELINES,
     evaluate_baseline,
     evaluate_isomap,

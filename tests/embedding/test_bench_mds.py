@@ -1,4 +1,4 @@
-from benchmarks.cli import main
+from smembed.benchmarks.cli import main
 
 
 def test_bench_mds_prints_both_and_the_ratio(capsys):

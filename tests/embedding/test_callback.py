@@ -6,9 +6,9 @@ import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.logger import configure
 
-import envs  # noqa: F401  (registers the ids)
-from agents import LSPI
-from embedding.callback import CSV_COLUMNS, SensorimotorEmbeddingCallback
+from smembed import envs  # noqa: F401  (registers the ids)
+from smembed.agents import LSPI
+from smembed.embedding.callback import CSV_COLUMNS, SensorimotorEmbeddingCallback
 
 
 def _read_scalars(folder, tag):
@@ -61,7 +61,9 @@ def test_ppo_with_subproc_training_env(tmp_path):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    train_env = make_vec_env("envs:GridWorld-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    train_env = make_vec_env(
+        "smembed.envs:GridWorld-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv
+    )
     try:
         model = PPO("MlpPolicy", train_env, n_steps=64, batch_size=64, n_epochs=1, seed=0)
         cb = SensorimotorEmbeddingCallback(

@@ -3,13 +3,13 @@ import math
 import numpy as np
 import pytest
 
-from embedding.distances import (
+from smembed.embedding.distances import (
     DISTANCES,
     goal_aligned_distances,
     remaining_displacement,
     trajectory_distances,
 )
-from embedding.dtw import dtw, pairwise_dtw
+from smembed.embedding.dtw import dtw, pairwise_dtw
 
 
 @pytest.fixture

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from embedding.dtw import as_sequences, dtw, pairwise_dtw
+from smembed.embedding.dtw import as_sequences, dtw, pairwise_dtw
 
 
 def reference_dtw(a, b):
@@ -174,7 +174,7 @@ def test_pairwise_same_with_one_thread():
 
 @pytest.mark.parametrize("serial_below", [0, 10**12])
 def test_parallel_and_serial_paths_agree(monkeypatch, serial_below):
-    import embedding.dtw as module
+    import smembed.embedding.dtw as module
 
     rng = np.random.default_rng(3)
     seqs = [rng.standard_normal((int(rng.integers(1, 30)), 3)) for _ in range(37)]

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from embedding.figures import embedding_figure, render_rgb, save_figure
+from smembed.embedding.figures import embedding_figure, render_rgb, save_figure
 
 
 def test_palette_png_is_smaller_and_looks_the_same(tmp_path):

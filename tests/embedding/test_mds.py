@@ -4,8 +4,8 @@ from scipy.spatial.distance import pdist, squareform
 from sklearn.decomposition import PCA
 from sklearn.manifold import ClassicalMDS as SklearnClassicalMDS
 
-from embedding.mds import ClassicalMDS, classical_mds, double_centre
-from embedding.procrustes import procrustes
+from smembed.embedding.mds import ClassicalMDS, classical_mds, double_centre
+from smembed.embedding.procrustes import procrustes
 
 
 def _euclidean(n, d, seed=0):

@@ -2,8 +2,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs  # noqa: F401  (registers GridWorld-v0)
-from embedding import (
+from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+from smembed.embedding import (
     EmbeddingReport,
     RandomPolicy,
     embed_distances,
@@ -11,7 +11,7 @@ from embedding import (
     evaluate_ballistic,
     trajectory_distances,
 )
-from embedding.rollouts import rollout
+from smembed.embedding.rollouts import rollout
 from tests.embedding.helpers import BallisticPolicy, ConstantPolicy, GreedyPolicy, PlaneEnv
 
 N, W = 0, 3
@@ -214,9 +214,9 @@ def test_bad_input_raises(open_env):
 
 
 def test_roving_eye_gradient_policy_beats_a_random_walk():
-    from agents.scripted import GradientPolicy
+    from smembed.agents.scripted import GradientPolicy
 
-    env = gym.make("envs:RovingEye-v0")
+    env = gym.make("smembed.envs:RovingEye-v0")
     starts = env.unwrapped.evaluation_starts(n=40, rng=np.random.default_rng(0))
     grad = evaluate(GradientPolicy(env), env, starts, seed=0)
     rand = evaluate(RandomPolicy(env.action_space, seed=0), env, starts, seed=0, max_steps=30)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import scipy.spatial
 
-from embedding.procrustes import procrustes
+from smembed.embedding.procrustes import procrustes
 
 
 def _rotation(theta):

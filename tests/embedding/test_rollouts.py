@@ -2,9 +2,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs  # noqa: F401  (registers GridWorld-v0)
-from embedding.rollouts import RandomPolicy, Trajectories, rollout
-from envs import GridWorldEnv
+from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+from smembed.embedding.rollouts import RandomPolicy, Trajectories, rollout
+from smembed.envs import GridWorldEnv
 from tests.embedding.helpers import (
     ConstantPolicy,
     CountingPolicy,
@@ -74,7 +74,7 @@ def test_step_cap_comes_from_the_spec_or_defaults_to_100():
 def test_step_cap_defaults_to_the_limit_of_an_env_that_counts_its_own_steps():
     # RovingEye is registered without max_episode_steps and truncates at its own max_steps; a
     # cap of 100 used to cut a max_steps=150 episode short, before the env paid its reward.
-    env = gym.make("envs:RovingEye-v0", max_steps=150)
+    env = gym.make("smembed.envs:RovingEye-v0", max_steps=150)
     assert env.spec.max_episode_steps is None
     policy = RandomPolicy(env.action_space, seed=0)
     tr = rollout(policy, env, n_starts=3, seed=0, deterministic=False)

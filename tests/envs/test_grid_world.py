@@ -7,8 +7,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import envs
-from envs import LAYOUTS, Action, GridWorldEnv
+from smembed import envs
+from smembed.envs import LAYOUTS, Action, GridWorldEnv
 
 VARIANTS = [
     {},
@@ -31,7 +31,7 @@ def test_check_env(kwargs):
 
 def test_make_without_prior_import():
     code = (
-        "import gymnasium as gym; e = gym.make('envs:GridWorld-v0'); "
+        "import gymnasium as gym; e = gym.make('smembed.envs:GridWorld-v0'); "
         "print(e.spec.max_episode_steps)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

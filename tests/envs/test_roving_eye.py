@@ -8,9 +8,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import envs
-from envs import EyeAction, PoseObservation, RovingEyeEnv, default_image
-from envs.saliency import DIRECTIONS
+from smembed import envs
+from smembed.envs import EyeAction, PoseObservation, RovingEyeEnv, default_image
+from smembed.envs.saliency import DIRECTIONS
 
 
 def _blob_image(h=60, w=80, centre=(50, 28), width=10.0):

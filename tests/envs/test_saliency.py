@@ -4,8 +4,8 @@ import cv2
 import numpy as np
 import pytest
 
-from envs import default_image
-from envs.saliency import (
+from smembed.envs import default_image
+from smembed.envs.saliency import (
     DIRECTIONS,
     compute_scene,
     filter_bank,
