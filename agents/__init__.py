@@ -13,6 +13,7 @@ from smembed.agents.scripted import (
     EpsilonGradientPolicy,
     GradientPolicy,
     HandCodedOraclePolicy,
+    ShortestPathOraclePolicy,
 )
 
 __all__ = [
@@ -33,4 +34,5 @@ __all__ += [
     "EpsilonGradientPolicy",
     "GradientPolicy",
     "HandCodedOraclePolicy",
+    "ShortestPathOraclePolicy",
 ]

@@ -13,6 +13,9 @@ rollout code path evaluates them, SB3 models and LSPI alike. The paper's RovingE
 - :class:`HandCodedOraclePolicy`: near-optimal, reads the ground-truth pose (an oracle).
 - :class:`BallisticPolicy`: one jump to the goal, learned by stochastic estimation from rewards
   only, generalised to new starts by nearest neighbours on the eye's pixels.
+
+And for GridWorld, :class:`ShortestPathOraclePolicy`: a shortest path from every cell (an oracle,
+the geometry suite's ceiling).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed.envs.grid_world import GridWorldEnv
 from smembed.envs.roving_eye import RovingEyeEnv
 from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS
 
@@ -224,6 +228,62 @@ class HandCodedOraclePolicy:
         else:
             actions = np.clip((self.goal - poses) / self.max_displacement, -1, 1)
             actions = actions.astype(np.float32)
+        return (actions[0] if single else actions), None
+
+
+class ShortestPathOraclePolicy:
+    """A shortest path to the goal from every GridWorld cell. An ORACLE: it reads the true pose.
+
+    From each cell it takes the first action (in :class:`envs.Action` order) whose target cell is
+    one step closer to the goal by breadth-first search (``env.distance_to_goal``), so every start
+    reaches the goal in ``shortest_path_lengths`` steps (SPL 1). Like
+    :class:`HandCodedOraclePolicy` it observes ``(row, col)`` poses: wrap the env with
+    :class:`envs.PoseObservation`. It is the ceiling of the geometry suite on GridWorld.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A GridWorld environment (wrapped or not); its transition and distance tables are read.
+    """
+
+    def __init__(self, env: Any) -> None:
+        base = getattr(env, "unwrapped", env)
+        if not isinstance(base, GridWorldEnv):
+            raise TypeError(
+                f"{type(self).__name__} needs a GridWorld environment; got {type(base).__name__}."
+            )
+        self.env = base
+        after = base.distance_to_goal[base.next_state]  # (n_states, n_actions)
+        self.actions: npt.NDArray[np.int64] = np.argmin(after, axis=1)
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Shortest-path actions for a batch of ``(row, col)`` poses.
+
+        Parameters
+        ----------
+        observation : array-like of shape (n, 2) or (2,)
+            Ground-truth poses (the observation of :class:`envs.PoseObservation`).
+        state, episode_start, deterministic : ignored (the policy is deterministic)
+
+        Returns
+        -------
+        actions : ndarray of int, shape (n,) (or a scalar for one pose)
+        state : None
+        """
+        poses, single = _as_batch(observation, (2,))
+        if poses.ndim != 2 or poses.shape[1] != 2:
+            raise ValueError(
+                "ShortestPathOraclePolicy observes (row, col) poses: wrap the env with "
+                f"envs.PoseObservation; got observations of shape {np.shape(observation)}."
+            )
+        states = [self.env.state_of(p) for p in poses]
+        actions = self.actions[states]
         return (actions[0] if single else actions), None
 
 

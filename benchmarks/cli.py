@@ -22,6 +22,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "train an agent and log its sensorimotor embedding per checkpoint",
     ),
     "reproduce": ("smembed.benchmarks.reproduce", "regenerate the paper's figures and table"),
+    "suite": (
+        "smembed.benchmarks.suite.cli",
+        "the geometry suite: experiments x algorithms x seeds on Ray, and its leaderboard",
+    ),
     "demo": ("smembed.benchmarks.demo", "render a GridWorld layout and a random rollout"),
 }
 
@@ -31,6 +35,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "dtw": ("smembed.benchmarks.bench_dtw", "all-pairs DTW against dtaidistance"),
     "mds": ("smembed.benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
     "lspi": ("smembed.benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
+    "suite": ("smembed.benchmarks.bench_suite", "suite trials on 1 and 2 Ray workers: speedup"),
 }
 
 

@@ -288,8 +288,8 @@ def prepare(config: TrainConfig) -> TrainingRun:
         train_env: Any = gym.make(env_id, **env_kwargs)
     else:
         vec_cls = SubprocVecEnv if config.vec_env == "subproc" else DummyVecEnv
-        # "envs:<id>" makes worker processes import (and so register) our envs themselves.
-        make_id = f"envs:{env_id}" if env_id in envs.ENV_IDS else env_id
+        # "smembed.envs:<id>" makes worker processes import (and so register) our envs themselves.
+        make_id = f"smembed.envs:{env_id}" if env_id in envs.ENV_IDS else env_id
         train_env = make_vec_env(
             make_id, n_envs=n_envs, seed=config.seed, env_kwargs=env_kwargs, vec_env_cls=vec_cls
         )

@@ -189,3 +189,18 @@ def test_better_scripted_policies_embed_with_lower_error(env, starts):
     errors = [r.procrustes_error for r in reports]
     assert scores == sorted(scores) and errors == sorted(errors, reverse=True)
     assert ballistic.procrustes_error < 1e-3  # jumps fit on these starts are their coordinates
+
+
+def test_shortest_path_oracle_reaches_every_start_on_a_shortest_path():
+    from smembed.agents import ShortestPathOraclePolicy
+    from smembed.embedding import evaluate
+
+    layout = ["..#...", "..#.#.", "....#G", "###...", "......"]  # a made-up maze
+    for n_actions in (4, 8):
+        env = gym.make("GridWorld-v0", layout=layout, n_actions=n_actions)
+        report = evaluate(ShortestPathOraclePolicy(env), PoseObservation(env))
+        assert report.success_rate == 1.0 and report.optimality == 1.0
+    with pytest.raises(TypeError, match="needs a GridWorld"):
+        ShortestPathOraclePolicy(gym.make("CartPole-v1"))
+    with pytest.raises(ValueError, match="wrap the env with"):
+        ShortestPathOraclePolicy(env).predict(np.zeros((3, 5)))

@@ -1,0 +1,85 @@
+"""``smembed suite list|run|report``: the geometry suite from the command line (docs/suite.md)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``list``, ``run`` and ``report`` subcommands."""
+    sub = parser.add_subparsers(dest="action", metavar="ACTION")
+    sub.required = True
+    ls = sub.add_parser("list", help="print the suite's experiments")
+    ls.add_argument("--suite", default=None, help="a suite YAML file (default: geometry-v0)")
+
+    run = sub.add_parser("run", help="run the suite's trials on Ray")
+    a = run.add_argument
+    a("--suite", default=None, help="a suite YAML file (default: the shipped geometry-v0.yml)")
+    a("--algos", nargs="+", default=None, help="learners (default: the suite's)")
+    a("--experiments", nargs="+", default=None, help="experiment ids (default: all)")
+    a("--seeds", type=int, default=None, help="seeds 0..N-1 (default: the suite's)")
+    a("--quick", action="store_true", help="the suite's quick selection, smaller budgets")
+    a("--address", default=None, help="an existing Ray cluster (default: Ray on this machine)")
+    a("--max-concurrent", type=int, default=None, help="trials at once (default: CPUs)")
+    a("--resume", action="store_true", help="finish the missing trials of -o DIR")
+    a("--retries", type=int, default=1, help="Ray retries of a trial that raises (default 1)")
+    a("--storage", default=None, help="also mirror DIR here (a path or s3://, gs://, ... URI)")
+    a("-o", "--output", default="results/suite", help="output folder (default: results/suite)")
+    a("--no-report", action="store_true", help="do not write the report after the run")
+    a("--no-progress", action="store_true", help="no progress lines")
+
+    rep = sub.add_parser("report", help="leaderboard, tables and figures of a run folder")
+    rep.add_argument("folder", nargs="?", default="results/suite", help="a run folder")
+    rep.add_argument("--reps", type=int, default=2000, help="bootstrap resamples (default 2000)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Dispatch ``list``, ``run`` or ``report``; bad input exits with one line."""
+    from smembed.benchmarks.suite.definition import SuiteError, describe, load_suite
+
+    try:
+        if args.action == "list":
+            print(describe(load_suite(args.suite)))
+            return 0
+        if args.action == "report":
+            return _report(Path(args.folder), args.reps)
+        return _run(args, load_suite(args.suite))
+    except SuiteError as e:
+        raise SystemExit(f"smembed suite {args.action}: error: {e}") from e
+
+
+def _report(folder: Path, reps: int) -> int:
+    from smembed.benchmarks.suite.report import write_report
+
+    paths = write_report(folder, reps=reps)
+    print(f"report: {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def _run(args: argparse.Namespace, suite: object) -> int:
+    from smembed.benchmarks.suite.runner import RunConfig, run_suite
+
+    config = RunConfig(
+        suite=suite,  # type: ignore[arg-type]
+        output=Path(args.output),
+        experiments=args.experiments,
+        algorithms=args.algos,
+        seeds=args.seeds,
+        quick=args.quick,
+        address=args.address,
+        max_concurrent=args.max_concurrent,
+        resume=args.resume,
+        retries=args.retries,
+        storage=args.storage,
+        progress=not args.no_progress,
+    )
+    result = run_suite(config)
+    n_failed = len(result["failed"])
+    print(
+        f"{len(result['ran'])} trials run in {result['wall_time']:.0f} s "
+        f"({n_failed} failed) -> {result['output']}"
+    )
+    if not args.no_report:
+        _report(Path(args.output), 2000)
+    return 1 if n_failed else 0

@@ -1,0 +1,314 @@
+"""The suite definition: experiments as data, read from a versioned YAML file.
+
+A suite file (``geometry-v0.yml`` ships with the package; ``--suite FILE`` reads a user's own)
+names the experiments (env id and keyword arguments, evaluation starts, quality measure,
+training budget per algorithm family, declared skips), the learners, the checkpoint schedule and
+the measures that are scored. Every key is checked here, before anything runs: an unknown key is
+rejected by its name with the valid ones listed. The format is documented in ``docs/suite.md``.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+#: The suite that ships with the package.
+DEFAULT_SUITE = Path(__file__).parent / "geometry-v0.yml"
+
+#: Reference policies measured on every experiment: floor and ceiling of the geometry score.
+RANDOM, ORACLE = "random", "oracle"
+REFERENCES = (RANDOM, ORACLE)
+#: Quality columns an experiment may score policies by.
+QUALITIES = ("optimality", "mean_score", "success_rate")
+
+_TOP_KEYS = {
+    "name",
+    "version",
+    "description",
+    "seeds",
+    "algorithms",
+    "families",
+    "checkpoints",
+    "measures",
+    "quick",
+    "experiments",
+}
+_QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
+_EXPERIMENT_KEYS = {
+    "description",
+    "env",
+    "env_kwargs",
+    "starts",
+    "quality",
+    "budget",
+    "hyperparams",
+    "skip",
+}
+#: Budget of an algorithm that no family lists.
+DEFAULT_FAMILY = "default"
+_DEFAULT_BUDGET = 10_000
+
+
+class SuiteError(ValueError):
+    """A suite file, or a request against it, is invalid (the message names what and where)."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One world of the suite."""
+
+    id: str
+    env: str
+    env_kwargs: dict[str, Any]
+    starts: int | None
+    """Evaluation starts per seed: None for the env's default set (GridWorld: every free cell)."""
+    quality: str
+    """The policy-quality column this experiment reports (:data:`QUALITIES`)."""
+    budget: dict[str, int]
+    """Training budget per algorithm family (timesteps; LSPI: samples)."""
+    hyperparams: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Per-algorithm overrides of ``benchmarks/hyperparams/<algo>.yml``."""
+    skip: dict[str, str] = field(default_factory=dict)
+    """Algorithms not run here, with the reason."""
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A parsed, validated suite file."""
+
+    name: str
+    version: int
+    seeds: int
+    algorithms: tuple[str, ...]
+    families: dict[str, str]
+    """Algorithm -> family."""
+    checkpoints: int
+    measures: tuple[str, ...]
+    experiments: dict[str, Experiment]
+    quick_experiments: tuple[str, ...]
+    quick_algorithms: tuple[str, ...]
+    quick_seeds: int
+    quick_budget_scale: float
+    path: str
+    description: str = ""
+
+    @property
+    def tag(self) -> str:
+        """``name-v<version>``: what a results folder is made of."""
+        return f"{self.name}-v{self.version}"
+
+    def family(self, algo: str) -> str:
+        """Return the budget family of an algorithm (``default`` for one no family lists)."""
+        return self.families.get(algo.lower(), DEFAULT_FAMILY)
+
+    def budget(self, experiment: str, algo: str, scale: float = 1.0) -> int:
+        """Training budget of ``algo`` on ``experiment``, times ``scale`` (at least 1)."""
+        exp = self.experiments[experiment]
+        fam = self.family(algo)
+        base = exp.budget.get(fam, exp.budget.get(DEFAULT_FAMILY, _DEFAULT_BUDGET))
+        return max(1, round(base * scale))
+
+    def select(
+        self,
+        experiments: list[str] | None = None,
+        algorithms: list[str] | None = None,
+        seeds: int | None = None,
+        quick: bool = False,
+    ) -> tuple[list[str], list[str], int, float]:
+        """Experiments, algorithms, seeds and budget scale of a run; bad names raise.
+
+        Raises
+        ------
+        SuiteError
+            An experiment id the suite does not have (``--experiments``), seeds < 1
+            (``--seeds``). Algorithm names are checked by the runner against the registry.
+        """
+        exps = list(experiments or (self.quick_experiments if quick else self.experiments))
+        for e in exps:
+            if e not in self.experiments:
+                raise SuiteError(
+                    f"--experiments must name experiments of {self.tag} "
+                    f"({', '.join(self.experiments)}); got {e!r}.{_hint(e, self.experiments)}"
+                )
+        algos = list(algorithms or (self.quick_algorithms if quick else self.algorithms))
+        n = seeds if seeds is not None else (self.quick_seeds if quick else self.seeds)
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise SuiteError(f"--seeds must be an int >= 1; got {n!r}.")
+        return exps, algos, n, (self.quick_budget_scale if quick else 1.0)
+
+
+def _hint(name: str, options: Any) -> str:
+    close = difflib.get_close_matches(str(name), list(options), n=2, cutoff=0.5)
+    return f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
+
+
+def _check_keys(table: Any, allowed: set[str], where: str) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise SuiteError(f"{where} must be a mapping; got {type(table).__name__}.")
+    for key in table:
+        if key not in allowed:
+            raise SuiteError(
+                f"{where} has an unknown key {key!r}; valid keys: {', '.join(sorted(allowed))}."
+                f"{_hint(key, allowed)}"
+            )
+    return table
+
+
+def _int(value: Any, where: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SuiteError(f"{where} must be an int >= {low}; got {value!r}.")
+    return value
+
+
+def _names(value: Any, where: str) -> tuple[str, ...]:
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise SuiteError(f"{where} must be a non-empty list of names; got {value!r}.")
+    return tuple(value)
+
+
+def _experiment(eid: str, raw: Any, families: set[str], where: str) -> Experiment:
+    t = _check_keys(raw, _EXPERIMENT_KEYS, where)
+    for key in ("env", "budget"):
+        if key not in t:
+            raise SuiteError(f"{where} needs the key {key!r}.")
+    if not isinstance(t["env"], str):
+        raise SuiteError(f"{where}.env must be a gymnasium id; got {t['env']!r}.")
+    kwargs = t.get("env_kwargs") or {}
+    if not isinstance(kwargs, dict):
+        raise SuiteError(f"{where}.env_kwargs must be a mapping; got {kwargs!r}.")
+    starts = t.get("starts", "all")
+    if starts != "all":
+        starts = _int(starts, f"{where}.starts", 2)
+    quality = t.get("quality", "success_rate")
+    if quality not in QUALITIES:
+        raise SuiteError(f"{where}.quality must be one of {QUALITIES}; got {quality!r}.")
+    budget = _check_keys(t["budget"], families | {DEFAULT_FAMILY}, f"{where}.budget")
+    budget = {k: _int(v, f"{where}.budget.{k}", 1) for k, v in budget.items()}
+    hyper = t.get("hyperparams") or {}
+    if not isinstance(hyper, dict) or not all(isinstance(v, dict) for v in hyper.values()):
+        raise SuiteError(f"{where}.hyperparams must map algorithms to mappings; got {hyper!r}.")
+    skip = t.get("skip") or {}
+    if not isinstance(skip, dict) or not all(isinstance(v, str) and v for v in skip.values()):
+        raise SuiteError(f"{where}.skip must map algorithms to a reason; got {skip!r}.")
+    return Experiment(
+        id=eid,
+        env=t["env"],
+        env_kwargs=dict(kwargs),
+        starts=None if starts == "all" else starts,
+        quality=quality,
+        budget=budget,
+        hyperparams={k.lower(): dict(v) for k, v in hyper.items()},
+        skip={k.lower(): v for k, v in skip.items()},
+        description=str(t.get("description", "")),
+    )
+
+
+def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
+    """Validate a suite mapping (the YAML's content) and return the :class:`Suite`.
+
+    Raises
+    ------
+    SuiteError
+        With the key path (``experiments['grid/open'].budget``) of the first bad entry.
+    """
+    where = f"--suite {path}"
+    if isinstance(raw, dict):  # ``x-`` keys hold YAML anchors for reuse (docker-compose's idiom)
+        raw = {k: v for k, v in raw.items() if not str(k).startswith("x-")}
+    t = _check_keys(raw, _TOP_KEYS, where)
+    for key in ("name", "version", "experiments"):
+        if key not in t:
+            raise SuiteError(f"{where} needs the key {key!r}.")
+    version = _int(t["version"], f"{where}: version", 0)
+    fam_raw = _check_keys(t.get("families") or {}, set(t.get("families") or {}), f"{where}")
+    families: dict[str, str] = {}
+    for fam, algos in fam_raw.items():
+        for a in _names(algos, f"{where}: families.{fam}"):
+            families[a.lower()] = fam
+    exps_raw = t["experiments"]
+    if not isinstance(exps_raw, dict) or not exps_raw:
+        raise SuiteError(f"{where}: experiments must be a non-empty mapping of id -> experiment.")
+    experiments = {
+        str(eid): _experiment(str(eid), e, set(fam_raw), f"{where}: experiments[{eid!r}]")
+        for eid, e in exps_raw.items()
+    }
+    quick = _check_keys(t.get("quick") or {}, _QUICK_KEYS, f"{where}: quick")
+    algorithms = _names(t.get("algorithms", ["lspi", "ppo"]), f"{where}: algorithms")
+    q_exps = _names(quick.get("experiments", list(experiments)[:2]), f"{where}: quick.experiments")
+    for e in q_exps:
+        if e not in experiments:
+            raise SuiteError(f"{where}: quick.experiments names {e!r}, which is no experiment.")
+    scale = quick.get("budget_scale", 0.1)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= 1:
+        raise SuiteError(f"{where}: quick.budget_scale must be in (0, 1]; got {scale!r}.")
+    measures = _names(t.get("measures", ["procrustes_error"]), f"{where}: measures")
+    return Suite(
+        name=str(t["name"]),
+        version=version,
+        seeds=_int(t.get("seeds", 3), f"{where}: seeds", 1),
+        algorithms=algorithms,
+        families=families,
+        checkpoints=_int(t.get("checkpoints", 4), f"{where}: checkpoints", 1),
+        measures=measures,
+        experiments=experiments,
+        quick_experiments=q_exps,
+        quick_algorithms=_names(
+            quick.get("algorithms", list(algorithms)), f"{where}: quick.algorithms"
+        ),
+        quick_seeds=_int(quick.get("seeds", 1), f"{where}: quick.seeds", 1),
+        quick_budget_scale=float(scale),
+        path=path,
+        description=str(t.get("description", "")),
+    )
+
+
+def load_suite(path: str | Path | None = None) -> Suite:
+    """Read and validate a suite file (default: the shipped ``geometry-v0.yml``).
+
+    Raises
+    ------
+    SuiteError
+        A missing or unreadable file (``--suite``), YAML errors, or an invalid entry.
+    """
+    import yaml
+
+    p = DEFAULT_SUITE if path is None else Path(path)
+    if not p.is_file():
+        raise SuiteError(f"--suite must be a suite YAML file; {str(p)!r} does not exist.")
+    try:
+        raw = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as e:
+        raise SuiteError(f"--suite {p}: not valid YAML: {e}") from e
+    return parse_suite(raw, str(p))
+
+
+def scaled(suite: Suite, **changes: Any) -> Suite:
+    """Return a copy of ``suite`` with fields replaced (tests and benchmarks shrink suites)."""
+    return replace(suite, **changes)
+
+
+def describe(suite: Suite) -> str:
+    """Return the text ``smembed suite list`` prints."""
+    from smembed.benchmarks.reproduce import markdown_table
+
+    rows = []
+    for e in suite.experiments.values():
+        kw = ", ".join(f"{k}={v}" for k, v in e.env_kwargs.items()) or "-"
+        budget = ", ".join(f"{k} {v:,}" for k, v in e.budget.items())
+        skip = ", ".join(e.skip) or "-"
+        starts = "all" if e.starts is None else str(e.starts)
+        rows.append([e.id, e.env, kw, starts, e.quality, budget, skip])
+    head = (
+        f"{suite.tag} ({suite.path})\n"
+        f"learners: {', '.join(suite.algorithms)}; references: {', '.join(REFERENCES)}\n"
+        f"seeds: {suite.seeds}; checkpoints: {suite.checkpoints} + start + end; "
+        f"measures: {', '.join(suite.measures)}\n"
+        f"--quick: {', '.join(suite.quick_experiments)} x {', '.join(suite.quick_algorithms)}, "
+        f"{suite.quick_seeds} seeds, budgets x {suite.quick_budget_scale:g}\n\n"
+    )
+    table = markdown_table(
+        ["experiment", "env", "env kwargs", "starts", "quality", "budget", "skipped"], rows
+    )
+    return head + table

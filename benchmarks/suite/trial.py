@@ -1,0 +1,237 @@
+"""One trial of the suite: (experiment, algorithm, seed), measured at every checkpoint.
+
+A learner is built and trained by ``smembed train``'s own code (:func:`benchmarks.train.prepare`:
+hyperparameter files, env checks, the :class:`embedding.SensorimotorEmbeddingCallback`), with
+the suite's budget and checkpoint schedule, no TensorBoard and no figures. The references go
+through the same callback, so their rows have the same columns: the random walk
+(:class:`embedding.RandomPolicy`, the floor) and the oracle (the ceiling; it reads the true
+pose through :class:`envs.PoseObservation`: :class:`agents.ShortestPathOraclePolicy` on
+GridWorld, :class:`agents.HandCodedOraclePolicy` on RovingEye).
+
+Every row the callback makes is handed to ``emit`` at once, whatever its columns: a measure
+added to the callback's row is a new column of the suite's results table with nothing changed
+here.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from smembed.benchmarks.suite.definition import ORACLE, RANDOM, Experiment
+
+Emit = Callable[[dict[str, Any]], None]
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """What one trial runs (picklable: it travels to a Ray worker)."""
+
+    experiment: Experiment
+    algo: str
+    seed: int
+    budget: int
+    checkpoints: int
+
+    @property
+    def trial_id(self) -> str:
+        """``experiment|algo|seed``: the key of the trial in the results tables."""
+        return trial_id(self.experiment.id, self.algo, self.seed)
+
+
+def trial_id(experiment: str, algo: str, seed: int) -> str:
+    """Return the key of a trial in ``results.csv`` and ``trials.csv``."""
+    return f"{experiment}|{algo}|{seed}"
+
+
+class TrialSkipped(Exception):
+    """The algorithm cannot run on this experiment (the message says why); not retried."""
+
+
+def evaluation_starts(env: Any, n: int | None, seed: int) -> npt.NDArray[np.float64]:
+    """Return the starts of a trial: the same for every algorithm of an (experiment, seed).
+
+    Drawn exactly as the callback draws them (``evaluation_starts(n, rng=default_rng(seed))``),
+    so that learners and references are measured on the same starts.
+    """
+    base = env.unwrapped
+    return np.asarray(base.evaluation_starts(n, rng=np.random.default_rng(seed)), dtype=float)
+
+
+def run_trial(spec: TrialSpec, emit: Emit) -> dict[str, Any]:
+    """Run one trial; hand each checkpoint's row to ``emit``; return the trial's summary.
+
+    Returns
+    -------
+    dict
+        ``status`` (``done`` or ``skipped``), ``reason`` (skipped), ``wall_time`` (s),
+        ``eval_time`` (s spent measuring), ``n_rows``, ``attempt`` (a fresh id per call, so that
+        rows of a retried attempt can be told apart).
+    """
+    import numba
+    import torch
+
+    # Trials share the machine's cores: one thread each (torch, and numba's parallel DTW).
+    torch.set_num_threads(1)
+    numba.set_num_threads(1)
+    attempt = uuid.uuid4().hex[:8]
+    t0 = time.perf_counter()
+    n_rows = 0
+
+    def tagged(row: dict[str, Any]) -> None:
+        nonlocal n_rows
+        n_rows += 1
+        emit(
+            {
+                "trial": spec.trial_id,
+                "attempt": attempt,
+                "experiment": spec.experiment.id,
+                "algo": spec.algo,
+                "seed": spec.seed,
+                "budget": spec.budget,
+                **row,
+            }
+        )
+
+    reason = spec.experiment.skip.get(spec.algo.lower())
+    try:
+        if reason:
+            raise TrialSkipped(reason)
+        if spec.algo in (RANDOM, ORACLE):
+            eval_time = _reference(spec, tagged)
+        else:
+            eval_time = _learner(spec, tagged)
+    except TrialSkipped as e:
+        return {
+            "status": "skipped",
+            "reason": str(e),
+            "attempt": attempt,
+            "n_rows": 0,
+            "wall_time": time.perf_counter() - t0,
+            "eval_time": 0.0,
+        }
+    return {
+        "status": "done",
+        "reason": "",
+        "attempt": attempt,
+        "n_rows": n_rows,
+        "wall_time": time.perf_counter() - t0,
+        "eval_time": eval_time,
+    }
+
+
+def _callback(eval_env: Any, spec: TrialSpec, starts: Any, eval_freq: int = 1) -> Any:
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback
+
+    return SensorimotorEmbeddingCallback(
+        eval_env, eval_freq, starts=starts, seed=spec.seed, log_figures=False, verbose=0
+    )
+
+
+def _reference(spec: TrialSpec, emit: Emit) -> float:
+    """Measure the random walk or the oracle once, through the callback."""
+    import gymnasium as gym
+    from stable_baselines3.common.logger import Logger
+
+    from smembed import envs
+    from smembed.agents.scripted import HandCodedOraclePolicy, ShortestPathOraclePolicy
+    from smembed.embedding.rollouts import RandomPolicy
+
+    exp = spec.experiment
+    env = gym.make(exp.env, **exp.env_kwargs)
+    starts = evaluation_starts(env, exp.starts, spec.seed)
+    policy: Any
+    if spec.algo == RANDOM:
+        policy = RandomPolicy(env.action_space, seed=spec.seed)
+    elif isinstance(env.unwrapped, envs.GridWorldEnv):
+        policy, env = ShortestPathOraclePolicy(env), envs.PoseObservation(env)
+    elif isinstance(env.unwrapped, envs.RovingEyeEnv):
+        policy, env = HandCodedOraclePolicy(env), envs.PoseObservation(env)
+    else:
+        raise TrialSkipped(f"no oracle is known for {type(env.unwrapped).__name__}")
+    cb = _callback(env, spec, starts)
+    cb.init_callback(_Measured(policy, Logger(None, [])))
+    cb.checkpoint()
+    emit(cb.history[-1])
+    env.close()
+    return float(cb.total_time)
+
+
+class _Measured:
+    """What the callback needs of a model, for a policy that is not trained."""
+
+    num_timesteps = 0
+
+    def __init__(self, policy: Any, logger: Any) -> None:
+        self.policy_ = policy
+        self.logger = logger
+
+    def get_env(self) -> None:
+        return None
+
+    def predict(self, *args: Any, **kwargs: Any) -> Any:
+        return self.policy_.predict(*args, **kwargs)
+
+
+def _learner(spec: TrialSpec, emit: Emit) -> float:
+    """Train with ``smembed train``'s code; forward every checkpoint row."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from smembed.benchmarks.train import TrainConfig, prepare
+
+    exp = spec.experiment
+    with tempfile.TemporaryDirectory(prefix="smembed-trial-") as tmp:
+        config = TrainConfig(
+            algo=spec.algo,
+            env=exp.env,
+            n_timesteps=spec.budget,
+            seed=spec.seed,
+            env_kwargs=dict(exp.env_kwargs),
+            hyperparams=dict(exp.hyperparams.get(spec.algo.lower(), {})),
+            n_eval_starts=exp.starts,
+            tensorboard_log=None,
+            log_folder=tmp,
+            figures=False,
+            num_threads=1,
+            verbose=0,
+        )
+        try:
+            run = prepare(config)
+        except ValueError as e:
+            if "action space" in str(e):  # the algorithm cannot act in this env
+                raise TrialSkipped(str(e).split(":")[0]) from e
+            raise
+        cb = run.embedding_callback
+        if run.algo_label != "lspi":  # LSPI: every policy iteration is a checkpoint
+            n_envs = int(getattr(run.model, "n_envs", 1) or 1)
+            cb.eval_freq = max(1, spec.budget // (spec.checkpoints * n_envs))
+
+        class Forward(BaseCallback):
+            """Hand each new row of the embedding callback to ``emit`` (it runs after it)."""
+
+            sent = 0
+
+            def _forward(self) -> None:
+                while self.sent < len(cb.history):
+                    emit(cb.history[self.sent])
+                    self.sent += 1
+
+            def _on_step(self) -> bool:
+                self._forward()
+                return True
+
+            def _on_training_end(self) -> None:
+                self._forward()
+
+        forward = Forward()
+        run.callbacks.append(forward)
+        run.train()
+        forward._forward()
+    return float(cb.total_time)

@@ -1,0 +1,213 @@
+"""The suite without Ray: the definition, bad input, scores and rliable's estimators."""
+
+import json
+import socket
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smembed.benchmarks.cli import main
+from smembed.benchmarks.suite import stats
+from smembed.benchmarks.suite.definition import SuiteError, load_suite, parse_suite
+from smembed.benchmarks.suite.scores import score_table, trial_scores
+
+TINY = Path(__file__).with_name("tiny.yml")
+
+
+def test_shipped_suite_covers_both_envs_and_both_action_kinds():
+    suite = load_suite()
+    assert suite.tag == "geometry-v0"
+    ids = set(suite.experiments)
+    assert {"grid/open", "grid/four-rooms", "grid/barrier", "grid/u-maze", "grid/open-8"} <= ids
+    assert {"eye/china-16", "eye/china-continuous", "eye/ballistic"} <= ids
+    envs = {e.env for e in suite.experiments.values()}
+    assert {"GridWorld-v0", "RovingEye-v0", "RovingEyeBallistic-v0"} <= envs
+    kinds = {e.env_kwargs.get("action_type", "discrete") for e in suite.experiments.values()}
+    assert {"discrete", "discrete16", "continuous"} <= kinds
+    assert suite.budget("grid/open", "dqn") == suite.experiments["grid/open"].budget["value"]
+    assert (
+        suite.budget("grid/open", "ppo", 0.5)
+        == suite.experiments["grid/open"].budget["policy"] // 2
+    )
+
+
+def test_suite_list_prints_every_experiment(capsys):
+    assert main(["suite", "list"]) == 0
+    out = capsys.readouterr().out
+    assert "geometry-v0" in out and all(e in out for e in load_suite().experiments)
+
+
+@pytest.mark.parametrize(
+    ("patch", "match"),
+    [
+        ({"experiment": {}}, r"unknown key 'experiment'.*Did you mean 'experiments'"),
+        (
+            {"experiments": {"a": {"env": "GridWorld-v0", "budget": {"x": 1}, "seeds": 2}}},
+            r"experiments\['a'\] has an unknown key 'seeds'",
+        ),
+        (
+            {"experiments": {"a": {"env": "GridWorld-v0", "budget": {"nope": 1}}}},
+            r"budget has an unknown key 'nope'",
+        ),
+        (
+            {"experiments": {"a": {"env": "GridWorld-v0", "budget": {}, "quality": "fun"}}},
+            r"quality must be one of",
+        ),
+        ({"quick": {"sedes": 1}}, r"quick has an unknown key 'sedes'"),
+    ],
+    ids=["top", "experiment", "family", "quality", "quick"],
+)
+def test_bad_suite_keys_are_rejected_by_name(patch, match):
+    raw = {
+        "name": "t",
+        "version": 0,
+        "families": {"x": ["ppo"]},
+        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"x": 10}}},
+    }
+    raw.update(patch)
+    with pytest.raises(SuiteError, match=match):
+        parse_suite(raw, "t.yml")
+
+
+def test_x_keys_hold_anchors():
+    raw = {
+        "name": "t",
+        "version": 0,
+        "x-common": {"a": 1},
+        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"default": 10}}},
+    }
+    assert parse_suite(raw).budget("a", "ppo") == 10
+
+
+def _closed_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    ("flags", "match"),
+    [
+        (["--experiments", "grid/nope"], r"--experiments must name experiments of tiny-v1"),
+        (["--algos", "ppoo"], r"--algos: algo must be one of .*Did you mean 'ppo'"),
+        (["--algos", "random"], r"--algos: 'random' is a reference"),
+        (["--seeds", "0"], r"--seeds must be an int >= 1; got 0"),
+        (["--max-concurrent", "0"], r"--max-concurrent must be an int >= 1"),
+        (["--address", f"127.0.0.1:{_closed_port()}"], r"--address '127.0.0.1:\d+' is unreachable"),
+    ],
+    ids=["experiment", "algo", "reference", "seeds", "concurrency", "address"],
+)
+def test_bad_run_flags_fail_before_anything_runs(tmp_path, flags, match):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit, match=match):
+        main(["suite", "run", "--suite", str(TINY), "-o", str(out), *flags])
+    assert not out.exists()
+
+
+def test_bad_suite_file_names_the_flag(tmp_path):
+    bad = tmp_path / "bad.yml"
+    bad.write_text(TINY.read_text().replace("checkpoints:", "checkponts:"))
+    with pytest.raises(SystemExit, match=r"--suite .*unknown key 'checkponts'"):
+        main(["suite", "run", "--suite", str(bad), "-o", str(tmp_path / "out")])
+    with pytest.raises(SystemExit, match=r"--suite must be a suite YAML file"):
+        main(["suite", "list", "--suite", str(tmp_path / "missing.yml")])
+
+
+def test_folder_of_another_suite_version_is_refused(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "run.json").write_text(json.dumps({"suite": "tiny-v0"}))
+    (out / "results.csv").write_text("trial\nx\n")
+    with pytest.raises(SystemExit, match=r"-o .* holds results of suite 'tiny-v0', not 'tiny-v1'"):
+        main(["suite", "run", "--suite", str(TINY), "-o", str(out), "--resume"])
+    (out / "run.json").write_text(json.dumps({"suite": "tiny-v1"}))
+    with pytest.raises(SystemExit, match=r"pass --resume to finish it"):
+        main(["suite", "run", "--suite", str(TINY), "-o", str(out)])
+    assert (out / "results.csv").read_text() == "trial\nx\n"  # nothing of the user's was touched
+
+
+# -- scores --------------------------------------------------------------------------------------
+def _rows(algo, seed, errors, quality, experiment="grid/corridor"):
+    return [
+        {
+            "trial": f"{experiment}|{algo}|{seed}",
+            "experiment": experiment,
+            "algo": algo,
+            "seed": str(seed),
+            "checkpoint": str(i),
+            "timesteps": str(100 * i),
+            "procrustes_error": str(e),
+            "optimality": str(q),
+            "success_rate": "1",
+            "mean_score": "",
+        }
+        for i, (e, q) in enumerate(zip(errors, quality, strict=True))
+    ]
+
+
+def test_trial_scores_auc_and_spearman():
+    s = trial_scores(
+        _rows("a", 0, [0.9, 0.5, 0.1], [0.0, 0.5, 1.0]), "optimality", ["procrustes_error"]
+    )
+    assert s["final_procrustes_error"] == pytest.approx(0.1)
+    # trapezoid over progress 0, .5, 1: (0.9 + 0.5) / 4 + (0.5 + 0.1) / 4
+    assert s["auc_procrustes_error"] == pytest.approx(0.5)
+    assert s["spearman_procrustes_error"] == pytest.approx(-1.0)
+    assert s["quality"] == 1.0
+
+
+def test_geometry_score_is_normalised_per_seed_on_the_references():
+    suite = load_suite(TINY)
+    rows, trials = [], {}
+    for algo, seed, err in [
+        ("random", 0, 0.9),
+        ("oracle", 0, 0.1),
+        ("lspi", 0, 0.5),
+        ("random", 1, 0.8),
+        ("oracle", 1, 0.2),
+        ("lspi", 1, 0.2),
+        ("a2c", 1, 0.95),
+    ]:
+        r = _rows(algo, seed, [err], [0.5])
+        rows += r
+        trials[r[0]["trial"]] = {"status": "done"}
+    trials["grid/corridor|a2c|1"] = {"status": "failed"}
+    got = {(s["algo"], s["seed"]): s["geometry_score"] for s in score_table(rows, trials, suite)}
+    assert got[("lspi", 0)] == pytest.approx(0.5)
+    assert got[("lspi", 1)] == pytest.approx(1.0)
+    assert got[("random", 1)] == pytest.approx(0.0) and got[("oracle", 0)] == pytest.approx(1.0)
+    assert ("a2c", 1) not in got  # failed trials are not scored
+
+
+# -- rliable's estimators ------------------------------------------------------------------------
+def test_iqm_is_the_mean_of_the_middle_half():
+    assert stats.iqm(np.arange(8.0)) == pytest.approx(3.5)
+    x = np.random.default_rng(0).normal(size=400)
+    mid = np.sort(x)[100:300]
+    assert stats.iqm(x) == pytest.approx(mid.mean())
+
+
+def test_bootstrap_is_stratified_by_task():
+    # each task always contributes all its runs, so resamples of two constant tasks never
+    # change the IQM; an unstratified bootstrap would
+    tasks = [np.zeros(4), np.ones(4)]
+    assert stats.iqm_interval(tasks, reps=300) == (0.5, 0.5, 0.5)
+    p, lo, hi = stats.iqm_interval([np.arange(6.0), np.arange(6.0) + 10], reps=500)
+    assert lo < p < hi
+
+
+def test_probability_of_improvement():
+    rng = np.random.default_rng(1)
+    a = [rng.random(5) for _ in range(3)]
+    assert stats.probability_of_improvement([x + 2 for x in a], a, reps=200)[:1] == (1.0,)
+    p, lo, hi = stats.probability_of_improvement(a, a, reps=400)
+    assert p == pytest.approx(0.5) and lo < 0.5 < hi
+    # Mann-Whitney with ties: P(x > y) + P(x = y) / 2
+    assert stats.probability_of_improvement([[1.0, 2.0]], [[1.0, 0.0]], reps=0)[0] == 0.875
+
+
+def test_performance_profile_weighs_tasks_equally():
+    prof, lo, hi = stats.performance_profile([[0.0, 1.0], [1.0, 1.0, 1.0, 1.0]], [0.5], reps=200)
+    assert prof[0] == pytest.approx(0.75)  # (1/2 + 4/4) / 2, not 5/6 pooled
+    assert lo[0] <= prof[0] <= hi[0]

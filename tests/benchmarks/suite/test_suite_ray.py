@@ -1,0 +1,161 @@
+"""The geometry suite through real Ray on this machine (one Ray per module: ray.init is slow)."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from smembed.benchmarks.suite.definition import load_suite
+from smembed.benchmarks.suite.report import write_report
+from smembed.benchmarks.suite.runner import RESULTS, RunConfig, read_trials, run_suite
+
+ray = pytest.importorskip("ray")
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[3]
+TINY = Path(__file__).with_name("tiny.yml")
+
+
+@pytest.fixture(scope="module")
+def local_ray(tmp_path_factory):
+    # workers inherit the environment: they import the failing algorithm from the repository
+    # and count its attempts in a file
+    attempts = tmp_path_factory.mktemp("attempts") / "attempts.txt"
+    saved = {k: os.environ.get(k) for k in ("PYTHONPATH", "SMEMBED_TEST_ATTEMPTS")}
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), saved["PYTHONPATH"]) if p)
+    os.environ["SMEMBED_TEST_ATTEMPTS"] = str(attempts)
+    ray.init(
+        num_cpus=2, object_store_memory=80 * 2**20, include_dashboard=False, log_to_driver=False
+    )
+    yield attempts
+    ray.shutdown()
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+def rows_of(folder):
+    with open(folder / RESULTS, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def check_complete(folder, trials):
+    rows = rows_of(folder)
+    keys = Counter((r["trial"], r["checkpoint"]) for r in rows)
+    assert max(keys.values()) == 1, "a checkpoint row is duplicated"
+    per_trial = Counter(r["trial"] for r in rows)
+    for tid, t in trials.items():
+        if t["status"] == "done":
+            assert per_trial[tid] == int(t["n_rows"]) >= 1, tid
+    assert set(per_trial) <= {k for k, t in trials.items() if t["status"] == "done"}
+    return rows
+
+
+def test_tiny_suite_table_report_and_leaderboard(local_ray, tmp_path):
+    out = tmp_path / "run"
+    result = run_suite(RunConfig(suite=load_suite(TINY), output=out, progress=False))
+    trials = read_trials(out)
+    # 2 experiments x (2 learners + 2 references) x 2 seeds
+    assert len(trials) == 16 and len(result["ran"]) == 16
+    assert {t["status"] for t in trials.values()} == {"done"}
+    rows = check_complete(out, trials)
+    learner_rows = [r for r in rows if r["algo"] == "lspi"]
+    assert all(r["procrustes_error"] != "" for r in rows)
+    # a learner has several checkpoints; a reference one
+    assert len({r["checkpoint"] for r in learner_rows}) > 2
+    assert {r["checkpoint"] for r in rows if r["algo"] == "random"} == {"0"}
+    paths = write_report(out, reps=200)
+    assert {p.name for p in paths} >= {"leaderboard.md", "summary.md", "iqm.png", "heatmap.png"}
+    board = (out / "leaderboard.md").read_text().splitlines()
+    body = [line for line in board[2:] if line.startswith("| ")]
+    names = [line.split("|")[1].strip() for line in body]
+    assert names[:2] in (["lspi", "a2c"], ["a2c", "lspi"])
+    assert any(n.startswith("random (reference") for n in names)
+    # the references are 0 and 1 by construction on their own mean
+    with open(out / "scores.csv", newline="") as f:
+        scores = list(csv.DictReader(f))
+    assert len(scores) == 16
+    oracle = [float(s["geometry_score"]) for s in scores if s["algo"] == "oracle"]
+    assert all(abs(v - 1) < 1e-9 for v in oracle)  # deterministic oracle: identical errors
+
+
+def test_failing_algorithm_is_retried_then_marked_failed(local_ray, tmp_path):
+    out = tmp_path / "run"
+    config = RunConfig(
+        suite=load_suite(TINY),
+        output=out,
+        experiments=["grid/l-room"],
+        algorithms=["lspi", "tests.benchmarks.suite.failing:Exploding"],
+        seeds=1,
+        retries=1,
+        progress=False,
+    )
+    result = run_suite(config)
+    trials = read_trials(out)
+    bad = trials["grid/l-room|tests.benchmarks.suite.failing:Exploding|0"]
+    assert bad["status"] == "failed" and "boom" in bad["error"]
+    assert result["failed"] == [bad["trial"]]
+    others = [t for k, t in trials.items() if k != bad["trial"]]
+    assert len(others) == 3 and all(t["status"] == "done" for t in others)
+    rows = check_complete(out, trials)
+    assert bad["trial"] not in {r["trial"] for r in rows}
+    assert local_ray.read_text().count("attempt") == 2  # Ray ran it again once (retries=1)
+
+
+def test_resume_after_killing_the_driver_runs_only_the_missing_trials(local_ray, tmp_path):
+    out = tmp_path / "run"
+    cmd = [
+        sys.executable,
+        "-m",
+        "smembed.benchmarks",
+        "suite",
+        "run",
+        "--suite",
+        str(TINY),
+        "--experiments",
+        "grid/l-room",
+        "--max-concurrent",
+        "1",
+        "-o",
+        str(out),
+        "--no-report",
+        "--no-progress",
+    ]
+    proc = subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and len(read_trials(out)) < 3:
+            assert proc.poll() is None, "the driver ended before it was killed"
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and the Ray it started
+        proc.wait()
+    before = read_trials(out)
+    assert 3 <= len(before) < 8
+    kept = {(r["trial"], r["checkpoint"]): r for r in rows_of(out) if r["trial"] in before}
+    result = run_suite(
+        RunConfig(
+            suite=load_suite(TINY),
+            output=out,
+            experiments=["grid/l-room"],
+            resume=True,
+            progress=False,
+        )
+    )
+    after = read_trials(out)
+    assert len(after) == 8 and {t["status"] for t in after.values()} == {"done"}
+    assert sorted(result["ran"]) == sorted(set(after) - set(before))
+    rows = check_complete(out, after)
+    # the rows of the trials finished before the kill are still there, unchanged
+    now = {(r["trial"], r["checkpoint"]): r for r in rows}
+    assert all(now[k] == v for k, v in kept.items())
