@@ -19,10 +19,12 @@ from smembed.embedding.baselines import (
     exploration_graph,
 )
 from smembed.embedding.distances import DISTANCES, trajectory_distances
+from smembed.embedding.landmark import LandmarkMDS
 from smembed.embedding.mds import ClassicalMDS, classical_mds
 from smembed.embedding.pipeline import (
     EmbeddingReport,
     embed_distances,
+    embed_sequences,
     evaluate,
     evaluate_ballistic,
 )
@@ -35,6 +37,7 @@ __all__ = [
     "DISTANCES",
     "ClassicalMDS",
     "EmbeddingReport",
+    "LandmarkMDS",
     "Policy",
     "ProcrustesResult",
     "RandomPolicy",
@@ -44,6 +47,7 @@ __all__ = [
     "check_sensorimotor_env",
     "classical_mds",
     "embed_distances",
+    "embed_sequences",
     "evaluate",
     "evaluate_ballistic",
     "evaluate_baseline",

@@ -17,7 +17,8 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
-from smembed.embedding.pipeline import EmbeddingReport, evaluate
+from smembed.embedding.landmark import LANDMARK_METHODS
+from smembed.embedding.pipeline import METHODS, EmbeddingReport, evaluate
 
 #: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
 CSV_COLUMNS = (
@@ -71,7 +72,13 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
         with ``seed`` so every checkpoint uses the same starts.
     n_eval_starts : int, optional
-        How many default starts (None: the env's default).
+        How many default starts (None: the env's default); up to 100,000 and more: above
+        :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts the measurement uses landmark
+        MDS (``method="auto"``), and the warnings column says so.
+    method : {"auto", "full", "landmark"}, default="auto"
+        Passed to :func:`embedding.evaluate`, as are ``n_landmarks`` and ``landmark_method``.
+    n_landmarks : int, optional
+    landmark_method : {"maxmin", "random"}, default="maxmin"
     distance : str or callable, default="dtw"
         Trajectory distance (:data:`embedding.distances.DISTANCES`; ``"dtw"`` is the paper's).
     n_components : int, default=2
@@ -110,6 +117,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         n_samples: int = 1,
         aggregate: str = "best",
         deterministic: bool = True,
+        method: str = "auto",
+        n_landmarks: int | None = None,
+        landmark_method: str = "maxmin",
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
@@ -141,6 +151,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             raise ValueError(
                 f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
             )
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
+        if landmark_method not in LANDMARK_METHODS:
+            raise ValueError(
+                f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
+            )
         self.eval_kwargs: dict[str, Any] = {
             "distance": distance,
             "n_components": n_components,
@@ -148,6 +164,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "aggregate": aggregate,
             "deterministic": deterministic,
             "seed": seed,
+            "method": method,
+            "n_landmarks": n_landmarks,
+            "landmark_method": landmark_method,
         }
         if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
             raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")

@@ -35,7 +35,7 @@ from numba.extending import intrinsic
 if not {"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(os.environ):
     numba.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]  # type: ignore[attr-defined]
 
-__all__ = ["as_sequences", "dtw", "pairwise_dtw"]
+__all__ = ["BlockedSequences", "as_sequences", "cdist_dtw", "dtw", "pairwise_dtw"]
 
 
 def _as_sequence(x: npt.ArrayLike, name: str) -> npt.NDArray[np.float64]:
@@ -306,6 +306,70 @@ def _run_tasks_parallel(
         _run_tasks(flat, offsets, order, blocks, block_offsets, block_lengths, tasks, counter, out)
 
 
+@numba.njit(cache=True, nogil=True)
+def _run_cross(
+    flat: np.ndarray,
+    offsets: np.ndarray,
+    order: np.ndarray,
+    blocks: np.ndarray,
+    block_offsets: np.ndarray,
+    block_lengths: np.ndarray,
+    tasks: np.ndarray,
+    counter: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover
+    """Rows against columns: take row blocks from ``counter``; write ``out[row, column]``.
+
+    The columns are ``flat[offsets[j]:offsets[j + 1]]``; the rows are blocked as in
+    :func:`_run_tasks` (``order``, ``blocks``, ``block_offsets``, ``block_lengths``). Task
+    ``tasks[k]`` is one row block against every column.
+    """
+    n, d = order.shape[0], flat.shape[1]
+    n_blocks, lanes = block_lengths.shape
+    max_m = 0
+    for b in range(n_blocks):
+        max_m = max(max_m, (block_offsets[b + 1] - block_offsets[b]) // (d * lanes))
+    prev = np.empty((max_m + 1, lanes))
+    cur = np.empty((max_m + 1, lanes))
+    left = np.empty(lanes)
+    acc = np.empty(lanes)
+    while True:
+        k: int = _fetch_add(counter, 1)  # type: ignore[call-arg]  # typingctx is implicit
+        if k >= tasks.shape[0]:
+            break
+        b = tasks[k]
+        m = (block_offsets[b + 1] - block_offsets[b]) // (d * lanes)
+        block = blocks[block_offsets[b] : block_offsets[b + 1]].reshape((m, d, lanes))
+        for j in range(offsets.shape[0] - 1):
+            a = flat[offsets[j] : offsets[j + 1]]
+            if d == 2:
+                last = _block_rows_2d(a, block, prev, cur, left)
+            else:
+                last = _block_rows(a, block, prev, cur, left, acc)
+            for w in range(lanes):
+                q = b * lanes + w
+                if q < n:
+                    out[order[q], j] = last[block_lengths[b, w], w]
+
+
+@numba.njit(cache=True, parallel=True)
+def _run_cross_parallel(
+    flat: np.ndarray,
+    offsets: np.ndarray,
+    order: np.ndarray,
+    blocks: np.ndarray,
+    block_offsets: np.ndarray,
+    block_lengths: np.ndarray,
+    tasks: np.ndarray,
+    n_workers: int,
+    out: np.ndarray,
+) -> None:  # pragma: no cover
+    """:func:`_run_cross` on ``n_workers`` threads sharing one counter."""
+    counter = np.zeros(1, dtype=np.int64)
+    for _ in prange(n_workers):
+        _run_cross(flat, offsets, order, blocks, block_offsets, block_lengths, tasks, counter, out)
+
+
 def dtw(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     """Dynamic time warping distance between two sequences of vectors.
 
@@ -364,34 +428,126 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
     ValueError
         On an empty list, an empty sequence, different ``d`` or a NaN/inf value.
     """
-    seqs = as_sequences(sequences)
-    n, d = len(seqs), seqs[0].shape[1]
-    lengths = np.array([s.shape[0] for s in seqs], dtype=np.int64)
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(lengths, out=offsets[1:])
-    flat = np.concatenate(seqs, axis=0)
-    # Blocks of LANES sequences of (nearly) the same length, padded with zeros to the longest.
-    order = np.argsort(lengths, kind="stable")
-    n_blocks = -(-n // LANES)
-    block_lengths = np.zeros((n_blocks, LANES), dtype=np.int64)
-    block_lengths.flat[:n] = lengths[order]
-    block_m = block_lengths.max(axis=1)
-    block_offsets = np.zeros(n_blocks + 1, dtype=np.int64)
-    np.cumsum(block_m * d * LANES, out=block_offsets[1:])
-    blocks = np.zeros(block_offsets[-1])
-    for b in range(n_blocks):
-        view = blocks[block_offsets[b] : block_offsets[b + 1]].reshape(block_m[b], d, LANES)
-        for lane, p in enumerate(order[b * LANES : (b + 1) * LANES]):
-            view[: lengths[p], :, lane] = seqs[p]
+    rows = BlockedSequences(as_sequences(sequences))
+    n, lengths, order = rows.n, rows.lengths, rows.order
+    flat, offsets = _flatten(rows.sequences)
+    block_m = rows.block_lengths.max(axis=1)
     # Work of the task of sorted position t: its length times the cells of the blocks after it.
     after = np.cumsum((block_m * LANES)[::-1])[::-1]
     work = lengths[order] * after[np.arange(n) // LANES]
     tasks = np.argsort(-work, kind="stable")
     out = np.zeros((n, n))
-    args = (flat, offsets, order, blocks, block_offsets, block_lengths, tasks)
+    args = (flat, offsets, order, rows.blocks, rows.block_offsets, rows.block_lengths, tasks)
     n_workers = min(n, numba.get_num_threads())
     if n_workers == 1 or work.sum() < SERIAL_BELOW:
         _run_tasks(*args, np.zeros(1, dtype=np.int64), out)
     else:
         _run_tasks_parallel(*args, n_workers, out)
     return out
+
+
+def _flatten(
+    seqs: Sequence[npt.NDArray[np.float64]],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """Concatenated sequences and their offsets (``n + 1``)."""
+    offsets = np.zeros(len(seqs) + 1, dtype=np.int64)
+    np.cumsum([s.shape[0] for s in seqs], out=offsets[1:])
+    return np.ascontiguousarray(np.concatenate(seqs, axis=0)), offsets
+
+
+class BlockedSequences:
+    """Validated sequences laid out for the kernels: sorted by length, in blocks of :data:`LANES`.
+
+    Block ``b`` holds the sequences at sorted positions ``b * LANES ... b * LANES + LANES - 1``,
+    padded with zeros to the longest of them and stored (m_b, d, LANES), so that one sequence is
+    compared with a whole block at once. Building it costs a pass over the data; keep it to
+    compare the same rows with many columns (:meth:`distances_to`, landmark selection).
+
+    Parameters
+    ----------
+    sequences : list of ndarray of shape (length_i, d)
+        Already validated (:func:`as_sequences`).
+    """
+
+    def __init__(self, sequences: list[npt.NDArray[np.float64]]) -> None:
+        self.sequences = sequences
+        n, d = len(sequences), sequences[0].shape[1]
+        self.n, self.d = n, d
+        self.lengths = np.array([s.shape[0] for s in sequences], dtype=np.int64)
+        self.order = np.argsort(self.lengths, kind="stable")
+        n_blocks = -(-n // LANES)
+        self.block_lengths = np.zeros((n_blocks, LANES), dtype=np.int64)
+        self.block_lengths.flat[:n] = self.lengths[self.order]
+        block_m = self.block_lengths.max(axis=1)
+        self.block_offsets = np.zeros(n_blocks + 1, dtype=np.int64)
+        np.cumsum(block_m * d * LANES, out=self.block_offsets[1:])
+        self.blocks = np.zeros(self.block_offsets[-1])
+        for b in range(n_blocks):
+            lo, hi = self.block_offsets[b], self.block_offsets[b + 1]
+            view = self.blocks[lo:hi].reshape(block_m[b], d, LANES)
+            for lane, p in enumerate(self.order[b * LANES : (b + 1) * LANES]):
+                view[: self.lengths[p], :, lane] = sequences[p]
+        # Longest blocks first, so that the last tasks are short.
+        self._tasks = np.argsort(-block_m, kind="stable")
+        self._cells_per_column = float(block_m.sum() * LANES)
+
+    def distances_to(self, columns: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+        """DTW from every row sequence to every sequence of ``columns`` (validated, same ``d``).
+
+        Returns
+        -------
+        ndarray of shape (n, len(columns))
+        """
+        flat, offsets = _flatten(columns)
+        out = np.zeros((self.n, len(columns)))
+        args = (
+            flat,
+            offsets,
+            self.order,
+            self.blocks,
+            self.block_offsets,
+            self.block_lengths,
+            self._tasks,
+        )
+        n_workers = min(len(self._tasks), numba.get_num_threads())
+        if n_workers == 1 or self._cells_per_column * flat.shape[0] < SERIAL_BELOW:
+            _run_cross(*args, np.zeros(1, dtype=np.int64), out)
+        else:
+            _run_cross_parallel(*args, n_workers, out)
+        return out
+
+
+def cdist_dtw(
+    sequences: Sequence[npt.ArrayLike], others: Sequence[npt.ArrayLike]
+) -> npt.NDArray[np.float64]:
+    """Exact DTW from each of ``sequences`` to each of ``others`` (``scipy``'s ``cdist`` shape).
+
+    Same definition and floating-point operations as :func:`dtw`, so entry ``[i, j]`` equals
+    ``dtw(sequences[i], others[j])`` bit for bit. Built for many rows and few columns (all
+    trajectories against the landmarks of :mod:`embedding.landmark`): the rows are blocked as
+    in :func:`pairwise_dtw` and the threads take one row block at a time (against every column),
+    so the work is parallel over rows.
+
+    Parameters
+    ----------
+    sequences : sequence of array-like, each of shape (length_i, d) or (length_i,)
+    others : sequence of array-like, each of shape (length_j, d) or (length_j,)
+        The same ``d`` as ``sequences``.
+
+    Returns
+    -------
+    distances : ndarray of shape (len(sequences), len(others))
+
+    Raises
+    ------
+    ValueError
+        On an empty list, an empty sequence, different ``d`` or a NaN/inf value.
+    """
+    rows = as_sequences(sequences)
+    columns = as_sequences(others)
+    if columns[0].shape[1] != rows[0].shape[1]:
+        raise ValueError(
+            f"others must have the vector dimension of sequences, d = {rows[0].shape[1]}; got "
+            f"d = {columns[0].shape[1]}."
+        )
+    return BlockedSequences(rows).distances_to(columns)

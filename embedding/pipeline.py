@@ -18,6 +18,12 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed.embedding.distances import DISTANCES, DistanceFn, trajectory_distances
+from smembed.embedding.landmark import (
+    LANDMARK_ABOVE,
+    LANDMARK_DISTANCES,
+    LANDMARK_METHODS,
+    LandmarkMDS,
+)
 from smembed.embedding.mds import ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
 from smembed.embedding.protocol import check_sensorimotor_env
@@ -27,12 +33,18 @@ __all__ = [
     "AGGREGATES",
     "EmbeddingReport",
     "embed_distances",
+    "embed_sequences",
     "evaluate",
     "evaluate_ballistic",
     "policy_quality",
 ]
 
 AGGREGATES = ("best", "mean")
+#: ``evaluate(method=...)``: ``"auto"`` is ``"landmark"`` above :data:`LANDMARK_ABOVE` starts
+#: (with a landmark-capable distance), else ``"full"`` (all pairs and classical MDS).
+METHODS = ("auto", "full", "landmark")
+#: ``embed_distances(mds=...)``.
+MDS_METHODS = ("classical", "landmark")
 
 
 @dataclass
@@ -77,6 +89,13 @@ class EmbeddingReport:
         The distance matrix that was embedded.
     trajectories : Trajectories or None
         The rollouts (all samples), when there were any.
+    mds : {"classical", "landmark"}
+        Which MDS made ``points``; for ``"landmark"`` the eigenvalues and weights are the
+        landmark block's (:mod:`embedding.landmark`), ``distances`` is None and a line of
+        ``warnings`` says how many landmarks were used and why.
+    landmark_mds : LandmarkMDS or None
+        The fitted landmark MDS: ``report.landmark_mds.transform(sequences)`` embeds new
+        trajectories into this map (out of sample).
     """
 
     method: str
@@ -95,6 +114,8 @@ class EmbeddingReport:
     warnings: list[str] = field(default_factory=list)
     distances: npt.NDArray[np.float64] | None = None
     trajectories: Trajectories | None = None
+    mds: str = "classical"
+    landmark_mds: LandmarkMDS | None = None
 
     @property
     def n_points(self) -> int:
@@ -117,6 +138,8 @@ class EmbeddingReport:
         for i, w in enumerate(self.weights[:n_weights], start=1):
             out[f"embedding/weight_{i}"] = float(w)
         out["embedding/n_points"] = float(self.n_points)
+        if self.landmark_mds is not None:
+            out["embedding/n_landmarks"] = float(len(self.landmark_mds.landmark_indices_))
         out["embedding/n_warnings"] = float(len(self.warnings))
         for name in ("success_rate", "mean_length", "mean_score", "optimality"):
             value = getattr(self, name)
@@ -137,8 +160,12 @@ def embed_distances(
     solver: str = "auto",
     timings: dict[str, float] | None = None,
     warnings: list[str] | None = None,
+    mds: str = "classical",
+    n_landmarks: int | None = None,
+    landmark_method: str = "maxmin",
+    seed: int | None = None,
 ) -> EmbeddingReport:
-    """Classical MDS of ``distances`` and its Procrustes error against ``poses``.
+    """Classical (or landmark) MDS of ``distances`` and its Procrustes error against ``poses``.
 
     The shared second half of :func:`evaluate` and of the baselines.
 
@@ -149,7 +176,7 @@ def embed_distances(
     poses : array-like of shape (n, d_pose)
         Ground truth of each row of ``distances``.
     method : str
-        Stored in the report.
+        Stored in the report (what was measured; the MDS variant is ``mds``).
     n_components : int, default=2
         Embedding dimension; must be smaller than ``n``.
     n_spectrum : int, default=10
@@ -158,6 +185,12 @@ def embed_distances(
         See :class:`embedding.mds.ClassicalMDS`.
     timings, warnings : optional
         Filled in further (``mds``, ``procrustes``) and stored in the report.
+    mds : {"classical", "landmark"}, default="classical"
+        ``"landmark"``: :class:`embedding.landmark.LandmarkMDS` on the matrix's landmark columns
+        (cheaper MDS for a large matrix; :func:`evaluate` with ``method="landmark"`` also avoids
+        computing the matrix). Named ``mds``, not ``method``, because ``method`` is the label.
+    n_landmarks, landmark_method, seed
+        Of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
 
     Returns
     -------
@@ -166,15 +199,22 @@ def embed_distances(
     """
     timings = {} if timings is None else timings
     warnings = [] if warnings is None else warnings
+    if mds not in MDS_METHODS:
+        raise ValueError(f"mds must be one of {MDS_METHODS}; got {mds!r}.")
     d = check_distance_matrix(distances)
-    p = np.asarray(poses, dtype=np.float64)
-    if p.ndim != 2 or p.shape[0] != d.shape[0]:
-        raise ValueError(
-            f"poses must have shape (n, d_pose) with n = {d.shape[0]} (one per row of "
-            f"distances); got shape {p.shape}."
-        )
+    p = _check_poses(poses, d.shape[0])
     t0 = time.perf_counter()
-    mds = ClassicalMDS(n_components, n_spectrum=n_spectrum, solver=solver).fit(d)
+    fitted: ClassicalMDS | LandmarkMDS
+    if mds == "landmark":
+        fitted = LandmarkMDS(
+            n_components,
+            n_landmarks=n_landmarks,
+            landmark_method=landmark_method,
+            n_spectrum=n_spectrum,
+            seed=seed,
+        ).fit_distances(d)
+    else:
+        fitted = ClassicalMDS(n_components, n_spectrum=n_spectrum, solver=solver).fit(d)
     timings["mds"] = time.perf_counter() - t0
     n = d.shape[0]
     off = ~np.eye(n, dtype=bool)
@@ -190,27 +230,112 @@ def embed_distances(
                 f"{zero_pairs} of {n * (n - 1) // 2} pairs of starts are at distance 0 "
                 "(aliased: the distance cannot tell them apart)."
             )
-        if mds.n_clipped_:
-            warnings.append(
-                f"{mds.n_clipped_} of the {n_components} top eigenvalues are <= 0; those "
-                "coordinates are 0."
-            )
+    report = _report(fitted, p, method, n_components, timings, warnings)
+    report.distances = d
+    return report
+
+
+def _check_poses(poses: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim != 2 or p.shape[0] != n:
+        raise ValueError(
+            f"poses must have shape (n, d_pose) with n = {n} (one per row of "
+            f"distances); got shape {p.shape}."
+        )
+    return p
+
+
+def _report(
+    fitted: ClassicalMDS | LandmarkMDS,
+    poses: npt.NDArray[np.float64],
+    method: str,
+    n_components: int,
+    timings: dict[str, float],
+    warnings: list[str],
+) -> EmbeddingReport:
+    """Build the report of a fitted MDS: clipped-eigenvalue warning, Procrustes, the fields."""
+    if fitted.n_clipped_ and not any(w.startswith("all trajectories") for w in warnings):
+        warnings.append(
+            f"{fitted.n_clipped_} of the {n_components} top eigenvalues are <= 0; those "
+            "coordinates are 0."
+        )
     t0 = time.perf_counter()
-    fit = procrustes(p, mds.embedding_)
+    fit = procrustes(poses, fitted.embedding_)
     timings["procrustes"] = time.perf_counter() - t0
+    landmark = fitted if isinstance(fitted, LandmarkMDS) else None
     return EmbeddingReport(
         method=method,
-        points=mds.embedding_,
+        points=fitted.embedding_,
         aligned_points=fit.aligned,
-        poses=p,
-        eigenvalues=mds.spectrum_,
-        weights=mds.weights_,
-        negative_share=mds.negative_share_,
+        poses=poses,
+        eigenvalues=fitted.spectrum_,
+        weights=fitted.weights_,
+        negative_share=fitted.negative_share_,
         procrustes_error=fit.error,
         timings=timings,
         warnings=warnings,
-        distances=d,
+        mds="classical" if landmark is None else "landmark",
+        landmark_mds=landmark,
     )
+
+
+def embed_sequences(
+    sequences: list[npt.NDArray[np.float64]],
+    poses: npt.ArrayLike,
+    *,
+    method: str,
+    distance: str = "dtw",
+    n_components: int = 2,
+    n_spectrum: int = 10,
+    n_landmarks: int | None = None,
+    landmark_method: str = "maxmin",
+    seed: int | None = None,
+    timings: dict[str, float] | None = None,
+    warnings: list[str] | None = None,
+) -> EmbeddingReport:
+    """Landmark MDS of trajectories: distances to the landmarks only, then Procrustes.
+
+    Parameters
+    ----------
+    sequences : list of ndarray of shape (length_i, d_motor)
+        One per start (:meth:`embedding.rollouts.Trajectories.sequences`).
+    poses : array-like of shape (n, d_pose)
+    method : str
+        Stored in the report.
+    distance : {"dtw", "dtw-remaining"}, default="dtw"
+    n_components, n_spectrum, n_landmarks, landmark_method, seed
+        See :class:`embedding.landmark.LandmarkMDS`.
+    timings, warnings : optional
+        Filled in (``distances``: landmark choice and the ``n x L`` DTW; ``mds``: the landmark
+        block's MDS and the triangulation; ``procrustes``) and stored in the report.
+
+    Returns
+    -------
+    EmbeddingReport
+        ``mds="landmark"``, ``distances=None``, ``landmark_mds`` the fitted map.
+    """
+    timings = {} if timings is None else timings
+    warnings = [] if warnings is None else warnings
+    p = _check_poses(poses, len(sequences))
+    lmds = LandmarkMDS(
+        n_components,
+        n_landmarks=n_landmarks,
+        landmark_method=landmark_method,
+        distance=distance,
+        n_spectrum=n_spectrum,
+        seed=seed,
+    )
+    t0 = time.perf_counter()
+    lmds.fit(sequences)
+    elapsed = time.perf_counter() - t0
+    timings["distances"] = timings.get("distances", 0.0) + lmds.fit_times_["distances"]
+    timings["mds"] = elapsed - lmds.fit_times_["distances"]
+    if not np.any(lmds.landmark_distances_ > 0):
+        warnings.append(
+            "all trajectories identical: every distance is 0, the embedding has no spread and "
+            "procrustes_error is 1.0 by definition."
+        )
+    return _report(lmds, p, method, n_components, timings, warnings)
 
 
 def policy_quality(
@@ -279,6 +404,9 @@ def evaluate(
     n_starts: int | None = None,
     n_spectrum: int = 10,
     solver: str = "auto",
+    method: str = "auto",
+    n_landmarks: int | None = None,
+    landmark_method: str = "maxmin",
 ) -> EmbeddingReport:
     """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
 
@@ -315,6 +443,19 @@ def evaluate(
         Eigenvalues kept for the scree weights and the negative share.
     solver : {"auto", "eigh", "eigsh"}, default="auto"
         Eigen-solver of classical MDS.
+    method : {"auto", "full", "landmark"}, default="auto"
+        ``"full"``: the paper's all-pairs distances and classical MDS. ``"landmark"``: distances
+        from every start to ``n_landmarks`` landmarks only and landmark MDS
+        (:mod:`embedding.landmark`; ``distance`` ``"dtw"`` or ``"dtw-remaining"``,
+        ``aggregate="best"`` or one sample); the report's ``landmark_mds`` then embeds new
+        trajectories out of sample. ``"auto"``: ``"landmark"`` for more than
+        :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts when it applies, else
+        ``"full"``; the report's ``mds`` and a line of its ``warnings`` say which ran.
+    n_landmarks : int, optional
+        Landmarks ``L``, in ``[n_components + 1, n]``; default
+        ``min(DEFAULT_N_LANDMARKS, n)`` (200).
+    landmark_method : {"maxmin", "random"}, default="maxmin"
+        How landmarks are chosen (seeded by ``seed``).
 
     Returns
     -------
@@ -338,6 +479,18 @@ def evaluate(
     label = _check_distance(distance)
     if aggregate not in AGGREGATES:
         raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
+    if landmark_method not in LANDMARK_METHODS:
+        raise ValueError(
+            f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
+        )
+    landmark_ok = distance in LANDMARK_DISTANCES and (aggregate == "best" or n_samples == 1)
+    if method == "landmark" and not landmark_ok:
+        raise ValueError(
+            f"method='landmark' needs distance in {LANDMARK_DISTANCES} and aggregate='best' (or "
+            f"n_samples=1); got distance={label!r}, aggregate={aggregate!r}."
+        )
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     trajs = rollout(
@@ -352,6 +505,30 @@ def evaluate(
     )
     timings["rollout"] = time.perf_counter() - t0
     _check_count(trajs.n_starts, n_components)
+    auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
+    if method == "landmark" or auto:
+        used = trajs.best()
+        success, length, score, optimality, warnings = policy_quality(used, env)
+        report = embed_sequences(
+            used.sequences(0),
+            trajs.starts,
+            method=f"sensorimotor:{label}",
+            distance=str(distance),
+            n_components=n_components,
+            n_spectrum=n_spectrum,
+            n_landmarks=n_landmarks,
+            landmark_method=landmark_method,
+            seed=seed,
+            timings=timings,
+            warnings=warnings,
+        )
+        why = f"method='auto' above {LANDMARK_ABOVE} starts" if auto else "method='landmark'"
+        big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
+        warnings.append(
+            f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks of "
+            f"{trajs.n_starts} starts, not all pairs; the scree is the landmarks'."
+        )
+        return _finish(report, success, length, score, optimality, trajs, t_start)
     t0 = time.perf_counter()
     if aggregate == "best":
         used = trajs.best()
@@ -374,10 +551,22 @@ def evaluate(
         timings=timings,
         warnings=warnings,
     )
+    return _finish(report, success, length, score, optimality, trajs, t_start)
+
+
+def _finish(
+    report: EmbeddingReport,
+    success: float,
+    length: float,
+    score: float,
+    optimality: float | None,
+    trajs: Trajectories,
+    t_start: float,
+) -> EmbeddingReport:
     report.success_rate, report.mean_length, report.mean_score = success, length, score
     report.optimality = optimality
     report.trajectories = trajs
-    timings["total"] = time.perf_counter() - t_start
+    report.timings["total"] = time.perf_counter() - t_start
     return report
 
 

@@ -136,6 +136,8 @@ def test_existing_csv_is_never_overwritten(tmp_path):
         ({"eval_freq": 0}, ValueError, "eval_freq must be a positive int; got 0"),
         ({"eval_freq": True}, ValueError, "eval_freq must be a positive int; got True"),
         ({"starts": [[0, 1]]}, ValueError, r"starts must be an array of shape \(n >= 2"),
+        ({"method": "sparse"}, ValueError, r"method must be one of \('auto', 'full'"),
+        ({"landmark_method": "grid"}, ValueError, r"landmark_method must be one of"),
     ],
 )
 def test_bad_arguments(kwargs, exc, match):
@@ -201,3 +203,16 @@ def test_final_model_of_off_policy_agent_is_measured(tmp_path):
     lspi.learn(3000, callback=cb)
     steps = [r["timesteps"] for r in cb.history]
     assert len(steps) == len(set(steps))  # LSPI's last iteration was measured: no repeat
+
+
+def test_landmark_checkpoints_above_the_threshold(tmp_path, monkeypatch):
+    from smembed.embedding import pipeline
+    from tests.embedding.helpers import GreedyPolicy
+
+    monkeypatch.setattr(pipeline, "LANDMARK_ABOVE", 40)
+    env = gym.make("GridWorld-v0", layout="four-rooms")
+    cb = SensorimotorEmbeddingCallback(env, log_path=tmp_path, log_figures=False, n_landmarks=12)
+    cb.init_callback(_FakeModel(GreedyPolicy(env), tmp_path))
+    report = cb.checkpoint()
+    assert report.mds == "landmark"
+    assert "landmark MDS (method='auto' above 40 starts)" in cb.history[-1]["warnings"]
