@@ -356,6 +356,9 @@ class LSPI(BaseAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearQPolicy": LinearQPolicy}
     supported_action_spaces: ClassVar[tuple[type[spaces.Space[Any]], ...]] = (spaces.Discrete,)
+    #: A batch algorithm: one callback call per policy iteration, one (not vectorised) env.
+    #: ``smembed train`` reads this, not the name, so a user's batch algorithm says the same.
+    batch_learning: ClassVar[bool] = True
     policy: LinearQPolicy
 
     def __init__(

@@ -28,18 +28,34 @@ def _rows(path):
         ("True", True),
         ("dict(net_arch=[32], ortho_init=False)", {"net_arch": [32], "ortho_init": False}),
         ("{'a': (1, 2)}", {"a": (1, 2)}),
-        ("__import__('os').system('echo hi')", "__import__('os').system('echo hi')"),
+        ("four-rooms", "four-rooms"),
+        ("/tmp/eye.png", "/tmp/eye.png"),
     ],
 )
 def test_parse_value_is_safe(text, value):
     assert parse_value(text) == value
 
 
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("0.9.9", "gamma: '0.9.9' is neither a Python literal nor a bare word"),
+        ("dict(net_arch=[64], activation_fn=nn.Softmax)", "nn.Softmax is not allowed"),
+        ("__import__('os').system('echo hi')", "is neither a Python literal"),
+        ("[1, 2", "is neither a Python literal"),
+        ("nn.Softmax", "nn.Softmax is not allowed"),
+    ],
+)
+def test_malformed_values_are_errors_naming_the_key(text, match):
+    with pytest.raises(ValueError, match=match):
+        parse_value(text, key="gamma")
+
+
 def test_parse_activation_names():
     import torch.nn as nn
 
     assert parse_value("dict(activation_fn=nn.Tanh)") == {"activation_fn": nn.Tanh}
-    assert parse_value("os.system") == "os.system"  # not resolved, kept as text
+    assert parse_value("os.system") == "os.system"  # a bare word: not resolved, kept as text
 
 
 def test_parse_key_values():
