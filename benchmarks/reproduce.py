@@ -227,6 +227,10 @@ def run(args: argparse.Namespace) -> int:
     if args.name == "readme":
         n = update_readme(Path(args.output), Path(args.readme))
         print(f"{args.readme}: Results section rebuilt from {n} summaries in {args.output}/")
+        from smembed.benchmarks.suite.report import update_readme as update_leaderboard
+
+        if update_leaderboard(Path(args.output) / "suite", Path(args.readme)):
+            print(f"{args.readme}: Leaderboard section rebuilt from {args.output}/suite/")
         return 0
     try:
         config = ReproduceConfig(

@@ -406,7 +406,12 @@ def _execute(
                 event = f"{spec.trial_id} FAILED: {error}"
             else:
                 drain()
-                trials[spec.trial_id] = {**base, **result}
+                # driver_time - task_time: what Ray adds (scheduling, transfer, the queue)
+                trials[spec.trial_id] = {
+                    **base,
+                    **result,
+                    "driver_time": time.perf_counter() - started,
+                }
                 if result["status"] == "skipped":
                     progress.skipped += 1
                     event = f"{spec.trial_id} skipped: {result['reason']}"

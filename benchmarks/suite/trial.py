@@ -19,7 +19,7 @@ import tempfile
 import time
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -184,7 +184,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
     """Train with ``smembed train``'s code; forward every checkpoint row."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from smembed.benchmarks.train import TrainConfig, prepare
+    from smembed.benchmarks.train import TrainConfig, prepare, resolve
 
     exp = spec.experiment
     with tempfile.TemporaryDirectory(prefix="smembed-trial-") as tmp:
@@ -202,6 +202,10 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
             num_threads=1,
             verbose=0,
         )
+        settings = resolve(config)
+        if not settings.batch:  # batch algorithms (LSPI): every iteration is a checkpoint
+            every = max(1, spec.budget // (spec.checkpoints * settings.n_envs))
+            config = replace(config, eval_freq=every)
         try:
             run = prepare(config)
         except ValueError as e:
@@ -209,9 +213,6 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
                 raise TrialSkipped(str(e).split(":")[0]) from e
             raise
         cb = run.embedding_callback
-        if run.algo_label != "lspi":  # LSPI: every policy iteration is a checkpoint
-            n_envs = int(getattr(run.model, "n_envs", 1) or 1)
-            cb.eval_freq = max(1, spec.budget // (spec.checkpoints * n_envs))
 
         class Forward(BaseCallback):
             """Hand each new row of the embedding callback to ``emit`` (it runs after it)."""

@@ -211,3 +211,29 @@ def test_performance_profile_weighs_tasks_equally():
     prof, lo, hi = stats.performance_profile([[0.0, 1.0], [1.0, 1.0, 1.0, 1.0]], [0.5], reps=200)
     assert prof[0] == pytest.approx(0.75)  # (1/2 + 4/4) / 2, not 5/6 pooled
     assert lo[0] <= prof[0] <= hi[0]
+
+
+def test_readme_leaderboard_section_is_generated(tmp_path):
+    from smembed.benchmarks.suite.report import LEADERBOARD_END, LEADERBOARD_START, update_readme
+
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    (folder / "leaderboard.md").write_text("| algorithm |\n|---|\n| ppo |\n")
+    (folder / "run.json").write_text(
+        json.dumps(
+            {
+                "suite": "tiny-v1",
+                "command": "smembed x",
+                "wall_time": 120.0,
+                "machine": "2 CPU cores",
+            }
+        )
+    )
+    (folder / "trials.csv").write_text("trial,seed,status\na,0,done\nb,2,done\n")
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{LEADERBOARD_START}\nold\n{LEADERBOARD_END}\ntail\n")
+    assert update_readme(folder, readme)
+    text = readme.read_text()
+    assert "| ppo |" in text and "old" not in text and text.endswith("tail\n")
+    assert "`tiny-v1`, seeds 0..2, 2 min on 2 CPU cores: `smembed x`" in text
+    assert not update_readme(tmp_path / "missing", readme)
