@@ -44,25 +44,26 @@ def main(args: argparse.Namespace) -> dict[str, float]:
     if not ray.is_initialized():
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
 
-    def config(out: Path, k: int, **kw: object) -> RunConfig:
+    def config(out: Path, k: int, algorithms: list[str], seeds: int) -> RunConfig:
         return RunConfig(
-            suite=suite, output=out, max_concurrent=k, progress=False, quick=True, **kw
-        )  # type: ignore[arg-type]
+            suite=suite,
+            output=out,
+            experiments=list(args.experiments),
+            algorithms=algorithms,
+            seeds=seeds,
+            max_concurrent=k,
+            progress=False,
+            quick=True,
+        )
 
     with tempfile.TemporaryDirectory(prefix="smembed-bench-suite-") as tmp:
         root = Path(tmp)
-        run_suite(
-            config(root / "warmup", 2, experiments=args.experiments, algorithms=["a2c"], seeds=1)
-        )
+        run_suite(config(root / "warmup", 2, ["a2c"], 1))
         walls, shares, overheads = {}, [], []
         for k in (1, 2):
             out = root / f"workers-{k}"
             t0 = time.perf_counter()
-            run_suite(
-                config(
-                    out, k, experiments=args.experiments, algorithms=args.algos, seeds=args.seeds
-                )
-            )
+            run_suite(config(out, k, list(args.algos), args.seeds))
             walls[k] = time.perf_counter() - t0
             for t in read_trials(out).values():
                 if t["status"] == "done" and t.get("driver_time"):

@@ -159,3 +159,17 @@ def test_resume_after_killing_the_driver_runs_only_the_missing_trials(local_ray,
     # the rows of the trials finished before the kill are still there, unchanged
     now = {(r["trial"], r["checkpoint"]): r for r in rows}
     assert all(now[k] == v for k, v in kept.items())
+
+
+def test_bench_suite_measures_both_passes(local_ray):
+    import argparse
+
+    from smembed.benchmarks import bench_suite
+
+    args = argparse.Namespace(suite=str(TINY), experiments=["grid/l-room"], algos=["lspi"],
+                              seeds=1, scale=0.5)  # fmt: skip
+    r = bench_suite.main(args)
+    assert r["trials"] == 3  # lspi and the two references
+    assert r["wall_1"] > 0 and r["wall_2"] > 0
+    assert r["speedup"] == pytest.approx(r["wall_1"] / r["wall_2"])
+    assert 0 <= r["overhead_share"] < 1
