@@ -1,10 +1,11 @@
 """The ``smembed`` command line.
 
 Each subcommand (and each ``bench`` target) lives in its own module that exposes
-``add_arguments(parser)`` and ``run(args) -> int``; modules are imported only when their
-subcommand runs, so ``smembed --help`` stays fast and a missing optional dependency of one
-benchmark does not break the others. Modules keep heavy imports (torch, SB3) inside ``run``.
-Entries whose module does not exist yet are left out of the parser.
+``add_arguments(parser)`` and ``run(args) -> int``. Building the parser imports every one of
+these modules (for its ``add_arguments``), so each keeps its heavy imports (torch, SB3, numba,
+matplotlib) inside ``run`` or the functions it calls: that is what keeps ``smembed --help`` fast
+and a missing optional dependency of one benchmark from breaking the others. Entries whose module
+does not exist are left out of the parser.
 """
 
 from __future__ import annotations

@@ -339,8 +339,9 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
 
     Same definition as :func:`dtw` (Euclidean local cost, unit steps, no window, no
     normalisation, no final square root), with the same floating-point operations in the same
-    order, so the entries equal ``dtw(sequences[i], sequences[j])`` (and dtaidistance's
-    ``inner_dist="euclidean"``) bit for bit. Only the upper triangle is computed and mirrored:
+    order, so the entries equal ``dtw(sequences[i], sequences[j])`` and dtaidistance's
+    ``inner_dist="euclidean"`` (the tests check 1e-12 relative; ``smembed bench dtw`` prints the
+    largest difference of its run). Only the upper triangle is computed and mirrored:
     the result is exactly symmetric with a zero diagonal.
 
     How it is fast: the sequences are sorted by length and grouped in blocks of

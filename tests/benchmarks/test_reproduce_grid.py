@@ -16,8 +16,6 @@ from scipy.stats import spearmanr
 from smembed.benchmarks.cli import main as cli
 from smembed.benchmarks.experiments._grid import LAYOUTS_COMPARED, carry_forward, layout_rows
 from smembed.benchmarks.reproduce import (
-    README_END,
-    README_START,
     ReproduceConfig,
     run_experiment,
     update_readme,
@@ -163,23 +161,44 @@ def test_bad_seeds_error(tmp_path):
 
 def test_readme_rebuilt_between_markers(tmp_path, capsys):
     results = tmp_path / "results"
-    for name, text in (("figure2", "### second\n\nB"), ("figure1", "### first\n\nA")):
+    summaries = (
+        ("figure2", "### second\n\n**Here:** held twice. More.\n\nB"),
+        ("figure1", "### first"),
+    )
+    for name, text in summaries:
         (results / name).mkdir(parents=True)
         (results / name / "summary.md").write_text(text + "\n")
+    (results / "main-job.txt").write_text("checkpoint error\n0 0.5\n")
+    blocks = "".join(
+        f"<!-- {b}:start (generated) -->\nold {b}\n<!-- {b}:end -->\n\n"
+        for b in ("main-job", "results", "leaderboard")
+    )
     readme = tmp_path / "README.md"
-    readme.write_text(f"# Title\n\nintro\n\n{README_START}\nold stuff\n{README_END}\n\n## After\n")
+    readme.write_text(f"# Title\n\nintro\n\n{blocks}## After\n")
     argv = ["reproduce", "readme", "--output", str(results), "--readme", str(readme)]
     assert cli(argv) == 0
     assert "rebuilt from 2 summaries" in capsys.readouterr().out
     text = readme.read_text()
-    assert "old stuff" not in text
-    assert text.startswith("# Title\n\nintro\n\n") and text.endswith(f"{README_END}\n\n## After\n")
-    body = text.split(README_START, 1)[1].split(README_END, 1)[0]
-    assert body.index("### first") < body.index("### second")  # EXPERIMENTS order, not disk order
+    assert "old " not in text
+    assert text.startswith("# Title\n\nintro\n\n") and text.endswith(
+        "<!-- leaderboard:end -->\n\n## After\n"
+    )
+    body = text.split("<!-- results:start (generated) -->", 1)[1].split("<!-- results:end -->", 1)[
+        0
+    ]
+    assert body.index("**first**: no verdict") < body.index("**second**: held twice (")
+    assert "[summary](results/figure2/summary.md)" in body
+    assert "```text\ncheckpoint error\n0 0.5\n```" in text
+    page = (tmp_path / "docs" / "results.md").read_text()
+    assert page.index("## first") < page.index("## second") and "More." in page
     assert cli(argv) == 0 and readme.read_text() == text  # idempotent
+    (results / "suite").mkdir()
+    (results / "suite" / "leaderboard.md").write_text("| algo | IQM |\n|---|---|\n| ppo | 0.1 |\n")
+    assert cli(argv) == 0 and "| ppo | 0.1 |" in readme.read_text()
     readme.write_text("# no markers\n")
-    with pytest.raises(ValueError, match="has no results markers"):
+    with pytest.raises(ValueError, match="has no main-job markers"):
         update_readme(results, readme)
+    assert readme.read_text() == "# no markers\n"
 
 
 def test_carry_forward_repeats_the_fixed_point():
