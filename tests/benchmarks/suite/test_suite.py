@@ -214,10 +214,11 @@ def test_performance_profile_weighs_tasks_equally():
 
 
 def test_readme_leaderboard_section_is_generated(tmp_path):
-    from smembed.benchmarks.suite.report import LEADERBOARD_END, LEADERBOARD_START, update_readme
+    from smembed.benchmarks.reproduce import leaderboard_block
 
     folder = tmp_path / "suite"
     folder.mkdir()
+    assert leaderboard_block(tmp_path) == ""
     (folder / "leaderboard.md").write_text("| algorithm |\n|---|\n| ppo |\n")
     (folder / "run.json").write_text(
         json.dumps(
@@ -230,10 +231,6 @@ def test_readme_leaderboard_section_is_generated(tmp_path):
         )
     )
     (folder / "trials.csv").write_text("trial,seed,status\na,0,done\nb,2,done\n")
-    readme = tmp_path / "README.md"
-    readme.write_text(f"# x\n{LEADERBOARD_START}\nold\n{LEADERBOARD_END}\ntail\n")
-    assert update_readme(folder, readme)
-    text = readme.read_text()
-    assert "| ppo |" in text and "old" not in text and text.endswith("tail\n")
+    text = leaderboard_block(tmp_path)
+    assert text.startswith("## Leaderboard") and "| ppo |" in text
     assert "`tiny-v1`, seeds 0..2, 2 min on 2 CPU cores: `smembed x`" in text
-    assert not update_readme(tmp_path / "missing", readme)
