@@ -168,7 +168,7 @@ class RunConfig:
 
 
 def plan(config: RunConfig) -> list[TrialSpec]:
-    """Every trial of the run, references first; raises :class:`SuiteError` on bad names."""
+    """Return every trial of the run, seed by seed; raise :class:`SuiteError` on bad names."""
     from smembed.agents.registry import resolve_algorithm
 
     suite = config.suite
@@ -183,8 +183,9 @@ def plan(config: RunConfig) -> list[TrialSpec]:
         except (ValueError, ImportError) as err:
             raise SuiteError(f"--algos: {err}") from err
     specs = []
-    for exp in exps:
-        for seed in range(seeds):
+    # seed by seed: a run stopped half way has every experiment with its first seeds
+    for seed in range(seeds):
+        for exp in exps:
             for a in [*REFERENCES, *algos]:
                 budget = 1 if a in REFERENCES else suite.budget(exp, a, scale)
                 specs.append(TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints))
