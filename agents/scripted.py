@@ -42,6 +42,17 @@ def _as_batch(observation: Any, shape: tuple[int, ...] | None) -> tuple[npt.NDAr
     return obs, False
 
 
+def _pose_batch(observation: Any, who: str, axes: str) -> tuple[npt.NDArray[np.float64], bool]:
+    """Poses of an oracle's observation as a float batch (n, 2), and whether one was given."""
+    poses, single = _as_batch(observation, (2,))
+    if poses.ndim != 2 or poses.shape[1] != 2:
+        raise ValueError(
+            f"{who} observes {axes} poses: wrap the env with envs.PoseObservation; got "
+            f"observations of shape {np.shape(observation)}."
+        )
+    return poses.astype(np.float64), single
+
+
 def _roving_eye(env: Any, who: str) -> RovingEyeEnv:
     base = getattr(env, "unwrapped", env)
     if not isinstance(base, RovingEyeEnv):
@@ -214,13 +225,7 @@ class HandCodedOraclePolicy:
         actions : ndarray of shape (n,) or (n, 2)
         state : None
         """
-        poses, single = _as_batch(observation, (2,))
-        if poses.ndim != 2 or poses.shape[1] != 2:
-            raise ValueError(
-                "HandCodedOraclePolicy observes (x, y) poses: wrap the env with "
-                f"envs.PoseObservation; got observations of shape {np.shape(observation)}."
-            )
-        poses = poses.astype(np.float64)
+        poses, single = _pose_batch(observation, "HandCodedOraclePolicy", "(x, y)")
         if self.action_type == "discrete16":
             after = np.clip(poses[:, None, :] + self.moves[None], self.low, self.high)
             dist = np.hypot(*(after - self.goal).transpose(2, 0, 1))
@@ -276,12 +281,7 @@ class ShortestPathOraclePolicy:
         actions : ndarray of int, shape (n,) (or a scalar for one pose)
         state : None
         """
-        poses, single = _as_batch(observation, (2,))
-        if poses.ndim != 2 or poses.shape[1] != 2:
-            raise ValueError(
-                "ShortestPathOraclePolicy observes (row, col) poses: wrap the env with "
-                f"envs.PoseObservation; got observations of shape {np.shape(observation)}."
-            )
+        poses, single = _pose_batch(observation, "ShortestPathOraclePolicy", "(row, col)")
         states = [self.env.state_of(p) for p in poses]
         actions = self.actions[states]
         return (actions[0] if single else actions), None

@@ -342,6 +342,13 @@ def _summary(
     v = ", ".join(f"{k} {val}" for k, val in versions().items())
     wall = info.get("wall_time")
     took = f" ({wall / 60:.0f} min on {_machine()})" if wall else f" (on {_machine()})"
+    finished = sum(1 for t in read_trials(folder).values() if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    if planned > finished:
+        lines += [
+            f"- **Partial run: {finished} of {planned} planned trials finished** (the plan goes "
+            "seed by seed); `--resume` with the same command finishes the others.",
+        ]
     lines += [
         "- IQM: interquartile mean over experiments x seeds; 95 % stratified bootstrap "
         "intervals (experiments are the strata); mean rank over the experiments each learner ran "
@@ -364,13 +371,20 @@ def readme_section(folder: Path) -> str:
     """
     board = (folder / "leaderboard.md").read_text().strip()
     info = json.loads((folder / RUN_INFO).read_text()) if (folder / RUN_INFO).exists() else {}
-    seeds = sorted({int(t["seed"]) for t in read_trials(folder).values()})
+    trials = read_trials(folder).values()
+    seeds = sorted({int(t["seed"]) for t in trials})
+    seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""
     wall = info.get("wall_time")
     took = f", {wall / 60:.0f} min on {info.get('machine', '?')}" if wall else ""
+    finished = sum(1 for t in trials if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    partial = (
+        f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
+    )
     return (
         "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM over "
-        "experiments x seeds, 0 = random walk, 1 = oracle.\n\n"
-        f"{board}\n\nSuite `{info.get('suite', '?')}`, seeds {seeds[0]}..{seeds[-1]}{took}: "
+        f"experiments x seeds, 0 = random walk, 1 = oracle.{partial}\n\n"
+        f"{board}\n\nSuite `{info.get('suite', '?')}`{seeds_s}{took}: "
         f"`{info.get('command') or 'smembed suite run'}`. Details: "
         f"[`{folder.as_posix()}/summary.md`]({folder.as_posix()}/summary.md)."
     )

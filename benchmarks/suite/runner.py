@@ -56,6 +56,7 @@ TRIAL_COLUMNS = (
     "wall_time",
     "eval_time",
     "task_time",
+    "driver_time",
 )
 DONE = ("done", "skipped")
 
@@ -328,6 +329,7 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         "quick": config.quick,
         "machine": f"{os.cpu_count()} CPU cores",
         "wall_time": float(old.get("wall_time", 0.0)),
+        "planned": len(specs),
     }
     (out / RUN_INFO).write_text(json.dumps(info, indent=1) + "\n")
     table = ResultsTable(out / RESULTS)
