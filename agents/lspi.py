@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
@@ -252,6 +253,45 @@ def _merge_rows(*columns: npt.NDArray[Any]) -> tuple[npt.NDArray[np.int64], npt.
     keys = table.view(np.dtype((np.void, table.dtype.itemsize * table.shape[1]))).reshape(-1)
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
     return first.astype(np.int64), inverse.reshape(-1).astype(np.int64)
+
+
+class _SampleBuffer:
+    """Transitions as they are collected; observations encoded every :data:`ENCODE_CHUNK`."""
+
+    def __init__(self, n: int, encode: Callable[[npt.NDArray[Any]], npt.NDArray[Any]]):
+        self.encode = encode
+        self.actions = np.empty(n, dtype=np.int64)
+        self.rewards = np.empty(n, dtype=np.float64)
+        self.terminated = np.empty(n, dtype=bool)
+        self.raw: tuple[list[Any], list[Any]] = ([], [])
+        self.encoded: tuple[list[npt.NDArray[Any]], list[npt.NDArray[Any]]] = ([], [])
+
+    def add(self, i: int, obs: Any, action: int, reward: Any, next_obs: Any, term: Any) -> None:
+        """Store transition ``i``."""
+        self.raw[0].append(obs)
+        self.raw[1].append(next_obs)
+        self.actions[i] = action
+        self.rewards[i] = float(reward)
+        self.terminated[i] = bool(term)
+        if len(self.raw[0]) == ENCODE_CHUNK:
+            self._flush()
+
+    def _flush(self) -> None:
+        for raw, encoded in zip(self.raw, self.encoded, strict=True):
+            if raw:
+                encoded.append(self.encode(np.asarray(raw)))
+                raw.clear()
+
+    def samples(self) -> Samples:
+        """Return the batch (after the last :meth:`add`)."""
+        self._flush()
+        return Samples(
+            observations=np.concatenate(self.encoded[0]),
+            actions=self.actions,
+            rewards=self.rewards,
+            next_observations=np.concatenate(self.encoded[1]),
+            terminated=self.terminated,
+        )
 
 
 class LSPI(BaseAlgorithm):
@@ -524,64 +564,71 @@ class LSPI(BaseAlgorithm):
         env = self._sampling_env()
         mode = self._sampling_mode(env)
         rng = self._rng
-        n_actions = self.basis.n_actions
-        start = self.basis._action_start
-        random_actions = rng.integers(n_actions, size=n_samples).tolist()
+        # The draws come first, in this order, so that a seed gives the same samples in both modes.
+        random_actions = rng.integers(self.basis.n_actions, size=n_samples).tolist()
         explore = (rng.random(n_samples) < epsilon).tolist() if epsilon < 1 else None
         reset_seed = int(rng.integers(2**31 - 1))
+        act = self._actor(random_actions, explore)
+        out = _SampleBuffer(n_samples, self.basis.encode)
         if mode == "uniform":
             poses = np.asarray(env.unwrapped.evaluation_starts())  # type: ignore[attr-defined]
-            picks = rng.integers(len(poses), size=n_samples)
-            starts = [poses[i] for i in picks]
+            starts = [poses[i] for i in rng.integers(len(poses), size=n_samples)]
+            self._collect_from_starts(env, starts, reset_seed, act, out)
+        else:
+            self._collect_random_walk(env, n_samples, reset_seed, act, out)
+        return out.samples()
 
-        obs_raw: list[Any] = []
-        next_raw: list[Any] = []
-        encoded: list[npt.NDArray[Any]] = []
-        next_encoded: list[npt.NDArray[Any]] = []
-        actions = np.empty(n_samples, dtype=np.int64)
-        rewards = np.empty(n_samples, dtype=np.float64)
-        terminated = np.empty(n_samples, dtype=bool)
+    def _actor(
+        self, random_actions: list[int], explore: list[bool] | None
+    ) -> Callable[[int, Any], int]:
+        """``act(i, obs)``: sample ``i``'s action index, random or greedy (epsilon-greedy)."""
+        assert self.basis is not None
         encode, q_values, tie_tol = self.basis.encode, self.basis.q_values, self.tie_tol
         w, u = self.policy.w.copy(), self.policy.tie_scores.detach().cpu().numpy()
         atol = tie_atol(w)
 
-        def flush() -> None:
-            if obs_raw:
-                encoded.append(encode(np.asarray(obs_raw)))
-                next_encoded.append(encode(np.asarray(next_raw)))
-                obs_raw.clear()
-                next_raw.clear()
-
-        reset, step = env.reset, env.step
-        obs: Any = None
-        if mode == "random-walk":
-            obs, _ = reset(seed=reset_seed)
-        for i in range(n_samples):
-            if mode == "uniform":
-                obs, _ = reset(seed=reset_seed if i == 0 else None, options={"start": starts[i]})
+        def act(i: int, obs: Any) -> int:
             if explore is None or explore[i]:
-                a = random_actions[i]
-            else:
-                x = encode(np.asarray(obs)[None])
-                a = int(greedy_actions(q_values(x, w), q_values(x, u), tie_tol, atol)[0])
-            next_obs, reward, term, trunc, _ = step(a + start)
-            obs_raw.append(obs)
-            next_raw.append(next_obs)
-            actions[i] = a
-            rewards[i] = float(reward)
-            terminated[i] = bool(term)
-            if mode == "random-walk":
-                obs = reset()[0] if (term or trunc) else next_obs
-            if len(obs_raw) == ENCODE_CHUNK:
-                flush()
-        flush()
-        return Samples(
-            observations=np.concatenate(encoded),
-            actions=actions,
-            rewards=rewards,
-            next_observations=np.concatenate(next_encoded),
-            terminated=terminated,
-        )
+                return random_actions[i]
+            x = encode(np.asarray(obs)[None])
+            return int(greedy_actions(q_values(x, w), q_values(x, u), tie_tol, atol)[0])
+
+        return act
+
+    def _collect_from_starts(
+        self,
+        env: gym.Env[Any, Any],
+        starts: list[npt.NDArray[Any]],
+        reset_seed: int,
+        act: Callable[[int, Any], int],
+        out: _SampleBuffer,
+    ) -> None:
+        """``sampling="uniform"``: one transition from each start pose (``reset(options=...)``)."""
+        assert self.basis is not None
+        offset, reset, step = self.basis._action_start, env.reset, env.step
+        for i, pose in enumerate(starts):
+            obs, _ = reset(seed=reset_seed if i == 0 else None, options={"start": pose})
+            a = act(i, obs)
+            next_obs, reward, term, _, _ = step(a + offset)
+            out.add(i, obs, a, reward, next_obs, term)
+
+    def _collect_random_walk(
+        self,
+        env: gym.Env[Any, Any],
+        n_samples: int,
+        reset_seed: int,
+        act: Callable[[int, Any], int],
+        out: _SampleBuffer,
+    ) -> None:
+        """``sampling="random-walk"``: consecutive transitions of episodes, reset at their end."""
+        assert self.basis is not None
+        offset, reset, step = self.basis._action_start, env.reset, env.step
+        obs, _ = reset(seed=reset_seed)
+        for i in range(n_samples):
+            a = act(i, obs)
+            next_obs, reward, term, trunc, _ = step(a + offset)
+            out.add(i, obs, a, reward, next_obs, term)
+            obs = reset()[0] if (term or trunc) else next_obs
 
     # -- LSTDQ ---------------------------------------------------------------------------------
     def _prepare(self, samples: Samples) -> _Design:
@@ -694,31 +741,11 @@ class LSPI(BaseAlgorithm):
         )
         callback.on_training_start(locals(), globals())
         self.converged = False
-        iteration = 0
         collect_s, prepare_s = self._collect(n_samples, callback, epsilon=1.0)
-        design = self._design
-        assert design is not None
-        w = self.policy.w.copy()
-        actions = self._next_actions(design, w)
-        while iteration < self.max_iterations:
-            t0 = time.perf_counter()
-            w_new = self._lstdq(design, actions)
-            new_actions = self._next_actions(design, w_new)
-            lstdq_s = time.perf_counter() - t0
-            policy_changes = int(np.count_nonzero(new_actions != actions))
-            weight_change = float(np.linalg.norm(w_new - w))
-            norm = float(np.linalg.norm(w_new))
-            relative_change = weight_change / norm if norm > 0 else float(weight_change > 0)
-            w, actions = w_new, new_actions
-            self.policy.set_weights(w)
-            iteration += 1
-            self._n_updates += 1
-            self.num_timesteps += 1
-            self.converged = policy_changes == 0 or relative_change <= self.tol
-            self._record(
-                weight_change, relative_change, policy_changes, collect_s, prepare_s, lstdq_s
-            )
-            callback.update_locals(locals())
+        actions = self._next_actions(self._current_design(), self.policy.w.copy())
+        for iteration in range(1, self.max_iterations + 1):
+            actions, lstdq_s = self._do_one_update(actions, collect_s, prepare_s)
+            callback.update_locals(locals())  # callbacks read iteration and the *_s timings
             keep_going = callback.on_step()
             last = not keep_going or self.converged or iteration == self.max_iterations
             if iteration % log_interval == 0 or last:
@@ -727,11 +754,39 @@ class LSPI(BaseAlgorithm):
                 break
             if self.resample_each_iteration:
                 collect_s, prepare_s = self._collect(n_samples, callback, epsilon=self.epsilon)
-                design = self._design
-                assert design is not None
-                actions = self._next_actions(design, w)
+                actions = self._next_actions(self._current_design(), self.policy.w.copy())
         callback.on_training_end()
         return self
+
+    def _do_one_update(
+        self, actions: npt.NDArray[np.int64], collect_s: float, prepare_s: float
+    ) -> tuple[npt.NDArray[np.int64], float]:
+        """One policy iteration: LSTDQ for the policy ``actions``, then its greedy improvement.
+
+        Sets the policy's weights, advances ``num_timesteps`` and ``converged``, records the
+        iteration's scalars; returns the new greedy actions at the next states and the seconds
+        LSTDQ and the greedy step took.
+        """
+        design = self._current_design()
+        w = self.policy.w.copy()
+        t0 = time.perf_counter()
+        w_new = self._lstdq(design, actions)
+        new_actions = self._next_actions(design, w_new)
+        lstdq_s = time.perf_counter() - t0
+        policy_changes = int(np.count_nonzero(new_actions != actions))
+        weight_change = float(np.linalg.norm(w_new - w))
+        norm = float(np.linalg.norm(w_new))
+        relative_change = weight_change / norm if norm > 0 else float(weight_change > 0)
+        self.policy.set_weights(w_new)
+        self._n_updates += 1
+        self.num_timesteps += 1
+        self.converged = policy_changes == 0 or relative_change <= self.tol
+        self._record(weight_change, relative_change, policy_changes, collect_s, prepare_s, lstdq_s)
+        return new_actions, lstdq_s
+
+    def _current_design(self) -> _Design:
+        assert self._design is not None, "collect a batch first (_collect)"
+        return self._design
 
     def _collect(
         self, n_samples: int, callback: BaseCallback, epsilon: float

@@ -187,6 +187,34 @@ def test_resampling_each_iteration():
     assert model.samples is not first
 
 
+def test_do_one_update_is_one_policy_iteration():
+    model = LSPI("LinearQPolicy", make("four-rooms"), seed=0, max_iterations=2).learn(3000)
+    design, w = model._design, model.policy.w.copy()
+    actions = model._next_actions(design, w)
+    steps, updates = model.num_timesteps, model._n_updates
+    new_actions, seconds = model._do_one_update(actions, 0.0, 0.0)
+    assert (model.num_timesteps, model._n_updates) == (steps + 1, updates + 1) and seconds >= 0
+    np.testing.assert_allclose(model.policy.w, model._lstdq(design, actions), rtol=1e-12)
+    np.testing.assert_array_equal(new_actions, model._next_actions(design, model.policy.w))
+    assert model.converged == bool(np.all(new_actions == actions))  # tol=0: only a fixed point
+
+
+def test_each_sampling_mode_collects_its_own_kind_of_transition():
+    uniform = LSPI("LinearQPolicy", make("open"), sampling="uniform", seed=0)
+    samples = uniform.collect_samples(2000)
+    base = uniform.env.envs[0].unwrapped
+    starts = {base.state_of(p) for p in base.evaluation_starts()}
+    assert set(samples.observations.reshape(-1).tolist()) <= starts  # each from a start pose
+    walk = LSPI("LinearQPolicy", make("open"), sampling="random-walk", seed=0)
+    samples = walk.collect_samples(2000)
+    chained = samples.next_observations[:-1] == samples.observations[1:]
+    breaks = np.flatnonzero(~chained.reshape(len(chained), -1).all(axis=1))
+    lengths = np.diff(np.concatenate([[-1], breaks]))
+    # the walk restarts only where an episode ended: at the goal, or after the 100-step limit
+    assert np.all(samples.terminated[breaks] | (lengths == 100)) and samples.terminated.any()
+    assert set(np.flatnonzero(samples.terminated[:-1])) <= set(breaks)
+
+
 class Corridor(gym.Env):
     """x in [0, 1]; action 1 moves +0.1, action 0 moves -0.1; x >= 1 is the goal (reward 1)."""
 
