@@ -39,7 +39,7 @@ plugins:
             show_signature_annotations: true
             separate_signature: true
 validation:
-  omitted_files: warn
+  omitted_files: info  # pages not (yet) in the nav are built and linkable
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn

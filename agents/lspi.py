@@ -31,6 +31,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import is_vectorized_observation
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from smembed._timing import timed
 from smembed.agents.features import BasisFunction, make_features
 
 __all__ = ["LSPI", "LinearQPolicy", "Samples"]
@@ -768,11 +769,11 @@ class LSPI(BaseAlgorithm):
         LSTDQ and the greedy step took.
         """
         design = self._current_design()
-        w = self.policy.w.copy()
-        t0 = time.perf_counter()
-        w_new = self._lstdq(design, actions)
-        new_actions = self._next_actions(design, w_new)
-        lstdq_s = time.perf_counter() - t0
+        w, seconds = self.policy.w.copy(), dict[str, float]()
+        with timed(seconds, "lstdq"):
+            w_new = self._lstdq(design, actions)
+            new_actions = self._next_actions(design, w_new)
+        lstdq_s = seconds["lstdq"]
         policy_changes = int(np.count_nonzero(new_actions != actions))
         weight_change = float(np.linalg.norm(w_new - w))
         norm = float(np.linalg.norm(w_new))
@@ -793,13 +794,13 @@ class LSPI(BaseAlgorithm):
     ) -> tuple[float, float]:
         """Collect a batch and prepare LSTDQ; return the seconds each took."""
         callback.on_rollout_start()
-        t0 = time.perf_counter()
-        self.samples = self.collect_samples(n_samples, epsilon=epsilon)
-        t1 = time.perf_counter()
-        self._design = self._prepare(self.samples)
-        t2 = time.perf_counter()
+        seconds: dict[str, float] = {}
+        with timed(seconds, "collect"):
+            self.samples = self.collect_samples(n_samples, epsilon=epsilon)
+        with timed(seconds, "prepare"):
+            self._design = self._prepare(self.samples)
         callback.on_rollout_end()
-        return t1 - t0, t2 - t1
+        return seconds["collect"], seconds["prepare"]
 
     def _record(
         self,

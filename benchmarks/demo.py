@@ -83,27 +83,13 @@ def _xy(p: Any) -> str:
     return f"({p[0]:.0f}, {p[1]:.0f})"
 
 
-def _episode(
-    view: Any, policy: Any, start: Any, gamma: float
-) -> tuple[list[Any], float, int, bool]:
-    """One episode from ``start``: poses, score (sum_t gamma**t r_t), moves, success."""
-    obs, info = view.reset(options={"start": start})
-    poses, score, t, done = [info["pose"]], 0.0, 0, False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, reward, terminated, truncated, info = view.step(action)
-        score += gamma**t * float(reward)
-        poses.append(info["pose"])
-        t, done = t + 1, terminated or truncated
-    return poses, score, t, bool(info["is_success"])
-
-
 def _roving_eye(args: argparse.Namespace, out: Path) -> int:
     import cv2
     import gymnasium as gym
     import numpy as np
 
     from smembed.agents import GradientPolicy, HandCodedOraclePolicy
+    from smembed.embedding import rollout
     from smembed.envs import PoseObservation, RovingEyeEnv
 
     env = gym.make("RovingEye-v0", render_mode="rgb_array")
@@ -132,12 +118,15 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
         ("oracle", HandCodedOraclePolicy(env), PoseObservation(env), (255, 210, 40)),
     ]
     for name, policy, view, colour in policies:
-        for start in starts:
-            poses, score, t, success = _episode(view, policy, start, base.score_discount)
-            pts = np.rint((np.array(poses) + 0.5) * k).astype(np.int32).reshape(-1, 1, 2)
+        paths = rollout(policy, view, starts, deterministic=False, seed=args.seed)
+        for i, start in enumerate(starts):
+            pts = np.rint((paths.poses[i][0] + 0.5) * k).astype(np.int32).reshape(-1, 1, 2)
             cv2.polylines(frame, [pts], False, colour, max(1, k // 2), lineType=cv2.LINE_AA)
-            status = "reached the goal" if success else "did not reach the goal"
-            print(f"{name:>8} from {_xy(start)}: {t} moves, score {score:.3f}, {status}")
+            status = "reached the goal" if paths.reached[i, 0] else "did not reach the goal"
+            print(
+                f"{name:>8} from {_xy(start)}: {paths.lengths[i, 0]} moves, "
+                f"score {paths.scores[i, 0]:.3f}, {status}"
+            )
     cv2.imwrite(str(out), frame[..., ::-1])
     print(
         f"picture written to {out} (red: the largest region, green: its goal, blue: gradient, "
@@ -160,7 +149,7 @@ def _score_table(n: int, seed: int) -> None:
         HandCodedOraclePolicy,
     )
     from smembed.benchmarks.timing import format_table
-    from smembed.embedding import RandomPolicy
+    from smembed.embedding import RandomPolicy, rollout
     from smembed.envs import PoseObservation
 
     eye, jump = gym.make("RovingEye-v0"), gym.make("RovingEyeBallistic-v0")
@@ -168,16 +157,12 @@ def _score_table(n: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     both = rng.permutation(base.evaluation_starts(n=2 * n, rng=rng))  # distinct poses
     starts, train = both[:n], both[n:]  # the ballistic policy is fit on the other half
-    gamma = base.score_discount
     eps = EpsilonGradientPolicy(eye, seed=seed)
 
     def run(view: Any, policy: Any, best_of: int = 1) -> tuple[Any, Any, Any]:
-        res = np.array(
-            [[_episode(view, policy, s, gamma)[1:] for s in starts] for _ in range(best_of)]
-        )
-        best = np.argmax(res[:, :, 0], axis=0)  # the highest-scoring sample of each start
-        pick = res[best, np.arange(len(starts))]
-        return pick[:, 0], pick[:, 1], pick[:, 2]
+        paths = rollout(policy, view, starts, n_samples=best_of, deterministic=False, seed=seed)
+        best = paths.best()  # the highest-scoring sample of each start
+        return best.scores[:, 0], best.lengths[:, 0], best.reached[:, 0]
 
     cases = [
         (

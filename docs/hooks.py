@@ -34,11 +34,11 @@ def on_config(config: Any) -> Any:
     root = Path(config["config_file_path"]).parent
     view = root / SOURCE_VIEW / "smembed"
     view.mkdir(parents=True, exist_ok=True)
-    init = view / "__init__.py"
-    source = root / "smembed" / "__init__.py"
-    if not init.is_symlink():
-        init.unlink(missing_ok=True)
-        init.symlink_to(source)
+    for source in sorted((root / "smembed").glob("*.py")):  # __init__.py and its helpers
+        link = view / source.name
+        if not link.is_symlink():
+            link.unlink(missing_ok=True)
+            link.symlink_to(source)
     for name, folder in PACKAGES.items():
         link = view / name
         if not link.is_symlink():

@@ -28,6 +28,8 @@ import scipy.sparse.csgraph
 from gymnasium.spaces.utils import flatten
 from scipy.spatial.distance import pdist, squareform
 
+from smembed._timing import timed
+from smembed.embedding.mds import N_SPECTRUM
 from smembed.embedding.pipeline import EmbeddingReport, embed_distances, evaluate
 from smembed.embedding.protocol import check_sensorimotor_env
 from smembed.embedding.rollouts import RandomPolicy
@@ -158,7 +160,7 @@ def evaluate_isomap(
     n_steps: int = 10_000,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
 ) -> EmbeddingReport:
     """Embodied Isomap of the start poses (module docstring).
 
@@ -188,10 +190,9 @@ def evaluate_isomap(
     warnings: list[str] = []
     starts = _default_starts(env, starts, n_starts, seed)
     _, poses = start_observations(env, starts)
-    t0 = time.perf_counter()
-    nodes, graph = exploration_graph(env, n_steps=n_steps, seed=seed)
-    timings["exploration"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    with timed(timings, "exploration"):
+        nodes, graph = exploration_graph(env, n_steps=n_steps, seed=seed)
+    t0 = time.perf_counter()  # distances: from here to the geodesics (the checks in between)
     lookup = {tuple(p): i for i, p in enumerate(nodes)}
     node_of = np.array([lookup.get(tuple(p), -1) for p in poses])
     if np.any(node_of < 0):
@@ -242,7 +243,7 @@ def evaluate_sensor_mds(
     n_components: int = 2,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
 ) -> EmbeddingReport:
     """Classical MDS of the Euclidean distances between the observations at the starts.
 
@@ -262,13 +263,11 @@ def evaluate_sensor_mds(
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
     starts = _default_starts(env, starts, n_starts, seed)
-    t0 = time.perf_counter()
-    obs, poses = start_observations(env, starts)
-    timings["observations"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    x = np.stack([np.asarray(flatten(env.observation_space, o), dtype=np.float64) for o in obs])
-    d = squareform(pdist(x))
-    timings["distances"] = time.perf_counter() - t0
+    with timed(timings, "observations"):
+        obs, poses = start_observations(env, starts)
+    with timed(timings, "distances"):
+        x = np.stack([np.asarray(flatten(env.observation_space, o), np.float64) for o in obs])
+        d = squareform(pdist(x))
     report = embed_distances(
         d,
         poses,

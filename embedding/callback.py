@@ -18,9 +18,10 @@ import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
 from smembed.embedding.landmark import LANDMARK_METHODS
+from smembed.embedding.mds import N_SPECTRUM
 from smembed.embedding.pipeline import METHODS, EmbeddingReport, evaluate
 
-#: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
+#: Columns of ``embedding.csv``, in order (``weight_1`` .. ``weight_<N_SPECTRUM>`` follow).
 CSV_COLUMNS = (
     "checkpoint",
     "timesteps",
@@ -279,7 +280,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
                 negative_share=report.negative_share,
                 n_points=report.n_points,
             )
-            for i, w in enumerate(report.weights[:10], start=1):
+            for i, w in enumerate(report.weights[:N_SPECTRUM], start=1):
                 row[f"weight_{i}"] = float(w)
         row["eval_time"] = elapsed
         row["warnings"] = " | ".join(notes)

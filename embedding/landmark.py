@@ -56,7 +56,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed.embedding.dtw import BlockedSequences, as_sequences
-from smembed.embedding.mds import ClassicalMDS, check_distance_matrix
+from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
 
 __all__ = [
     "DEFAULT_N_LANDMARKS",
@@ -246,7 +246,7 @@ class LandmarkMDS:
         n_landmarks: int | None = None,
         landmark_method: str = "maxmin",
         distance: str = "dtw",
-        n_spectrum: int | None = 10,
+        n_spectrum: int | None = N_SPECTRUM,
         seed: int | None = None,
     ) -> None:
         self.n_components = n_components

@@ -15,9 +15,10 @@ What this module does about the points that textbooks leave open:
   of largest absolute value is positive, so results repeat and match
   ``sklearn.manifold.ClassicalMDS`` exactly.
 - **Spectrum summary** (cheap, for scree plots and for judging how Euclidean ``D`` is): the
-  ``n_spectrum`` (default 10) largest eigenvalues ``lambda_1 >= ... >= lambda_m`` and the
-  ``n_spectrum`` most negative ones ``mu_1 <= ... <= mu_m`` (the two ends of the spectrum, which
-  Lanczos finds in one ``eigsh(which="BE")`` call; no full decomposition).
+  ``n_spectrum`` (default :data:`N_SPECTRUM`, 10) largest eigenvalues
+  ``lambda_1 >= ... >= lambda_m`` and the ``n_spectrum`` most negative ones
+  ``mu_1 <= ... <= mu_m`` (the two ends of the spectrum, which Lanczos finds in one
+  ``eigsh(which="BE")`` call; no full decomposition).
 
   * ``weights_[i] = max(lambda_i, 0) / sum_j max(lambda_j, 0)`` over the top ``m``: the normalised
     weights of the first ``m`` components (the paper's scree plot). All zeros if no eigenvalue is
@@ -41,11 +42,14 @@ import scipy.linalg
 import scipy.linalg.blas
 import scipy.sparse.linalg
 
-__all__ = ["ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
+__all__ = ["N_SPECTRUM", "ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
 
 SOLVERS = ("auto", "eigh", "eigsh")
 #: ``solver="auto"`` uses dense ``eigh`` up to this many points, ``eigsh`` above.
 DENSE_MAX_N = 100
+#: Eigenvalues kept at each end of the spectrum by default: the scree plot's components (the
+#: paper's Figure 3 shows ten), ``weights_``, and the extreme set of ``negative_share_``.
+N_SPECTRUM = 10
 
 
 def check_distance_matrix(
@@ -232,7 +236,9 @@ class ClassicalMDS:
     0.0
     """
 
-    def __init__(self, n_components: int = 2, *, n_spectrum: int | None = 10, solver: str = "auto"):
+    def __init__(
+        self, n_components: int = 2, *, n_spectrum: int | None = N_SPECTRUM, solver: str = "auto"
+    ):
         self.n_components = n_components
         self.n_spectrum = n_spectrum
         self.solver = solver

@@ -24,7 +24,7 @@ from smembed.embedding.landmark import (
     LANDMARK_METHODS,
     LandmarkMDS,
 )
-from smembed.embedding.mds import ClassicalMDS, check_distance_matrix
+from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
 from smembed.embedding.protocol import check_sensorimotor_env
 from smembed.embedding.rollouts import Trajectories, rollout
@@ -122,7 +122,7 @@ class EmbeddingReport:
         """Number of embedded starts."""
         return int(self.points.shape[0])
 
-    def to_dict(self, n_weights: int = 10) -> dict[str, float]:
+    def to_dict(self, n_weights: int = N_SPECTRUM) -> dict[str, float]:
         """Scalars for logging (TensorBoard, CSV), with their tag names.
 
         ``embedding/procrustes_error``, ``embedding/negative_share``, ``embedding/weight_1`` ..
@@ -156,7 +156,7 @@ def embed_distances(
     *,
     method: str,
     n_components: int = 2,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
     solver: str = "auto",
     timings: dict[str, float] | None = None,
     warnings: list[str] | None = None,
@@ -286,7 +286,7 @@ def embed_sequences(
     method: str,
     distance: str = "dtw",
     n_components: int = 2,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
     n_landmarks: int | None = None,
     landmark_method: str = "maxmin",
     seed: int | None = None,
@@ -402,7 +402,7 @@ def evaluate(
     max_steps: int | None = None,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
     solver: str = "auto",
     method: str = "auto",
     n_landmarks: int | None = None,
@@ -590,7 +590,7 @@ def evaluate_ballistic(
     deterministic: bool = True,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
 ) -> EmbeddingReport:
     """Measure the ballistic special case (paper, IV.B): each start's jump is its coordinate.
 

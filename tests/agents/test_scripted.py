@@ -1,5 +1,3 @@
-import copy
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -12,34 +10,18 @@ from smembed.agents import (
     HandCodedOraclePolicy,
 )
 from smembed.embedding import RandomPolicy
+from smembed.embedding import rollout as embedding_rollout
 from smembed.envs import PoseObservation
 from smembed.envs.roving_eye import gradient_rollout
 
 
 def rollout(env, policy, starts, deterministic=False):
-    """Batched rollout: one predict per time step over every unfinished start.
+    """Score (sum_t score_discount**t r_t), number of steps and success from each start.
 
-    Returns the score (sum_t score_discount**t r_t), the number of steps and the success of each.
+    The one rollout loop (``smembed.embedding.rollout``: batched, one predict per time step).
     """
-    copies = [copy.deepcopy(env) for _ in starts]
-    obs = np.stack([c.reset(options={"start": s})[0] for c, s in zip(copies, starts, strict=True)])
-    gamma = getattr(env.unwrapped, "score_discount", 1.0)
-    score, steps = np.zeros(len(starts)), np.zeros(len(starts), int)
-    success = np.zeros(len(starts), bool)
-    active, t = np.arange(len(starts)), 0
-    while active.size:
-        actions, _ = policy.predict(obs[active], deterministic=deterministic)
-        still = []
-        for a, i in zip(actions, active, strict=True):
-            obs[i], r, term, trunc, info = copies[i].step(a)
-            score[i] += gamma**t * r
-            steps[i] += 1
-            if term or trunc:
-                success[i] = info["is_success"]
-            else:
-                still.append(i)
-        active, t = np.array(still, dtype=int), t + 1
-    return score, steps, success
+    trajectories = embedding_rollout(policy, env, starts, deterministic=deterministic, seed=0)
+    return trajectories.scores[:, 0], trajectories.lengths[:, 0], trajectories.reached[:, 0]
 
 
 @pytest.fixture(scope="module")
