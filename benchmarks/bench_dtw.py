@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
     import numba
 
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
 
     config = Config(
         n=args.n, min_len=args.min_len, max_len=args.max_len, repeats=args.repeats, seed=args.seed
@@ -181,5 +181,5 @@ def run(args: argparse.Namespace) -> int:
                 f"{r['max_rel_diff']:.1e}",
             ]
         table.append(cells)
-    print(format_table(header, table))
+    print(markdown_table(header, table, align=True))
     return 0

@@ -98,7 +98,7 @@ def goal_timings(repeats: int) -> list[tuple[str, float]]:
 
 def run(args: argparse.Namespace) -> int:
     """Measure every case and the peer; print a table with the ratios, then the goal timings."""
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
 
     if args.steps < 1 or args.repeats < 1:
         raise SystemExit(f"--steps and --repeats must be >= 1; got {args.steps}, {args.repeats}.")
@@ -108,11 +108,13 @@ def run(args: argparse.Namespace) -> int:
         ours = steps_per_second(env_id, kwargs, args.steps, args.repeats)
         rows.append([label, f"{ours:,.0f}", f"{ours / peer:.2f}"])
     print(f"gym.make + random actions, median of {args.repeats} x {args.steps:,} steps")
-    print(format_table(["environment", "steps/s", "ratio to FrozenLake"], rows))
+    print(markdown_table(["environment", "steps/s", "ratio to FrozenLake"], rows, align=True))
     if not args.no_goals:
         stages = goal_timings(args.repeats)
         print(f"\nRovingEye-v0 goals on the default image (median of up to {args.repeats} runs)")
-        print(format_table(["stage", "seconds"], [[s, f"{t:.3f}"] for s, t in stages]))
+        print(
+            markdown_table(["stage", "seconds"], [[s, f"{t:.3f}"] for s, t in stages], align=True)
+        )
         total = stages[0][1] + stages[1][1]
         verdict = "met" if total < GOALS_TARGET_S else "MISSED"
         print(

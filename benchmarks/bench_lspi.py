@@ -300,7 +300,7 @@ def plot_curves(rows: list[dict[str, Any]], path: str) -> None:
 
 
 def _format(result: dict[str, Any]) -> str:
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
 
     table = []
     for r in result["rows"]:
@@ -339,7 +339,7 @@ def _format(result: dict[str, Any]) -> str:
         "optimal",
         "ratio",
     ]
-    return format_table(header, table)
+    return markdown_table(header, table, align=True)
 
 
 def _targets(result: dict[str, Any]) -> list[str]:

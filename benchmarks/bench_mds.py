@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from scipy.spatial.distance import pdist, squareform
     from sklearn.manifold import ClassicalMDS as PeerMDS
 
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
     from smembed.embedding.mds import ClassicalMDS, classical_mds
 
     if args.repeats < 1 or args.k < 1 or min(args.n) <= max(args.k, 21):
@@ -111,5 +111,5 @@ def run(args: argparse.Namespace) -> int:
         "CPU ratio",
         "max |ours - sklearn|",
     ]
-    print(format_table(header, rows))
+    print(markdown_table(header, rows, align=True))
     return 0

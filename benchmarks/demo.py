@@ -148,7 +148,7 @@ def _score_table(n: int, seed: int) -> None:
         GradientPolicy,
         HandCodedOraclePolicy,
     )
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
     from smembed.embedding import RandomPolicy, rollout
     from smembed.envs import PoseObservation
 
@@ -193,4 +193,6 @@ def _score_table(n: int, seed: int) -> None:
         for name, env_id, (sc, t, ok) in cases
     ]
     print(f"\nscores over {n} evaluation starts of the largest region (seed {seed})")
-    print(format_table(["policy", "env", "mean score", "mean moves", "success"], rows))
+    print(
+        markdown_table(["policy", "env", "mean score", "mean moves", "success"], rows, align=True)
+    )

@@ -111,8 +111,21 @@ def _fmt_csv(v: Any) -> Any:
     return v
 
 
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 3) -> str:
-    """Render a GitHub markdown table; floats with ``digits`` decimals."""
+def markdown_table(
+    header: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 3, align: bool = False
+) -> str:
+    """Render a GitHub markdown table: the one table writer of the summaries and benchmarks.
+
+    Parameters
+    ----------
+    header : sequence of str
+    rows : sequence of sequences
+        Cells: floats get ``digits`` decimals, None is ``-``, anything else ``str``.
+    digits : int, default=3
+    align : bool, default=False
+        Pad every column to its widest cell, so the table also reads in a terminal (the
+        ``smembed bench`` tables); summaries leave it off.
+    """
 
     def cell(v: Any) -> str:
         if v is None:
@@ -121,9 +134,13 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]], digits:
             return f"{v:.{digits}f}"
         return str(v)
 
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
-    return "\n".join(lines)
+    cells = [list(header), *([cell(v) for v in row] for row in rows)]
+    widths = [max(len(r[i]) for r in cells) if align else 0 for i in range(len(header))]
+    lines = [
+        "| " + " | ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) + " |" for r in cells
+    ]
+    rule = "|" + "|".join("-" * (w + 2) if align else "---" for w in widths) + "|"
+    return "\n".join([lines[0], rule, *lines[1:]])
 
 
 def mean_sd(values: Sequence[float]) -> str:
@@ -136,6 +153,30 @@ def mean_sd(values: Sequence[float]) -> str:
     if v.size == 1:
         return f"{v[0]:.3f}"
     return f"{v.mean():.3f} ± {v.std(ddof=1):.3f}"
+
+
+def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[float | None, int]:
+    """Spearman's rank correlation of the pairs where both are known; None if undefined.
+
+    The experiments' one rank correlation (``scipy.stats.spearmanr``, ties ranked by their mean).
+
+    Returns
+    -------
+    rho : float or None
+        None with fewer than 3 pairs or a constant side.
+    n : int
+        Pairs used.
+    """
+    import numpy as np
+    from scipy.stats import spearmanr
+
+    pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
+    if len(pairs) < 3:
+        return None, len(pairs)
+    a, b = np.array(pairs, dtype=float).T
+    if np.ptp(a) == 0 or np.ptp(b) == 0:
+        return None, len(pairs)
+    return float(spearmanr(a, b).statistic), len(pairs)
 
 
 # -- the harness ---------------------------------------------------------------------------------

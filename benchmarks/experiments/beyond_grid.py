@@ -35,6 +35,7 @@ from smembed.benchmarks.reproduce import (
     Summary,
     markdown_table,
     mean_sd,
+    spearman,
     write_csv,
 )
 from smembed.embedding.figures import DPI, save_figure
@@ -107,23 +108,19 @@ def _train(
 
 
 def _spearman(checkpoints: list[dict[str, Any]], n_seeds: int) -> list[dict[str, Any]]:
-    from scipy.stats import spearmanr
-
     rows = []
     for algo in ALGOS:
         for seed in range(n_seeds):
             mine = [r for r in checkpoints if r["algo"] == algo and r["seed"] == seed]
             quality = np.array([r["optimality"] for r in mine], dtype=float)
             error = np.array([r["procrustes_error"] for r in mine], dtype=float)
-            constant = np.ptp(quality) == 0 or np.ptp(error) == 0
-            rho, p = (np.nan, np.nan) if constant else spearmanr(quality, error)
+            rho, _ = spearman(quality.tolist(), error.tolist())
             rows.append(
                 {
                     "algo": algo,
                     "seed": seed,
                     "n_checkpoints": len(mine),
-                    "spearman_rho": None if np.isnan(rho) else float(rho),
-                    "p_value": None if np.isnan(p) else float(p),
+                    "spearman_rho": rho,
                     "first_error": float(error[0]),
                     "final_error": float(error[-1]),
                     "final_optimality": float(quality[-1]),
@@ -357,14 +354,10 @@ def _summary(
 
 def _failing_note(checkpoints: list[dict[str, Any]]) -> str:
     """Pooled rank correlation over the checkpoints where some start fails (empty if undefined)."""
-    from scipy.stats import spearmanr
-
     failing = [r for r in checkpoints if r["success_rate"] < 1]
-    q = np.array([r["optimality"] for r in failing], dtype=float)
-    e = np.array([r["procrustes_error"] for r in failing], dtype=float)
-    if len(failing) < 3 or np.ptp(q) == 0 or np.ptp(e) == 0:
+    rho, _ = spearman([r["optimality"] for r in failing], [r["procrustes_error"] for r in failing])
+    if rho is None:
         return ""
-    rho = float(spearmanr(q, e).statistic)
     text = (
         f"Over the {len(failing)} checkpoints (both agents, all seeds) where some start fails to "
         f"reach the goal, the error {'rises' if rho > 0 else 'falls'} with optimality (pooled "
