@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed.benchmarks.reproduce import markdown_table
+
 
 @dataclass
 class Config:
@@ -139,8 +141,6 @@ def main(config: Config) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
     import numba
-
-    from smembed.benchmarks.reproduce import markdown_table
 
     config = Config(
         n=args.n, min_len=args.min_len, max_len=args.max_len, repeats=args.repeats, seed=args.seed

@@ -16,6 +16,11 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+import numpy as np
+
+from smembed.benchmarks.reproduce import markdown_table
+from smembed.benchmarks.timing import median_time
+
 #: (label, env id, kwargs) of every environment the benchmark measures. Later envs add rows.
 CASES: list[tuple[str, str, dict[str, Any]]] = [
     ("GridWorld-v0 open", "GridWorld-v0", {"layout": "open"}),
@@ -47,7 +52,6 @@ def steps_per_second(env_id: str, kwargs: dict[str, Any], steps: int, repeats: i
     import gymnasium as gym
 
     from smembed import envs  # noqa: F401  (registers our ids)
-    from smembed.benchmarks.timing import median_time
 
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
@@ -68,9 +72,6 @@ def steps_per_second(env_id: str, kwargs: dict[str, Any], steps: int, repeats: i
 
 def goal_timings(repeats: int) -> list[tuple[str, float]]:
     """Seconds of each stage of RovingEye's goal computation on the default image (uncached)."""
-    import numpy as np
-
-    from smembed.benchmarks.timing import median_time
     from smembed.envs.roving_eye import RovingEyeEnv, default_image, gradient_rollout
     from smembed.envs.saliency import compute_scene
 
@@ -98,8 +99,6 @@ def goal_timings(repeats: int) -> list[tuple[str, float]]:
 
 def run(args: argparse.Namespace) -> int:
     """Measure every case and the peer; print a table with the ratios, then the goal timings."""
-    from smembed.benchmarks.reproduce import markdown_table
-
     if args.steps < 1 or args.repeats < 1:
         raise SystemExit(f"--steps and --repeats must be >= 1; got {args.steps}, {args.repeats}.")
     peer = steps_per_second(PEER[1], PEER[2], args.steps, args.repeats)

@@ -26,6 +26,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
+from smembed.benchmarks.reproduce import markdown_table
+
 PEER_INSTALL = "pip install --no-deps mushroom-rl==1.10.2 pygame"
 
 
@@ -114,7 +118,6 @@ def peer_gib(n_samples: int, n_states: int, n_actions: int) -> float:
 def ours(n: int, n_samples: int, seed: int, logdir: str | None = None) -> dict[str, Any]:
     """Train our LSPI on an open n x n grid; return timings, the samples and optimality."""
     import gymnasium as gym
-    import numpy as np
     from stable_baselines3.common.callbacks import BaseCallback
 
     from smembed import envs  # noqa: F401  (registers GridWorld-v0)
@@ -174,7 +177,6 @@ def mushroom(result: dict[str, Any], repeats: int = 3, gamma: float = 0.9) -> di
     whether its greedy policy is optimal.
     """
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-    import numpy as np
     from mushroom_rl.algorithms.value import LSPI as MushroomLSPI
     from mushroom_rl.core import MDPInfo
     from mushroom_rl.features import Features
@@ -300,8 +302,6 @@ def plot_curves(rows: list[dict[str, Any]], path: str) -> None:
 
 
 def _format(result: dict[str, Any]) -> str:
-    from smembed.benchmarks.reproduce import markdown_table
-
     table = []
     for r in result["rows"]:
         peer = r["peer"]

@@ -25,6 +25,10 @@ import statistics
 import time
 from collections.abc import Callable
 
+import numpy as np
+
+from smembed.benchmarks.reproduce import markdown_table
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add this benchmark's flags."""
@@ -59,11 +63,9 @@ def run(args: argparse.Namespace) -> int:
     """Time both on every ``n``; print a table with the ratios."""
     from functools import partial
 
-    import numpy as np
     from scipy.spatial.distance import pdist, squareform
     from sklearn.manifold import ClassicalMDS as PeerMDS
 
-    from smembed.benchmarks.reproduce import markdown_table
     from smembed.embedding.mds import ClassicalMDS, classical_mds
 
     if args.repeats < 1 or args.k < 1 or min(args.n) <= max(args.k, 21):

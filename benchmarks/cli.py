@@ -2,9 +2,11 @@
 
 Each subcommand (and each ``bench`` target) lives in its own module that exposes
 ``add_arguments(parser)`` and ``run(args) -> int``. Building the parser imports every one of
-these modules (for its ``add_arguments``), so each keeps its heavy imports (torch, SB3, numba,
-matplotlib) inside ``run`` or the functions it calls: that is what keeps ``smembed --help`` fast
-and a missing optional dependency of one benchmark from breaking the others. Entries whose module
+these modules (for its ``add_arguments``), so each keeps its heavy imports (torch, SB3, gymnasium,
+scipy, scikit-learn, OpenCV, numba, matplotlib) inside ``run`` or the functions it calls: that
+is what keeps ``smembed --help`` fast and a missing optional dependency of one benchmark from
+breaking the others; that is the only reason for a local import in ``benchmarks/`` (numpy and
+the standard library are imported at the top). Entries whose module
 does not exist are left out of the parser.
 """
 

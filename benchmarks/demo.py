@@ -10,6 +10,10 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from smembed.benchmarks.reproduce import markdown_table
+
 DEFAULT_OUTPUT = {
     "GridWorld-v0": "results/demo/gridworld.png",
     "RovingEye-v0": "results/demo/roving_eye.png",
@@ -51,7 +55,6 @@ def run(args: argparse.Namespace) -> int:
 def _grid_world(args: argparse.Namespace, out: Path) -> int:
     import cv2
     import gymnasium as gym
-    import numpy as np
 
     from smembed.envs import GridWorldEnv
 
@@ -86,7 +89,6 @@ def _xy(p: Any) -> str:
 def _roving_eye(args: argparse.Namespace, out: Path) -> int:
     import cv2
     import gymnasium as gym
-    import numpy as np
 
     from smembed.agents import GradientPolicy, HandCodedOraclePolicy
     from smembed.embedding import rollout
@@ -140,7 +142,6 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
 def _score_table(n: int, seed: int) -> None:
     """Mean score of every scripted policy over ``n`` evaluation starts of the default image."""
     import gymnasium as gym
-    import numpy as np
 
     from smembed.agents import (
         BallisticPolicy,
@@ -148,7 +149,6 @@ def _score_table(n: int, seed: int) -> None:
         GradientPolicy,
         HandCodedOraclePolicy,
     )
-    from smembed.benchmarks.reproduce import markdown_table
     from smembed.embedding import RandomPolicy, rollout
     from smembed.envs import PoseObservation
 

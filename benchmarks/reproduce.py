@@ -24,8 +24,11 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 #: name -> one-line description; ``all`` runs them in this order.
 EXPERIMENTS: dict[str, str] = {
@@ -145,8 +148,6 @@ def markdown_table(
 
 def mean_sd(values: Sequence[float]) -> str:
     """``mean ± sd`` (sample sd; just the mean for one value)."""
-    import numpy as np
-
     v = np.asarray([x for x in values if x is not None], dtype=float)
     if v.size == 0:
         return "-"
@@ -167,7 +168,6 @@ def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[floa
     n : int
         Pairs used.
     """
-    import numpy as np
     from scipy.stats import spearmanr
 
     pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
@@ -182,8 +182,6 @@ def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[floa
 # -- the harness ---------------------------------------------------------------------------------
 def versions() -> dict[str, str]:
     """Versions of Python and the packages that shape the numbers."""
-    from importlib.metadata import PackageNotFoundError, version
-
     out = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -233,8 +231,6 @@ def run_experiment(name: str, config: ReproduceConfig) -> Summary:
 
 
 def _machine() -> str:
-    import os
-
     return f"{os.cpu_count()} CPU cores"
 
 

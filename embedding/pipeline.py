@@ -26,7 +26,7 @@ from smembed.embedding.landmark import (
 )
 from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
-from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import Policy, check_sensorimotor_env
 from smembed.embedding.rollouts import Trajectories, rollout
 
 __all__ = [
@@ -390,7 +390,7 @@ def _check_distance(distance: Any) -> str:
 
 
 def evaluate(
-    policy: Any,
+    policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
@@ -581,7 +581,7 @@ def _check_count(n: int, n_components: int) -> None:
 
 
 def evaluate_ballistic(
-    policy: Any,
+    policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import Policy, check_sensorimotor_env
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
 
@@ -270,7 +270,7 @@ def _check_starts(starts: Any) -> npt.NDArray[np.float64]:
 
 
 def rollout(
-    policy: Any,
+    policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
