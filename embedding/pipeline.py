@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed._timing import timed
 from smembed.embedding.distances import DISTANCES, DistanceFn, trajectory_distances
 from smembed.embedding.landmark import (
     LANDMARK_ABOVE,
@@ -492,19 +493,10 @@ def evaluate(
             f"n_samples=1); got distance={label!r}, aggregate={aggregate!r}."
         )
     timings: dict[str, float] = {}
-    t0 = time.perf_counter()
-    trajs = rollout(
-        policy,
-        env,
-        starts,
-        n_samples=n_samples,
-        deterministic=deterministic,
-        max_steps=max_steps,
-        seed=seed,
-        n_starts=n_starts,
-    )
-    timings["rollout"] = time.perf_counter() - t0
-    _check_count(trajs.n_starts, n_components)
+    trajs = _rollout_head(
+        policy, env, starts, timings, n_components, n_samples=n_samples,
+        deterministic=deterministic, max_steps=max_steps, seed=seed, n_starts=n_starts,
+    )  # fmt: skip
     auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
     if method == "landmark" or auto:
         used = trajs.best()
@@ -570,6 +562,25 @@ def _finish(
     return report
 
 
+def _rollout_head(
+    policy: Policy,
+    env: Any,
+    starts: npt.ArrayLike | None,
+    timings: dict[str, float],
+    n_components: int,
+    **kwargs: Any,
+) -> Trajectories:
+    """Roll out, timed: the head :func:`evaluate` and :func:`evaluate_ballistic` share.
+
+    ``kwargs`` go to :func:`rollout`; ``timings["rollout"]`` gets its seconds. Raises
+    ``ValueError`` when there are fewer than two starts or ``n_components`` does not fit them.
+    """
+    with timed(timings, "rollout"):
+        trajs = rollout(policy, env, starts, **kwargs)
+    _check_count(trajs.n_starts, n_components)
+    return trajs
+
+
 def _check_count(n: int, n_components: int) -> None:
     if n == 1:
         raise ValueError("there is one trajectory only; embedding needs at least 2 starts.")
@@ -620,19 +631,10 @@ def evaluate_ballistic(
     if aggregate not in AGGREGATES:
         raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
     timings: dict[str, float] = {}
-    t0 = time.perf_counter()
-    trajs = rollout(
-        policy,
-        env,
-        starts,
-        n_samples=n_samples,
-        deterministic=deterministic,
-        max_steps=1,
-        seed=seed,
-        n_starts=n_starts,
-    )
-    timings["rollout"] = time.perf_counter() - t0
-    _check_count(trajs.n_starts, 1)
+    trajs = _rollout_head(
+        policy, env, starts, timings, 1, n_samples=n_samples, deterministic=deterministic,
+        max_steps=1, seed=seed, n_starts=n_starts,
+    )  # fmt: skip
     used = trajs.best() if aggregate == "best" else trajs
     points = np.array(
         [np.mean([m.sum(axis=0) for m in per_start], axis=0) for per_start in used.motor]
