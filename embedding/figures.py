@@ -1,7 +1,8 @@
 """Figures a person would rather look at than read: embedding vs truth, scree, error vs quality.
 
-Every function returns a :class:`matplotlib.figure.Figure` built without pyplot (no global
-state, no display needed); :func:`save_figure` writes it as a PNG. SB3's logger turns the same
+Every ``*_figure`` function returns a :class:`matplotlib.figure.Figure` built without pyplot (no
+global state, no display needed), and every ``draw_*``/``grouped_bars`` draws on an axis the
+caller made; :func:`save_figure` writes a figure as a PNG. SB3's logger turns the same
 figures into TensorBoard images.
 """
 
@@ -18,6 +19,48 @@ from matplotlib.figure import Figure
 
 #: Resolution of every figure: enough for TensorBoard and the README, cheap to rasterise.
 DPI = 80
+
+
+def draw_embedding(
+    ax: Any,
+    poses: npt.ArrayLike,
+    aligned: npt.ArrayLike,
+    *,
+    columns: tuple[int, int] = (0, 1),
+    colors: Any = "tab:red",
+    sizes: tuple[float, float] = (14, 14),
+    labels: tuple[str, str] = ("ground truth", "embedding"),
+) -> None:
+    """Draw the aligned points over the true poses on ``ax``, with a segment from each to its pose.
+
+    The one drawing of an embedding against the ground truth (the paper's Figure 6):
+    :func:`embedding_figure` and the experiments' panels add their world (walls, image, goal)
+    around it.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    poses : array-like of shape (n, >=2)
+        Ground-truth poses.
+    aligned : array-like of shape (n, >=2)
+        Embedded points after Procrustes alignment, in the poses' frame.
+    columns : (int, int), default=(0, 1)
+        The pose coordinates drawn as x and y (``(1, 0)`` for GridWorld's ``(row, col)``).
+    colors : colour or array-like of shape (n, ...), default="tab:red"
+        Of the embedded points (one per point lets a start be followed across panels).
+    sizes : (float, float), default=(14, 14)
+        Marker sizes of the poses and of the points.
+    labels : (str, str)
+        Legend labels of the poses and of the points.
+    """
+    cols = list(columns)
+    p = np.asarray(poses, dtype=float)[:, cols]
+    q = np.asarray(aligned, dtype=float)[:, cols]
+    if p.shape != q.shape:
+        raise ValueError(f"poses and aligned must have the same shape; got {p.shape}, {q.shape}.")
+    ax.add_collection(LineCollection(list(np.stack([p, q], axis=1)), colors="0.6", linewidths=0.7))
+    ax.scatter(p[:, 0], p[:, 1], s=sizes[0], c="black", label=labels[0], zorder=3)
+    ax.scatter(q[:, 0], q[:, 1], s=sizes[1], c=colors, label=labels[1], zorder=4)
 
 
 def embedding_figure(
@@ -37,17 +80,10 @@ def embedding_figure(
     aligned : array-like of shape (n, >=2)
         Embedded points after Procrustes alignment, in the poses' frame (extra columns ignored).
     """
-    p = np.asarray(poses, dtype=float)[:, :2]
-    q = np.asarray(aligned, dtype=float)[:, :2]
-    if p.shape != q.shape:
-        raise ValueError(f"poses and aligned must have the same shape; got {p.shape}, {q.shape}.")
     fig = Figure(figsize=(5, 5), dpi=DPI)
     fig.subplots_adjust(left=0.14, right=0.97, bottom=0.11, top=0.93)
     ax = fig.add_subplot()
-    segments = list(np.stack([p, q], axis=1))
-    ax.add_collection(LineCollection(segments, colors="0.6", linewidths=0.8))
-    ax.scatter(p[:, 0], p[:, 1], s=14, c="black", label=labels[0], zorder=3)
-    ax.scatter(q[:, 0], q[:, 1], s=14, c="tab:red", label=labels[1], zorder=3)
+    draw_embedding(ax, poses, aligned, labels=labels)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(axis_names[0])
     ax.set_ylabel(axis_names[1])
@@ -55,6 +91,41 @@ def embedding_figure(
     if title:
         ax.set_title(title, fontsize="medium")
     return fig
+
+
+def grouped_bars(
+    ax: Any,
+    groups: Sequence[str],
+    series: Mapping[str, Sequence[Sequence[float]]],
+    *,
+    labels: Mapping[str, str] | None = None,
+) -> None:
+    """Draw one bar per (group, series): the mean of its values, with a 1-sd error bar.
+
+    The one grouped-bar chart of the experiments (e.g. the Procrustes error of each trajectory
+    distance, grouped by policy).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    groups : sequence of str
+        The x tick labels.
+    series : mapping of str to sequences
+        ``series[name][i]``: the values (e.g. one per seed) of series ``name`` in group ``i``;
+        one value gets no error bar.
+    labels : mapping of str to str, optional
+        Legend label per series (default: its name).
+    """
+    width = 0.8 / max(len(series), 1)
+    x = np.arange(len(groups))
+    for k, (name, per_group) in enumerate(series.items()):
+        values = [np.asarray(v, dtype=float) for v in per_group]
+        mean = [v.mean() for v in values]
+        sd = [v.std(ddof=1) if v.size > 1 else 0.0 for v in values]
+        offset = (k - (len(series) - 1) / 2) * width
+        label = (labels or {}).get(name, name)
+        ax.bar(x + offset, mean, width, yerr=sd, capsize=2, label=label)
+    ax.set_xticks(x, list(groups), fontsize="small")
 
 
 def scree_figure(weights: Mapping[str, npt.ArrayLike], *, title: str | None = None) -> Figure:

@@ -143,20 +143,16 @@ def draw_embedding(
     The picture is the grid as rendered (column to the right, row downward); ``aligned`` are the
     points after Procrustes in the poses' frame (only their first two coordinates are drawn).
     """
-    from matplotlib.collections import LineCollection
+    from smembed.embedding.figures import draw_embedding as draw_points
 
     rows = layout_rows(layout)
     grid = np.array([list(r) for r in rows])
     walls = np.argwhere(grid == "#")
     goal = np.argwhere(grid == "G")[0]
-    p = np.asarray(poses, dtype=float)[:, :2]
     q = np.asarray(aligned, dtype=float)[:, :2]
     for r, c in walls:
         ax.add_patch(_square(r, c))
-    segments = np.stack([p[:, ::-1], q[:, ::-1]], axis=1)
-    ax.add_collection(LineCollection(list(segments), colors="0.65", linewidths=0.6))
-    ax.scatter(p[:, 1], p[:, 0], s=5, c="black", label="true pose", zorder=3)
-    ax.scatter(q[:, 1], q[:, 0], s=7, c="tab:red", label="embedding", zorder=4)
+    draw_points(ax, poses, q, columns=(1, 0), sizes=(5, 7), labels=("true pose", "embedding"))
     ax.scatter([goal[1]], [goal[0]], s=60, marker="*", c="tab:green", label="goal", zorder=5)
     n_rows, n_cols = grid.shape
     lo = min(-0.5, float(q[:, 1].min()) - 0.5), min(-0.5, float(q[:, 0].min()) - 0.5)

@@ -230,19 +230,15 @@ def _distance_table(distances: list[dict[str, Any]]) -> dict[str, dict[str, list
 def _distance_figure(distances: list[dict[str, Any]], n_seeds: int) -> Any:
     from matplotlib.figure import Figure
 
+    from smembed.embedding.figures import grouped_bars
+
     table = _distance_table(distances)
     policies = list(table)
     fig = Figure(figsize=(10, 4), dpi=DPI)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.2, top=0.88)
     ax = fig.add_subplot()
-    width = 0.8 / len(DISTANCE_NAMES)
-    x = np.arange(len(policies))
-    for k, distance in enumerate(DISTANCE_NAMES):
-        values = [np.asarray(table[p][distance]) for p in policies]
-        mean = [v.mean() for v in values]
-        sd = [v.std(ddof=1) if v.size > 1 else 0.0 for v in values]
-        ax.bar(x + (k - 1) * width, mean, width, yerr=sd, capsize=2, label=distance)
-    ax.set_xticks(x, policies, rotation=20, ha="right", fontsize="small")
+    grouped_bars(ax, policies, {d: [table[p][d] for p in policies] for d in DISTANCE_NAMES})
+    ax.set_xticks(ax.get_xticks(), policies, rotation=20, ha="right", fontsize="small")
     ax.set_ylabel("Procrustes error")
     ax.set_ylim(0, 1.05)
     ax.legend(title="trajectory distance", fontsize="small")

@@ -22,3 +22,31 @@ def test_palette_png_is_smaller_and_looks_the_same(tmp_path):
 def test_embedding_figure_shape_mismatch():
     with pytest.raises(ValueError, match="poses and aligned must have the same shape"):
         embedding_figure(np.zeros((3, 2)), np.zeros((4, 2)))
+
+
+def test_draw_embedding_links_each_point_to_its_pose_in_the_chosen_columns():
+    from matplotlib.figure import Figure
+
+    from smembed.embedding.figures import draw_embedding
+
+    ax = Figure().add_subplot()
+    poses, aligned = np.array([[0.0, 1.0], [2.0, 3.0]]), np.array([[0.5, 1.5], [2.5, 3.5]])
+    draw_embedding(ax, poses, aligned, columns=(1, 0))
+    (segments,) = ax.collections[:1]
+    np.testing.assert_array_equal(segments.get_segments()[1], [[3.0, 2.0], [3.5, 2.5]])
+    assert [c.get_label() for c in ax.collections[1:]] == ["ground truth", "embedding"]
+    with pytest.raises(ValueError, match="same shape"):
+        draw_embedding(ax, poses, aligned[:1])
+
+
+def test_grouped_bars_draw_mean_and_sd_per_group_and_series():
+    from matplotlib.figure import Figure
+
+    from smembed.embedding.figures import grouped_bars
+
+    ax = Figure().add_subplot()
+    grouped_bars(ax, ["a", "b"], {"x": [[1.0, 3.0], [2.0]], "y": [[4.0], [5.0, 7.0]]})
+    heights = [bar.get_height() for bar in ax.patches]
+    assert heights == [2.0, 2.0, 4.0, 6.0]  # series x over groups a, b; then series y
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["a", "b"]
+    assert ax.patches[0].get_x() < ax.patches[2].get_x()  # series side by side in a group
