@@ -24,8 +24,11 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 #: name -> one-line description; ``all`` runs them in this order.
 EXPERIMENTS: dict[str, str] = {
@@ -111,8 +114,21 @@ def _fmt_csv(v: Any) -> Any:
     return v
 
 
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 3) -> str:
-    """Render a GitHub markdown table; floats with ``digits`` decimals."""
+def markdown_table(
+    header: Sequence[str], rows: Sequence[Sequence[Any]], digits: int = 3, align: bool = False
+) -> str:
+    """Render a GitHub markdown table: the one table writer of the summaries and benchmarks.
+
+    Parameters
+    ----------
+    header : sequence of str
+    rows : sequence of sequences
+        Cells: floats get ``digits`` decimals, None is ``-``, anything else ``str``.
+    digits : int, default=3
+    align : bool, default=False
+        Pad every column to its widest cell, so the table also reads in a terminal (the
+        ``smembed bench`` tables); summaries leave it off.
+    """
 
     def cell(v: Any) -> str:
         if v is None:
@@ -121,15 +137,17 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]], digits:
             return f"{v:.{digits}f}"
         return str(v)
 
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
-    return "\n".join(lines)
+    cells = [list(header), *([cell(v) for v in row] for row in rows)]
+    widths = [max(len(r[i]) for r in cells) if align else 0 for i in range(len(header))]
+    lines = [
+        "| " + " | ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) + " |" for r in cells
+    ]
+    rule = "|" + "|".join("-" * (w + 2) if align else "---" for w in widths) + "|"
+    return "\n".join([lines[0], rule, *lines[1:]])
 
 
 def mean_sd(values: Sequence[float]) -> str:
     """``mean ± sd`` (sample sd; just the mean for one value)."""
-    import numpy as np
-
     v = np.asarray([x for x in values if x is not None], dtype=float)
     if v.size == 0:
         return "-"
@@ -138,11 +156,32 @@ def mean_sd(values: Sequence[float]) -> str:
     return f"{v.mean():.3f} ± {v.std(ddof=1):.3f}"
 
 
+def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[float | None, int]:
+    """Spearman's rank correlation of the pairs where both are known; None if undefined.
+
+    The experiments' one rank correlation (``scipy.stats.spearmanr``, ties ranked by their mean).
+
+    Returns
+    -------
+    rho : float or None
+        None with fewer than 3 pairs or a constant side.
+    n : int
+        Pairs used.
+    """
+    from scipy.stats import spearmanr
+
+    pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
+    if len(pairs) < 3:
+        return None, len(pairs)
+    a, b = np.array(pairs, dtype=float).T
+    if np.ptp(a) == 0 or np.ptp(b) == 0:
+        return None, len(pairs)
+    return float(spearmanr(a, b).statistic), len(pairs)
+
+
 # -- the harness ---------------------------------------------------------------------------------
 def versions() -> dict[str, str]:
     """Versions of Python and the packages that shape the numbers."""
-    from importlib.metadata import PackageNotFoundError, version
-
     out = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -192,8 +231,6 @@ def run_experiment(name: str, config: ReproduceConfig) -> Summary:
 
 
 def _machine() -> str:
-    import os
-
     return f"{os.cpu_count()} CPU cores"
 
 

@@ -35,6 +35,7 @@ from smembed.benchmarks.reproduce import (
     Summary,
     markdown_table,
     mean_sd,
+    spearman,
     write_csv,
 )
 from smembed.embedding.figures import DPI, save_figure
@@ -107,23 +108,19 @@ def _train(
 
 
 def _spearman(checkpoints: list[dict[str, Any]], n_seeds: int) -> list[dict[str, Any]]:
-    from scipy.stats import spearmanr
-
     rows = []
     for algo in ALGOS:
         for seed in range(n_seeds):
             mine = [r for r in checkpoints if r["algo"] == algo and r["seed"] == seed]
             quality = np.array([r["optimality"] for r in mine], dtype=float)
             error = np.array([r["procrustes_error"] for r in mine], dtype=float)
-            constant = np.ptp(quality) == 0 or np.ptp(error) == 0
-            rho, p = (np.nan, np.nan) if constant else spearmanr(quality, error)
+            rho, _ = spearman(quality.tolist(), error.tolist())
             rows.append(
                 {
                     "algo": algo,
                     "seed": seed,
                     "n_checkpoints": len(mine),
-                    "spearman_rho": None if np.isnan(rho) else float(rho),
-                    "p_value": None if np.isnan(p) else float(p),
+                    "spearman_rho": rho,
                     "first_error": float(error[0]),
                     "final_error": float(error[-1]),
                     "final_optimality": float(quality[-1]),
@@ -233,19 +230,15 @@ def _distance_table(distances: list[dict[str, Any]]) -> dict[str, dict[str, list
 def _distance_figure(distances: list[dict[str, Any]], n_seeds: int) -> Any:
     from matplotlib.figure import Figure
 
+    from smembed.embedding.figures import grouped_bars
+
     table = _distance_table(distances)
     policies = list(table)
     fig = Figure(figsize=(10, 4), dpi=DPI)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.2, top=0.88)
     ax = fig.add_subplot()
-    width = 0.8 / len(DISTANCE_NAMES)
-    x = np.arange(len(policies))
-    for k, distance in enumerate(DISTANCE_NAMES):
-        values = [np.asarray(table[p][distance]) for p in policies]
-        mean = [v.mean() for v in values]
-        sd = [v.std(ddof=1) if v.size > 1 else 0.0 for v in values]
-        ax.bar(x + (k - 1) * width, mean, width, yerr=sd, capsize=2, label=distance)
-    ax.set_xticks(x, policies, rotation=20, ha="right", fontsize="small")
+    grouped_bars(ax, policies, {d: [table[p][d] for p in policies] for d in DISTANCE_NAMES})
+    ax.set_xticks(ax.get_xticks(), policies, rotation=20, ha="right", fontsize="small")
     ax.set_ylabel("Procrustes error")
     ax.set_ylim(0, 1.05)
     ax.legend(title="trajectory distance", fontsize="small")
@@ -357,14 +350,10 @@ def _summary(
 
 def _failing_note(checkpoints: list[dict[str, Any]]) -> str:
     """Pooled rank correlation over the checkpoints where some start fails (empty if undefined)."""
-    from scipy.stats import spearmanr
-
     failing = [r for r in checkpoints if r["success_rate"] < 1]
-    q = np.array([r["optimality"] for r in failing], dtype=float)
-    e = np.array([r["procrustes_error"] for r in failing], dtype=float)
-    if len(failing) < 3 or np.ptp(q) == 0 or np.ptp(e) == 0:
+    rho, _ = spearman([r["optimality"] for r in failing], [r["procrustes_error"] for r in failing])
+    if rho is None:
         return ""
-    rho = float(spearmanr(q, e).statistic)
     text = (
         f"Over the {len(failing)} checkpoints (both agents, all seeds) where some start fails to "
         f"reach the goal, the error {'rises' if rho > 0 else 'falls'} with optimality (pooled "
