@@ -81,27 +81,29 @@ def main(args: argparse.Namespace) -> dict[str, float]:
     }
 
 
-def run(args: argparse.Namespace) -> int:
-    """Print the table."""
-    from smembed.benchmarks.timing import format_table
+def format_result(r: dict[str, float], args: argparse.Namespace) -> str:
+    """Return what ``smembed bench suite`` prints for the figures ``r`` of :func:`main`."""
+    from smembed.benchmarks.reproduce import markdown_table
 
-    r = main(args)
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    print(
+    table = markdown_table(
+        ["workers", "wall time (s)", "speedup"],
+        [
+            ["1 (peer)", f"{r['wall_1']:.1f}", "1.00x"],
+            ["2", f"{r['wall_2']:.1f}", f"{r['speedup']:.2f}x (target >= 1.6x)"],
+        ],
+        align=True,
+    )
+    return (
         f"{int(r['trials'])} trials ({' '.join(args.experiments)} x {' '.join(args.algos)} + "
-        f"references, {args.seeds} seeds, budgets x {args.scale:g}); load average {load}"
-    )
-    print(
-        format_table(
-            ["workers", "wall time (s)", "speedup"],
-            [
-                ["1 (peer)", f"{r['wall_1']:.1f}", "1.00x"],
-                ["2", f"{r['wall_2']:.1f}", f"{r['speedup']:.2f}x (target >= 1.6x)"],
-            ],
-        )
-    )
-    print(
+        f"references, {args.seeds} seeds, budgets x {args.scale:g}); load average {load}\n"
+        f"{table}\n"
         f"Ray overhead per trial: median {r['overhead_s']:.3f} s, "
         f"{100 * r['overhead_share']:.1f} % of a trial's time (target < 5 %)"
     )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run both passes and print the figures."""
+    print(format_result(main(args), args))
     return 0

@@ -173,3 +173,5 @@ def test_bench_suite_measures_both_passes(local_ray):
     assert r["wall_1"] > 0 and r["wall_2"] > 0
     assert r["speedup"] == pytest.approx(r["wall_1"] / r["wall_2"])
     assert 0 <= r["overhead_share"] < 1
+    text = bench_suite.format_result(r, args)
+    assert f"{r['speedup']:.2f}x (target >= 1.6x)" in text and "% of a trial's time" in text
