@@ -6,6 +6,10 @@ finds packages by their folders and does not follow that mapping. :func:`on_conf
 out ``build/docs-src/smembed/`` with links to the real folders, as ``make type`` does for mypy, and
 mkdocs.yml points mkdocstrings there (``paths: [build/docs-src]``).
 
+**Pages written beside this site's own** (other parts of the project each document themselves in
+a page of their own): :data:`LATER_PAGES` puts each one into the nav, after the page it belongs
+with, as soon as it exists, so that a new page is listed without an edit of mkdocs.yml.
+
 **Figures.**
 ``results/`` is written by ``smembed reproduce`` and lives beside ``docs/``, so that the README
 and the summaries show the same PNGs. The generated Results page links them as
@@ -26,6 +30,17 @@ from mkdocs.structure.files import File, Files
 #: import package -> folder of the repository (pyproject.toml's [tool.setuptools.package-dir])
 PACKAGES = {name: name for name in ("envs", "agents", "embedding", "benchmarks")}
 SOURCE_VIEW = Path("build") / "docs-src"
+#: page -> (title in the nav, title of the nav entry it follows)
+LATER_PAGES = {
+    "zoo.md": ("rl-baselines3-zoo", "Tutorial"),
+    "adapting.md": ("Adapting your environment", "Environments"),
+    "roving-eye.md": ("RovingEye in depth", "Environments"),
+    "measures.md": ("Measures", "Measuring a policy"),
+    "baselines.md": ("Baselines", "Measuring a policy"),
+    "scale.md": ("Scale: landmark MDS", "Trajectory distances"),
+    "suite.md": ("The geometry suite", "Reproduction results"),
+    "reliability.md": ("Reliability and security", "Extending"),
+}
 
 
 @event_priority(100)  # before mkdocstrings reads anything
@@ -43,7 +58,23 @@ def on_config(config: Any) -> Any:
         link = view / name
         if not link.is_symlink():
             link.symlink_to(root / folder, target_is_directory=True)
+    _add_later_pages(config["nav"], Path(config["docs_dir"]))
     return config
+
+
+def _add_later_pages(nav: list[Any], docs: Path) -> None:
+    """Insert each existing page of :data:`LATER_PAGES` that the nav lacks after its neighbour."""
+    listed = {v for e in nav if isinstance(e, dict) for v in e.values() if isinstance(v, str)}
+    added: set[str] = set()
+    for page, (title, after) in LATER_PAGES.items():
+        if page in listed or not (docs / page).exists():
+            continue
+        titles = [next(iter(e)) if isinstance(e, dict) else e for e in nav]
+        at = titles.index(after) + 1 if after in titles else len(nav)
+        while at < len(nav) and titles[at] in added:  # keep LATER_PAGES' order
+            at += 1
+        nav.insert(at, {title: page})
+        added.add(title)
 
 
 def on_files(files: Files, config: Any) -> Files:

@@ -82,3 +82,20 @@ def test_mkdocs_build_strict(tmp_path):
     assert "smembed.agents.lspi" in (site / "api" / "agents" / "index.html").read_text()
     assert (site / "results" / "figure1" / "figure1.png").exists()
     assert "checkpoint  timesteps" in (site / "getting-started" / "index.html").read_text()
+
+
+def test_pages_of_other_parts_join_the_nav_when_they_exist(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "docs" / "hooks.py")
+    hooks = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    spec.loader.exec_module(hooks)  # type: ignore[union-attr]
+    (tmp_path / "reliability.md").write_text("# R\n")
+    (tmp_path / "measures.md").write_text("# M\n")
+    nav = [{"Home": "index.md"}, {"Measuring a policy": "measuring.md"}, {"Extending": "x.md"}]
+    hooks._add_later_pages(nav, tmp_path)
+    assert [next(iter(e)) for e in nav] == [
+        "Home", "Measuring a policy", "Measures", "Extending", "Reliability and security",
+    ]  # fmt: skip
+    hooks._add_later_pages(nav, tmp_path)
+    assert len(nav) == 5  # listed once
