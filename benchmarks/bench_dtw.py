@@ -96,7 +96,7 @@ def main(config: Config) -> dict[str, Any]:
     t0 = time.perf_counter()
     dtw_module.pairwise_dtw(warm)
     second_call = time.perf_counter() - t0
-    hits = dtw_module._run_tasks_parallel.stats.cache_hits
+    hits = dtw_module._kernels()._run_tasks_parallel.stats.cache_hits
     cache = "hit" if sum(hits.values()) > 0 else "miss"
     peer = _peer()
     rows = []

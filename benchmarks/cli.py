@@ -31,6 +31,11 @@ BENCHES: dict[str, tuple[str, str]] = {
     "dtw": ("smembed.benchmarks.bench_dtw", "all-pairs DTW against dtaidistance"),
     "mds": ("smembed.benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
     "lspi": ("smembed.benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
+    "cold": ("smembed.benchmarks.bench_cold", "first-checkpoint cost of a fresh install (numba)"),
+    "scale": (
+        "smembed.benchmarks.bench_scale",
+        "landmark MDS at 100,000 starts beside the full method",
+    ),
 }
 
 

@@ -12,30 +12,31 @@ For sequences ``a`` of shape ``(n, d)`` and ``b`` of shape ``(m, d)``::
 Steps (1, 0), (0, 1) and (1, 1) with unit weight, no window, no normalisation by path length and
 no square root of the total. This is exactly what ``dtaidistance.dtw_ndim.distance(a, b,
 inner_dist="euclidean")`` computes (its default ``"squared euclidean"`` differs: squared local
-cost and a square root of the total). The kernels are compiled by numba and cached on disk
-(``cache=True``), so only the first process after a change pays the compilation.
+cost and a square root of the total). The kernels (:mod:`embedding._dtw_kernels`) are compiled
+by numba and cached on disk (``cache=True``), so only the first process after a change pays the
+compilation; small all-pairs work runs the same operations in numpy until they are loaded
+(:data:`NUMPY_BELOW`, :func:`compiled_ready`), so that wait never falls on a small measurement.
 """
 
 from __future__ import annotations
 
-import os
+import subprocess
+import sys
 from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
-import numba
 import numpy as np
 import numpy.typing as npt
-from numba import prange, types
-from numba.core import cgutils
-from numba.extending import intrinsic
 
-# Numba's OpenMP threading layer keeps its workers spinning after a parallel region; beside
-# torch (SB3 policies predict between our calls) that made a GridWorld rollout 10x slower
-# (0.03 s -> 0.33 s on 2 cores). TBB and the workqueue layer let their workers sleep, and the
-# kernels schedule their own work, so they lose nothing. A user's explicit choice wins.
-if not {"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(os.environ):
-    numba.config.THREADING_LAYER_PRIORITY = ["tbb", "workqueue", "omp"]  # type: ignore[attr-defined]
-
-__all__ = ["BlockedSequences", "as_sequences", "cdist_dtw", "dtw", "pairwise_dtw"]
+__all__ = [
+    "BlockedSequences",
+    "as_sequences",
+    "cdist_dtw",
+    "compiled_ready",
+    "dtw",
+    "pairwise_dtw",
+]
 
 
 def _as_sequence(x: npt.ArrayLike, name: str) -> npt.NDArray[np.float64]:
@@ -90,56 +91,6 @@ def as_sequences(sequences: Sequence[npt.ArrayLike]) -> list[npt.NDArray[np.floa
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def _dtw_rows(a: np.ndarray, b: np.ndarray, row: np.ndarray) -> float:  # pragma: no cover
-    """DTW of ``a`` (n, d) and ``b`` (m, d) with one row buffer ``row`` of length >= m + 1."""
-    n, m, d = a.shape[0], b.shape[0], a.shape[1]
-    row[0] = 0.0
-    for j in range(1, m + 1):
-        row[j] = np.inf
-    for i in range(n):
-        diag = row[0]  # D(i, 0)
-        row[0] = np.inf  # D(i + 1, 0)
-        left = np.inf
-        for j in range(m):
-            c = 0.0
-            for k in range(d):
-                t = a[i, k] - b[j, k]
-                c += t * t
-            c = np.sqrt(c)
-            up = row[j + 1]  # D(i, j + 1)
-            best = diag
-            if up < best:
-                best = up
-            if left < best:
-                best = left
-            left = c + best
-            row[j + 1] = left
-            diag = up
-    return float(row[m])
-
-
-@intrinsic
-def _fetch_add(typingctx, counter, value):  # pragma: no cover
-    """Atomically add ``value`` to ``counter[0]`` (an int64 array) and return the old value.
-
-    Numba has no atomics on the CPU and its ``prange`` splits the iterations statically, so this
-    counter is what lets threads take the next task when they are free (dynamic scheduling).
-    """
-    if not (isinstance(counter, types.Array) and counter.dtype == types.int64):
-        return None
-    sig = types.int64(counter, types.int64)
-
-    def codegen(context, builder, signature, args):
-        array_type = signature.args[0]
-        array = context.make_array(array_type)(context, builder, args[0])
-        zero = context.get_constant(types.intp, 0)
-        ptr = cgutils.get_item_pointer(context, builder, array_type, array, [zero])
-        return builder.atomic_rmw("add", ptr, args[1], "monotonic")
-
-    return sig, codegen
-
-
 #: Below this many DP cells (~5 ms on one thread), pairwise_dtw stays on the calling thread:
 #: waking the other threads costs ~0.1 ms on an idle machine and up to ~15 ms on a busy one.
 SERIAL_BELOW = 5_000_000
@@ -149,225 +100,55 @@ SERIAL_BELOW = 5_000_000
 LANES = 16
 
 
-@numba.njit(cache=True, nogil=True)
-def _block_rows_2d(
-    a: np.ndarray, block: np.ndarray, prev: np.ndarray, cur: np.ndarray, left: np.ndarray
-) -> np.ndarray:  # pragma: no cover
-    """DTW of ``a`` (n, 2) against the ``lanes`` sequences of ``block`` (m, 2, lanes).
+#: Below this estimated cost (``max_length**2 * (pairs + 1000)``, about 0.5 s of numpy on one
+#: core; and at most :data:`NUMPY_MAX_PAIRS` pairs), :func:`pairwise_dtw` runs the DP in numpy,
+#: vectorised over all pairs, until the compiled kernel is ready (:func:`compiled_ready`): the
+#: same floating-point operations, so the same bits, without waiting for numba to import and
+#: compile (4-5 s on a fresh install). A default ``smembed train`` checkpoint stays below it,
+#: untrained policies' 100-step trajectories included.
+NUMPY_BELOW = 100_000_000
+#: The numpy path holds a few arrays of ``max_length * d * pairs`` floats; above this many pairs
+#: (about 630 sequences) the compiled kernel is used whatever the cost.
+NUMPY_MAX_PAIRS = 200_000
 
-    ``prev`` and ``cur`` hold at least ``m + 1`` rows of ``lanes``; the row buffer holding
-    ``D(n, :)`` is returned (entry ``[m_w, w]`` is lane ``w``'s distance if its length is
-    ``m_w``; columns past ``m_w`` never feed back into earlier ones, so padding is harmless).
-    The lane loop is innermost and free of loop-carried dependences, so it vectorises; ``left``
-    is its own array (not ``cur[j]``) so that LLVM's run-time alias checks pass.
+_WARM_UP = (
+    "import numpy as np\n"
+    "from smembed.embedding import dtw\n"
+    "rng = np.random.default_rng(0)\n"
+    "dtw._compiled_pairwise([rng.standard_normal((3, 2)) for _ in range(3)])\n"
+)
+_state: dict[str, Any] = {"ready": False, "process": None}
+
+
+def _kernels() -> ModuleType:
+    """Return the compiled kernels, imported (numba, and the on-disk cache) on first use."""
+    from smembed.embedding import _dtw_kernels
+
+    return _dtw_kernels
+
+
+def compiled_ready(start: bool = True) -> bool:
+    """Whether :func:`pairwise_dtw` should use the compiled kernel for small work now.
+
+    True once the kernel has run in this process. Before that, the first call starts a separate
+    Python process (``start``) that loads the kernel, compiling it into numba's on-disk cache if
+    it is not there (on another core, without holding this process's GIL); once that process has
+    finished, this returns True and the next call loads the kernel from the cache (about 0.5 s,
+    once). Until then small work runs in numpy, so no measurement waits for a compilation.
     """
-    n, m, lanes = a.shape[0], block.shape[0], block.shape[2]
-    for w in range(lanes):
-        prev[0, w] = 0.0
-    for j in range(1, m + 1):
-        for w in range(lanes):
-            prev[j, w] = np.inf
-    for i in range(n):
-        a0, a1 = a[i, 0], a[i, 1]
-        for w in range(lanes):
-            left[w] = np.inf  # D(i + 1, 0)
-            cur[0, w] = np.inf  # read as D(i + 1, 0) by the next row, after the swap
-        for j in range(m):
-            b0, b1 = block[j, 0], block[j, 1]
-            diag, up, out = prev[j], prev[j + 1], cur[j + 1]
-            for w in range(lanes):
-                t0 = a0 - b0[w]
-                t1 = a1 - b1[w]
-                best = diag[w]
-                if up[w] < best:
-                    best = up[w]
-                if left[w] < best:
-                    best = left[w]
-                v = np.sqrt(t0 * t0 + t1 * t1) + best
-                out[w] = v
-                left[w] = v
-        prev, cur = cur, prev
-    return prev
-
-
-@numba.njit(cache=True, nogil=True)
-def _block_rows(
-    a: np.ndarray,
-    block: np.ndarray,
-    prev: np.ndarray,
-    cur: np.ndarray,
-    left: np.ndarray,
-    acc: np.ndarray,
-) -> np.ndarray:  # pragma: no cover
-    """:func:`_block_rows_2d` for any ``d`` (``block`` of shape (m, d, lanes))."""
-    n, m, d, lanes = a.shape[0], block.shape[0], block.shape[1], block.shape[2]
-    for w in range(lanes):
-        prev[0, w] = 0.0
-    for j in range(1, m + 1):
-        for w in range(lanes):
-            prev[j, w] = np.inf
-    for i in range(n):
-        for w in range(lanes):
-            left[w] = np.inf  # D(i + 1, 0)
-            cur[0, w] = np.inf  # read as D(i + 1, 0) by the next row, after the swap
-        for j in range(m):
-            for w in range(lanes):
-                acc[w] = 0.0
-            for k in range(d):
-                ak, bk = a[i, k], block[j, k]
-                for w in range(lanes):
-                    t = ak - bk[w]
-                    acc[w] += t * t
-            diag, up, out = prev[j], prev[j + 1], cur[j + 1]
-            for w in range(lanes):
-                best = diag[w]
-                if up[w] < best:
-                    best = up[w]
-                if left[w] < best:
-                    best = left[w]
-                v = np.sqrt(acc[w]) + best
-                out[w] = v
-                left[w] = v
-        prev, cur = cur, prev
-    return prev
-
-
-@numba.njit(cache=True, nogil=True)
-def _run_tasks(
-    flat: np.ndarray,
-    offsets: np.ndarray,
-    order: np.ndarray,
-    blocks: np.ndarray,
-    block_offsets: np.ndarray,
-    block_lengths: np.ndarray,
-    tasks: np.ndarray,
-    counter: np.ndarray,
-    out: np.ndarray,
-) -> None:  # pragma: no cover
-    """Take tasks from ``counter`` until none is left; write their distances into ``out``.
-
-    ``order`` sorts the sequences by length; block ``b`` holds sorted positions
-    ``b * lanes ... b * lanes + lanes - 1``, laid out (m_b, d, lanes) at
-    ``blocks[block_offsets[b]:block_offsets[b + 1]]``, where ``m_b`` is the longest of them, and
-    ``block_lengths[b, w]`` is lane ``w``'s length. Task ``tasks[k]`` is one sorted position
-    against all blocks from its own on (only the later positions are written, in both
-    triangles of ``out``).
-    """
-    n, d = order.shape[0], flat.shape[1]
-    n_blocks, lanes = block_lengths.shape
-    max_m = 0
-    for b in range(n_blocks):
-        max_m = max(max_m, (block_offsets[b + 1] - block_offsets[b]) // (d * lanes))
-    prev = np.empty((max_m + 1, lanes))
-    cur = np.empty((max_m + 1, lanes))
-    left = np.empty(lanes)
-    acc = np.empty(lanes)
-    while True:
-        k: int = _fetch_add(counter, 1)  # type: ignore[call-arg]  # typingctx is implicit
-        if k >= tasks.shape[0]:
-            break
-        t = tasks[k]
-        p = order[t]
-        a = flat[offsets[p] : offsets[p + 1]]
-        for b in range(t // lanes, n_blocks):
-            m = (block_offsets[b + 1] - block_offsets[b]) // (d * lanes)
-            block = blocks[block_offsets[b] : block_offsets[b + 1]].reshape((m, d, lanes))
-            if d == 2:
-                last = _block_rows_2d(a, block, prev, cur, left)
-            else:
-                last = _block_rows(a, block, prev, cur, left, acc)
-            for w in range(lanes):
-                q = b * lanes + w
-                if t < q < n:
-                    v = last[block_lengths[b, w], w]
-                    out[p, order[q]] = v
-                    out[order[q], p] = v
-
-
-@numba.njit(cache=True, parallel=True)
-def _run_tasks_parallel(
-    flat: np.ndarray,
-    offsets: np.ndarray,
-    order: np.ndarray,
-    blocks: np.ndarray,
-    block_offsets: np.ndarray,
-    block_lengths: np.ndarray,
-    tasks: np.ndarray,
-    n_workers: int,
-    out: np.ndarray,
-) -> None:  # pragma: no cover
-    """:func:`_run_tasks` on ``n_workers`` threads sharing one counter.
-
-    Each thread takes the next task (most work first) when it is free, so a thread slowed down
-    by other processes does not hold the others up, as ``prange``'s static split would.
-    """
-    counter = np.zeros(1, dtype=np.int64)
-    for _ in prange(n_workers):
-        _run_tasks(flat, offsets, order, blocks, block_offsets, block_lengths, tasks, counter, out)
-
-
-@numba.njit(cache=True, nogil=True)
-def _run_cross(
-    flat: np.ndarray,
-    offsets: np.ndarray,
-    order: np.ndarray,
-    blocks: np.ndarray,
-    block_offsets: np.ndarray,
-    block_lengths: np.ndarray,
-    tasks: np.ndarray,
-    counter: np.ndarray,
-    out: np.ndarray,
-) -> None:  # pragma: no cover
-    """Rows against columns: take row blocks from ``counter``; write ``out[row, column]``.
-
-    The columns are ``flat[offsets[j]:offsets[j + 1]]``; the rows are blocked as in
-    :func:`_run_tasks` (``order``, ``blocks``, ``block_offsets``, ``block_lengths``). Task
-    ``tasks[k]`` is one row block against every column.
-    """
-    n, d = order.shape[0], flat.shape[1]
-    n_blocks, lanes = block_lengths.shape
-    max_m = 0
-    for b in range(n_blocks):
-        max_m = max(max_m, (block_offsets[b + 1] - block_offsets[b]) // (d * lanes))
-    prev = np.empty((max_m + 1, lanes))
-    cur = np.empty((max_m + 1, lanes))
-    left = np.empty(lanes)
-    acc = np.empty(lanes)
-    while True:
-        k: int = _fetch_add(counter, 1)  # type: ignore[call-arg]  # typingctx is implicit
-        if k >= tasks.shape[0]:
-            break
-        b = tasks[k]
-        m = (block_offsets[b + 1] - block_offsets[b]) // (d * lanes)
-        block = blocks[block_offsets[b] : block_offsets[b + 1]].reshape((m, d, lanes))
-        for j in range(offsets.shape[0] - 1):
-            a = flat[offsets[j] : offsets[j + 1]]
-            if d == 2:
-                last = _block_rows_2d(a, block, prev, cur, left)
-            else:
-                last = _block_rows(a, block, prev, cur, left, acc)
-            for w in range(lanes):
-                q = b * lanes + w
-                if q < n:
-                    out[order[q], j] = last[block_lengths[b, w], w]
-
-
-@numba.njit(cache=True, parallel=True)
-def _run_cross_parallel(
-    flat: np.ndarray,
-    offsets: np.ndarray,
-    order: np.ndarray,
-    blocks: np.ndarray,
-    block_offsets: np.ndarray,
-    block_lengths: np.ndarray,
-    tasks: np.ndarray,
-    n_workers: int,
-    out: np.ndarray,
-) -> None:  # pragma: no cover
-    """:func:`_run_cross` on ``n_workers`` threads sharing one counter."""
-    counter = np.zeros(1, dtype=np.int64)
-    for _ in prange(n_workers):
-        _run_cross(flat, offsets, order, blocks, block_offsets, block_lengths, tasks, counter, out)
+    if _state["ready"]:
+        return True
+    proc = _state["process"]
+    if proc is None:
+        if start:
+            _state["process"] = subprocess.Popen(
+                [sys.executable, "-c", _WARM_UP],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        return False
+    return proc.poll() is not None
 
 
 def dtw(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
@@ -395,7 +176,7 @@ def dtw(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     0.0
     """
     x, y = as_sequences([a, b])
-    return float(_dtw_rows(x, y, np.empty(y.shape[0] + 1)))
+    return float(_kernels()._dtw_rows(x, y, np.empty(y.shape[0] + 1)))
 
 
 def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
@@ -428,8 +209,23 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
     ValueError
         On an empty list, an empty sequence, different ``d`` or a NaN/inf value.
     """
-    rows = BlockedSequences(as_sequences(sequences))
-    n, lengths, order = rows.n, rows.lengths, rows.order
+    seqs = as_sequences(sequences)
+    n = len(seqs)
+    longest = max(x.shape[0] for x in seqs)
+    pairs = n * (n - 1) // 2
+    small = pairs <= NUMPY_MAX_PAIRS and longest * longest * (pairs + 1000) < NUMPY_BELOW
+    if small and not compiled_ready():
+        return _numpy_pairwise(seqs)
+    out = _compiled_pairwise(seqs)
+    _state["ready"] = True
+    return out
+
+
+def _compiled_pairwise(seqs: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+    """:func:`pairwise_dtw` through the compiled kernels."""
+    n = len(seqs)
+    rows = BlockedSequences(seqs)
+    lengths, order = rows.lengths, rows.order
     flat, offsets = _flatten(rows.sequences)
     block_m = rows.block_lengths.max(axis=1)
     # Work of the task of sorted position t: its length times the cells of the blocks after it.
@@ -438,11 +234,53 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
     tasks = np.argsort(-work, kind="stable")
     out = np.zeros((n, n))
     args = (flat, offsets, order, rows.blocks, rows.block_offsets, rows.block_lengths, tasks)
-    n_workers = min(n, numba.get_num_threads())
+    k = _kernels()
+    n_workers = min(n, k.get_num_threads())
     if n_workers == 1 or work.sum() < SERIAL_BELOW:
-        _run_tasks(*args, np.zeros(1, dtype=np.int64), out)
+        k._run_tasks(*args, np.zeros(1, dtype=np.int64), out)
     else:
-        _run_tasks_parallel(*args, n_workers, out)
+        k._run_tasks_parallel(*args, n_workers, out)
+    return out
+
+
+def _numpy_pairwise(seqs: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+    """:func:`pairwise_dtw` in numpy, the DP vectorised over all pairs ``i < j`` at once.
+
+    Each cell takes the same operations as the compiled kernels (``sqrt`` of the sum of squared
+    differences, accumulated in ``k`` order from 0, plus the minimum of the three neighbours),
+    so the entries are the same bits. Sequences are zero-padded to the longest; a pair's
+    distance is read at its own lengths (padding only feeds cells after them).
+    """
+    n, d = len(seqs), seqs[0].shape[1]
+    lengths = np.array([x.shape[0] for x in seqs], dtype=np.int64)
+    m = int(lengths.max())
+    padded = np.zeros((n, m, d))
+    for i, x in enumerate(seqs):
+        padded[i, : x.shape[0]] = x
+    rows, cols = np.triu_indices(n, 1)
+    a = np.ascontiguousarray(padded[rows].transpose(1, 2, 0))  # (m, d, P)
+    b = np.ascontiguousarray(padded[cols].transpose(1, 2, 0))
+    la, lb = lengths[rows], lengths[cols]
+    prev = np.full((m + 1, len(rows)), np.inf)
+    prev[0] = 0.0
+    cur = np.empty_like(prev)
+    result = np.zeros(len(rows))
+    for i in range(m):
+        acc = np.zeros((m, len(rows)))
+        for k in range(d):
+            t = a[i, k][None, :] - b[:, k, :]
+            acc += t * t
+        cost = np.sqrt(acc)
+        cur[0] = np.inf
+        for j in range(m):
+            best = np.minimum(np.minimum(prev[j], prev[j + 1]), cur[j])
+            np.add(cost[j], best, out=cur[j + 1])
+        ends = np.flatnonzero(la == i + 1)
+        result[ends] = cur[lb[ends], ends]
+        prev, cur = cur, prev
+    out = np.zeros((n, n))
+    out[rows, cols] = result
+    out[cols, rows] = result
     return out
 
 
@@ -509,11 +347,12 @@ class BlockedSequences:
             self.block_lengths,
             self._tasks,
         )
-        n_workers = min(len(self._tasks), numba.get_num_threads())
+        k = _kernels()
+        n_workers = min(len(self._tasks), k.get_num_threads())
         if n_workers == 1 or self._cells_per_column * flat.shape[0] < SERIAL_BELOW:
-            _run_cross(*args, np.zeros(1, dtype=np.int64), out)
+            k._run_cross(*args, np.zeros(1, dtype=np.int64), out)
         else:
-            _run_cross_parallel(*args, n_workers, out)
+            k._run_cross_parallel(*args, n_workers, out)
         return out
 
 

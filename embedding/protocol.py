@@ -26,10 +26,32 @@ Optional:
 - ``shortest_path_lengths(starts) -> ndarray of int, shape (n,)``: for policy optimality.
 - ``max_steps: int``: the episode limit of an env that counts its own steps (no
   ``max_episode_steps`` in its spec); rollouts then cap at it instead of 100.
+- ``reset_batch`` and ``step_batch``: the batch protocol below.
 
 Rollouts step one copy of the environment per start (``copy.deepcopy``), so an environment that
 holds large read-only data should share it between copies (keep it in an object whose
 ``__deepcopy__`` returns itself).
+
+Batch protocol (optional; GridWorld and RovingEye offer it)
+-----------------------------------------------------------
+An environment whose whole episode state is its pose and its step count, with deterministic
+dynamics, can step many agents at once and spare the rollout its copies (at 100,000 starts the
+copies and their per-step Python calls are most of the cost):
+
+- ``reset_batch(starts) -> (observations, poses, success)``: for ``starts`` of shape
+  ``(n, d_pose)``, exactly what ``reset(options={"start": starts[i]})`` returns for each ``i``,
+  stacked: the observations as one batch (first axis ``n``), ``info["pose"]`` as ``poses`` of
+  shape ``(n, d_pose)`` and ``info["is_success"]`` as a bool array.
+- ``step_batch(poses, actions, elapsed) -> (observations, poses, rewards, terminated,
+  truncated, success)``: for agents at ``poses`` (as the env reported them) that have taken
+  ``elapsed`` steps (int array; for an env that truncates itself), exactly what ``step(actions[i])``
+  returns from each agent's state: arrays of length ``n``, the observations as one batch.
+
+:func:`embedding.rollouts.rollout` uses it when ``env.unwrapped`` has both methods and the env is
+wrapped in nothing but gymnasium's bookkeeping wrappers (``TimeLimit``, ``OrderEnforcing``,
+``PassiveEnvChecker``: any other wrapper could change observations or actions, so the copies are
+used); the ``TimeLimit``'s limit caps the steps as it would have. "Exactly" is checked by the
+tests: the same trajectories, bit for bit, as stepping one copy per start.
 
 Policy
 ------

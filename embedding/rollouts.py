@@ -7,6 +7,13 @@ once; a copy stops when its episode terminates (the goal, ``info["is_success"]``
 (the env's own time limit) or reaches the step cap. A trajectory that never reaches the goal is
 kept and flagged in ``Trajectories.reached``.
 
+An environment that offers the batch protocol (``reset_batch``/``step_batch``,
+:mod:`embedding.protocol`; GridWorld and RovingEye do) is not copied at all: every trajectory is
+a pose and a step count, and one ``step_batch`` call per time step moves all unfinished ones, with
+the same trajectories as the copies would give. The step loop records, per step, which
+trajectories moved, their actions and their new poses; the trajectories are assembled from those
+records at the end (one ``motor_vectors`` call for all actions).
+
 The sequence handed to trajectory distances
 -------------------------------------------
 :meth:`Trajectories.sequences` returns, per trajectory, the motor vectors of the actions taken
@@ -269,6 +276,214 @@ def _check_starts(starts: Any) -> npt.NDArray[np.float64]:
     return s
 
 
+#: Wrappers that ``gym.make`` adds and that change neither observations, actions nor dynamics:
+#: an env wrapped only in these may be stepped through ``env.unwrapped``'s batch protocol.
+BOOKKEEPING_WRAPPERS = ("TimeLimit", "OrderEnforcing", "PassiveEnvChecker")
+
+
+def _batch_capable(env: Any, base: Any) -> bool:
+    """Whether ``rollout`` may use ``base``'s batch protocol for ``env``."""
+    if not (
+        callable(getattr(base, "reset_batch", None)) and callable(getattr(base, "step_batch", None))
+    ):
+        return False
+    e = env
+    while e is not base:
+        if type(e).__name__ not in BOOKKEEPING_WRAPPERS or not hasattr(e, "env"):
+            return False
+        e = e.env
+    return True
+
+
+def _time_limit(env: Any) -> int | None:
+    """Return the limit of the ``TimeLimit`` wrapper in ``env``'s chain, if any."""
+    e = env
+    while hasattr(e, "env"):
+        if type(e).__name__ == "TimeLimit":
+            return int(e._max_episode_steps)
+        e = e.env
+    return None
+
+
+class _Copies:
+    """One ``copy.deepcopy`` of the env per trajectory, stepped one by one."""
+
+    def __init__(self, env: Any, starts: npt.NDArray[np.float64], seeds: npt.NDArray[Any]):
+        self.copies = [copy.deepcopy(env) for _ in range(len(starts))]
+        self.obs: list[Any] = []
+        poses, success = [], []
+        for e, start, seed in zip(self.copies, starts, seeds, strict=True):
+            o, info = e.reset(seed=int(seed), options={"start": start})
+            self.obs.append(o)
+            poses.append(_pose(info, "reset"))
+            success.append(bool(info.get("is_success", False)))
+        self.reset_poses = np.array(poses)
+        self.reset_success = np.array(success, dtype=bool)
+
+    def observations(self, ask: npt.NDArray[np.int64]) -> Any:
+        return _stack([self.obs[i] for i in ask])
+
+    def step(self, active: npt.NDArray[np.int64], actions: npt.NDArray[Any]) -> tuple[Any, ...]:
+        n = len(active)
+        poses, rewards = [], np.zeros(n)
+        done, success = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        for j, i in enumerate(active.tolist()):
+            o, r, terminated, truncated, info = self.copies[i].step(actions[j])
+            self.obs[i] = o
+            poses.append(_pose(info, "step"))
+            rewards[j] = float(r)
+            done[j] = bool(terminated or truncated)
+            success[j] = bool(info.get("is_success", False))
+        return np.array(poses), rewards, done, success
+
+    def close(self) -> None:
+        for e in self.copies:
+            e.close()
+
+
+class _Batched:
+    """Every trajectory as a pose and a step count, stepped by ``base.step_batch`` at once."""
+
+    def __init__(self, base: Any, starts: npt.NDArray[np.float64]) -> None:
+        self.base = base
+        obs, poses, success = base.reset_batch(starts)
+        self.obs = np.asarray(obs)
+        self.poses = np.asarray(poses, dtype=np.float64).reshape(len(starts), -1)
+        self.elapsed = np.zeros(len(starts), dtype=np.int64)
+        self.reset_poses = self.poses.copy()
+        self.reset_success = np.asarray(success, dtype=bool)
+
+    def observations(self, ask: npt.NDArray[np.int64]) -> Any:
+        return self.obs[ask]
+
+    def step(self, active: npt.NDArray[np.int64], actions: npt.NDArray[Any]) -> tuple[Any, ...]:
+        obs, poses, rewards, terminated, truncated, success = self.base.step_batch(
+            self.poses[active], actions, self.elapsed[active]
+        )
+        self.obs[active] = obs
+        poses = np.asarray(poses, dtype=np.float64).reshape(len(active), -1)
+        self.poses[active] = poses
+        self.elapsed[active] += 1
+        done = np.asarray(terminated, dtype=bool) | np.asarray(truncated, dtype=bool)
+        return poses, np.asarray(rewards, dtype=np.float64), done, np.asarray(success, dtype=bool)
+
+    def close(self) -> None:
+        pass
+
+
+@dataclass
+class _Steps:
+    """What the step loop recorded: per step, which trajectories moved, how, and where to."""
+
+    who: list[npt.NDArray[np.int64]] = field(default_factory=list)
+    actions: list[npt.NDArray[Any]] = field(default_factory=list)
+    poses: list[npt.NDArray[np.float64]] = field(default_factory=list)
+
+
+def _step_loop(
+    policy: Any,
+    envs: _Copies | _Batched,
+    cap: int,
+    gamma: float,
+    deterministic: bool,
+) -> tuple[_Steps, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """Ask the policy once per step for all unfinished trajectories; step them; record."""
+    n = len(envs.reset_success)
+    reached = envs.reset_success.copy()
+    done = reached.copy()
+    returns, scores = np.zeros(n), np.zeros(n)
+    steps = _Steps()
+    state: Any = None
+    recurrent = False
+    episode_start = np.ones(n, dtype=bool)
+    for t in range(cap):
+        active = np.flatnonzero(~done)
+        if active.size == 0:
+            break
+        # The first call asks every copy: a recurrent policy's state then has a row per copy.
+        ask = np.arange(n) if recurrent or t == 0 else active
+        batch_actions, state = policy.predict(
+            envs.observations(ask),
+            state=state,
+            episode_start=episode_start[ask],
+            deterministic=deterministic,
+        )
+        if t == 0:
+            recurrent = state is not None
+        episode_start[:] = False
+        batch_actions = np.asarray(batch_actions)
+        taken = batch_actions if len(ask) == len(active) else batch_actions[~done[ask]]
+        poses, rewards, finished, success = envs.step(active, taken)
+        steps.who.append(active)
+        steps.actions.append(taken)
+        steps.poses.append(poses)
+        returns[active] += rewards
+        scores[active] += gamma**t * rewards
+        done[active] = finished
+        reached[active[finished]] = success[finished]
+    envs.close()
+    return steps, returns, scores, reached
+
+
+def _group(
+    who: npt.NDArray[np.int64], values: npt.NDArray[Any], n: int
+) -> tuple[list[npt.NDArray[Any]], npt.NDArray[np.int64]]:
+    """Split per-step ``values`` into one array per trajectory, in time order."""
+    order = np.argsort(who, kind="stable")
+    counts = np.bincount(who, minlength=n)
+    return np.split(values[order], np.cumsum(counts)[:-1]), counts
+
+
+def _assemble(
+    steps: _Steps,
+    envs: _Copies | _Batched,
+    env: Any,
+    base: Any,
+    shape: tuple[int, int],
+    sums: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]],
+    gamma: float,
+) -> Trajectories:
+    """Trajectories from the recorded steps (motor vectors asked once for all actions)."""
+    n = shape[0] * shape[1]
+    if steps.who:
+        who = np.concatenate(steps.who)
+        flat_actions = np.concatenate(steps.actions)
+        motor = np.asarray(base.motor_vectors(flat_actions), dtype=np.float64)
+        motor = motor.reshape(len(who), -1)
+        step_poses = np.concatenate(steps.poses)
+    else:  # every start on the goal: ask one action's motor vector for its dimension only
+        who = np.zeros(0, dtype=np.int64)
+        flat_actions = np.zeros((0, *env.action_space.shape), dtype=env.action_space.dtype)
+        probe = np.asarray(copy.deepcopy(env.action_space).sample())[None]
+        d = np.asarray(base.motor_vectors(probe), dtype=np.float64).reshape(1, -1).shape[1]
+        motor = np.zeros((0, d))
+        step_poses = np.zeros((0, envs.reset_poses.shape[1]))
+    actions, lengths = _group(who, flat_actions, n)
+    motors, _ = _group(who, motor, n)
+    everyone = np.arange(n)
+    poses, _ = _group(
+        np.concatenate([everyone, who]), np.concatenate([envs.reset_poses, step_poses]), n
+    )
+    n_samples = shape[1]
+
+    def grid(values: list[Any]) -> list[list[Any]]:
+        return [values[i * n_samples : (i + 1) * n_samples] for i in range(shape[0])]
+
+    returns, scores, reached = sums
+    return Trajectories(
+        starts=envs.reset_poses[::n_samples].copy(),
+        actions=grid(actions),
+        motor=grid(motors),
+        poses=grid(poses),
+        returns=returns.reshape(shape),
+        scores=scores.reshape(shape),
+        lengths=lengths.astype(np.int64).reshape(shape),
+        reached=reached.reshape(shape),
+        score_discount=gamma,
+        d_motor=int(motor.shape[1]),
+    )
+
+
 def rollout(
     policy: Any,
     env: Any,
@@ -279,6 +494,7 @@ def rollout(
     max_steps: int | None = None,
     seed: int | None = None,
     n_starts: int | None = None,
+    batch: bool | None = None,
 ) -> Trajectories:
     """Roll ``policy`` out from each start pose until the goal or the step cap, batched.
 
@@ -309,6 +525,12 @@ def rollout(
         starts' sample).
     n_starts : int, optional
         Passed to ``evaluation_starts`` when ``starts`` is None.
+    batch : bool, optional
+        Step all trajectories through ``env.unwrapped``'s batch protocol
+        (``reset_batch``/``step_batch``, :mod:`embedding.protocol`) instead of one env copy per
+        trajectory: no copies, and the same trajectories. None (default): when the env offers it
+        and is wrapped in nothing but gymnasium's bookkeeping wrappers
+        (:data:`BOOKKEEPING_WRAPPERS`); True: required (``ValueError`` otherwise); False: copies.
 
     Returns
     -------
@@ -328,90 +550,27 @@ def rollout(
         )
     if not isinstance(n_samples, (int, np.integer)) or isinstance(n_samples, bool) or n_samples < 1:
         raise ValueError(f"n_samples must be an int >= 1; got {n_samples!r}.")
+    use_batch = _batch_capable(env, base)
+    if batch is True and not use_batch:
+        raise ValueError(
+            "batch=True needs an env whose unwrapped env has reset_batch and step_batch and whose "
+            f"wrappers are only {BOOKKEEPING_WRAPPERS}; {type(env).__name__} is not."
+        )
+    use_batch = use_batch and batch is not False
     cap = resolve_max_steps(env, max_steps)
     rng = np.random.default_rng(seed)
     if starts is None:
         starts = base.evaluation_starts(n=n_starts, rng=rng if seed is not None else None)
     start_poses = _check_starts(starts)
-    n_st = start_poses.shape[0]
-    n = n_st * int(n_samples)
+    shape = (start_poses.shape[0], int(n_samples))
+    every = np.repeat(start_poses, n_samples, axis=0)
     gamma = float(getattr(base, "score_discount", 1.0))
-
-    copies = [copy.deepcopy(env) for _ in range(n)]
-    seeds = rng.integers(0, 2**63 - 1, size=n)
-    obs: list[Any] = []
-    poses: list[list[npt.NDArray[np.float64]]] = []
-    reached = np.zeros(n, dtype=bool)
-    for i, e in enumerate(copies):
-        o, info = e.reset(seed=int(seeds[i]), options={"start": start_poses[i // n_samples]})
-        obs.append(o)
-        poses.append([_pose(info, "reset")])
-        reached[i] = bool(info.get("is_success", False))
-    done = reached.copy()
-    actions: list[list[Any]] = [[] for _ in range(n)]
-    returns = np.zeros(n)
-    scores = np.zeros(n)
-    state: Any = None
-    recurrent = False
-    episode_start = np.ones(n, dtype=bool)
-    for t in range(cap):
-        active = np.flatnonzero(~done)
-        if active.size == 0:
-            break
-        # The first call asks every copy: a recurrent policy's state then has a row per copy.
-        ask = np.arange(n) if recurrent or t == 0 else active
-        batch_actions, state = policy.predict(
-            _stack([obs[i] for i in ask]),
-            state=state,
-            episode_start=episode_start[ask],
-            deterministic=deterministic,
-        )
-        if t == 0:
-            recurrent = state is not None
-        episode_start[:] = False
-        batch_actions = np.asarray(batch_actions)
-        row = {i: j for j, i in enumerate(ask.tolist())}
-        discount = gamma**t
-        for i in active.tolist():
-            a = batch_actions[row[i]]
-            o, r, terminated, truncated, info = copies[i].step(a)
-            obs[i] = o
-            actions[i].append(a)
-            poses[i].append(_pose(info, "step"))
-            returns[i] += float(r)
-            scores[i] += discount * float(r)
-            if terminated or truncated:
-                done[i] = True
-                reached[i] = bool(info.get("is_success", False))
-    for e in copies:
-        e.close()
-
-    lengths = np.array([len(a) for a in actions], dtype=np.int64)
-    flat = [np.asarray(a) for a in actions]
-    taken = [f for f in flat if f.size]
-    if taken:
-        all_motor = np.asarray(base.motor_vectors(np.concatenate(taken)), dtype=np.float64)
-        all_motor = all_motor.reshape(int(lengths.sum()), -1)
-    else:  # every start on the goal: ask one action's motor vector for its dimension only
-        probe = np.asarray(copy.deepcopy(env.action_space).sample())[None]
-        d = np.asarray(base.motor_vectors(probe), dtype=np.float64).reshape(1, -1).shape[1]
-        all_motor = np.zeros((0, d))
-    d_motor = all_motor.shape[1]
-    split = np.split(all_motor, np.cumsum(lengths)[:-1])
-
-    def grid(values: list[Any]) -> list[list[Any]]:
-        return [values[i * n_samples : (i + 1) * n_samples] for i in range(n_st)]
-
-    shape = (n_st, int(n_samples))
-    return Trajectories(
-        starts=np.array([p[0] for p in poses[::n_samples]]),
-        actions=grid(flat),
-        motor=grid(split),
-        poses=grid([np.array(p) for p in poses]),
-        returns=returns.reshape(shape),
-        scores=scores.reshape(shape),
-        lengths=lengths.reshape(shape),
-        reached=reached.reshape(shape),
-        score_discount=gamma,
-        d_motor=int(d_motor),
-    )
+    envs: _Copies | _Batched
+    if use_batch:
+        limit = _time_limit(env)
+        cap = cap if limit is None else min(cap, limit)
+        envs = _Batched(base, every)
+    else:
+        envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
+    steps, returns, scores, reached = _step_loop(policy, envs, cap, gamma, deterministic)
+    return _assemble(steps, envs, env, base, shape, (returns, scores, reached), gamma)

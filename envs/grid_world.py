@@ -206,6 +206,84 @@ class GridWorldEnv(gym.Env[Any, np.int64]):
             {"pose": np.array(self._poses[s]), "is_success": done},
         )
 
+    # -- batch protocol (embedding.protocol): many agents at once, no copies --------------------
+    def _observe_batch(self, states: npt.NDArray[np.int64]) -> npt.NDArray[Any]:
+        if self.obs_type == "index":
+            return states.copy()
+        obs = np.zeros((len(states), self.n_states), dtype=np.float32)
+        obs[np.arange(len(states)), states] = 1.0
+        return obs
+
+    def reset_batch(
+        self, starts: npt.ArrayLike
+    ) -> tuple[npt.NDArray[Any], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+        """``reset(options={"start": s})`` for every ``s`` of ``starts`` at once.
+
+        Parameters
+        ----------
+        starts : array-like of shape (n, 2)
+            ``(row, col)`` of free cells.
+
+        Returns
+        -------
+        observations : ndarray of shape (n,) or (n, n_states)
+        poses : ndarray of shape (n, 2)
+            ``info["pose"]`` of each reset.
+        success : ndarray of bool, shape (n,)
+            ``info["is_success"]``.
+        """
+        p = np.asarray(starts, dtype=np.float64).reshape(-1, 2)
+        states = np.array([self.state_of(x) for x in p], dtype=np.int64)
+        return (
+            self._observe_batch(states),
+            self.cells[states].astype(np.float64),
+            states == (self.goal_state),
+        )
+
+    def step_batch(
+        self, poses: npt.ArrayLike, actions: npt.ArrayLike, elapsed: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[Any],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+    ]:
+        """:meth:`step` for many agents at once, each given by its pose.
+
+        Parameters
+        ----------
+        poses : array-like of shape (n, 2)
+            ``(row, col)`` of each agent (as ``info["pose"]`` gave it).
+        actions : array-like of int, shape (n,)
+        elapsed : array-like of int, shape (n,)
+            Steps each agent has taken (unused: the time limit is the wrapper's).
+
+        Returns
+        -------
+        observations, poses, rewards, terminated, truncated, success
+            Arrays of length ``n``: what ``step`` returns from each agent's state, with
+            ``info["pose"]`` and ``info["is_success"]`` as ``poses`` and ``success``.
+        """
+        p = np.asarray(poses, dtype=np.float64).reshape(-1, 2).astype(np.int64)
+        a = np.asarray(actions).reshape(-1)
+        if a.size and (a.min() < 0 or a.max() >= self.n_actions):
+            raise ValueError(
+                f"actions must be in 0..{self.n_actions - 1}; got values {a.min()}..{a.max()}."
+            )
+        states = self.next_state[self._index[p[:, 0], p[:, 1]], a.astype(np.int64)]
+        done = states == self.goal_state
+        no = np.zeros(len(states), dtype=bool)
+        return (
+            self._observe_batch(states),
+            self.cells[states].astype(np.float64),
+            done.astype(np.float64),
+            done,
+            no,
+            done.copy(),
+        )
+
     def render(self) -> str | npt.NDArray[np.uint8] | None:
         """``"ansi"``: text (``#`` wall, ``G`` goal, ``A`` agent); ``"rgb_array"``: an image."""
         if self.render_mode is None:

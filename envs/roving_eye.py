@@ -209,6 +209,71 @@ def gradient_rollout(
     return steps
 
 
+def _check_options(
+    render_modes: list[str], action_type: str, ballistic: Any, render_mode: str | None
+) -> None:
+    """Validate the action type, ``ballistic`` and the render mode (one-line errors)."""
+    if action_type not in ACTION_TYPES:
+        raise ValueError(f"action_type must be one of {ACTION_TYPES}; got {action_type!r}.")
+    if not isinstance(ballistic, (bool, np.bool_)):
+        raise TypeError(f"ballistic must be a bool; got {ballistic!r}.")
+    if ballistic and action_type != "continuous":
+        raise ValueError(
+            "ballistic=True needs action_type='continuous' (one jump of any length); "
+            f"got action_type={action_type!r}."
+        )
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(f"render_mode must be one of {render_modes} or None; got {render_mode!r}.")
+
+
+def load_scene(
+    image: Any, eye_size: Any, sigma: float | None = None, merge_radius: float = 5.0
+) -> Scene:
+    """Load ``image``, validate the eye and filter sizes, and return its (cached) scene.
+
+    Parameters
+    ----------
+    image : None, str, os.PathLike or ndarray
+        See :func:`load_image`.
+    eye_size : int
+        In [3, min(H, W)].
+    sigma : float, optional
+        Filter scale; default ``((eye_size - 1) // 2) / 3``, the widest that fits in the eye.
+    merge_radius : float, default=5.0
+
+    Returns
+    -------
+    Scene
+        From :func:`envs.saliency.get_scene`, with at least one goal.
+    """
+    img = load_image(image)
+    h, w = img.shape
+    if img.size and img.min() == img.max():
+        raise ValueError(
+            f"image is constant (every pixel is {img.flat[0]}): it has no perceptual goal."
+        )
+    if not _is_int(eye_size) or not 3 <= eye_size <= min(h, w):
+        raise ValueError(
+            f"eye_size must be an int in [3, {min(h, w)}] (the image is {h} x {w}); "
+            f"got {eye_size!r}."
+        )
+    widest = ((int(eye_size) - 1) // 2) / 3.0
+    sigma = widest if sigma is None else _positive("sigma", sigma)
+    if 2 * kernel_radius(sigma) + 1 > eye_size:
+        raise ValueError(
+            f"sigma must be in (0, {widest:.4g}] so that the directional filters "
+            f"(2 ceil(3 sigma) + 1 pixels wide) fit inside an eye of {eye_size}; got {sigma!r}."
+        )
+    scene = get_scene(img, int(eye_size), sigma, _positive("merge_radius", merge_radius))
+    if scene.n_goals == 0:
+        raise ValueError(
+            "image has no perceptual goal: no local maximum of the smoothed intensity lies "
+            "inside the pose domain (a constant or featureless image, or an eye as large as "
+            "the image?)."
+        )
+    return scene
+
+
 class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     """A small square eye that moves over a static natural image towards a perceptual goal.
 
@@ -318,56 +383,17 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         render_mode: str | None = None,
         render_scale: int = 2,
     ) -> None:
-        if action_type not in ACTION_TYPES:
-            raise ValueError(f"action_type must be one of {ACTION_TYPES}; got {action_type!r}.")
-        if not isinstance(ballistic, (bool, np.bool_)):
-            raise TypeError(f"ballistic must be a bool; got {ballistic!r}.")
-        if ballistic and action_type != "continuous":
-            raise ValueError(
-                "ballistic=True needs action_type='continuous' (one jump of any length); "
-                f"got action_type={action_type!r}."
-            )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None; "
-                f"got {render_mode!r}."
-            )
+        _check_options(self.metadata["render_modes"], action_type, ballistic, render_mode)
         if not _is_int(render_scale) or render_scale < 1:
             raise ValueError(f"render_scale must be an int >= 1; got {render_scale!r}.")
         if not _is_int(max_steps) or max_steps < 1:
             raise ValueError(f"max_steps must be an int >= 1; got {max_steps!r}.")
-        img = load_image(image)
-        h, w = img.shape
-        if img.size and img.min() == img.max():
-            raise ValueError(
-                f"image is constant (every pixel is {img.flat[0]}): it has no perceptual goal."
-            )
-        if not _is_int(eye_size) or not 3 <= eye_size <= min(h, w):
-            raise ValueError(
-                f"eye_size must be an int in [3, {min(h, w)}] (the image is {h} x {w}); "
-                f"got {eye_size!r}."
-            )
-        widest = ((int(eye_size) - 1) // 2) / 3.0
-        sigma = widest if sigma is None else _positive("sigma", sigma)
-        if 2 * kernel_radius(sigma) + 1 > eye_size:
-            raise ValueError(
-                f"sigma must be in (0, {widest:.4g}] so that the directional filters "
-                f"(2 ceil(3 sigma) + 1 pixels wide) fit inside an eye of {eye_size}; got {sigma!r}."
-            )
+        self.scene: Scene = load_scene(image, eye_size, sigma, merge_radius)
+        sc = self.scene
         self.step_size = _positive("step_size", step_size)
         self.goal_radius = (
             self.step_size if goal_radius is None else _positive("goal_radius", goal_radius)
         )
-        merge_radius = _positive("merge_radius", merge_radius)
-
-        self.scene: Scene = get_scene(img, int(eye_size), sigma, merge_radius)
-        sc = self.scene
-        if sc.n_goals == 0:
-            raise ValueError(
-                "image has no perceptual goal: no local maximum of the smoothed intensity lies "
-                "inside the pose domain (a constant or featureless image, or an eye as large as "
-                "the image?)."
-            )
         self.goal_index = _goal_index(goal, sc.n_goals)
         self.goal: npt.NDArray[np.float64] = sc.goals[self.goal_index]
 
@@ -565,6 +591,91 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         reward = 1.0 - d / self.diagonal if terminated or truncated else 0.0
         info = {"pose": np.array(self.pose), "distance_to_goal": d, "is_success": success}
         return self._observe(), reward, terminated, truncated, info
+
+    # -- batch protocol (embedding.protocol): many eyes at once, no copies ----------------------
+    def _observe_batch(self, poses: npt.NDArray[np.float64]) -> npt.NDArray[np.uint8]:
+        o, image, patch = self._off, self.scene.image, self._patch
+        out = np.empty((len(poses), *self._shape), dtype=np.uint8)
+        for i, (x, y) in enumerate(poses.tolist()):
+            out[i, :, :, 0] = cv2.getRectSubPix(image, patch, (x + o, y + o))
+        return out
+
+    def _distances(self, poses: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        dx, dy = poses[:, 0] - self._gxy[0], poses[:, 1] - self._gxy[1]
+        return np.sqrt(dx * dx + dy * dy)
+
+    def reset_batch(
+        self, starts: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+        """``reset(options={"start": s})`` for every ``s`` of ``starts`` at once.
+
+        Parameters
+        ----------
+        starts : array-like of shape (n, 2)
+            ``(x, y)`` inside the image (clipped into the pose domain, as :meth:`reset` does).
+
+        Returns
+        -------
+        observations : ndarray of uint8, shape (n, eye_size, eye_size, 1)
+        poses : ndarray of shape (n, 2)
+            ``info["pose"]`` of each reset.
+        success : ndarray of bool, shape (n,)
+            ``info["is_success"]``.
+        """
+        p = np.array([self._check_start(s) for s in np.asarray(starts, dtype=np.float64)])
+        p = p.reshape(-1, 2)
+        return self._observe_batch(p), p, self._distances(p) <= self.goal_radius
+
+    def step_batch(
+        self, poses: npt.ArrayLike, actions: npt.ArrayLike, elapsed: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.uint8],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+    ]:
+        """:meth:`step` for many eyes at once, each given by its pose and step count.
+
+        The same floating-point operations as :meth:`step`, so the results are equal exactly.
+
+        Parameters
+        ----------
+        poses : array-like of shape (n, 2)
+            ``(x, y)`` of each eye, inside the pose domain (as ``info["pose"]`` gave it).
+        actions : array-like, shape (n,) (``discrete16``) or (n, 2) (``continuous``)
+        elapsed : array-like of int, shape (n,)
+            Steps each eye has taken before this one (for the ``max_steps`` truncation).
+
+        Returns
+        -------
+        observations, poses, rewards, terminated, truncated, success
+            Arrays of length ``n``: what ``step`` returns from each eye's state, with
+            ``info["pose"]`` and ``info["is_success"]`` as ``poses`` and ``success``.
+        """
+        p = np.asarray(poses, dtype=np.float64).reshape(-1, 2)
+        if self.action_type == "discrete16":
+            k = np.asarray(actions).reshape(-1)
+            if k.size and (k.min() < 0 or k.max() >= N_DIRECTIONS):
+                raise ValueError(
+                    f"actions must be ints in 0..{N_DIRECTIONS - 1}; got {k.min()}..{k.max()}."
+                )
+            move = self.motor_table[k.astype(np.int64)]
+        else:
+            a = np.asarray(actions, dtype=np.float64).reshape(-1, 2)
+            if not np.all(np.isfinite(a)):
+                raise ValueError("actions must be finite.")
+            move = self.max_displacement * np.clip(a, -1.0, 1.0)
+        lo, hi = np.array(self._lo), np.array(self._hi)
+        new = np.minimum(np.maximum(p + move, lo), hi)
+        d = self._distances(new)
+        success = d <= self.goal_radius
+        terminated = success | self.ballistic
+        steps = np.asarray(elapsed, dtype=np.int64).reshape(-1) + 1
+        truncated = ~terminated & (steps >= self.max_steps)
+        reward = np.where(terminated | truncated, 1.0 - d / self.diagonal, 0.0)
+        return self._observe_batch(new), new, reward, terminated, truncated, success
 
     def render(self) -> npt.NDArray[np.uint8] | None:
         """Draw the image with the regions of attraction tinted, the goals and the eye's window."""

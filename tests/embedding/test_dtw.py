@@ -208,3 +208,43 @@ def test_parallel_kernel_avoids_spinning_openmp_layer():
         cwd=os.path.dirname(os.path.dirname(os.path.dirname(__file__))),
     )
     assert out.stdout.strip() in ("tbb", "workqueue")
+
+
+# -- the numpy path for small work (no numba import or compilation) ---------------------------
+
+
+@settings(max_examples=25, deadline=None)
+@given(sequence_lists(min_n=2, max_n=9, max_len=9))
+def test_numpy_path_equals_the_compiled_kernel_bit_for_bit(seqs):
+    import smembed.embedding.dtw as module
+
+    seqs = as_sequences(seqs)
+    np.testing.assert_array_equal(module._numpy_pairwise(seqs), module._compiled_pairwise(seqs))
+
+
+def test_small_work_waits_for_no_compilation_in_a_fresh_process(tmp_path):
+    """The first small call runs in numpy; another process fills the kernel cache meanwhile."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "import smembed.embedding.dtw as m\n"
+        "rng = np.random.default_rng(0)\n"
+        "seqs = [rng.standard_normal((int(rng.integers(1, 20)), 2)) for _ in range(60)]\n"
+        "first = m.pairwise_dtw(seqs)\n"
+        "assert 'numba' not in sys.modules and not m._state['ready']\n"
+        "assert m._state['process'].wait() == 0\n"
+        "assert m.compiled_ready()\n"
+        "assert np.array_equal(m.pairwise_dtw(seqs), first)\n"
+        "assert 'numba' in sys.modules and m._state['ready']\n"
+        "print('ok')\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"
+    assert any(tmp_path.rglob("*.nbi")), "the warm-up process filled the on-disk cache"

@@ -1,0 +1,138 @@
+"""``smembed bench cold``: what a fresh install's first ``smembed train`` pays for the DTW kernels.
+
+Each run is ``smembed train`` (default: LSPI on GridWorld-v0, or ``--algo``/``--env``) in a fresh
+process, with ``NUMBA_CACHE_DIR`` pointing to a new temporary folder (an empty numba cache, as on a
+fresh install: **cold**) or to the folder a previous run filled (**warm**). From the run's
+``embedding.csv`` it reads the first checkpoint's ``eval_time`` and from its last line the wall
+time of the run. Three settings, ``repeats`` times each, interleaved:
+
+- ``ours, cold``: the default, where small all-pairs work runs in numpy until the compiled kernel
+  has loaded in a background thread (:func:`embedding.dtw.compiled_ready`);
+- ``ours, warm``: the same with the cache filled;
+- ``compiled only, cold``: ``embedding.dtw.NUMPY_BELOW = 0`` (every call waits for the compiled
+  kernel), what a fresh install paid before.
+
+The first checkpoint's *extra cost* is its ``eval_time`` minus the warm one's (medians).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+#: The target (declared before any run): the first checkpoint's extra cost, cold, in seconds.
+TARGET_EXTRA_S = 1.5
+
+_CHILD = """
+import sys
+from smembed.embedding import dtw
+if sys.argv[1] == "compiled":
+    dtw.NUMPY_BELOW = 0
+from smembed.benchmarks.cli import main
+sys.exit(main(["train", *sys.argv[2:]]))
+"""
+
+
+@dataclass
+class Config:
+    """Settings of the cold-start benchmark."""
+
+    #: algorithm and env of ``smembed train``
+    algo: str = "lspi"
+    env: str = "GridWorld-v0"
+    #: runs per setting (the median is reported)
+    repeats: int = 3
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add this benchmark's flags."""
+    d = Config()
+    parser.add_argument("--algo", default=d.algo, help="algorithm of smembed train")
+    parser.add_argument("--env", default=d.env, help="env of smembed train")
+    parser.add_argument("--repeats", type=int, default=d.repeats, help="runs per setting")
+
+
+def _train(mode: str, cache: Path, config: Config) -> dict[str, float]:
+    """Run ``smembed train`` in a fresh process: its first checkpoint's time and wall time."""
+    with tempfile.TemporaryDirectory() as logs:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+        args = ["--algo", config.algo, "--env", config.env, "-f", logs, "-tb", logs + "/tb"]
+        out = subprocess.run(
+            [sys.executable, "-c", _CHILD, mode, *args],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=False,
+        )
+        if out.returncode != 0:
+            raise RuntimeError(f"smembed train failed:\n{out.stderr[-2000:]}")
+        csv_path = next(Path(logs).rglob("embedding.csv"))
+        with open(csv_path, newline="") as f:
+            first = next(csv.DictReader(f))
+    done = re.search(r"done in ([0-9.]+) s", out.stdout)
+    return {
+        "first_checkpoint_s": float(first["eval_time"]),
+        "run_s": float(done.group(1)) if done else float("nan"),
+    }
+
+
+def main(config: Config) -> dict[str, Any]:
+    """Run the three settings ``config.repeats`` times, interleaved; return the medians."""
+    if config.repeats < 1:
+        raise ValueError(f"repeats must be >= 1; got {config.repeats}.")
+    runs: dict[str, list[dict[str, float]]] = {"cold": [], "warm": [], "compiled cold": []}
+    for _ in range(config.repeats):
+        with tempfile.TemporaryDirectory() as cache:
+            runs["cold"].append(_train("ours", Path(cache), config))
+            runs["warm"].append(_train("ours", Path(cache), config))
+        with tempfile.TemporaryDirectory() as cache:
+            runs["compiled cold"].append(_train("compiled", Path(cache), config))
+    out: dict[str, Any] = {}
+    for name, rs in runs.items():
+        out[name] = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
+    out["extra_s"] = out["cold"]["first_checkpoint_s"] - out["warm"]["first_checkpoint_s"]
+    out["compiled_extra_s"] = (
+        out["compiled cold"]["first_checkpoint_s"] - out["warm"]["first_checkpoint_s"]
+    )
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run :func:`main` on the flags and print the table."""
+    from smembed.benchmarks.timing import format_table
+
+    config = Config(algo=args.algo, env=args.env, repeats=args.repeats)
+    try:
+        result = main(config)
+    except ValueError as e:
+        raise SystemExit(str(e)) from e
+    print(
+        f"smembed train --algo {config.algo} --env {config.env}, fresh process per run, "
+        f"median of {config.repeats}; cold = empty NUMBA_CACHE_DIR"
+    )
+    rows = []
+    for name, label in (
+        ("cold", "ours, cold"),
+        ("warm", "ours, warm"),
+        ("compiled cold", "compiled only, cold"),
+    ):
+        r = result[name]
+        rows.append([label, f"{r['first_checkpoint_s']:.3f}", f"{r['run_s']:.1f}"])
+    print(format_table(["setting", "first checkpoint s", "run s"], rows))
+    verdict = "yes" if result["extra_s"] < TARGET_EXTRA_S else "NO"
+    ratio = result["compiled_extra_s"] / max(result["extra_s"], 1e-3)
+    print(
+        f"first checkpoint's extra cost, cold: ours {result['extra_s']:.3f} s, compiled only "
+        f"{result['compiled_extra_s']:.3f} s (ratio {ratio:.1f}); under {TARGET_EXTRA_S} s: "
+        f"{verdict}"
+    )
+    return 0
