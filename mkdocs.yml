@@ -50,6 +50,7 @@ nav:
   - Environments: environments.md
   - Measuring a policy: measuring.md
   - Trajectory distances: distances.md
+  - Scale (landmark MDS): scale.md
   - LSPI: lspi.md
   - Reproduction results: results.md
   - Benchmarks: benchmarks.md

@@ -226,3 +226,16 @@ def test_bad_method_and_unsupported_combinations(grid):
         lmds.transform(random_sequences(2, d=3))
     with pytest.raises(ValueError, match=r"to_landmarks must be .* shape \(m, 5\)"):
         lmds.transform_distances(np.zeros((2, 4)))
+
+
+def test_the_out_of_sample_example_of_docs_scale_runs():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs" / "scale.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(code, "docs/scale.md", "exec"), namespace)
+    assert namespace["points"].shape == (100, 2)
+    assert namespace["outside"].shape == (100, 2)
+    assert namespace["report"].mds == "landmark"
