@@ -4,15 +4,16 @@ Each run is ``smembed train`` (default: LSPI on GridWorld-v0, or ``--algo``/``--
 process, with ``NUMBA_CACHE_DIR`` pointing to a new temporary folder (an empty numba cache, as on a
 fresh install: **cold**) or to the folder a previous run filled (**warm**). From the run's
 ``embedding.csv`` it reads the first checkpoint's ``eval_time`` and from its last line the wall
-time of the run. Three settings, ``repeats`` times each, interleaved:
+time of the run. Four settings, ``repeats`` times each, interleaved:
 
-- ``ours, cold``: the default, where small all-pairs work runs in numpy until the compiled kernel
-  has loaded in a background thread (:func:`embedding.dtw.compiled_ready`);
+- ``ours, cold``: the default, where small all-pairs work runs in numpy until another process
+  has put the compiled kernel in the cache (:func:`embedding.dtw.compiled_ready`);
 - ``ours, warm``: the same with the cache filled;
-- ``compiled only, cold``: ``embedding.dtw.NUMPY_BELOW = 0`` (every call waits for the compiled
-  kernel), what a fresh install paid before.
+- ``compiled only, cold`` and ``compiled only, warm``: ``embedding.dtw.NUMPY_BELOW = 0`` (every
+  call uses the compiled kernel, waiting for it if need be): what a fresh install paid before.
 
-The first checkpoint's *extra cost* is its ``eval_time`` minus the warm one's (medians).
+The first checkpoint's *extra cost* of a cold start is its ``eval_time`` minus that of
+``compiled only, warm`` (medians), for ours and for compiled only.
 """
 
 from __future__ import annotations
@@ -31,6 +32,13 @@ from typing import Any
 
 #: The target (declared before any run): the first checkpoint's extra cost, cold, in seconds.
 TARGET_EXTRA_S = 1.5
+
+SETTINGS = {
+    "ours cold": "ours, cold",
+    "ours warm": "ours, warm",
+    "compiled cold": "compiled only, cold",
+    "compiled warm": "compiled only, warm",
+}
 
 _CHILD = """
 import sys
@@ -86,23 +94,21 @@ def _train(mode: str, cache: Path, config: Config) -> dict[str, float]:
 
 
 def main(config: Config) -> dict[str, Any]:
-    """Run the three settings ``config.repeats`` times, interleaved; return the medians."""
+    """Run the four settings ``config.repeats`` times, interleaved; return the medians."""
     if config.repeats < 1:
         raise ValueError(f"repeats must be >= 1; got {config.repeats}.")
-    runs: dict[str, list[dict[str, float]]] = {"cold": [], "warm": [], "compiled cold": []}
+    runs: dict[str, list[dict[str, float]]] = {k: [] for k in SETTINGS}
     for _ in range(config.repeats):
-        with tempfile.TemporaryDirectory() as cache:
-            runs["cold"].append(_train("ours", Path(cache), config))
-            runs["warm"].append(_train("ours", Path(cache), config))
-        with tempfile.TemporaryDirectory() as cache:
-            runs["compiled cold"].append(_train("compiled", Path(cache), config))
+        for mode in ("ours", "compiled"):
+            with tempfile.TemporaryDirectory() as cache:
+                runs[f"{mode} cold"].append(_train(mode, Path(cache), config))
+                runs[f"{mode} warm"].append(_train(mode, Path(cache), config))
     out: dict[str, Any] = {}
     for name, rs in runs.items():
         out[name] = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
-    out["extra_s"] = out["cold"]["first_checkpoint_s"] - out["warm"]["first_checkpoint_s"]
-    out["compiled_extra_s"] = (
-        out["compiled cold"]["first_checkpoint_s"] - out["warm"]["first_checkpoint_s"]
-    )
+    warm = out["compiled warm"]["first_checkpoint_s"]
+    out["extra_s"] = out["ours cold"]["first_checkpoint_s"] - warm
+    out["compiled_extra_s"] = out["compiled cold"]["first_checkpoint_s"] - warm
     return out
 
 
@@ -120,19 +126,18 @@ def run(args: argparse.Namespace) -> int:
         f"median of {config.repeats}; cold = empty NUMBA_CACHE_DIR"
     )
     rows = []
-    for name, label in (
-        ("cold", "ours, cold"),
-        ("warm", "ours, warm"),
-        ("compiled cold", "compiled only, cold"),
-    ):
+    for name, label in SETTINGS.items():
         r = result[name]
         rows.append([label, f"{r['first_checkpoint_s']:.3f}", f"{r['run_s']:.1f}"])
     print(format_table(["setting", "first checkpoint s", "run s"], rows))
     verdict = "yes" if result["extra_s"] < TARGET_EXTRA_S else "NO"
-    ratio = result["compiled_extra_s"] / max(result["extra_s"], 1e-3)
+    ratio = (
+        f"{result['compiled_extra_s'] / result['extra_s']:.1f}" if result["extra_s"] > 0.01 else "-"
+    )
     print(
-        f"first checkpoint's extra cost, cold: ours {result['extra_s']:.3f} s, compiled only "
-        f"{result['compiled_extra_s']:.3f} s (ratio {ratio:.1f}); under {TARGET_EXTRA_S} s: "
+        "first checkpoint's extra cost of a cold start (minus compiled only, warm): ours "
+        f"{result['extra_s']:.3f} s, compiled only "
+        f"{result['compiled_extra_s']:.3f} s (ratio {ratio}); under {TARGET_EXTRA_S} s: "
         f"{verdict}"
     )
     return 0

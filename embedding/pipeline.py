@@ -479,18 +479,7 @@ def evaluate(
     label = _check_distance(distance)
     if aggregate not in AGGREGATES:
         raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
-    if landmark_method not in LANDMARK_METHODS:
-        raise ValueError(
-            f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
-        )
-    landmark_ok = distance in LANDMARK_DISTANCES and (aggregate == "best" or n_samples == 1)
-    if method == "landmark" and not landmark_ok:
-        raise ValueError(
-            f"method='landmark' needs distance in {LANDMARK_DISTANCES} and aggregate='best' (or "
-            f"n_samples=1); got distance={label!r}, aggregate={aggregate!r}."
-        )
+    landmark_ok = _check_method(method, landmark_method, distance, aggregate, n_samples)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     trajs = rollout(
@@ -522,12 +511,7 @@ def evaluate(
             timings=timings,
             warnings=warnings,
         )
-        why = f"method='auto' above {LANDMARK_ABOVE} starts" if auto else "method='landmark'"
-        big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
-        warnings.append(
-            f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks of "
-            f"{trajs.n_starts} starts, not all pairs; the scree is the landmarks'."
-        )
+        _say_landmarks(report, auto, landmark_method)
         return _finish(report, success, length, score, optimality, trajs, t_start)
     t0 = time.perf_counter()
     if aggregate == "best":
@@ -552,6 +536,35 @@ def evaluate(
         warnings=warnings,
     )
     return _finish(report, success, length, score, optimality, trajs, t_start)
+
+
+def _check_method(
+    method: str, landmark_method: str, distance: Any, aggregate: str, n_samples: int
+) -> bool:
+    """Validate ``method`` and ``landmark_method``; return whether landmark MDS applies."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
+    if landmark_method not in LANDMARK_METHODS:
+        raise ValueError(
+            f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
+        )
+    landmark_ok = distance in LANDMARK_DISTANCES and (aggregate == "best" or n_samples == 1)
+    if method == "landmark" and not landmark_ok:
+        raise ValueError(
+            f"method='landmark' needs distance in {LANDMARK_DISTANCES} and aggregate='best' (or "
+            f"n_samples=1); got distance={_check_distance(distance)!r}, aggregate={aggregate!r}."
+        )
+    return landmark_ok
+
+
+def _say_landmarks(report: EmbeddingReport, auto: bool, landmark_method: str) -> None:
+    """Add the line that says the report is landmark MDS, and why."""
+    why = f"method='auto' above {LANDMARK_ABOVE} starts" if auto else "method='landmark'"
+    big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
+    report.warnings.append(
+        f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks of "
+        f"{report.n_points} starts, not all pairs; the scree is the landmarks'."
+    )
 
 
 def _finish(
