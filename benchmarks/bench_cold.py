@@ -114,7 +114,7 @@ def main(config: Config) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
 
     config = Config(algo=args.algo, env=args.env, repeats=args.repeats)
     try:
@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     for name, label in SETTINGS.items():
         r = result[name]
         rows.append([label, f"{r['first_checkpoint_s']:.3f}", f"{r['run_s']:.1f}"])
-    print(format_table(["setting", "first checkpoint s", "run s"], rows))
+    print(markdown_table(["setting", "first checkpoint s", "run s"], rows, align=True))
     verdict = "yes" if result["extra_s"] < TARGET_EXTRA_S else "NO"
     ratio = (
         f"{result['compiled_extra_s'] / result['extra_s']:.1f}" if result["extra_s"] > 0.01 else "-"

@@ -310,7 +310,7 @@ def _stage_row(name: str, r: dict[str, Any], target_s: float | None) -> list[str
 def _print(results: dict[str, Any]) -> None:
     import os
 
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
 
     print(f"machine: {os.cpu_count()} CPUs ({_cpu_name()}); one run per case; seconds")
     header = ["case", "n", "mean steps", "L", "env", "starts", "rollout", "distances"]
@@ -327,7 +327,7 @@ def _print(results: dict[str, Any]) -> None:
     if "grid" in results:
         rows.append(_stage_row("GridWorld", results["grid"], TARGETS["grid_s"]))
     if rows:
-        print(format_table(header, rows))
+        print(markdown_table(header, rows, align=True))
         print(
             f"targets: RovingEye < {TARGETS['eye_s']:.0f} s and < {TARGETS['eye_gib']:.0f} GiB, "
             f"GridWorld < {TARGETS['grid_s']:.0f} s (end to end: env + starts + rollout + "
@@ -338,7 +338,7 @@ def _print(results: dict[str, Any]) -> None:
 
 
 def _print_accuracy(a: dict[str, Any]) -> None:
-    from smembed.benchmarks.timing import format_table
+    from smembed.benchmarks.reproduce import markdown_table
 
     full = a["full"]
     print(
@@ -361,7 +361,7 @@ def _print_accuracy(a: dict[str, Any]) -> None:
             ]
         )
     header = ["L", "landmark error", "minus full", "seconds", "within 0.02"]
-    print(format_table(header, rows))
+    print(markdown_table(header, rows, align=True))
 
 
 def _cpu_name() -> str:
