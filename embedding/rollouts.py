@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import Policy, check_sensorimotor_env
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
 
@@ -485,7 +485,7 @@ def _assemble(
 
 
 def rollout(
-    policy: Any,
+    policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
