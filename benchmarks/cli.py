@@ -39,6 +39,11 @@ BENCHES: dict[str, tuple[str, str]] = {
     "mds": ("smembed.benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
     "lspi": ("smembed.benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
     "suite": ("smembed.benchmarks.bench_suite", "suite trials on 1 and 2 Ray workers: speedup"),
+    "cold": ("smembed.benchmarks.bench_cold", "first-checkpoint cost of a fresh install (numba)"),
+    "scale": (
+        "smembed.benchmarks.bench_scale",
+        "landmark MDS at 100,000 starts beside the full method",
+    ),
 }
 
 
