@@ -29,7 +29,7 @@ from gymnasium.spaces.utils import flatten
 from scipy.spatial.distance import pdist, squareform
 
 from smembed.embedding.pipeline import EmbeddingReport, embed_distances, evaluate
-from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import check_sensorimotor_env, motor_of
 from smembed.embedding.rollouts import RandomPolicy
 
 __all__ = [
@@ -131,10 +131,7 @@ def exploration_graph(
             _, info = e.reset()
             pose = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
     e.close()
-    weights = np.linalg.norm(
-        np.asarray(base.motor_vectors(np.stack(acts)), dtype=np.float64).reshape(len(acts), -1),
-        axis=1,
-    )
+    weights = np.linalg.norm(motor_of(base, np.stack(acts), before, after), axis=1)
     nodes, inverse = np.unique(np.vstack([before, after]), axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
     src, dst = inverse[: len(before)], inverse[len(before) :]

@@ -238,8 +238,18 @@ def policy_quality(
         warnings.append(f"no start reached the goal (0 of {n} trajectories).")
     elif not reached.all():
         warnings.append(f"{n - int(reached.sum())} of {n} trajectories did not reach the goal.")
+    base = getattr(env, "unwrapped", env)
+    ended = trajectories.terminated
+    if getattr(base, "guesses_success", False) and ended is not None and not reached.any():
+        n_ended = int(ended.sum())
+        if n_ended:
+            warnings.append(
+                f"success is guessed: {n_ended} of {n} trajectories terminated and the default "
+                "rule (info['is_success'], else terminated with reward > 0) counted none as a "
+                "success; if the goal pays reward <= 0, give the adapter is_success=."
+            )
     optimality = None
-    shortest_fn = getattr(getattr(env, "unwrapped", env), "shortest_path_lengths", None)
+    shortest_fn = getattr(base, "shortest_path_lengths", None)
     if callable(shortest_fn):
         shortest = np.asarray(shortest_fn(trajectories.starts), dtype=np.float64)[:, None]
         longest = np.maximum(lengths, shortest)

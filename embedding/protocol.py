@@ -26,6 +26,13 @@ Optional:
 - ``shortest_path_lengths(starts) -> ndarray of int, shape (n,)``: for policy optimality.
 - ``max_steps: int``: the episode limit of an env that counts its own steps (no
   ``max_episode_steps`` in its spec); rollouts then cap at it instead of 100.
+- ``motor_from_poses(before, after) -> ndarray of shape (n, d_motor)``: motor vectors from the
+  poses before and after each step, for action sets whose effect depends on the pose (turn /
+  forward). Where present, rollouts use it instead of ``motor_vectors`` (see :func:`motor_of`),
+  and ``motor_vectors`` need not answer.
+- ``guesses_success: bool``: True when ``info["is_success"]`` is inferred by a default rule
+  rather than known (the adapter without ``is_success``); a report in which trajectories
+  terminate but none succeeds then warns.
 
 Rollouts step one copy of the environment per start (``copy.deepcopy``), so an environment that
 holds large read-only data should share it between copies (keep it in an object whose
@@ -86,6 +93,31 @@ class SensorimotorEnv(Protocol):
     ) -> npt.NDArray[np.float64]:
         """Default start poses, shape (n_starts, d_pose)."""
         ...
+
+
+def motor_of(
+    base: Any, actions: npt.ArrayLike, before: npt.ArrayLike, after: npt.ArrayLike
+) -> npt.NDArray[np.float64]:
+    """Motor vectors of ``n`` steps: ``base.motor_from_poses`` where offered, else the table.
+
+    Parameters
+    ----------
+    base : the unwrapped sensorimotor env
+    actions : array-like of shape (n, ...)
+    before, after : array-like of shape (n, d_pose)
+        The poses before and after each step.
+
+    Returns
+    -------
+    ndarray of shape (n, d_motor)
+    """
+    n = len(np.asarray(before))
+    from_poses = getattr(base, "motor_from_poses", None)
+    if callable(from_poses):
+        out = from_poses(np.asarray(before, np.float64), np.asarray(after, np.float64))
+    else:
+        out = base.motor_vectors(actions)
+    return np.asarray(out, dtype=np.float64).reshape(n, -1)
 
 
 def check_sensorimotor_env(env: Any) -> Any:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import check_sensorimotor_env, motor_of
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
 
@@ -62,6 +62,11 @@ class Trajectories:
         Whether the goal was reached (``info["is_success"]``; at ``reset`` for a start on it).
     score_discount : float
         The env's ``score_discount`` (1.0 when it has none).
+    d_motor : int
+        Motor-vector dimension.
+    terminated : ndarray of bool, shape (n_starts, n_samples), optional
+        Whether the episode ended by termination (the goal or another terminal state; not the
+        env's truncation or the step cap).
     """
 
     starts: npt.NDArray[np.float64]
@@ -74,6 +79,7 @@ class Trajectories:
     reached: npt.NDArray[np.bool_]
     score_discount: float = 1.0
     d_motor: int = field(default=0)
+    terminated: npt.NDArray[np.bool_] | None = None
 
     @property
     def n_starts(self) -> int:
@@ -148,6 +154,7 @@ class Trajectories:
             reached=self.reached[rows, idx][:, None],
             score_discount=self.score_discount,
             d_motor=self.d_motor,
+            terminated=None if self.terminated is None else self.terminated[rows, idx][:, None],
         )
 
 
@@ -342,6 +349,7 @@ def rollout(
     obs: list[Any] = []
     poses: list[list[npt.NDArray[np.float64]]] = []
     reached = np.zeros(n, dtype=bool)
+    ended = np.zeros(n, dtype=bool)  # terminated (not truncated, not capped)
     for i, e in enumerate(copies):
         o, info = e.reset(seed=int(seeds[i]), options={"start": start_poses[i // n_samples]})
         obs.append(o)
@@ -382,6 +390,7 @@ def rollout(
             scores[i] += discount * float(r)
             if terminated or truncated:
                 done[i] = True
+                ended[i] = bool(terminated)
                 reached[i] = bool(info.get("is_success", False))
     for e in copies:
         e.close()
@@ -390,11 +399,13 @@ def rollout(
     flat = [np.asarray(a) for a in actions]
     taken = [f for f in flat if f.size]
     if taken:
-        all_motor = np.asarray(base.motor_vectors(np.concatenate(taken)), dtype=np.float64)
-        all_motor = all_motor.reshape(int(lengths.sum()), -1)
-    else:  # every start on the goal: ask one action's motor vector for its dimension only
+        before = np.concatenate([np.array(p[:-1]) for p in poses if len(p) > 1])
+        after = np.concatenate([np.array(p[1:]) for p in poses if len(p) > 1])
+        all_motor = motor_of(base, np.concatenate(taken), before, after)
+    else:  # every start on the goal: ask one step's motor vector for its dimension only
         probe = np.asarray(copy.deepcopy(env.action_space).sample())[None]
-        d = np.asarray(base.motor_vectors(probe), dtype=np.float64).reshape(1, -1).shape[1]
+        here = np.array(poses[0][:1])
+        d = motor_of(base, probe, here, here).shape[1]
         all_motor = np.zeros((0, d))
     d_motor = all_motor.shape[1]
     split = np.split(all_motor, np.cumsum(lengths)[:-1])
@@ -414,4 +425,5 @@ def rollout(
         reached=reached.reshape(shape),
         score_discount=gamma,
         d_motor=int(d_motor),
+        terminated=(ended | reached).reshape(shape),
     )
