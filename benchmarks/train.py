@@ -133,12 +133,13 @@ def check_env_id(env_id: str) -> str:
     import gymnasium as gym
 
     from smembed import envs  # registers ours
+    from smembed.embedding import recipes  # registers the recipes' ids
 
     if env_id in gym.registry:
         return env_id
     close = difflib.get_close_matches(env_id, list(gym.registry), n=3, cutoff=0.5)
     hint = f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
-    ours = ", ".join(repr(i) for i in envs.ENV_IDS)
+    ours = ", ".join(repr(i) for i in (*envs.ENV_IDS, *recipes.RECIPE_IDS))
     raise ValueError(f"env {env_id!r} is not registered (ours: {ours}).{hint}")
 
 
@@ -320,6 +321,7 @@ def prepare(config: TrainConfig) -> TrainingRun:
         seed=config.seed,
         verbose=config.verbose,
     )
+    embedding_cb.setup(model)  # the eval env's spaces against the model's, before any folder
     # Only now, with everything valid, is the run folder made.
     run_dir = next_run_folder(config.log_folder, algo_label, env_id)
     embedding_cb.set_log_path(run_dir)

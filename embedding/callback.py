@@ -56,12 +56,21 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     trajectories, a degenerate distance matrix) is printed, counted in ``embedding/n_warnings``
     and written to the CSV's ``warnings`` column.
 
+    It measures the policy that was trained, as it was trained: the evaluation env repeats the
+    training env's ``VecEnv`` wrappers (``VecNormalize``, ``VecFrameStack``,
+    ``VecTransposeImage``; :mod:`embedding.eval_env`), the ``VecNormalize`` statistics are
+    copied into it before every checkpoint (as SB3's ``EvalCallback`` does with
+    ``sync_envs_normalization``), and its spaces are checked against the model's before
+    training starts (:meth:`setup`).
+
     Parameters
     ----------
-    eval_env : gymnasium.Env or str
+    eval_env : gymnasium.Env or str, optional
         Evaluation env offering the sensorimotor protocol, separate from the training env; or a
-        gymnasium id (``"smembed.envs:GridWorld-v0"``) made with ``eval_env_kwargs``, which is how
-        rl-baselines3-zoo's ``callback:`` YAML key can pass it.
+        gymnasium id (``"smembed.envs:GridWorld-v0"``) made with ``eval_env_kwargs``. None (the
+        default): one more copy of the training env, rebuilt from its spec (id, keyword
+        arguments, gymnasium wrappers) when training starts, which is what rl-baselines3-zoo's
+        ``callback:`` YAML key needs (the zoo's ``--env-kwargs`` reach it).
     eval_env_kwargs : dict, optional
         Keyword arguments of ``gym.make`` when ``eval_env`` is an id.
     eval_freq : int, default=1
@@ -93,13 +102,18 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Also measure the untrained policy when training starts.
     seed : int, optional
         Seeds the start sample and the rollouts.
+    hparams : dict, optional
+        The run's settings, written to TensorBoard as text (``config``, YAML) when training
+        starts and as hparams when it ends, with the final ``embedding/procrustes_error`` and
+        policy quality as the hparams metrics (:mod:`embedding.tensorboard`; a custom-scalars
+        layout puts error and quality on one chart). None: :meth:`run_config`.
     verbose : int, default=0
         1 prints a row per checkpoint.
     """
 
     def __init__(
         self,
-        eval_env: Any,
+        eval_env: Any = None,
         eval_freq: int = 1,
         *,
         eval_env_kwargs: dict[str, Any] | None = None,
@@ -116,6 +130,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         eval_at_start: bool = True,
         seed: int | None = None,
         verbose: int = 0,
+        hparams: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(verbose=verbose)
         from smembed.embedding.protocol import check_sensorimotor_env
@@ -130,17 +145,20 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             eval_env = gym.make(eval_env, **(eval_env_kwargs or {}))
         elif eval_env_kwargs:
             raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
-        base = check_sensorimotor_env(eval_env)
+        if eval_env is not None:
+            check_sensorimotor_env(eval_env)
+        #: The env as given (or rebuilt from the training env); ``eval_env`` is it wrapped as the
+        #: training env is, once :meth:`setup` has seen the model.
+        self.given_env = eval_env
         self.eval_env = eval_env
+        self._setup_for: int | None = None
         self.eval_freq = int(eval_freq)
-        if starts is None:
-            rng = np.random.default_rng(seed)
-            starts = base.evaluation_starts(n_eval_starts, rng=rng)
-        self.starts = np.asarray(starts, dtype=np.float64)
-        if self.starts.ndim != 2 or len(self.starts) < 2:
-            raise ValueError(
-                f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
-            )
+        self._starts_arg = starts
+        self._n_eval_starts = n_eval_starts
+        self._seed = seed
+        self.starts = np.zeros((0, 0))
+        if eval_env is not None:
+            self._draw_starts()
         self.eval_kwargs: dict[str, Any] = {
             "distance": distance,
             "n_components": n_components,
@@ -157,6 +175,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self.eval_at_start = eval_at_start
         self.history: list[dict[str, Any]] = []
         self.last_report: EmbeddingReport | None = None
+        self.hparams = hparams
         self.total_time = 0.0
         self._last_step: int | None = None
         self._measured_fingerprint: str | None = None
@@ -164,15 +183,82 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self.csv_path: Path | None
         self.set_log_path(log_path)
 
+    def _draw_starts(self) -> None:
+        from smembed.embedding.protocol import check_sensorimotor_env
+
+        starts = self._starts_arg
+        if starts is None:
+            base = check_sensorimotor_env(self.given_env)
+            starts = base.evaluation_starts(
+                self._n_eval_starts, rng=np.random.default_rng(self._seed)
+            )
+        self.starts = np.asarray(starts, dtype=np.float64)
+        if self.starts.ndim != 2 or len(self.starts) < 2:
+            raise ValueError(
+                f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
+            )
+
+    def setup(self, model: Any) -> None:
+        """Build the evaluation env for ``model`` and check it, before anything is trained.
+
+        Without ``eval_env`` the training env (``model.get_env()``) is rebuilt from its spec;
+        either way the env is wrapped as the training env's ``VecEnv`` wrappers wrap it, and
+        its spaces must be the model's. Training start calls this; call it yourself to fail
+        before a run folder exists.
+
+        Raises
+        ------
+        ValueError
+            The spaces differ (naming both), the training env cannot be rebuilt or mirrored, or
+            the env lacks the sensorimotor protocol.
+        """
+        from smembed.embedding.eval_env import check_spaces, env_from_training, mirror_vec_wrappers
+        from smembed.embedding.protocol import check_sensorimotor_env
+
+        if self._setup_for == id(model):
+            return
+        get_env = getattr(model, "get_env", None)
+        training_env = get_env() if callable(get_env) else None
+        if self.given_env is None:
+            if training_env is None:
+                raise ValueError("eval_env is None and the model has no env to rebuild; pass one.")
+            self.given_env = env_from_training(training_env)
+            check_sensorimotor_env(self.given_env)
+            self._draw_starts()
+        env = self.given_env
+        if training_env is not None:
+            env = mirror_vec_wrappers(env, training_env)
+        check_spaces(env, model)
+        self.eval_env = env
+        self._setup_for = id(model)
+
+    def run_config(self) -> dict[str, Any]:
+        """Return the run's settings for TensorBoard: ``hparams`` if given, else the model's.
+
+        Without ``hparams``: the algorithm's class, the env id and the model's scalar
+        hyperparameters among the common ones (``gamma``, ``learning_rate``, ``n_steps``, ...).
+        """
+        if self.hparams is not None:
+            return dict(self.hparams)
+        from smembed.embedding.tensorboard import model_hparams
+
+        return model_hparams(self.model, self.given_env)
+
     def set_log_path(self, log_path: str | Path | None) -> None:
         """Change the run folder (before training starts)."""
         self.log_path = None if log_path is None else Path(log_path)
         self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
 
     # -- SB3 hooks -----------------------------------------------------------------------------
+    def _init_callback(self) -> None:
+        self.setup(self.model)
+
     def _on_training_start(self) -> None:
+        from smembed.embedding.tensorboard import log_config
+
         if self.log_path is None and self.logger is not None and self.logger.get_dir():
             self.set_log_path(self.logger.get_dir())
+        log_config(self.logger, self.run_config(), int(self.num_timesteps))
         if self.eval_at_start:
             self.checkpoint()
 
@@ -182,6 +268,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
+        from smembed.embedding.tensorboard import log_hparams
+
+        self._measure_final()
+        log_hparams(self.logger, self.run_config(), self.history, int(self.num_timesteps))
+
+    def _measure_final(self) -> None:
         # The final policy is always measured and drawn. SB3 algorithms update after the last
         # callback call of a rollout (PPO's epochs, DQN's gradient steps), so "this step was
         # just measured" is not enough: the parameters must be the ones that were measured.
@@ -223,6 +315,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self._measured_fingerprint = self._fingerprint()
         t0 = time.perf_counter()
         report: EmbeddingReport | None
+        get_env = getattr(self.model, "get_env", None)
+        training_env = get_env() if callable(get_env) else None
+        if training_env is not None:
+            from smembed.embedding.eval_env import sync_normalization
+
+            sync_normalization(self.eval_env, training_env)
         try:
             report = evaluate(self.model, self.eval_env, self.starts, **self.eval_kwargs)
             notes = list(report.warnings)

@@ -1,4 +1,4 @@
-"""The installed distribution lives under one import package, so users' own packages cannot shadow it."""
+"""The distribution lives under one import package, so users' own packages cannot shadow it."""
 
 import subprocess
 import sys
