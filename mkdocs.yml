@@ -49,6 +49,7 @@ nav:
   - Tutorial: tutorial.md
   - Environments: environments.md
   - Measuring a policy: measuring.md
+  - Measuring your own env: adapting.md
   - Trajectory distances: distances.md
   - LSPI: lspi.md
   - Reproduction results: results.md
