@@ -50,6 +50,7 @@ nav:
   - Environments: environments.md
   - Measuring a policy: measuring.md
   - Measuring your own env: adapting.md
+  - rl-baselines3-zoo: zoo.md
   - Trajectory distances: distances.md
   - LSPI: lspi.md
   - Reproduction results: results.md

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import os
+import sys
+from types import ModuleType
 from typing import Any
 
 #: Known algorithms. sb3-contrib's are listed too; they resolve only when it is installed.
@@ -64,7 +67,7 @@ def resolve_algorithm(name: str) -> type[Any]:
     if not module_name or not class_name:
         raise ValueError(f"algo path must look like 'package.module:ClassName'; got {name!r}.")
     try:
-        module = importlib.import_module(module_name)
+        module = import_from_cwd(module_name)
     except ImportError as e:
         if module_name == "sb3_contrib":
             raise ImportError(
@@ -83,6 +86,25 @@ def resolve_algorithm(name: str) -> type[Any]:
             f"algo {name!r} must be a class with SB3's interface; it lacks {', '.join(missing)}."
         )
     return cls
+
+
+def import_from_cwd(module_name: str) -> ModuleType:
+    """Import a module, finding it in the current folder as ``python -m`` would.
+
+    A console script (``smembed``) has its own folder on ``sys.path``, not the current one, so
+    a user's ``mymodule.py`` beside them would not be found; when the plain import does not find
+    the module, the current folder is put first on ``sys.path`` (where ``python -m`` puts it)
+    and the import is tried again.
+    """
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as e:
+        top = module_name.split(".")[0]
+        cwd = os.getcwd()
+        if e.name not in (top, module_name) or cwd in sys.path:
+            raise
+        sys.path.insert(0, cwd)
+        return importlib.import_module(module_name)
 
 
 def algorithm_name(cls: type[Any]) -> str:

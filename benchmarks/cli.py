@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "reproduce": ("smembed.benchmarks.reproduce", "regenerate the paper's figures and table"),
     "demo": ("smembed.benchmarks.demo", "render a GridWorld layout and a random rollout"),
+    "zoo": ("smembed.benchmarks.zoo", "rl-baselines3-zoo's train or enjoy, with LSPI registered"),
 }
 
 #: ``smembed bench <target>`` -> (module, one-line help)

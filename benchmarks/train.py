@@ -98,6 +98,11 @@ class TrainConfig:
         1, "torch threads; small networks run fastest on one (0 leaves torch's choice)"
     )
     verbose: int = _flag(1, "0 silent, 1 a row per checkpoint")
+    conf_file: str | None = _flag(
+        None,
+        "hyperparameter YAML in the zoo's format (default: ours, hyperparams/<algo>.yml)",
+        short="-conf",
+    )
 
 
 # -- safe, strict value parsing ------------------------------------------------------------------
@@ -179,20 +184,52 @@ def parse_key_values(items: list[str] | None, flag: str) -> dict[str, Any]:
 
 
 # -- hyperparameters -----------------------------------------------------------------------------
-def load_hyperparams(algo: str, env_id: str, directory: Path = HYPERPARAMS_DIR) -> dict[str, Any]:
-    """Read the zoo-format entry for ``env_id`` (or ``default``) of ``<directory>/<algo>.yml``."""
-    import yaml
+def load_hyperparams(
+    algo: str, env_id: str, directory: Path = HYPERPARAMS_DIR, conf_file: str | None = None
+) -> dict[str, Any]:
+    """Read the zoo-format entry for ``env_id`` (or ``default``) of ``<directory>/<algo>.yml``.
 
-    path = directory / f"{algo}.yml"
-    if not path.exists():
-        return {}
-    with open(path) as f:
-        table = yaml.safe_load(f) or {}
-    entry = table.get(env_id, table.get("default", {}))
+    With ``conf_file`` (``-conf``), that file instead; it must exist and have the entry.
+    Values are parsed by :func:`parse_value` (never evaluated); :func:`raw_hyperparams` gives
+    them as written, for the zoo's ``config.yml``.
+    """
+    name, entry = _entry(algo, env_id, directory, conf_file)
     return {
-        k: parse_value(v, key=f"{path.name} {k}") if isinstance(v, str) and k != "policy" else v
+        k: parse_value(v, key=f"{name} {k}") if isinstance(v, str) and k != "policy" else v
         for k, v in entry.items()
     }
+
+
+def raw_hyperparams(
+    algo: str, env_id: str, directory: Path = HYPERPARAMS_DIR, conf_file: str | None = None
+) -> dict[str, Any]:
+    """Return the entry :func:`load_hyperparams` reads, with its values as written."""
+    return dict(_entry(algo, env_id, directory, conf_file)[1])
+
+
+def _entry(
+    algo: str, env_id: str, directory: Path, conf_file: str | None
+) -> tuple[str, dict[str, Any]]:
+    import yaml
+
+    path = directory / f"{algo}.yml" if conf_file is None else Path(conf_file)
+    if conf_file is not None and not path.is_file():
+        raise ValueError(f"conf_file must be an existing YAML file; got {conf_file!r}.")
+    if not path.exists():
+        return path.name, {}
+    with open(path) as f:
+        table = yaml.safe_load(f) or {}
+    if not isinstance(table, dict):
+        raise ValueError(f"conf_file {path} must map env ids to hyperparameters; got {table!r}.")
+    if conf_file is not None and env_id not in table and "default" not in table:
+        raise ValueError(
+            f"conf_file {path} has no entry for {env_id!r} and no 'default' "
+            f"(entries: {', '.join(map(str, table))})."
+        )
+    entry = table.get(env_id, table.get("default", {})) or {}
+    if not isinstance(entry, dict):
+        raise ValueError(f"{path.name} {env_id}: must be a mapping of hyperparameters.")
+    return path.name, entry
 
 
 # -- env checks ----------------------------------------------------------------------------------
@@ -201,8 +238,16 @@ def check_env_id(env_id: str) -> str:
     import gymnasium as gym
 
     from smembed import envs  # registers ours
+    from smembed.agents.registry import import_from_cwd
     from smembed.embedding import recipes  # registers the recipes' ids
 
+    module, sep, bare = env_id.rpartition(":")
+    if sep and module:  # gymnasium's "module:Id": import the module (from cwd too), then Id
+        try:
+            import_from_cwd(module)
+        except ImportError as e:
+            raise ValueError(f"env {env_id!r}: cannot import module {module!r} ({e}).") from e
+        env_id = bare
     if env_id in gym.registry:
         return env_id
     close = difflib.get_close_matches(env_id, list(gym.registry), n=3, cutoff=0.5)
@@ -245,6 +290,11 @@ class Settings:
     eval_freq: int
     env_kwargs: dict[str, Any]
     hyperparams: dict[str, Any]
+    zoo: ZooKeys = field(default_factory=lambda: ZooKeys())
+    """The zoo's env and callback keys (``normalize``, ``env_wrapper``, ``frame_stack``,
+    ``callback``), resolved."""
+    saved_hyperparams: dict[str, Any] = field(default_factory=dict)
+    """The entry as written plus the overrides: the zoo's ``<run>/<env>/config.yml``."""
 
 
 def resolve(config: TrainConfig) -> Settings:
@@ -268,7 +318,9 @@ def resolve(config: TrainConfig) -> Settings:
     if config.eval_freq is not None and config.eval_freq < 1:
         raise ValueError(f"eval_freq must be a positive int; got {config.eval_freq}.")
 
-    hp = load_hyperparams(algo_label, env_id)
+    hp = load_hyperparams(algo_label, env_id, conf_file=config.conf_file)
+    saved_hp = raw_hyperparams(algo_label, env_id, conf_file=config.conf_file)
+    saved_hp.update(config.hyperparams)
     hp.update(config.hyperparams)
     budget = hp.pop("n_timesteps", 10_000)
     n_timesteps = int(budget if config.n_timesteps is None else config.n_timesteps)
@@ -279,6 +331,9 @@ def resolve(config: TrainConfig) -> Settings:
     env_kwargs = {**hp.pop("env_kwargs", {}), **config.env_kwargs}
     batch = bool(getattr(algo_cls, "batch_learning", False))
     eval_freq = config.eval_freq or (1 if batch else max(1, n_timesteps // (10 * n_envs)))
+    zoo = resolve_zoo_keys(hp, batch=batch, algo=algo_label)
+    check_hyperparams(algo_cls, hp)
+    saved_hp.update(n_timesteps=n_timesteps, policy=policy, n_envs=n_envs, env_kwargs=env_kwargs)
     return Settings(
         config=replace(config, env=env_id),
         algo_cls=algo_cls,
@@ -291,27 +346,180 @@ def resolve(config: TrainConfig) -> Settings:
         eval_freq=eval_freq,
         env_kwargs=env_kwargs,
         hyperparams=hp,
+        zoo=zoo,
+        saved_hyperparams=dict(sorted(saved_hp.items())),
     )
+
+
+# -- rl-baselines3-zoo's keys --------------------------------------------------------------------
+#: Keys of a zoo hyperparameter entry that are not arguments of the algorithm.
+ZOO_KEYS = ("normalize", "env_wrapper", "frame_stack", "callback")
+#: Hyperparameters that may be a ``lin_<initial value>`` schedule (the zoo's).
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+@dataclass(frozen=True)
+class ZooKeys:
+    """rl-baselines3-zoo's env and callback keys, resolved (classes imported, never evaluated)."""
+
+    normalize: dict[str, Any] | None = None
+    """``VecNormalize`` keyword arguments, or None for no normalisation."""
+    env_wrappers: tuple[tuple[type[Any], dict[str, Any]], ...] = ()
+    frame_stack: int | None = None
+    callbacks: tuple[tuple[type[Any], dict[str, Any]], ...] = ()
+
+    def wrap(self, env: Any) -> Any:
+        """Apply the ``env_wrapper`` classes to a gymnasium env, in order."""
+        for cls, kwargs in self.env_wrappers:
+            env = cls(env, **kwargs)
+        return env
+
+
+def _import_class(path: Any, key: str) -> type[Any]:
+    import importlib
+
+    module, _, name = str(path).rpartition(".")
+    if not isinstance(path, str) or not module:
+        raise ValueError(f"{key} must name a class as 'package.module.Class'; got {path!r}.")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(f"{key}: cannot import {path!r} ({e}).") from e
+
+
+def _classes(value: Any, key: str) -> tuple[tuple[type[Any], dict[str, Any]], ...]:
+    """Resolve the zoo's ``'a.B'``, ``['a.B', {'c.D': {kw: 1}}]`` or ``{'a.B': {...}}`` forms."""
+    items = value if isinstance(value, list) else [value]
+    out = []
+    for item in items:
+        if isinstance(item, dict) and len(item) == 1:
+            ((path, kwargs),) = item.items()
+            if not isinstance(kwargs, (dict, type(None))):
+                raise ValueError(f"{key} {path}: arguments must be a mapping; got {kwargs!r}.")
+            out.append((_import_class(path, key), dict(kwargs or {})))
+        else:
+            out.append((_import_class(item, key), {}))
+    return tuple(out)
+
+
+def _schedules(hp: dict[str, Any]) -> None:
+    from stable_baselines3.common.utils import LinearSchedule
+
+    for key in SCHEDULE_KEYS:
+        value = hp.get(key)
+        if isinstance(value, str):
+            kind, _, initial = value.partition("_")
+            try:
+                start = float(initial) if kind == "lin" else None
+            except ValueError:
+                start = None
+            if start is None:
+                raise ValueError(f"{key} must be a number or 'lin_<number>'; got {value!r}.")
+            hp[key] = LinearSchedule(start, 0.0, 1.0)  # the zoo's: initial * progress_remaining
+
+
+def _normalize_kwargs(normalize: Any, hp: dict[str, Any]) -> dict[str, Any] | None:
+    if normalize is None or normalize is False:
+        return None
+    if normalize is True:
+        kwargs: dict[str, Any] = {}
+    elif isinstance(normalize, dict):
+        kwargs = dict(normalize)
+    else:
+        raise ValueError(
+            f"normalize must be true, false or a dict of VecNormalize arguments; got {normalize!r}."
+        )
+    if "gamma" in hp:
+        kwargs.setdefault("gamma", hp["gamma"])  # as the zoo does
+    return kwargs
+
+
+def resolve_zoo_keys(hp: dict[str, Any], *, batch: bool, algo: str) -> ZooKeys:
+    """Take the zoo's keys out of ``hp`` and resolve them; ``lin_`` schedules in place.
+
+    Raises
+    ------
+    ValueError
+        A value of the wrong form, a class that cannot be imported, or ``normalize`` /
+        ``frame_stack`` with a batch algorithm (one plain env): naming the key.
+    """
+    _schedules(hp)
+    given = {k: hp.pop(k) for k in ZOO_KEYS if k in hp}
+    for key in ("normalize", "frame_stack"):
+        if batch and given.get(key):
+            raise ValueError(
+                f"{key} is not supported with {algo}: a batch algorithm trains on one plain env, "
+                "without VecEnv wrappers."
+            )
+    stack = given.get("frame_stack")
+    if stack is not None and (isinstance(stack, bool) or not isinstance(stack, int) or stack < 1):
+        raise ValueError(f"frame_stack must be an int >= 1; got {stack!r}.")
+    return ZooKeys(
+        normalize=_normalize_kwargs(given.get("normalize"), hp),
+        env_wrappers=_classes(given["env_wrapper"], "env_wrapper")
+        if given.get("env_wrapper")
+        else (),
+        frame_stack=stack,
+        callbacks=_classes(given["callback"], "callback") if given.get("callback") else (),
+    )
+
+
+def check_hyperparams(algo_cls: type[Any], hp: dict[str, Any]) -> None:
+    """Refuse a key that is no argument of the algorithm (a typo is named, not passed on)."""
+    import inspect
+
+    params = inspect.signature(algo_cls.__init__).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    known = [n for n in params if n not in ("self", "policy", "env")]
+    for key in hp:
+        if key not in known:
+            close = difflib.get_close_matches(key, [*known, *ZOO_KEYS], n=2, cutoff=0.6)
+            hint = f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
+            raise ValueError(
+                f"hyperparameter {key!r} is neither an argument of {algo_cls.__name__} nor a "
+                f"zoo key ({', '.join(ZOO_KEYS)}, n_timesteps, policy, n_envs, env_kwargs).{hint}"
+            )
 
 
 def make_envs(s: Settings) -> tuple[Any, Any]:
     """Make the training env (plain for batch algorithms, else vectorised) and the eval env."""
     import gymnasium as gym
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import (
+        DummyVecEnv,
+        SubprocVecEnv,
+        VecFrameStack,
+        VecNormalize,
+    )
 
     from smembed import envs
+    from smembed.embedding import recipes
 
     env_id = s.config.env
-    eval_env = gym.make(env_id, **s.env_kwargs)
+    # The evaluation env is a gymnasium env: the callback repeats the VecEnv wrappers on it.
+    eval_env = s.zoo.wrap(gym.make(env_id, **s.env_kwargs))
     if s.batch:
-        return gym.make(env_id, **s.env_kwargs), eval_env
+        return s.zoo.wrap(gym.make(env_id, **s.env_kwargs)), eval_env
     vec_cls = SubprocVecEnv if s.config.vec_env == "subproc" else DummyVecEnv
-    # "smembed.envs:<id>" makes worker processes import (and so register) our envs themselves.
-    make_id = f"smembed.envs:{env_id}" if env_id in envs.ENV_IDS else env_id
+    # "<module>:<id>" makes worker processes import (and so register) our envs themselves.
+    make_id = env_id
+    if env_id in envs.ENV_IDS:
+        make_id = f"smembed.envs:{env_id}"
+    elif env_id in recipes.RECIPE_IDS:
+        make_id = f"smembed.embedding.recipes:{env_id}"
     train_env = make_vec_env(
-        make_id, n_envs=s.n_envs, seed=s.config.seed, env_kwargs=s.env_kwargs, vec_env_cls=vec_cls
+        make_id,
+        n_envs=s.n_envs,
+        seed=s.config.seed,
+        env_kwargs=s.env_kwargs,
+        vec_env_cls=vec_cls,
+        wrapper_class=s.zoo.wrap if s.zoo.env_wrappers else None,
     )
+    if s.zoo.normalize is not None:
+        train_env = VecNormalize(train_env, **s.zoo.normalize)
+    if s.zoo.frame_stack:
+        train_env = VecFrameStack(train_env, s.zoo.frame_stack)
     return train_env, eval_env
 
 
@@ -355,6 +563,11 @@ def make_embedding_callback(s: Settings, eval_env: Any) -> Any:
         log_figures=cfg.figures,
         seed=cfg.seed,
         verbose=cfg.verbose,
+        hparams=_yaml_safe(
+            {"algo": s.algo, "env": cfg.env, "seed": cfg.seed}
+            | {f"env_kwargs.{k}": v for k, v in s.env_kwargs.items()}
+            | {k: v for k, v in s.saved_hyperparams.items() if k != "env_kwargs"}
+        ),
     )
 
 
@@ -374,6 +587,25 @@ def write_config(s: Settings, run_dir: Path) -> None:
     }
     with open(run_dir / "config.yml", "w") as f:
         yaml.safe_dump(_yaml_safe(saved), f, sort_keys=False)
+    # rl-baselines3-zoo's layout, so that `python -m rl_zoo3.enjoy` loads the run with its kwargs.
+    zoo_dir = zoo_params_dir(run_dir, s.config.env)
+    zoo_dir.mkdir(exist_ok=True)
+    with open(zoo_dir / "config.yml", "w") as f:
+        yaml.safe_dump(_yaml_safe(s.saved_hyperparams), f)
+    zoo_args = {
+        **{k: v for k, v in asdict(s.config).items() if k != "hyperparams"},
+        "algo": s.algo_label,
+        "env_kwargs": s.env_kwargs,
+        "hyperparams": s.config.hyperparams or None,
+        "n_timesteps": s.n_timesteps,
+    }
+    with open(zoo_dir / "args.yml", "w") as f:
+        yaml.safe_dump(_yaml_safe(dict(sorted(zoo_args.items()))), f)
+
+
+def zoo_params_dir(run_dir: Path, env_id: str) -> Path:
+    """``<run>/<env>/``: the zoo's folder for ``config.yml``, ``args.yml``, ``vecnormalize.pkl``."""
+    return run_dir / env_id.replace(":", "-").replace("/", "-")
 
 
 def prepare(config: TrainConfig) -> TrainingRun:
@@ -396,7 +628,7 @@ def prepare(config: TrainConfig) -> TrainingRun:
     run_dir = next_run_folder(s.config.log_folder, s.algo_label, s.config.env)
     embedding_cb.set_log_path(run_dir)
     write_config(s, run_dir)
-    callbacks: list[Any] = [embedding_cb]
+    callbacks: list[Any] = [embedding_cb, *(cls(**kw) for cls, kw in s.zoo.callbacks)]
     if s.config.save_freq > 0:
         checkpoints = str(run_dir / "checkpoints")
         callbacks.append(
@@ -490,6 +722,10 @@ class TrainingRun:
         finally:
             wall = time.perf_counter() - t0
             self.model.save(self.model_path)
+            get_normalizer = getattr(self.model, "get_vec_normalize_env", None)
+            normalizer = get_normalizer() if callable(get_normalizer) else None
+            if normalizer is not None:  # where the zoo looks for the statistics
+                normalizer.save(str(zoo_params_dir(self.run_dir, cfg.env) / "vecnormalize.pkl"))
             self.train_env.close()
             self.eval_env.close()
         tb_dir = getattr(self.model.logger, "dir", None) if cfg.tensorboard_log else None

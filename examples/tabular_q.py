@@ -3,7 +3,7 @@
 Anything with SB3's interface can be trained by ``smembed train`` and measured by the
 sensorimotor-embedding callback::
 
-    smembed train --algo examples.tabular_q:TabularQLearning --env GridWorld-v0 -n 20000
+    smembed train --algo smembed.examples.tabular_q:TabularQLearning --env GridWorld-v0 -n 20000
 
 What the callback needs from an algorithm is what every SB3 algorithm does: call
 ``callback.on_step()`` as it learns (here once per environment step), keep ``num_timesteps`` up

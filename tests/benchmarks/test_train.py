@@ -146,7 +146,7 @@ def test_plugin_algorithm_trains(tmp_path):
         [
             "train",
             "--algo",
-            "examples.tabular_q:TabularQLearning",
+            "smembed.examples.tabular_q:TabularQLearning",
             "-n",
             "3000",
             "-f",

@@ -1,0 +1,180 @@
+"""rl-baselines3-zoo round trips (the real rl_zoo3), zoo keys in smembed train, plug-ins."""
+
+import csv
+import sys
+import textwrap
+
+import pytest
+import yaml
+
+from smembed.benchmarks import zoo
+from smembed.benchmarks.cli import main as cli
+from smembed.benchmarks.train import TrainConfig, prepare, resolve
+
+# A world made up for these tests, not a default layout.
+LAYOUT = ["......", ".##...", "......", "...#G.", "......"]
+N_FREE = sum(row.count(".") for row in LAYOUT)
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def _train(tmp_path, *args):
+    flags = ["-f", str(tmp_path / "logs"), "-tb", "", "--no-figures", "--verbose", "0"]
+    assert cli(["train", *args, *flags]) == 0
+    return tmp_path / "logs"
+
+
+def test_zoo_train_with_our_callback_measures_the_layout_it_trains_on(tmp_path):
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(
+        textwrap.dedent(
+            f"""\
+            GridWorld-v0:
+              n_timesteps: 128
+              policy: MlpPolicy
+              n_steps: 64
+              batch_size: 64
+              n_epochs: 1
+              callback:
+                - smembed.embedding.callback.SensorimotorEmbeddingCallback:
+                    eval_freq: 64
+                    log_figures: false
+                    log_path: {tmp_path / "embedding"}
+            """
+        )
+    )
+    zoo.main(
+        [
+            "train", "--algo", "ppo", "--env", "GridWorld-v0", "-conf", str(conf),
+            "-f", str(tmp_path / "logs"), "--eval-freq", "-1", "--seed", "0",
+            "--env-kwargs", f"layout:{LAYOUT!r}", "obs_type:'onehot'",
+        ]
+    )  # fmt: skip
+    rows = _rows(tmp_path / "embedding" / "embedding.csv")
+    assert len(rows) >= 2 and {int(r["n_points"]) for r in rows} == {N_FREE}
+
+
+def test_zoo_enjoy_loads_a_smembed_run_with_its_kwargs_and_statistics(tmp_path, capsys):
+    conf = tmp_path / "mine.yml"
+    conf.write_text("default:\n  normalize: true\n  n_steps: 64\n  batch_size: 64\n  n_epochs: 1\n")
+    logs = _train(
+        tmp_path, "--algo", "ppo", "-n", "128", "-conf", str(conf),
+        "--env-kwargs", f"layout:{LAYOUT!r}", "obs_type:onehot",
+    )  # fmt: skip
+    run = logs / "ppo" / "GridWorld-v0_1"
+    params = run / "GridWorld-v0"
+    assert {p.name for p in params.iterdir()} >= {"config.yml", "args.yml", "vecnormalize.pkl"}
+    assert yaml.safe_load((params / "args.yml").read_text())["env_kwargs"]["layout"] == LAYOUT
+    assert yaml.safe_load((params / "config.yml").read_text())["normalize"] is True
+    capsys.readouterr()
+    # The onehot observation of another layout has another size: enjoy only runs with the
+    # run's own kwargs, and it loads the saved VecNormalize statistics.
+    zoo.main(
+        ["enjoy", "--algo", "ppo", "--env", "GridWorld-v0", "-f", str(logs), "-n", "40",
+         "--no-render", "--deterministic"]
+    )  # fmt: skip
+    out = capsys.readouterr().out
+    assert "Loading running average" in out and f"Loading {run / 'GridWorld-v0.zip'}" in out
+
+
+def test_lspi_trains_and_enjoys_through_the_entry_point(tmp_path, capsys):
+    logs = str(tmp_path / "logs")
+    zoo.main(["train", "--algo", "lspi", "--env", "GridWorld-v0", "-f", logs, "-n", "2000",
+              "--eval-freq", "-1"])  # fmt: skip
+    assert (tmp_path / "logs" / "lspi" / "GridWorld-v0_1" / "GridWorld-v0.zip").is_file()
+    capsys.readouterr()
+    zoo.main(["enjoy", "--algo", "lspi", "--env", "GridWorld-v0", "-f", logs, "-n", "100",
+              "--no-render"])  # fmt: skip
+    out = capsys.readouterr().out
+    rate = float(out.split("Success rate:")[1].split("%")[0])
+    assert rate > 0.0  # LSPI's greedy policy reaches the goal in the zoo's own rollouts
+
+
+def test_the_default_lspi_conf_is_ours_unless_given():
+    argv = zoo.zoo_argv("train", ["--algo", "lspi", "--env", "GridWorld-v0"])
+    assert argv[-2] == "-conf" and argv[-1].endswith("hyperparams/lspi.yml")
+    assert "-conf" not in zoo.zoo_argv("train", ["--algo", "ppo"])
+    assert zoo.zoo_argv("train", ["--algo", "lspi", "-conf", "x.yml"]).count("-conf") == 1
+
+
+@pytest.mark.parametrize(
+    ("hyperparams", "match"),
+    [
+        (
+            {"normalise": True},
+            r"'normalise' is neither an argument of PPO nor a zoo key.*'normalize'",
+        ),
+        ({"normalize": "yes"}, "normalize must be true, false or a dict"),
+        ({"frame_stack": 0}, "frame_stack must be an int >= 1; got 0"),
+        ({"env_wrapper": "no.such.Wrapper"}, "env_wrapper: cannot import 'no.such.Wrapper'"),
+        ({"learning_rate": "cos_0.1"}, "learning_rate must be a number or 'lin_<number>'"),
+    ],
+)
+def test_bad_zoo_keys_are_one_error_before_anything_is_written(tmp_path, hyperparams, match):
+    cfg = TrainConfig(algo="ppo", hyperparams=hyperparams, log_folder=str(tmp_path))
+    with pytest.raises(ValueError, match=match):
+        prepare(cfg)
+    assert not any(tmp_path.iterdir())
+
+
+def test_lspi_refuses_vecenv_keys_and_a_missing_conf_file(tmp_path):
+    with pytest.raises(ValueError, match="normalize is not supported with lspi"):
+        resolve(TrainConfig(hyperparams={"normalize": True}))
+    with pytest.raises(ValueError, match="conf_file must be an existing YAML file"):
+        resolve(TrainConfig(conf_file=str(tmp_path / "none.yml")))
+
+
+def test_zoo_keys_resolve_safely():
+    s = resolve(
+        TrainConfig(
+            algo="ppo",
+            hyperparams={
+                "learning_rate": "lin_0.001",
+                "normalize": {"norm_obs": True, "norm_reward": False},
+                "frame_stack": 2,
+                "gamma": 0.9,
+                "callback": [{"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes": {
+                    "max_episodes": 5}}],
+            },
+        )
+    )  # fmt: skip
+    lr = s.hyperparams["learning_rate"]
+    assert lr(1.0) == pytest.approx(0.001) and lr(0.5) == pytest.approx(0.0005)
+    assert s.zoo.normalize == {"norm_obs": True, "norm_reward": False, "gamma": 0.9}
+    assert s.zoo.frame_stack == 2 and s.zoo.callbacks[0][1] == {"max_episodes": 5}
+
+
+def test_frozen_lake_recipe_trains_with_lspi_and_no_user_code(tmp_path):
+    logs = _train(tmp_path, "--algo", "lspi", "--env", "SensorimotorFrozenLake-v1", "-n", "3000")
+    rows = _rows(logs / "lspi" / "SensorimotorFrozenLake-v1_1" / "embedding.csv")
+    assert int(rows[-1]["n_points"]) == 11 and float(rows[-1]["success_rate"]) == 1.0
+    assert float(rows[-1]["optimality"]) == 1.0  # tabular LSPI on a deterministic lake
+
+
+def test_minigrid_recipe_trains_with_ppo_and_no_user_code(tmp_path):
+    logs = _train(
+        tmp_path, "--algo", "ppo", "--env", "SensorimotorMiniGrid-Empty-8x8-v0", "-n", "64",
+        "-params", "n_steps:32", "batch_size:32", "n_epochs:1", "--n-eval-starts", "4",
+    )  # fmt: skip
+    rows = _rows(logs / "ppo" / "SensorimotorMiniGrid-Empty-8x8-v0_1" / "embedding.csv")
+    assert rows and all(r["procrustes_error"] for r in rows)
+
+
+def test_a_plugin_is_found_in_the_current_folder(tmp_path, monkeypatch):
+    (tmp_path / "my_plugin_algo.py").write_text(
+        "from smembed.examples.tabular_q import TabularQLearning\n\n\n"
+        "class MyQ(TabularQLearning):\n    pass\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    logs = _train(tmp_path, "--algo", "my_plugin_algo:MyQ", "-n", "2000")
+    assert (logs / "myq" / "GridWorld-v0_1" / "embedding.csv").is_file()
+
+
+def test_the_readme_plugin_command_works_from_any_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no examples/ here: the example ships inside the package
+    logs = _train(tmp_path, "--algo", "smembed.examples.tabular_q:TabularQLearning", "-n", "2000")
+    assert (logs / "tabularqlearning" / "GridWorld-v0_1" / "GridWorld-v0.zip").is_file()
