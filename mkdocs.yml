@@ -49,6 +49,8 @@ nav:
   - Tutorial: tutorial.md
   - Environments: environments.md
   - Measuring a policy: measuring.md
+  - Measuring your own env: adapting.md
+  - rl-baselines3-zoo: zoo.md
   - Trajectory distances: distances.md
   - Scale (landmark MDS): scale.md
   - LSPI: lspi.md

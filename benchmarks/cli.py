@@ -30,6 +30,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "the geometry suite: experiments x algorithms x seeds on Ray, and its leaderboard",
     ),
     "demo": ("smembed.benchmarks.demo", "render a GridWorld layout and a random rollout"),
+    "zoo": ("smembed.benchmarks.zoo", "rl-baselines3-zoo's train or enjoy, with LSPI registered"),
 }
 
 #: ``smembed bench <target>`` -> (module, one-line help)

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from smembed.embedding.protocol import Policy, check_sensorimotor_env
+from smembed.embedding.protocol import Policy, check_sensorimotor_env, motor_of
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
 
@@ -69,6 +69,11 @@ class Trajectories:
         Whether the goal was reached (``info["is_success"]``; at ``reset`` for a start on it).
     score_discount : float
         The env's ``score_discount`` (1.0 when it has none).
+    d_motor : int
+        Motor-vector dimension.
+    terminated : ndarray of bool, shape (n_starts, n_samples), optional
+        Whether the episode ended by termination (the goal or another terminal state; not the
+        env's truncation or the step cap).
     """
 
     starts: npt.NDArray[np.float64]
@@ -81,6 +86,7 @@ class Trajectories:
     reached: npt.NDArray[np.bool_]
     score_discount: float = 1.0
     d_motor: int = field(default=0)
+    terminated: npt.NDArray[np.bool_] | None = None
 
     @property
     def n_starts(self) -> int:
@@ -155,6 +161,7 @@ class Trajectories:
             reached=self.reached[rows, idx][:, None],
             score_discount=self.score_discount,
             d_motor=self.d_motor,
+            terminated=None if self.terminated is None else self.terminated[rows, idx][:, None],
         )
 
 
@@ -318,6 +325,7 @@ class _Copies:
             poses.append(_pose(info, "reset"))
             success.append(bool(info.get("is_success", False)))
         self.reset_poses = np.array(poses)
+        self.poses = self.reset_poses.copy()  # the current pose of every copy
         self.reset_success = np.array(success, dtype=bool)
 
     def observations(self, ask: npt.NDArray[np.int64]) -> Any:
@@ -326,15 +334,18 @@ class _Copies:
     def step(self, active: npt.NDArray[np.int64], actions: npt.NDArray[Any]) -> tuple[Any, ...]:
         n = len(active)
         poses, rewards = [], np.zeros(n)
-        done, success = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        ended, done = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        success = np.zeros(n, dtype=bool)
         for j, i in enumerate(active.tolist()):
             o, r, terminated, truncated, info = self.copies[i].step(actions[j])
             self.obs[i] = o
             poses.append(_pose(info, "step"))
             rewards[j] = float(r)
+            ended[j] = bool(terminated)
             done[j] = bool(terminated or truncated)
             success[j] = bool(info.get("is_success", False))
-        return np.array(poses), rewards, done, success
+        self.poses[active] = poses
+        return np.array(poses), rewards, ended, done, success
 
     def close(self) -> None:
         for e in self.copies:
@@ -364,8 +375,10 @@ class _Batched:
         poses = np.asarray(poses, dtype=np.float64).reshape(len(active), -1)
         self.poses[active] = poses
         self.elapsed[active] += 1
-        done = np.asarray(terminated, dtype=bool) | np.asarray(truncated, dtype=bool)
-        return poses, np.asarray(rewards, dtype=np.float64), done, np.asarray(success, dtype=bool)
+        ended = np.asarray(terminated, dtype=bool)
+        done = ended | np.asarray(truncated, dtype=bool)
+        rewards = np.asarray(rewards, dtype=np.float64)
+        return poses, rewards, ended, done, np.asarray(success, dtype=bool)
 
     def close(self) -> None:
         pass
@@ -377,6 +390,7 @@ class _Steps:
 
     who: list[npt.NDArray[np.int64]] = field(default_factory=list)
     actions: list[npt.NDArray[Any]] = field(default_factory=list)
+    before: list[npt.NDArray[np.float64]] = field(default_factory=list)
     poses: list[npt.NDArray[np.float64]] = field(default_factory=list)
 
 
@@ -386,11 +400,16 @@ def _step_loop(
     cap: int,
     gamma: float,
     deterministic: bool,
-) -> tuple[_Steps, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
-    """Ask the policy once per step for all unfinished trajectories; step them; record."""
+) -> tuple[_Steps, tuple[npt.NDArray[Any], ...]]:
+    """Ask the policy once per step for all unfinished trajectories; step them; record.
+
+    Returns the steps and, per trajectory, (returns, scores, reached, terminated): terminated is
+    True where the episode ended by termination (not truncation or the cap) or began on the goal.
+    """
     n = len(envs.reset_success)
     reached = envs.reset_success.copy()
     done = reached.copy()
+    terminated = reached.copy()
     returns, scores = np.zeros(n), np.zeros(n)
     steps = _Steps()
     state: Any = None
@@ -413,16 +432,18 @@ def _step_loop(
         episode_start[:] = False
         batch_actions = np.asarray(batch_actions)
         taken = batch_actions if len(ask) == len(active) else batch_actions[~done[ask]]
-        poses, rewards, finished, success = envs.step(active, taken)
+        steps.before.append(envs.poses[active].copy())
+        poses, rewards, ended, finished, success = envs.step(active, taken)
         steps.who.append(active)
         steps.actions.append(taken)
         steps.poses.append(poses)
         returns[active] += rewards
         scores[active] += gamma**t * rewards
         done[active] = finished
+        terminated[active] = ended
         reached[active[finished]] = success[finished]
     envs.close()
-    return steps, returns, scores, reached
+    return steps, (returns, scores, reached, terminated)
 
 
 def _group(
@@ -440,7 +461,7 @@ def _assemble(
     env: Any,
     base: Any,
     shape: tuple[int, int],
-    sums: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]],
+    sums: tuple[npt.NDArray[Any], ...],
     gamma: float,
 ) -> Trajectories:
     """Trajectories from the recorded steps (motor vectors asked once for all actions)."""
@@ -448,15 +469,14 @@ def _assemble(
     if steps.who:
         who = np.concatenate(steps.who)
         flat_actions = np.concatenate(steps.actions)
-        motor = np.asarray(base.motor_vectors(flat_actions), dtype=np.float64)
-        motor = motor.reshape(len(who), -1)
         step_poses = np.concatenate(steps.poses)
+        motor = motor_of(base, flat_actions, np.concatenate(steps.before), step_poses)
     else:  # every start on the goal: ask one action's motor vector for its dimension only
         who = np.zeros(0, dtype=np.int64)
         flat_actions = np.zeros((0, *env.action_space.shape), dtype=env.action_space.dtype)
         probe = np.asarray(copy.deepcopy(env.action_space).sample())[None]
-        d = np.asarray(base.motor_vectors(probe), dtype=np.float64).reshape(1, -1).shape[1]
-        motor = np.zeros((0, d))
+        here = envs.reset_poses[:1]
+        motor = np.zeros((0, motor_of(base, probe, here, here).shape[1]))
         step_poses = np.zeros((0, envs.reset_poses.shape[1]))
     actions, lengths = _group(who, flat_actions, n)
     motors, _ = _group(who, motor, n)
@@ -469,7 +489,7 @@ def _assemble(
     def grid(values: list[Any]) -> list[list[Any]]:
         return [values[i * n_samples : (i + 1) * n_samples] for i in range(shape[0])]
 
-    returns, scores, reached = sums
+    returns, scores, reached, terminated = sums
     return Trajectories(
         starts=envs.reset_poses[::n_samples].copy(),
         actions=grid(actions),
@@ -481,6 +501,7 @@ def _assemble(
         reached=reached.reshape(shape),
         score_discount=gamma,
         d_motor=int(motor.shape[1]),
+        terminated=terminated.reshape(shape),
     )
 
 
@@ -572,5 +593,5 @@ def rollout(
         envs = _Batched(base, every)
     else:
         envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
-    steps, returns, scores, reached = _step_loop(policy, envs, cap, gamma, deterministic)
-    return _assemble(steps, envs, env, base, shape, (returns, scores, reached), gamma)
+    steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
+    return _assemble(steps, envs, env, base, shape, sums, gamma)
