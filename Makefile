@@ -17,7 +17,7 @@ format:
 	$(PY) -m ruff format .
 
 type:
-	rm -rf build/mypy && mkdir -p build/mypy/smembed && cp smembed/__init__.py build/mypy/smembed/
+	rm -rf build/mypy && mkdir -p build/mypy/smembed && cp smembed/*.py build/mypy/smembed/
 	for p in envs agents embedding benchmarks; do ln -s ../../../$$p build/mypy/smembed/$$p; done
 	$(PY) -m mypy
 

@@ -18,6 +18,8 @@ from stable_baselines3.common.preprocessing import is_image_space_channels_first
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from smembed._checks import Int, Real, check
+
 __all__ = ["PooledEyeExtractor"]
 
 
@@ -54,10 +56,8 @@ class PooledEyeExtractor(BaseFeaturesExtractor):
                 "observation_space must be an image Box of shape (C, H, W) or (H, W, C); "
                 f"got {observation_space!r}."
             )
-        if isinstance(pool, bool) or not isinstance(pool, int) or pool < 1:
-            raise ValueError(f"pool must be an int >= 1; got {pool!r}.")
-        if not eps > 0:
-            raise ValueError(f"eps must be a positive number; got {eps!r}.")
+        check("pool", pool, Int(low=1))
+        check("eps", eps, Real(0, low_open=True))
         channels_first = is_image_space_channels_first(observation_space)
         c, h, w = shape if channels_first else (shape[2], shape[0], shape[1])
         n_features = c * (-(-h // pool)) * (-(-w // pool))

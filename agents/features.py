@@ -28,6 +28,8 @@ import numpy.typing as npt
 import scipy.sparse as sp
 from gymnasium import spaces
 
+from smembed._checks import Bool, check
+
 __all__ = ["BasisFunction", "RBFFeatures", "TabularFeatures", "make_features"]
 
 
@@ -182,9 +184,7 @@ class TabularFeatures(BasisFunction):
                 "TabularFeatures needs a Discrete observation space or a one-hot "
                 f"Box(0, 1, (n,)); got {observation_space}."
             )
-        if not isinstance(bias, (bool, np.bool_)):
-            raise TypeError(f"bias must be a bool; got {bias!r}.")
-        self.bias = bool(bias)
+        self.bias = check("bias", bias, Bool())
         self.n_features = self.n_states * self.n_actions + int(self.bias)
 
     def encode(self, observations: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -318,8 +318,7 @@ class RBFFeatures(BasisFunction):
         wd = np.broadcast_to(wd, (d,)).astype(np.float64)
         if not (np.all(np.isfinite(wd)) and np.all(wd > 0)):
             raise ValueError(f"width must be positive and finite; got {width!r}.")
-        if not isinstance(bias, (bool, np.bool_)):
-            raise TypeError(f"bias must be a bool; got {bias!r}.")
+        check("bias", bias, Bool())
         self.centers: npt.NDArray[np.float64] = c
         self.width: npt.NDArray[np.float64] = wd
         self.bias = bool(bias)

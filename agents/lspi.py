@@ -30,6 +30,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import is_vectorized_observation
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from smembed._checks import Int, OneOf, Real, check
 from smembed.agents.features import BasisFunction, make_features
 
 __all__ = ["LSPI", "LinearQPolicy", "Samples"]
@@ -680,12 +681,8 @@ class LSPI(BaseAlgorithm):
         LSPI
             ``self``.
         """
-        if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, (int, np.integer)):
-            raise TypeError(f"total_timesteps must be an int; got {total_timesteps!r}.")
-        if total_timesteps < 1:
-            raise ValueError(f"total_timesteps must be >= 1 (samples); got {total_timesteps}.")
-        if not isinstance(log_interval, int) or log_interval < 1:
-            raise ValueError(f"log_interval must be an int >= 1; got {log_interval!r}.")
+        check("total_timesteps", total_timesteps, Int(low=1))
+        check("log_interval", log_interval, Int(low=1))
         n_samples = int(total_timesteps)
         # SB3's step axis is the policy iteration: the progress bar and schedules see
         # max_iterations "timesteps" (ProgressBarCallback reads the local total_timesteps).
@@ -791,26 +788,16 @@ def _solve(a: sp.csr_matrix, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float
 
 def _check_hyperparameters(**p: Any) -> None:
     """Raise ``ValueError``/``TypeError`` naming the first bad hyperparameter."""
-
-    def number(name: str, hi: float | None) -> None:
-        v = p[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise TypeError(f"{name} must be a number; got {v!r}.")
-        if not (np.isfinite(v) and v >= 0 and (hi is None or v <= hi)):
-            must = f"in [0, {hi}]" if hi is not None else "finite and >= 0"
-            raise ValueError(f"{name} must be {must}; got {v!r}.")
-
-    number("gamma", 1)
-    number("epsilon", 1)
-    number("tol", None)
-    number("ridge", None)
-    if p["tie_tol"] is not None:
-        number("tie_tol", 1)
-    m = p["max_iterations"]
-    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
-        raise ValueError(f"max_iterations must be an int >= 1; got {m!r}.")
-    if p["sampling"] not in SAMPLING_MODES:
-        raise ValueError(f"sampling must be one of {list(SAMPLING_MODES)}; got {p['sampling']!r}.")
+    for name, must in (
+        ("gamma", Real(0, 1)),
+        ("epsilon", Real(0, 1)),
+        ("tol", Real(low=0)),
+        ("ridge", Real(low=0)),
+        ("tie_tol", Real(0, 1, none=True)),
+        ("max_iterations", Int(low=1)),
+        ("sampling", OneOf(SAMPLING_MODES)),
+    ):
+        check(name, p[name], must)
     f = p["features"]
     if not isinstance(f, (str, BasisFunction)):
         raise TypeError(f"features must be a name or a BasisFunction; got {type(f).__name__}.")

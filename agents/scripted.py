@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed._checks import Int, Real, check
 from smembed.envs.roving_eye import RovingEyeEnv
 from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS
 
@@ -122,11 +123,7 @@ class EpsilonGradientPolicy(GradientPolicy):
 
     def __init__(self, env: Any, epsilon: float = 0.15, seed: int | None = None) -> None:
         super().__init__(env)
-        if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float, np.floating)):
-            raise TypeError(f"epsilon must be a float in [0, 1]; got {epsilon!r}.")
-        if not 0.0 <= float(epsilon) <= 1.0:
-            raise ValueError(f"epsilon must be a float in [0, 1]; got {epsilon!r}.")
-        self.epsilon = float(epsilon)
+        self.epsilon = float(check("epsilon", epsilon, Real(0, 1)))
         self._rng = np.random.default_rng(seed)
 
     def predict(
@@ -295,12 +292,9 @@ class BallisticPolicy:
             ("n_iterations", n_iterations, 1),
             ("n_neighbors", n_neighbors, 1),
         ):
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
-                raise ValueError(f"{name} must be an int >= {lo}; got {v!r}.")
-        if not 0.0 < elite_fraction <= 1.0:
-            raise ValueError(f"elite_fraction must be in (0, 1]; got {elite_fraction!r}.")
-        if not (math.isfinite(init_std) and init_std > 0):
-            raise ValueError(f"init_std must be a positive number; got {init_std!r}.")
+            check(name, v, Int(low=lo))
+        check("elite_fraction", elite_fraction, Real(0, 1, low_open=True))
+        check("init_std", init_std, Real(0, low_open=True))
         self.env = copy.deepcopy(env)
         self.observation_shape = base.observation_space.shape
         self.n_samples = int(n_samples)

@@ -28,6 +28,7 @@ import scipy.sparse.csgraph
 from gymnasium.spaces.utils import flatten
 from scipy.spatial.distance import pdist, squareform
 
+from smembed._checks import Int, check
 from smembed.embedding.pipeline import EmbeddingReport, embed_distances, evaluate
 from smembed.embedding.protocol import check_sensorimotor_env
 from smembed.embedding.rollouts import RandomPolicy
@@ -110,8 +111,7 @@ def exploration_graph(
         Edge weights (as directed entries ``graph[p, q]``; treat as undirected).
     """
     base = check_sensorimotor_env(env)
-    if not isinstance(n_steps, (int, np.integer)) or isinstance(n_steps, bool) or n_steps < 1:
-        raise ValueError(f"n_steps must be an int >= 1; got {n_steps!r}.")
+    check("n_steps", n_steps, Int(low=1))
     rng = np.random.default_rng(seed)
     e = copy.deepcopy(env)
     space = copy.deepcopy(env.action_space)

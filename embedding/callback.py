@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
+from smembed._checks import Int, check
 from smembed.embedding.pipeline import EmbeddingReport, evaluate
 
 #: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
@@ -120,10 +121,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         super().__init__(verbose=verbose)
         from smembed.embedding.protocol import check_sensorimotor_env
 
-        if isinstance(eval_freq, bool) or not isinstance(eval_freq, (int, np.integer)):
-            raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
-        if eval_freq < 1:
-            raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
+        check("eval_freq", eval_freq, Int(low=1))
         if isinstance(eval_env, str):
             import gymnasium as gym
 
@@ -149,8 +147,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "deterministic": deterministic,
             "seed": seed,
         }
-        if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
-            raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")
+        check("figure_freq", figure_freq, Int(low=1))
         self.log_figures = log_figures
         self.figure_freq = int(figure_freq)
         self._training_ended = False

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed._checks import OneOf, check
 from smembed.embedding.distances import DISTANCES, DistanceFn, trajectory_distances
 from smembed.embedding.mds import ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
@@ -336,8 +337,7 @@ def evaluate(
     t_start = time.perf_counter()
     check_sensorimotor_env(env)
     label = _check_distance(distance)
-    if aggregate not in AGGREGATES:
-        raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    check("aggregate", aggregate, OneOf(AGGREGATES))
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     trajs = rollout(
@@ -428,8 +428,7 @@ def evaluate_ballistic(
         ``method="ballistic"``; ``success_rate`` tells how many jumps landed on the goal.
     """
     t_start = time.perf_counter()
-    if aggregate not in AGGREGATES:
-        raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    check("aggregate", aggregate, OneOf(AGGREGATES))
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     trajs = rollout(

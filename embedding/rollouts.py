@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed._checks import Int, check
 from smembed.embedding.protocol import check_sensorimotor_env
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
@@ -234,9 +235,7 @@ def resolve_max_steps(env: Any, max_steps: int | None) -> int:
         if isinstance(own, (int, np.integer)) and not isinstance(own, bool) and own >= 1:
             return int(own)
         return DEFAULT_MAX_STEPS
-    if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1:
-        raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
-    return int(max_steps)
+    return int(check("max_steps", max_steps, Int(low=1, none=True)))
 
 
 def _stack(observations: Sequence[Any]) -> Any:

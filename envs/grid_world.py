@@ -12,6 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
+from smembed._checks import Int, OneOf, check
 from smembed.envs.layouts import bfs_distances, parse_layout, transitions
 
 
@@ -115,17 +116,10 @@ class GridWorldEnv(gym.Env[Any, np.int64]):
         render_mode: str | None = None,
         cell_size: int = 24,
     ) -> None:
-        if n_actions not in (4, 8) or isinstance(n_actions, bool):
-            raise ValueError(f"n_actions must be 4 or 8; got {n_actions!r}.")
-        if obs_type not in ("index", "onehot"):
-            raise ValueError(f"obs_type must be 'index' or 'onehot'; got {obs_type!r}.")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None; "
-                f"got {render_mode!r}."
-            )
-        if not isinstance(cell_size, int) or cell_size < 4:
-            raise ValueError(f"cell_size must be an int >= 4; got {cell_size!r}.")
+        check("n_actions", n_actions, OneOf((4, 8)))
+        check("obs_type", obs_type, OneOf(("index", "onehot")))
+        check("render_mode", render_mode, OneOf((*self.metadata["render_modes"], None)))
+        check("cell_size", cell_size, Int(low=4))
         self.n_actions = n_actions
         self.obs_type = obs_type
         self.render_mode = render_mode
@@ -299,8 +293,7 @@ class GridWorldEnv(gym.Env[Any, np.int64]):
         poses = self.cells[self._starts].astype(np.float64)
         if n is None:
             return poses
-        if not isinstance(n, (int, np.integer)) or not 1 <= n <= len(poses):
-            raise ValueError(f"n must be an int in [1, {len(poses)}]; got {n!r}.")
+        check("n", n, Int(1, len(poses)))
         rng = self.np_random if rng is None else rng
         return poses[np.sort(rng.choice(len(poses), size=int(n), replace=False))]
 

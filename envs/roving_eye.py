@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
+from smembed._checks import Bool, Int, OneOf, ParameterError, Real, check
 from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS, Scene, get_scene, kernel_radius
 
 #: The default photograph (shipped inside scikit-learn) and the factor it is downscaled by.
@@ -122,11 +123,7 @@ def _is_int(v: Any) -> bool:
 
 
 def _positive(name: str, v: Any) -> float:
-    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a positive number; got {v!r}.")
-    if not (math.isfinite(float(v)) and float(v) > 0):
-        raise ValueError(f"{name} must be a positive finite number; got {v!r}.")
-    return float(v)
+    return float(check(name, v, Real(0, low_open=True)))
 
 
 _UNKNOWN = -2  # reach_steps not computed yet
@@ -318,24 +315,16 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         render_mode: str | None = None,
         render_scale: int = 2,
     ) -> None:
-        if action_type not in ACTION_TYPES:
-            raise ValueError(f"action_type must be one of {ACTION_TYPES}; got {action_type!r}.")
-        if not isinstance(ballistic, (bool, np.bool_)):
-            raise TypeError(f"ballistic must be a bool; got {ballistic!r}.")
+        check("action_type", action_type, OneOf(ACTION_TYPES))
+        check("ballistic", ballistic, Bool())
         if ballistic and action_type != "continuous":
             raise ValueError(
                 "ballistic=True needs action_type='continuous' (one jump of any length); "
                 f"got action_type={action_type!r}."
             )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None; "
-                f"got {render_mode!r}."
-            )
-        if not _is_int(render_scale) or render_scale < 1:
-            raise ValueError(f"render_scale must be an int >= 1; got {render_scale!r}.")
-        if not _is_int(max_steps) or max_steps < 1:
-            raise ValueError(f"max_steps must be an int >= 1; got {max_steps!r}.")
+        check("render_mode", render_mode, OneOf((*self.metadata["render_modes"], None)))
+        check("render_scale", render_scale, Int(low=1))
+        check("max_steps", max_steps, Int(low=1))
         img = load_image(image)
         h, w = img.shape
         if img.size and img.min() == img.max():
@@ -651,8 +640,7 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         ndarray of shape (n, 2)
             Integer-valued ``(x, y)`` poses as floats, row-major.
         """
-        if n is not None and (not _is_int(n) or n < 1):
-            raise ValueError(f"n must be an int >= 1; got {n!r}.")
+        check("n", n, Int(low=1, none=True))
         want = 100 if n is None else int(n)
         rng = self.np_random if rng is None else rng
         # Rejection sampling in a random order: a uniform sample of the candidates the gradient
@@ -672,7 +660,7 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
             )
         if n is not None and found < want:
             n_ok = int(np.count_nonzero(self.reach_steps() > 0))
-            raise ValueError(f"n must be an int in [1, {n_ok}]; got {n!r}.")
+            raise ParameterError("n", f"an int in [1, {n_ok}]", n)
         return self._starts[np.sort(np.concatenate(chosen))]
 
     def gradient_directions(self, observations: npt.ArrayLike) -> npt.NDArray[np.int64]:

@@ -343,13 +343,13 @@ def test_untrained_policy_breaks_ties_by_seeded_scores():
 @pytest.mark.parametrize(
     "kwargs,match",
     [
-        ({"gamma": 1.5}, r"gamma must be in \[0, 1\]; got 1.5"),
+        ({"gamma": 1.5}, r"gamma must be a number in \[0, 1\]; got 1.5"),
         ({"max_iterations": 0}, "max_iterations must be an int >= 1; got 0"),
-        ({"tol": -1.0}, "tol must be finite and >= 0; got -1.0"),
-        ({"ridge": float("nan")}, "ridge must be finite and >= 0"),
-        ({"epsilon": 2}, r"epsilon must be in \[0, 1\]"),
-        ({"tie_tol": 3.0}, r"tie_tol must be in \[0, 1\]"),
-        ({"sampling": "grid"}, r"sampling must be one of \['auto', 'uniform', 'random-walk'\]"),
+        ({"tol": -1.0}, "tol must be a number >= 0; got -1.0"),
+        ({"ridge": float("nan")}, "ridge must be a number >= 0; got nan"),
+        ({"epsilon": 2}, r"epsilon must be a number in \[0, 1\]; got 2"),
+        ({"tie_tol": 3.0}, r"tie_tol must be a number in \[0, 1\] or None; got 3.0"),
+        ({"sampling": "grid"}, "sampling must be one of 'auto', 'uniform', 'random-walk'; got"),
         ({"features": "fourier"}, r"features must be one of \['rbf', 'tabular'\]"),
     ],
 )
@@ -359,7 +359,7 @@ def test_bad_hyperparameters(kwargs, match):
 
 
 def test_bad_features_type_and_policy_name():
-    with pytest.raises(TypeError, match=r"gamma must be a number; got '0\.9'"):
+    with pytest.raises(TypeError, match=r"gamma must be a number in \[0, 1\]; got '0\.9'"):
         LSPI("LinearQPolicy", make("open"), gamma="0.9")
     with pytest.raises(TypeError, match="features must be a name or a BasisFunction"):
         LSPI("LinearQPolicy", make("open"), features=3)
@@ -369,9 +369,9 @@ def test_bad_features_type_and_policy_name():
 
 def test_bad_total_timesteps():
     model = LSPI("LinearQPolicy", make("open"))
-    with pytest.raises(ValueError, match="total_timesteps must be >= 1"):
+    with pytest.raises(ValueError, match="total_timesteps must be an int >= 1; got 0"):
         model.learn(0)
-    with pytest.raises(TypeError, match="total_timesteps must be an int"):
+    with pytest.raises(TypeError, match="total_timesteps must be an int >= 1; got"):
         model.learn(10.5)
 
 

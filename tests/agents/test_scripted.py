@@ -117,7 +117,7 @@ def test_epsilon_gradient(env, starts, gradient_result):
     eps = EpsilonGradientPolicy(env, seed=1)
     best = np.max([rollout(env, eps, starts[:40])[0] for _ in range(8)], axis=0)
     assert best.mean() > gradient_result[0][:40].mean()
-    with pytest.raises(ValueError, match=r"epsilon must be a float in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"epsilon must be a number in \[0, 1\]"):
         EpsilonGradientPolicy(env, epsilon=1.5)
 
 

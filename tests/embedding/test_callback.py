@@ -133,8 +133,8 @@ def test_existing_csv_is_never_overwritten(tmp_path):
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        ({"eval_freq": 0}, ValueError, "eval_freq must be a positive int; got 0"),
-        ({"eval_freq": True}, ValueError, "eval_freq must be a positive int; got True"),
+        ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1; got 0"),
+        ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1; got True"),
         ({"starts": [[0, 1]]}, ValueError, r"starts must be an array of shape \(n >= 2"),
     ],
 )
@@ -179,7 +179,7 @@ def test_figures_every_figure_freq_checkpoints_and_at_the_end(tmp_path):
     steps = [r["timesteps"] for r in cb.history]
     drawn = sorted(int(p.stem.split("_")[1]) for p in (tmp_path / "figures").glob("embedding_*"))
     assert drawn == sorted({*steps[::3], steps[-1]})
-    with pytest.raises(ValueError, match="figure_freq must be a positive int; got 0"):
+    with pytest.raises(ValueError, match="figure_freq must be an int >= 1; got 0"):
         SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), figure_freq=0)
 
 

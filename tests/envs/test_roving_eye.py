@@ -205,7 +205,7 @@ def test_evaluation_starts(env):
     # the same candidates whatever the action type
     cont = RovingEyeEnv(action_type="continuous", ballistic=True)
     np.testing.assert_array_equal(cont.evaluation_starts(rng=np.random.default_rng(0)), starts)
-    with pytest.raises(ValueError, match=r"n must be an int >= 1; got 0"):
+    with pytest.raises(ValueError, match=r"n must be an int >= 1 or None; got 0"):
         env.evaluation_starts(n=0)
     n_ok = int(np.count_nonzero(env.reach_steps() > 0))
     with pytest.raises(ValueError, match=rf"n must be an int in \[1, {n_ok}\]; got 100000"):
@@ -322,19 +322,19 @@ BAD = [
     (
         {"action_type": "discrete8"},
         ValueError,
-        r"action_type must be one of \('discrete16', 'continuous'\)",
+        "action_type must be 'discrete16' or 'continuous'; got",
     ),
     ({"ballistic": True}, ValueError, "ballistic=True needs action_type='continuous'"),
     ({"ballistic": "yes"}, TypeError, "ballistic must be a bool"),
     ({"goal": "smallest"}, ValueError, r"goal must be 'largest' or an int in \[0, "),
     ({"goal": 10_000}, ValueError, r"goal must be 'largest' or an int in \[0, "),
     ({"step_size": 0}, ValueError, "step_size must be a positive finite number"),
-    ({"step_size": "5"}, TypeError, "step_size must be a positive number"),
+    ({"step_size": "5"}, TypeError, "step_size must be a positive finite number; got '5'"),
     ({"goal_radius": -1}, ValueError, "goal_radius must be a positive finite number"),
     ({"max_steps": 0}, ValueError, r"max_steps must be an int >= 1"),
     ({"max_displacement": math.inf, "action_type": "continuous"}, ValueError, "max_displacement"),
     ({"merge_radius": 0}, ValueError, "merge_radius must be a positive"),
-    ({"render_mode": "human"}, ValueError, r"render_mode must be one of \['rgb_array'\]"),
+    ({"render_mode": "human"}, ValueError, "render_mode must be 'rgb_array' or None; got 'human'"),
     ({"render_scale": 0}, ValueError, "render_scale must be an int >= 1"),
     ({"image": np.full((50, 60), 128, np.uint8), "eye_size": 9}, ValueError, "image is constant"),
     (
