@@ -17,8 +17,8 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
-from smembed._checks import Int, check
-from smembed.embedding.pipeline import EmbeddingReport, evaluate
+from smembed._checks import Int, ParameterError, check
+from smembed.embedding.pipeline import EmbeddingReport, _check_distance, evaluate
 
 #: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
 CSV_COLUMNS = (
@@ -55,7 +55,11 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
     A poor policy never stops training: what went wrong (no start reached the goal, identical
     trajectories, a degenerate distance matrix) is printed, counted in ``embedding/n_warnings``
-    and written to the CSV's ``warnings`` column.
+    and written to the CSV's ``warnings`` column; a measurement that raised ``ValueError`` or
+    ``LinAlgError`` is such a flagged row (counted in :attr:`n_failed`). A broken measurement is
+    not: a bad setting (unknown ``distance``, fewer than ``n_components + 1`` starts) is an error
+    at construction, a :class:`smembed._checks.ParameterError` at a checkpoint is raised, and so
+    is any other exception.
 
     Parameters
     ----------
@@ -72,7 +76,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
         with ``seed`` so every checkpoint uses the same starts.
     n_eval_starts : int, optional
-        How many default starts (None: the env's default).
+        How many default starts (None: the env's default); at least ``n_components + 1``.
     distance : str or callable, default="dtw"
         Trajectory distance (:data:`embedding.distances.DISTANCES`; ``"dtw"`` is the paper's).
     n_components : int, default=2
@@ -129,16 +133,24 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         elif eval_env_kwargs:
             raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
         base = check_sensorimotor_env(eval_env)
+        _check_distance(distance)
         self.eval_env = eval_env
         self.eval_freq = int(eval_freq)
+        name = "starts"
         if starts is None:
+            name = "n_eval_starts"
+            check(name, n_eval_starts, Int(low=n_components + 1, none=True))
             rng = np.random.default_rng(seed)
-            starts = base.evaluation_starts(n_eval_starts, rng=rng)
+            try:
+                starts = base.evaluation_starts(n_eval_starts, rng=rng)
+            except ParameterError as e:  # the env's own limit, said about our parameter
+                raise ParameterError(name, e.must, e.got) from None
         self.starts = np.asarray(starts, dtype=np.float64)
-        if self.starts.ndim != 2 or len(self.starts) < 2:
-            raise ValueError(
-                f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
-            )
+        if self.starts.ndim != 2 or len(self.starts) <= n_components:
+            must = f"an array of shape (n, d_pose) with n >= {n_components + 1} (n_components + 1)"
+            if name == "n_eval_starts":  # the env gave fewer than asked for
+                must = f"an int >= {n_components + 1} that the env can supply"
+            raise ParameterError(name, must, self.starts.shape)
         self.eval_kwargs: dict[str, Any] = {
             "distance": distance,
             "n_components": n_components,
@@ -155,6 +167,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self.history: list[dict[str, Any]] = []
         self.last_report: EmbeddingReport | None = None
         self.total_time = 0.0
+        self.n_failed = 0
+        """Checkpoints whose measurement failed (a flagged row with no report)."""
         self._last_step: int | None = None
         self._measured_fingerprint: str | None = None
         self.log_path: Path | None
@@ -223,8 +237,11 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         try:
             report = evaluate(self.model, self.eval_env, self.starts, **self.eval_kwargs)
             notes = list(report.warnings)
+        except ParameterError:  # a configuration error: the measurement itself is broken
+            raise
         except (ValueError, np.linalg.LinAlgError) as e:  # a degenerate policy, not a bug of ours
             report, notes = None, [f"embedding failed: {e}"]
+            self.n_failed += 1
         elapsed = time.perf_counter() - t0
         row = self._row(report, step, elapsed, notes)
         self.history.append(row)

@@ -33,6 +33,7 @@ What this module does about the points that textbooks leave open:
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -162,6 +163,8 @@ def _extremes(
     """
     n = sq.shape[0]
     dense = solver == "eigh" or (solver == "auto" and n <= DENSE_MAX_N) or 2 * m >= n
+    if not dense and not sq.any():  # all distances zero (one repeated trajectory): B = 0
+        dense = True
     low = np.zeros(0)
     if dense:
         b = _centre_squared(sq)
@@ -175,9 +178,14 @@ def _extremes(
     # A fixed start vector makes ARPACK repeat itself; not the constant vector, which B maps
     # to 0 (B is double-centred).
     v0 = np.random.default_rng(0).standard_normal(n)
-    w, u = scipy.sparse.linalg.eigsh(
-        _centred_operator(sq), k=2 * m if bottom else m, which="BE" if bottom else "LA", v0=v0
-    )
+    try:
+        w, u = scipy.sparse.linalg.eigsh(
+            _centred_operator(sq), k=2 * m if bottom else m, which="BE" if bottom else "LA", v0=v0
+        )
+    except scipy.sparse.linalg.ArpackError as e:
+        # Lanczos fails on some degenerate matrices (rank 1, say); dense eigh never does.
+        warnings.warn(f"eigsh failed ({e}); classical MDS used dense eigh", stacklevel=3)
+        return _extremes(sq, m, "eigh", bottom)
     order = np.argsort(w)[::-1]
     w, u = w[order], u[:, order]
     if bottom:

@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from smembed._checks import Int, OneOf, check
+from smembed._checks import Int, OneOf, ParameterError, check
 from smembed.envs.layouts import bfs_distances, parse_layout, transitions
 
 
@@ -188,7 +188,18 @@ class GridWorldEnv(gym.Env[Any, np.int64]):
         return self._observe(s), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Move one cell (or stay, when blocked); reaching the goal ends the episode."""
+        """Move one cell (or stay, when blocked); reaching the goal ends the episode.
+
+        Raises
+        ------
+        ValueError
+            ``action`` is not in ``action_space`` (gymnasium's ``contains``: an int or an integer
+            array of shape (), in range; ``-1`` is not "the last action").
+        """
+        if not (type(action) is int and 0 <= action < self.n_actions):  # fast path first
+            if not self.action_space.contains(action):
+                raise ParameterError("action", f"an int in [0, {self.n_actions - 1}]", action)
+            action = int(action)
         s = self._next[self.state][action]
         self.state = s
         done = s == self.goal_state

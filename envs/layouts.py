@@ -13,6 +13,8 @@ import numpy.typing as npt
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
+from smembed._checks import ParameterError
+
 WALL, FREE, GOAL = "#", ".", "G"
 
 #: Named layouts. Row 0 is the top (north) row; poses are ``(row, col)``.
@@ -120,10 +122,12 @@ def parse_layout(
                 f"layout must be one of {sorted(LAYOUTS)} or a list of strings; got {layout!r}."
             )
         rows: Sequence[str] = LAYOUTS[layout]
-    else:
+    elif isinstance(layout, (list, tuple)) and layout and all(isinstance(r, str) for r in layout):
         rows = list(layout)
-        if not rows or not all(isinstance(r, str) for r in rows):
-            raise ValueError(f"layout must be a non-empty list of strings; got {layout!r}.")
+    else:
+        raise ParameterError(
+            "layout", f"one of {sorted(LAYOUTS)} or a non-empty list of strings", layout
+        )
     width = len(rows[0])
     if width == 0:
         raise ValueError("layout row 0 is empty; rows must have at least one cell.")
@@ -149,6 +153,8 @@ def parse_layout(
         )
     free = grid != WALL
     goal = (int(goals[0, 0]), int(goals[0, 1]))
+    if free.sum() < 2:
+        raise ValueError(f"layout must have a free cell besides the goal (a start); got {rows!r}.")
     cells, next_state = transitions(free, moves)
     goal_state = int(np.flatnonzero((cells == goal).all(axis=1))[0])
     unreachable = cells[bfs_distances(next_state, goal_state) < 0]

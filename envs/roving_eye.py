@@ -534,13 +534,17 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     ) -> tuple[npt.NDArray[np.uint8], SupportsFloat, bool, bool, dict[str, Any]]:
         """Move the eye (clipped to the pose domain); an episode's last step pays the reward."""
         if self.action_type == "discrete16":
-            if not 0 <= action < N_DIRECTIONS:
-                raise ValueError(f"action must be an int in 0..{N_DIRECTIONS - 1}; got {action!r}.")
-            dx, dy = self._moves[action]
+            if not self.action_space.contains(action):
+                raise ParameterError("action", f"an int in [0, {N_DIRECTIONS - 1}]", action)
+            dx, dy = self._moves[int(action)]
         else:
-            a0, a1 = float(action[0]), float(action[1])
-            if not (math.isfinite(a0) and math.isfinite(a1)):
-                raise ValueError(f"action must be finite; got {action!r}.")
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = np.full(0, np.nan)
+            if a.shape != (2,) or not np.all(np.isfinite(a)):
+                raise ParameterError("action", "a finite array of shape (2,)", action)
+            a0, a1 = float(a[0]), float(a[1])
             m = self.max_displacement
             dx, dy = m * min(max(a0, -1.0), 1.0), m * min(max(a1, -1.0), 1.0)
         x, y = self.pose

@@ -43,12 +43,21 @@ class ParameterError(ValueError, TypeError):
     callers that catch either keep working whether the value had the wrong type or range.
     """
 
-    def __init__(self, parameter: str, must: str, got: Any) -> None:
+    parameter: str | None
+    must: str | None
+
+    def __init__(self, parameter: str, must: str | None = None, got: Any = None) -> None:
+        if must is None:  # a message only: gymnasium's make re-raises type(e)(text) from e
+            self.parameter = self.must = self.got = None
+            super().__init__(parameter)
+            return
         self.parameter, self.must, self.got = parameter, must, got
         super().__init__(self.message())
 
     def message(self, name: str | None = None) -> str:
         """Return the message, with ``name`` (a flag, say) in place of the parameter's name."""
+        if self.must is None:
+            return str(self)
         return f"{name or self.parameter} must be {self.must}; got {self.got!r}."
 
 

@@ -135,7 +135,11 @@ def test_existing_csv_is_never_overwritten(tmp_path):
     [
         ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1; got 0"),
         ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1; got True"),
-        ({"starts": [[0, 1]]}, ValueError, r"starts must be an array of shape \(n >= 2"),
+        (
+            {"starts": [[0, 1]]},
+            ValueError,
+            r"starts must be an array .* n >= 3 \(n_components \+ 1\); got \(1, 2\)",
+        ),
     ],
 )
 def test_bad_arguments(kwargs, exc, match):
