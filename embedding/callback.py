@@ -17,8 +17,9 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
-from smembed._checks import Int, ParameterError, check
-from smembed.embedding.pipeline import EmbeddingReport, _check_distance, evaluate
+from smembed._checks import Int, OneOf, ParameterError, check
+from smembed.embedding.landmark import LANDMARK_METHODS
+from smembed.embedding.pipeline import METHODS, EmbeddingReport, _check_distance, evaluate
 
 #: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
 CSV_COLUMNS = (
@@ -76,7 +77,14 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
         with ``seed`` so every checkpoint uses the same starts.
     n_eval_starts : int, optional
-        How many default starts (None: the env's default); at least ``n_components + 1``.
+        How many default starts (None: the env's default), at least ``n_components + 1``; up
+        to 100,000 and more: above
+        :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts the measurement uses landmark
+        MDS (``method="auto"``), and the warnings column says so.
+    method : {"auto", "full", "landmark"}, default="auto"
+        Passed to :func:`embedding.evaluate`, as are ``n_landmarks`` and ``landmark_method``.
+    n_landmarks : int, optional
+    landmark_method : {"maxmin", "random"}, default="maxmin"
     distance : str or callable, default="dtw"
         Trajectory distance (:data:`embedding.distances.DISTANCES`; ``"dtw"`` is the paper's).
     n_components : int, default=2
@@ -115,6 +123,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         n_samples: int = 1,
         aggregate: str = "best",
         deterministic: bool = True,
+        method: str = "auto",
+        n_landmarks: int | None = None,
+        landmark_method: str = "maxmin",
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
@@ -151,6 +162,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             if name == "n_eval_starts":  # the env gave fewer than asked for
                 must = f"an int >= {n_components + 1} that the env can supply"
             raise ParameterError(name, must, self.starts.shape)
+        check("method", method, OneOf(METHODS))
+        check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
         self.eval_kwargs: dict[str, Any] = {
             "distance": distance,
             "n_components": n_components,
@@ -158,6 +171,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "aggregate": aggregate,
             "deterministic": deterministic,
             "seed": seed,
+            "method": method,
+            "n_landmarks": n_landmarks,
+            "landmark_method": landmark_method,
         }
         check("figure_freq", figure_freq, Int(low=1))
         self.log_figures = log_figures
