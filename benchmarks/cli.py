@@ -5,6 +5,10 @@ Each subcommand (and each ``bench`` target) lives in its own module that exposes
 subcommand runs, so ``smembed --help`` stays fast and a missing optional dependency of one
 benchmark does not break the others. Modules keep heavy imports (torch, SB3) inside ``run``.
 Entries whose module does not exist yet are left out of the parser.
+
+Errors: a subcommand raises :class:`UsageError` for a user's mistake; ``main`` prints
+``smembed: error: <one line>`` and returns 2 (``--debug`` shows the traceback instead). Any
+other exception is a bug of ours and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -34,6 +38,10 @@ BENCHES: dict[str, tuple[str, str]] = {
 }
 
 
+class UsageError(Exception):
+    """A user's mistake (a bad flag or value, a missing file): one line, exit status 2."""
+
+
 def _available(table: dict[str, tuple[str, str]]) -> dict[str, tuple[str, str]]:
     return {k: v for k, v in table.items() if importlib.util.find_spec(v[0]) is not None}
 
@@ -49,6 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (module, help_) in _available(COMMANDS).items():
         p = sub.add_parser(name, help=help_, description=help_)
         importlib.import_module(module).add_arguments(p)
+        _add_debug(p)
         p.set_defaults(_module=module)
     bench = sub.add_parser("bench", help="performance benchmarks against peer libraries")
     targets = bench.add_subparsers(dest="target", metavar="TARGET")
@@ -56,14 +65,27 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (module, help_) in _available(BENCHES).items():
         p = targets.add_parser(name, help=help_, description=help_)
         importlib.import_module(module).add_arguments(p)
+        _add_debug(p)
         p.set_defaults(_module=module)
     return parser
+
+
+def _add_debug(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error, not one line"
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``smembed`` console script."""
     args = build_parser().parse_args(argv)
-    return int(importlib.import_module(args._module).run(args) or 0)
+    try:
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except UsageError as e:
+        if args.debug:
+            raise
+        print(f"smembed: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -223,18 +223,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the named experiment(s)."""
+    """Run the named experiment(s); a bad flag or a missing README is a one-line error."""
+    from smembed.benchmarks.cli import UsageError
+    from smembed.benchmarks.train import check_writable
+
     if args.name == "readme":
-        n = update_readme(Path(args.output), Path(args.readme))
+        if not Path(args.readme).is_file():
+            raise UsageError(
+                f"--readme must be the project's README.md (run in a checkout or pass --readme); "
+                f"got {args.readme!r}, which is not a file."
+            )
+        try:
+            n = update_readme(Path(args.output), Path(args.readme))
+        except ValueError as e:
+            raise UsageError(str(e)) from e
         print(f"{args.readme}: Results section rebuilt from {n} summaries in {args.output}/")
         return 0
     try:
+        check_writable("--output", args.output)
         config = ReproduceConfig(
             seeds=args.seeds, quick=args.quick, output=Path(args.output),
             progress=not args.no_progress,
         )  # fmt: skip
     except ValueError as e:
-        raise SystemExit(f"smembed reproduce: error: {e}") from e
+        raise UsageError(str(e)) from e
     names = list(EXPERIMENTS) if args.name == "all" else [args.name]
     t0 = time.perf_counter()
     for name in names:

@@ -11,21 +11,38 @@ fields, so a new setting is one field with its help text, nothing else.
 
 :func:`prepare` does the work in steps that each do one thing: :func:`resolve` checks the
 configuration and fills in the hyperparameter file (nothing is built or written),
-:func:`make_envs`, :func:`make_model`, :func:`make_embedding_callback`, then the run folder and
-:func:`write_config`.
+:func:`check_outputs_and_device`, :func:`make_envs` (which checks the env kwargs by making the
+env), :func:`make_model`, :func:`make_embedding_callback`, then the run folder and
+:func:`write_config`. Nothing is written before every check has passed.
+
+What a run guarantees (``docs/reliability.md``): SIGINT and SIGTERM stop training at the next
+step; the model is then saved (atomically: a temporary file in the run folder, then
+``os.replace``) with the CSV complete up to the last checkpoint, and the process exits 130 or
+143. ``<run>/status.yml`` says ``running``, ``completed``, ``interrupted`` or ``failed`` (and
+why); a run that crashed saves no model, and a run in which no checkpoint could be measured is
+``failed`` and exits 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import difflib
+import inspect
+import os
 import re
+import signal
+import sys
+import tempfile
 import time
 import typing
+from collections.abc import Iterator
 from dataclasses import Field, asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
+
+from smembed._checks import Int, OneOf, ParameterError, Real, check
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 
@@ -186,9 +203,22 @@ def load_hyperparams(algo: str, env_id: str, directory: Path = HYPERPARAMS_DIR) 
     path = directory / f"{algo}.yml"
     if not path.exists():
         return {}
-    with open(path) as f:
-        table = yaml.safe_load(f) or {}
-    entry = table.get(env_id, table.get("default", {}))
+    try:
+        with open(path) as f:
+            table = yaml.safe_load(f) or {}
+    except yaml.YAMLError as e:
+        where = " ".join(str(e).split())  # PyYAML's message spans lines
+        raise ValueError(f"hyperparameter file {path} is not valid YAML: {where}") from None
+    if not isinstance(table, dict):
+        raise ValueError(
+            f"hyperparameter file {path} must map env ids to entries; got a {type(table).__name__}."
+        )
+    entry = table.get(env_id, table.get("default", {})) or {}
+    if not isinstance(entry, dict):
+        raise ValueError(
+            f"hyperparameter file {path}: the entry for {env_id} must be a mapping of "
+            f"hyperparameters; got a {type(entry).__name__}."
+        )
     return {
         k: parse_value(v, key=f"{path.name} {k}") if isinstance(v, str) and k != "policy" else v
         for k, v in entry.items()
@@ -211,7 +241,11 @@ def check_env_id(env_id: str) -> str:
 
 
 def next_run_folder(log_folder: str, algo: str, env_id: str) -> Path:
-    """``<log_folder>/<algo>/<env>_<n>`` with ``n`` one more than the largest existing run."""
+    """Make ``<log_folder>/<algo>/<env>_<n>``, ``n`` one more than the largest existing run.
+
+    Two runs started together into one folder get two folders: ``mkdir`` either makes the
+    folder or fails, and the loser takes the next number.
+    """
     base = Path(log_folder) / algo
     base.mkdir(parents=True, exist_ok=True)
     ids = [
@@ -219,9 +253,14 @@ def next_run_folder(log_folder: str, algo: str, env_id: str) -> Path:
         for p in base.glob(f"{env_id}_*")
         if p.name.rsplit("_", 1)[1].isdigit()
     ]
-    run = base / f"{env_id}_{max(ids, default=0) + 1}"
-    run.mkdir()
-    return run
+    n = max(ids, default=0) + 1
+    while True:
+        run = base / f"{env_id}_{n}"
+        try:
+            run.mkdir()
+            return run
+        except FileExistsError:
+            n += 1
 
 
 # -- the steps of prepare ------------------------------------------------------------------------
@@ -255,24 +294,21 @@ def resolve(config: TrainConfig) -> Settings:
         Unknown algorithm or env (with close matches) or a bad value, naming the setting.
     """
     from smembed.agents.registry import algorithm_name, resolve_algorithm
+    from smembed.embedding.distances import DISTANCES
 
-    if config.num_threads < 0:
-        raise ValueError(f"num_threads must be >= 0; got {config.num_threads}.")
+    _check_config(config)
+    check("distance", config.distance, OneOf(tuple(DISTANCES)))
     algo_cls = resolve_algorithm(config.algo)
     algo = algorithm_name(algo_cls)
     algo_label = algo if ":" not in algo else algo_cls.__name__.lower()
     env_id = check_env_id(config.env)
-    if config.vec_env not in ("dummy", "subproc"):
-        raise ValueError(f"vec_env must be 'dummy' or 'subproc'; got {config.vec_env!r}.")
-    if config.eval_freq is not None and config.eval_freq < 1:
-        raise ValueError(f"eval_freq must be a positive int; got {config.eval_freq}.")
 
     hp = load_hyperparams(algo_label, env_id)
+    _check_hyperparams(hp, where=f"{algo_label}.yml ")
+    _check_hyperparams(config.hyperparams)
     hp.update(config.hyperparams)
     budget = hp.pop("n_timesteps", 10_000)
     n_timesteps = int(budget if config.n_timesteps is None else config.n_timesteps)
-    if n_timesteps < 1:
-        raise ValueError(f"n_timesteps must be a positive int; got {n_timesteps}.")
     policy = hp.pop("policy", None) or _default_policy(algo_cls)
     n_envs = int(hp.pop("n_envs", 1))
     env_kwargs = {**hp.pop("env_kwargs", {}), **config.env_kwargs}
@@ -293,6 +329,120 @@ def resolve(config: TrainConfig) -> Settings:
     )
 
 
+#: Types of the flags that argparse does not check when a script builds TrainConfig itself.
+_CONFIG_RULES: dict[str, Any] = {
+    "n_timesteps": Int(low=1, none=True),
+    "seed": Int(),
+    "eval_freq": Int(low=1, none=True),
+    "n_eval_starts": Int(low=1, none=True),
+    "save_freq": Int(),
+    "vec_env": OneOf(("dummy", "subproc")),
+    "num_threads": Int(low=0),
+    "verbose": Int(low=0),
+}
+
+#: What the common SB3 hyperparameters must be (a callable, a schedule, is always accepted).
+_HYPERPARAM_RULES: dict[str, Any] = {
+    "n_timesteps": Int(low=1),
+    "n_envs": Int(low=1),
+    "learning_rate": Real(0, low_open=True),
+    "gamma": Real(0, 1),
+    "gae_lambda": Real(0, 1),
+    "tau": Real(0, 1),
+    "batch_size": Int(low=1),
+    "n_steps": Int(low=1),
+    "n_epochs": Int(low=1),
+    "buffer_size": Int(low=1),
+    "learning_starts": Int(low=0),
+    "gradient_steps": Int(low=-1),
+    "target_update_interval": Int(low=1),
+    "max_grad_norm": Real(0, low_open=True),
+    "exploration_fraction": Real(0, 1),
+    "exploration_initial_eps": Real(0, 1),
+    "exploration_final_eps": Real(0, 1),
+}
+
+
+def _check_config(config: TrainConfig) -> None:
+    for name, must in _CONFIG_RULES.items():
+        check(name, getattr(config, name), must)
+
+
+def _check_hyperparams(hp: dict[str, Any], where: str = "") -> None:
+    """Check the values of the common hyperparameters; ``where`` prefixes the names (a file)."""
+    for name, must in _HYPERPARAM_RULES.items():
+        if name in hp and not callable(hp[name]):
+            check(where + name, hp[name], must)
+    for name in ("policy_kwargs", "env_kwargs"):
+        if name in hp and not isinstance(hp[name], dict):
+            raise ParameterError(where + name, "a dict, e.g. dict(net_arch=[64])", hp[name])
+
+
+def _check_hyperparam_names(algo_cls: type[Any], hp: dict[str, Any]) -> None:
+    """Unknown names are errors with close matches (not ``TypeError: unexpected keyword``)."""
+    params = inspect.signature(algo_cls.__init__).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    known = [n for n in params if n not in ("self", "policy", "env")]
+    for name in hp:
+        if name not in known:
+            close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+            hint = f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
+            must = f"names of {algo_cls.__name__}'s hyperparameters"
+            raise ParameterError("hyperparams", must, name).with_hint(hint)
+
+
+def check_outputs_and_device(config: TrainConfig) -> None:
+    """Check that the run and TensorBoard folders can be written and the device exists.
+
+    Writes nothing that stays: a temporary file in the nearest existing folder tells whether it
+    can be written (``os.access`` would say yes to root on a read-only mount).
+    """
+    check_writable("log_folder", config.log_folder)
+    if config.tensorboard_log:
+        check_writable("tensorboard_log", config.tensorboard_log)
+    check_device(config.device)
+
+
+def check_writable(name: str, folder: str | Path) -> None:
+    """Raise a :class:`ParameterError` naming ``name`` unless ``folder`` can be made and written."""
+    path = Path(folder).absolute()
+    existing = path
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ParameterError(name, "a folder", str(folder)).with_hint(f" {existing} is a file.")
+    try:
+        tempfile.TemporaryFile(dir=existing).close()
+    except OSError as e:
+        raise ParameterError(name, "a folder that can be written", str(folder)).with_hint(
+            f" {existing}: {e.strerror}."
+        ) from None
+
+
+def check_device(device: str) -> None:
+    """Raise a :class:`ParameterError` unless torch has ``device`` (SB3's ``auto`` included)."""
+    import torch
+
+    if device == "auto":
+        return
+    try:
+        d = torch.device(device)
+    except (RuntimeError, TypeError, ValueError):
+        raise ParameterError(
+            "device", "a torch device such as cpu, cuda or cuda:0", device
+        ) from None
+    n_cuda = torch.cuda.device_count() if d.type == "cuda" else 0
+    available = {
+        "cpu": True,
+        "cuda": n_cuda > 0 and (d.index is None or d.index < n_cuda),
+        "mps": d.type == "mps" and torch.backends.mps.is_available(),
+    }.get(d.type, False)
+    if not available:
+        cuda = f", cuda:0..cuda:{n_cuda - 1}" if n_cuda else ""
+        raise ParameterError("device", f"a device this machine has (cpu{cuda})", device)
+
+
 def make_envs(s: Settings) -> tuple[Any, Any]:
     """Make the training env (plain for batch algorithms, else vectorised) and the eval env."""
     import gymnasium as gym
@@ -308,10 +458,26 @@ def make_envs(s: Settings) -> tuple[Any, Any]:
     vec_cls = SubprocVecEnv if s.config.vec_env == "subproc" else DummyVecEnv
     # "smembed.envs:<id>" makes worker processes import (and so register) our envs themselves.
     make_id = f"smembed.envs:{env_id}" if env_id in envs.ENV_IDS else env_id
-    train_env = make_vec_env(
-        make_id, n_envs=s.n_envs, seed=s.config.seed, env_kwargs=s.env_kwargs, vec_env_cls=vec_cls
-    )
+    # Workers started while SIGINT is ignored keep ignoring it, so Ctrl-C (sent to the whole
+    # process group) reaches only this process, which stops them in order.
+    with _ignoring(signal.SIGINT) if vec_cls is SubprocVecEnv else contextlib.nullcontext():
+        train_env = make_vec_env(
+            make_id,
+            n_envs=s.n_envs,
+            seed=s.config.seed,
+            env_kwargs=s.env_kwargs,
+            vec_env_cls=vec_cls,
+        )
     return train_env, eval_env
+
+
+@contextlib.contextmanager
+def _ignoring(signum: int) -> Iterator[None]:
+    previous = signal.signal(signum, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signum, previous)
 
 
 def make_model(s: Settings, train_env: Any) -> Any:
@@ -322,6 +488,7 @@ def make_model(s: Settings, train_env: Any) -> Any:
 
         # Tiny networks: a second thread only adds wake-up latency (10x slower on 2 busy cores).
         torch.set_num_threads(cfg.num_threads)
+    _check_hyperparam_names(s.algo_cls, s.hyperparams)
     try:
         return s.algo_cls(
             s.policy,
@@ -387,6 +554,7 @@ def prepare(config: TrainConfig) -> TrainingRun:
     from stable_baselines3.common.callbacks import CheckpointCallback
 
     s = resolve(config)
+    check_outputs_and_device(s.config)
     train_env, eval_env = make_envs(s)
     model = make_model(s, train_env)
     embedding_cb = make_embedding_callback(s, eval_env)
@@ -454,13 +622,19 @@ class TrainingRun:
         return self.run_dir / f"{self.config.env}.zip"
 
     def train(self) -> dict[str, Any]:
-        """Train; on Ctrl-C or an error, still save the model (logs and CSV are already flushed).
+        """Train until done or until SIGINT/SIGTERM; save the model atomically; record the status.
+
+        A signal stops training at the next step (also a ``KeyboardInterrupt`` raised inside
+        training, for scripts); further signals only say that it is stopping. Signals never
+        interrupt a save. A training error saves no model, records ``failed`` and is raised.
 
         Returns
         -------
         dict
             ``run_dir``, ``model_path``, ``csv_path``, ``tensorboard_log``, ``interrupted``,
-            ``history`` (the callback's rows), ``wall_time`` and ``embedding_time`` (seconds).
+            ``status`` (``completed``, ``interrupted`` or ``failed``), ``exit_code`` (0, 128 +
+            the signal number, or 1 when no checkpoint could be measured), ``history`` (the
+            callback's rows), ``wall_time`` and ``embedding_time`` (seconds).
         """
         from stable_baselines3.common.callbacks import CallbackList
 
@@ -470,39 +644,58 @@ class TrainingRun:
                 f"training {self.algo_label} on {cfg.env} for {self.n_timesteps:,} timesteps "
                 f"-> {self.run_dir}"
             )
-        interrupted = False
+        write_status(self.run_dir, "running", pid=os.getpid())
         t0 = time.perf_counter()
-        try:
-            self.model.learn(
-                self.n_timesteps,
-                callback=CallbackList(self.callbacks),
-                progress_bar=cfg.progress,
-                tb_log_name=self.tb_log_name,
-            )
-        except KeyboardInterrupt:
-            interrupted = True
-            if cfg.verbose:
-                print(
-                    "interrupted: saving the model; the CSV is complete up to the last checkpoint"
+        with StopOnSignal() as stop:
+            try:
+                self.model.learn(
+                    self.n_timesteps,
+                    callback=CallbackList([*self.callbacks, stop.callback()]),
+                    progress_bar=cfg.progress,
+                    tb_log_name=self.tb_log_name,
                 )
-        finally:
+            except KeyboardInterrupt:
+                stop.request(signal.SIGINT)
+            except BaseException as e:
+                self._close()
+                write_status(self.run_dir, "failed", reason=f"{type(e).__name__}: {e}")
+                raise
             wall = time.perf_counter() - t0
-            self.model.save(self.model_path)
-            self.train_env.close()
-            self.eval_env.close()
+            save_atomic(self.model, self.model_path)
+            self._close()
+            status, exit_code, reason = self._outcome(stop.signum)
+            write_status(self.run_dir, status, reason=reason, model=self.model_path.name)
         tb_dir = getattr(self.model.logger, "dir", None) if cfg.tensorboard_log else None
         if cfg.verbose:
+            if stop.signum is not None:
+                print("stopped: the model is saved; the CSV is complete up to the last checkpoint")
             self._print_summary(wall, tb_dir)
         return {
             "run_dir": self.run_dir,
             "model_path": self.model_path,
             "csv_path": cb.csv_path,
             "tensorboard_log": tb_dir,
-            "interrupted": interrupted,
+            "interrupted": stop.signum is not None,
+            "status": status,
+            "exit_code": exit_code,
             "history": cb.history,
             "wall_time": wall,
             "embedding_time": cb.total_time,
         }
+
+    def _close(self) -> None:
+        self.train_env.close()
+        self.eval_env.close()
+
+    def _outcome(self, signum: int | None) -> tuple[str, int, str | None]:
+        """``(status, exit code, reason)`` of a run whose learning returned."""
+        if signum is not None:
+            return "interrupted", 128 + signum, f"stopped by {signal.Signals(signum).name}"
+        cb = self.embedding_callback
+        if not cb.history or cb.n_failed == len(cb.history):
+            first = next((r["warnings"] for r in cb.history if r["warnings"]), "no checkpoint ran")
+            return "failed", 1, f"no checkpoint could be measured: {first}"
+        return "completed", 0, None
 
     def _print_summary(self, wall: float, tb_dir: str | None) -> None:
         cfg, cb = self.config, self.embedding_callback
@@ -514,6 +707,90 @@ class TrainingRun:
             print(f"figures:     {self.run_dir / 'figures'}")
         if tb_dir:
             print(f"tensorboard: tensorboard --logdir {cfg.tensorboard_log}")
+
+
+# -- signals, atomic saves, the status record -----------------------------------------------------
+STATUS_FILE = "status.yml"
+
+
+class StopOnSignal:
+    """While active, SIGINT and SIGTERM ask training to stop at the next step; nothing raises.
+
+    Because the handler only records the signal, no save, CSV row or status write is ever cut
+    in half by a second Ctrl-C. Outside the main thread (where Python cannot install handlers)
+    it does nothing. :meth:`callback` is the SB3 callback that returns False once asked.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    def request(self, signum: int) -> None:
+        """Ask to stop (the first signal's number is kept)."""
+        if self.signum is None:
+            self.signum = signum
+            what = "stopping at the next step and saving"
+        else:
+            what = "already stopping; the save is not interrupted"
+        print(f"{signal.Signals(signum).name}: {what}", file=sys.stderr, flush=True)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.request(signum)
+
+    def __enter__(self) -> StopOnSignal:
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for signum in self.SIGNALS:
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
+
+    def callback(self) -> Any:
+        """Return an SB3 callback whose ``_on_step`` is False once a stop was asked for."""
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        stop = self
+
+        class _Stop(BaseCallback):
+            def _on_step(self) -> bool:
+                return stop.signum is None
+
+        return _Stop()
+
+
+def save_atomic(model: Any, path: Path) -> None:
+    """``model.save`` to a temporary file in ``path``'s folder, then ``os.replace`` it.
+
+    A reader sees the old file or the complete new one, never a half-written zip.
+    """
+    # The suffix is .zip, so savers that append one to other names (SB3's) write to ``tmp``.
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.tmp.", suffix=".zip")
+    os.close(fd)
+    try:
+        model.save(tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+
+
+def write_status(run_dir: Path, status: str, **fields: Any) -> None:
+    """Write ``<run_dir>/status.yml`` atomically: ``status``, the time, and ``fields``."""
+    import yaml
+
+    record = {"status": status, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **fields}
+    fd, tmp = tempfile.mkstemp(dir=run_dir, prefix=".status.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        yaml.safe_dump(_yaml_safe(record), f, sort_keys=False)
+    os.replace(tmp, run_dir / STATUS_FILE)
 
 
 def main(config: TrainConfig) -> dict[str, Any]:
@@ -573,18 +850,50 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
     for f in fields(TrainConfig):
         value = getattr(args, f.name)
         if _field_kind(hints[f.name]) is dict:
-            value = parse_key_values(value, _option_strings(f, dict)[-1])
+            value = parse_key_values(value, _option_strings(f, dict)[0])
         elif value == "" and type(None) in typing.get_args(hints[f.name]):
             value = None  # '' for none: -tb ''
         values[f.name] = value
     return TrainConfig(**values)
 
 
+def flag_of(parameter: str, config: TrainConfig | None) -> str:
+    """Return the flag through which the user set a library ``parameter`` (else the name)."""
+    if parameter == "hyperparams":
+        return "-params"
+    if config is not None and parameter in config.hyperparams:
+        return f"-params {parameter}"
+    if config is not None and parameter in config.env_kwargs:
+        return f"--env-kwargs {parameter}"
+    if parameter in {f.name for f in fields(TrainConfig)}:
+        return "--" + parameter.replace("_", "-")
+    return parameter
+
+
+def describe_error(error: BaseException, config: TrainConfig | None) -> str:
+    """One line: a :class:`ParameterError` in ``error``'s chain said about the user's flag."""
+    cause: BaseException | None = error
+    while cause is not None:
+        if isinstance(cause, ParameterError) and cause.parameter is not None:
+            return cause.message(flag_of(cause.parameter, config))
+        cause = cause.__cause__ or cause.__context__
+    return str(error)
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run from parsed flags; bad input exits with its message, not a traceback."""
+    """Run from parsed flags: a bad setting is a :class:`UsageError` before anything is written.
+
+    Returns the run's exit code: 0 completed, 1 failed (no checkpoint could be measured), 130 or
+    143 stopped by SIGINT or SIGTERM.
+    """
+    import gymnasium
+
+    from smembed.benchmarks.cli import UsageError
+
+    config = None
     try:
-        prepared = prepare(config_from_args(args))
-    except (ValueError, TypeError, ImportError) as e:
-        raise SystemExit(f"smembed train: error: {e}") from e
-    prepared.train()
-    return 0
+        config = config_from_args(args)
+        prepared = prepare(config)
+    except (ValueError, TypeError, ImportError, OSError, gymnasium.error.Error) as e:
+        raise UsageError(describe_error(e, config)) from e
+    return int(prepared.train()["exit_code"])

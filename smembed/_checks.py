@@ -45,6 +45,7 @@ class ParameterError(ValueError, TypeError):
 
     parameter: str | None
     must: str | None
+    hint: str = ""
 
     def __init__(self, parameter: str, must: str | None = None, got: Any = None) -> None:
         if must is None:  # a message only: gymnasium's make re-raises type(e)(text) from e
@@ -54,11 +55,17 @@ class ParameterError(ValueError, TypeError):
         self.parameter, self.must, self.got = parameter, must, got
         super().__init__(self.message())
 
+    def with_hint(self, hint: str) -> ParameterError:
+        """Append ``hint`` (a sentence such as `` Did you mean 'gamma'?``) to the message."""
+        self.hint = hint
+        self.args = (self.message(),)
+        return self
+
     def message(self, name: str | None = None) -> str:
         """Return the message, with ``name`` (a flag, say) in place of the parameter's name."""
         if self.must is None:
             return str(self)
-        return f"{name or self.parameter} must be {self.must}; got {self.got!r}."
+        return f"{name or self.parameter} must be {self.must}; got {self.got!r}.{self.hint}"
 
 
 def _is_int(value: Any) -> bool:

@@ -270,11 +270,33 @@ def test_logger_records_each_iteration(tmp_path):
     assert {"time/collect_s", "time/lstdq_s", "train/n_samples"} <= set(rows[0])
 
 
-def test_tensorboard_log_and_progress_bar(tmp_path, capsys):
-    pytest.importorskip("tensorboard")
+def test_tensorboard_log_and_progress_bar(tmp_path, monkeypatch):
+    from stable_baselines3.common import callbacks
+
+    bars = []
+
+    class Bar:  # records what SB3's ProgressBarCallback tells its tqdm bar
+        def __init__(self, total):
+            self.total, self.n, self.closed = total, 0, False
+            bars.append(self)
+
+        def update(self, k):
+            self.n += k
+
+        def refresh(self):
+            pass
+
+        def close(self):
+            self.closed = True
+
+    monkeypatch.setattr(callbacks, "tqdm", Bar)
     model = LSPI("LinearQPolicy", make("open"), tensorboard_log=str(tmp_path), seed=0)
-    model.learn(3000, progress_bar=True, tb_log_name="run")
+    rec = Recorder()
+    model.learn(3000, callback=rec, progress_bar=True, tb_log_name="run")
     assert glob.glob(str(tmp_path / "run_1" / "events.out.tfevents.*"))
+    # one bar over the policy iterations, advanced once per iteration, then closed
+    (bar,) = bars
+    assert bar.total == model.max_iterations and bar.n == len(rec.steps) >= 2 and bar.closed
 
 
 def test_save_load_round_trip(tmp_path):
@@ -403,10 +425,20 @@ def test_uniform_sampling_needs_evaluation_starts():
 
 
 def test_policy_is_a_sb3_policy():
-    from smembed.embedding.protocol import Policy
+    from stable_baselines3.common.policies import BasePolicy
 
-    model = LSPI(LinearQPolicy, make("open"))
-    assert isinstance(model.policy, LinearQPolicy) and isinstance(model, Policy)
+    model = LSPI(LinearQPolicy, make("open"), seed=0).learn(3000)
+    assert isinstance(model.policy, LinearQPolicy) and isinstance(model.policy, BasePolicy)
+    # SB3's predict through the policy is the greedy action of the linear Q function
+    obs = np.arange(model.basis.n_states)
+    q = np.column_stack(
+        [model.basis.features(obs, np.full(len(obs), a)) @ model.policy.w for a in range(4)]
+    )
+    actions, _ = model.predict(obs)
+    np.testing.assert_array_equal(actions, model.policy.predict(obs)[0])
+    best = q.max(axis=1)
+    assert np.all(q[obs, actions] >= best - model.tie_tol * np.abs(best) - 1e-12)
+    assert len(np.unique(actions)) > 1  # not a constant policy
     assert set(model.policy.state_dict()) == {"weights", "tie_scores"}
     with pytest.raises(ValueError, match="weights must have shape"):
         model.policy.set_weights(np.zeros(3))

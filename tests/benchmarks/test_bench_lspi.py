@@ -25,7 +25,7 @@ def test_bench_lspi_prints_a_row_per_size(capsys):
 
 
 def test_bench_lspi_guards_the_peer_memory(capsys):
-    main(["bench", "lspi", "--sizes", "4", "--samples", "500", "--peer-max-gib", "0"])
+    assert main(["bench", "lspi", "--sizes", "4", "--samples", "500", "--peer-max-gib", "0"]) == 0
     out = capsys.readouterr().out
     assert ("skipped: needs ~0 GiB" in out) if HAS_PEER else ("not installed" in out)
 

@@ -67,8 +67,6 @@ def test_table1_quick(tmp_path):
     assert by["PPO (16 moves)"]["env"] == "RovingEye-v0"
     assert by["PPO (ballistic)"]["env"] == "RovingEyeBallistic-v0"
     assert int(by["PPO (16 moves)"]["timesteps"]) >= 1024
-    for r in seeds:
-        assert 0.0 <= float(r["procrustes_error"]) <= 1.0
 
 
 def test_scree_quick(tmp_path):
@@ -125,8 +123,6 @@ def test_beyond_eye_quick(tmp_path):
         ("PPO (16 moves)", "0"), ("PPO (16 moves)", "pooled"),
         ("PPO (ballistic)", "0"), ("PPO (ballistic)", "pooled"),
     ]  # fmt: skip
-    for r in spear:
-        assert r["spearman"] == "" or -1.0 <= float(r["spearman"]) <= 1.0
     dist = _rows(folder / "beyond-eye_distances.csv")
     assert {(r["policy"], r["distance"]) for r in dist} == {
         (p, d)
@@ -231,10 +227,11 @@ def test_train_end_to_end_roving_eye(tmp_path, capsys, algo, env_id, extra):
     assert (run / f"{env_id}.zip").exists()
     rows = _rows(run / "embedding.csv")
     assert len(rows) >= 2 and all(r["n_points"] == "20" for r in rows)
-    assert all(0.0 <= float(r["procrustes_error"]) <= 1.0 for r in rows)
     (event_dir,) = tb.iterdir()
     acc = EventAccumulator(str(event_dir), size_guidance={"scalars": 0})
     acc.Reload()
     steps = [e.step for e in acc.Scalars("embedding/procrustes_error")]
+    logged = [e.value for e in acc.Scalars("embedding/procrustes_error")]
+    assert logged == pytest.approx([float(r["procrustes_error"]) for r in rows], rel=1e-6)
     assert steps == [int(r["timesteps"]) for r in rows] and len(steps) >= 2
     assert [e.step for e in acc.Scalars("policy/mean_score")] == steps

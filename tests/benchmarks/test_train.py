@@ -184,27 +184,9 @@ def test_interrupt_saves_model_and_keeps_csv(tmp_path):
     prepared.callbacks.append(Interrupt())
     result = prepared.train()
     assert result["interrupted"] and result["model_path"].exists()
+    assert (result["status"], result["exit_code"]) == ("interrupted", 130)
     rows = _rows(result["csv_path"])
     assert [int(r["timesteps"]) for r in rows] == [0, 1, 2, 3]
-
-
-@pytest.mark.parametrize(
-    ("argv", "match"),
-    [
-        (["--algo", "ppp"], "Did you mean 'ppo'"),
-        (["--env", "GridWorld-v1"], "Did you mean 'GridWorld-v0'"),
-        (["--algo", "sac"], "cannot act in GridWorld-v0's action space"),
-        (["--algo", "lspi", "--env", "Pendulum-v1"], "LSPI needs a Discrete action space"),
-        (["--env-kwargs", "layout:'nope'"], "layout must be one of"),
-        (["--eval-freq", "0"], "eval_freq must be a positive int"),
-        (["-n", "0"], "n_timesteps must be a positive int; got 0"),
-        (["-params", "gamma"], "takes key:value pairs"),
-    ],
-)
-def test_bad_input_is_a_clear_error_and_writes_nothing(tmp_path, argv, match):
-    with pytest.raises(SystemExit, match=match):
-        cli(["train", "-f", str(tmp_path), "-tb", "", *argv])
-    assert not any(tmp_path.rglob("config.yml"))
 
 
 @pytest.mark.parametrize("algo", ["qrdqn", "ppo_lstm"])

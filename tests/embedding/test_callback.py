@@ -8,6 +8,7 @@ from stable_baselines3.common.logger import configure
 
 from smembed import envs  # noqa: F401  (registers the ids)
 from smembed.agents import LSPI
+from smembed.embedding import evaluate
 from smembed.embedding.callback import CSV_COLUMNS, SensorimotorEmbeddingCallback
 
 
@@ -100,7 +101,9 @@ def test_poor_policy_is_logged_not_fatal(tmp_path):
     row = cb.history[-1]
     assert row["success_rate"] == 0.0
     assert "no start reached the goal" in row["warnings"]
-    assert report is None or report.procrustes_error == pytest.approx(1.0)
+    # a report, not a failure: every trajectory is the same, so the error is 1 by definition
+    assert report is not None and report.procrustes_error == 1.0
+    assert "all trajectories identical" in row["warnings"] and cb.n_failed == 0
     assert _csv_rows(tmp_path / "embedding.csv")[0]["warnings"] == row["warnings"]
 
 
@@ -200,7 +203,12 @@ def test_final_model_of_off_policy_agent_is_measured(tmp_path):
     model.learn(200, callback=cb)
     steps = [r["timesteps"] for r in cb.history]
     assert steps == [0, 100, 200, 200]  # the last row: after DQN's final gradient step
-    assert cb._measured_fingerprint == cb._fingerprint()
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    last = cb.history[-1]
+    assert (last["procrustes_error"], last["mean_length"]) == (
+        final.procrustes_error,
+        final.mean_length,
+    )
 
     lspi = LSPI("LinearQPolicy", gym.make("GridWorld-v0"), seed=0)
     cb = SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), n_eval_starts=10, seed=0)

@@ -9,7 +9,7 @@ from smembed.embedding.distances import (
     remaining_displacement,
     trajectory_distances,
 )
-from smembed.embedding.dtw import dtw, pairwise_dtw
+from smembed.embedding.dtw import dtw
 
 
 @pytest.fixture
@@ -18,9 +18,21 @@ def seqs():
     return [rng.integers(-1, 2, size=(int(rng.integers(1, 12)), 2)).astype(float) for _ in range(9)]
 
 
+def _textbook_dtw(a, b):
+    """The paper's DTW by its recurrence: Euclidean local cost, steps (1,0), (0,1), (1,1)."""
+    cost = np.full((len(a) + 1, len(b) + 1), np.inf)
+    cost[0, 0] = 0.0
+    for i in range(1, len(a) + 1):
+        for j in range(1, len(b) + 1):
+            local = np.linalg.norm(a[i - 1] - b[j - 1])
+            cost[i, j] = local + min(cost[i - 1, j], cost[i, j - 1], cost[i - 1, j - 1])
+    return cost[-1, -1]
+
+
 def test_default_is_the_papers_dtw(seqs):
-    np.testing.assert_array_equal(trajectory_distances(seqs), pairwise_dtw(seqs))
-    np.testing.assert_array_equal(trajectory_distances(seqs, "dtw"), pairwise_dtw(seqs))
+    expected = np.array([[_textbook_dtw(a, b) for b in seqs] for a in seqs])
+    np.testing.assert_allclose(trajectory_distances(seqs), expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(trajectory_distances(seqs, "dtw"), expected, rtol=1e-12, atol=1e-12)
 
 
 def test_remaining_displacement_is_reverse_cumsum():

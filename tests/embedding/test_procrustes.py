@@ -67,7 +67,8 @@ def test_points_without_spread_give_error_one():
 )
 def test_bad_input_raises(poses, points, match):
     if match is None:  # a valid pair in the table, to show the others fail for their reason
-        assert procrustes(poses, points).error >= 0
+        # the points are the poses rotated by 45 degrees and scaled: a perfect fit
+        assert procrustes(poses, points).error == pytest.approx(0.0, abs=1e-12)
         return
     with pytest.raises(ValueError, match=match):
         procrustes(poses, points)
