@@ -63,6 +63,16 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, argv,
     assert not (tmp_path / "logs").exists() and not (tmp_path / "tb").exists()
 
 
+def test_reproduce_outside_a_checkout_and_into_a_file_are_one_line_errors(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert cli(["reproduce", "readme", "--readme", str(tmp_path / "README.md")]) == 2
+    assert "--readme must be the project's README.md" in capsys.readouterr().err
+    assert cli(["reproduce", "figure1", "--quick", "--output", str(blocker)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("smembed: error: --output must be a folder; got") and "is a file" in err
+
+
 def test_unwritable_outputs_are_errors_before_the_run_folder(tmp_path, capsys):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
