@@ -180,7 +180,7 @@ def test_pooled_eye_extractor_errors():
     space = gym.spaces.Box(0, 255, (1, 28, 28), np.uint8)
     with pytest.raises(ValueError, match="pool must be an int >= 1; got 0"):
         PooledEyeExtractor(space, pool=0)
-    with pytest.raises(ValueError, match="eps must be a positive number; got 0"):
+    with pytest.raises(ValueError, match="eps must be a positive finite number; got 0"):
         PooledEyeExtractor(space, eps=0)
     with pytest.raises(ValueError, match="observation_space must be an image Box"):
         PooledEyeExtractor(gym.spaces.Box(0, 1, (4,)))

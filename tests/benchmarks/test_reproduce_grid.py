@@ -152,11 +152,11 @@ def test_unknown_name_errors(tmp_path):
     assert not (tmp_path / "figure9").exists()
 
 
-def test_bad_seeds_error(tmp_path):
+def test_bad_seeds_error(tmp_path, capsys):
     with pytest.raises(ValueError, match="seeds must be an int >= 1; got 0"):
         ReproduceConfig(seeds=0)
-    with pytest.raises(SystemExit, match="seeds must be an int >= 1"):
-        cli(["reproduce", "figure1", "--seeds", "0", "--output", str(tmp_path)])
+    assert cli(["reproduce", "figure1", "--seeds", "0", "--output", str(tmp_path)]) == 2
+    assert "smembed: error: seeds must be an int >= 1" in capsys.readouterr().err
 
 
 def test_readme_rebuilt_between_markers(tmp_path, capsys):

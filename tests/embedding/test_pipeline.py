@@ -205,7 +205,7 @@ def test_bad_input_raises(open_env):
         evaluate(greedy, open_env, [[3.0, 3.0], [1.0, 1.0], [2.0, 5.0]], n_components=3)
     with pytest.raises(ValueError, match=r"distance must be one of \[.*'dtw'"):
         evaluate(greedy, open_env, distance="euclid")
-    with pytest.raises(ValueError, match="aggregate must be 'best' or 'mean'; got 'max'"):
+    with pytest.raises(ValueError, match="aggregate must be 'best' or 'mean'; got 'median'"):
         evaluate(greedy, open_env, aggregate="median")
     with pytest.raises(ValueError, match="CartPoleEnv lacks motor_vectors"):
         evaluate(greedy, gym.make("CartPole-v1"))

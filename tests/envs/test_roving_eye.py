@@ -371,11 +371,11 @@ def test_bad_starts_and_actions(env):
             env.reset(options={"start": start})
     env.reset(seed=0)
     for action in (16, -1):
-        with pytest.raises(ValueError, match=r"action must be an int in 0\.\.15"):
+        with pytest.raises(ValueError, match=r"action must be an int in \[0, 15\]"):
             env.step(action)
     cont = RovingEyeEnv(action_type="continuous")
     cont.reset(seed=0)
-    with pytest.raises(ValueError, match="action must be finite"):
+    with pytest.raises(ValueError, match=r"action must be a finite array of shape \(2,\)"):
         cont.step(np.array([np.nan, 0.0]))
     with pytest.raises(ValueError, match="actions must be finite"):
         cont.motor_vectors([[np.inf, 0]])
