@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed.benchmarks.reproduce import markdown_table
+
 
 @dataclass
 class Config:
@@ -96,7 +98,7 @@ def main(config: Config) -> dict[str, Any]:
     t0 = time.perf_counter()
     dtw_module.pairwise_dtw(warm)
     second_call = time.perf_counter() - t0
-    hits = dtw_module._run_tasks_parallel.stats.cache_hits
+    hits = dtw_module._kernels()._run_tasks_parallel.stats.cache_hits
     cache = "hit" if sum(hits.values()) > 0 else "miss"
     peer = _peer()
     rows = []
@@ -140,8 +142,6 @@ def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
     import numba
 
-    from smembed.benchmarks.timing import format_table
-
     config = Config(
         n=args.n, min_len=args.min_len, max_len=args.max_len, repeats=args.repeats, seed=args.seed
     )
@@ -181,5 +181,5 @@ def run(args: argparse.Namespace) -> int:
                 f"{r['max_rel_diff']:.1e}",
             ]
         table.append(cells)
-    print(format_table(header, table))
+    print(markdown_table(header, table, align=True))
     return 0

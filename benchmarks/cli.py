@@ -2,9 +2,11 @@
 
 Each subcommand (and each ``bench`` target) lives in its own module that exposes
 ``add_arguments(parser)`` and ``run(args) -> int``. Building the parser imports every one of
-these modules (for its ``add_arguments``), so each keeps its heavy imports (torch, SB3, numba,
-matplotlib) inside ``run`` or the functions it calls: that is what keeps ``smembed --help`` fast
-and a missing optional dependency of one benchmark from breaking the others. Entries whose module
+these modules (for its ``add_arguments``), so each keeps its heavy imports (torch, SB3, gymnasium,
+scipy, scikit-learn, OpenCV, numba, matplotlib) inside ``run`` or the functions it calls: that
+is what keeps ``smembed --help`` fast and a missing optional dependency of one benchmark from
+breaking the others; that is the only reason for a local import in ``benchmarks/`` (numpy and
+the standard library are imported at the top). Entries whose module
 does not exist are left out of the parser.
 
 Errors: a subcommand raises :class:`UsageError` for a user's mistake; ``main`` prints
@@ -27,6 +29,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "train an agent and log its sensorimotor embedding per checkpoint",
     ),
     "reproduce": ("smembed.benchmarks.reproduce", "regenerate the paper's figures and table"),
+    "suite": (
+        "smembed.benchmarks.suite.cli",
+        "the geometry suite: experiments x algorithms x seeds on Ray, and its leaderboard",
+    ),
     "demo": ("smembed.benchmarks.demo", "render a GridWorld layout and a random rollout"),
 }
 
@@ -36,6 +42,12 @@ BENCHES: dict[str, tuple[str, str]] = {
     "dtw": ("smembed.benchmarks.bench_dtw", "all-pairs DTW against dtaidistance"),
     "mds": ("smembed.benchmarks.bench_mds", "classical MDS against sklearn's ClassicalMDS"),
     "lspi": ("smembed.benchmarks.bench_lspi", "LSPI per-iteration time against MushroomRL"),
+    "suite": ("smembed.benchmarks.bench_suite", "suite trials on 1 and 2 Ray workers: speedup"),
+    "cold": ("smembed.benchmarks.bench_cold", "first-checkpoint cost of a fresh install (numba)"),
+    "scale": (
+        "smembed.benchmarks.bench_scale",
+        "landmark MDS at 100,000 starts beside the full method",
+    ),
 }
 
 

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed._checks import OneOf, check
+from smembed._timing import timed
 from smembed.embedding.distances import DISTANCES, DistanceFn, trajectory_distances
 from smembed.embedding.landmark import (
     LANDMARK_ABOVE,
@@ -27,7 +28,7 @@ from smembed.embedding.landmark import (
 )
 from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
-from smembed.embedding.protocol import check_sensorimotor_env
+from smembed.embedding.protocol import Policy, check_sensorimotor_env
 from smembed.embedding.rollouts import Trajectories, rollout
 
 __all__ = [
@@ -391,7 +392,7 @@ def _check_distance(distance: Any) -> str:
 
 
 def evaluate(
-    policy: Any,
+    policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
@@ -479,32 +480,12 @@ def evaluate(
     check_sensorimotor_env(env)
     label = _check_distance(distance)
     check("aggregate", aggregate, OneOf(AGGREGATES))
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
-    if landmark_method not in LANDMARK_METHODS:
-        raise ValueError(
-            f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
-        )
-    landmark_ok = distance in LANDMARK_DISTANCES and (aggregate == "best" or n_samples == 1)
-    if method == "landmark" and not landmark_ok:
-        raise ValueError(
-            f"method='landmark' needs distance in {LANDMARK_DISTANCES} and aggregate='best' (or "
-            f"n_samples=1); got distance={label!r}, aggregate={aggregate!r}."
-        )
+    landmark_ok = _check_method(method, landmark_method, distance, aggregate, n_samples)
     timings: dict[str, float] = {}
-    t0 = time.perf_counter()
-    trajs = rollout(
-        policy,
-        env,
-        starts,
-        n_samples=n_samples,
-        deterministic=deterministic,
-        max_steps=max_steps,
-        seed=seed,
-        n_starts=n_starts,
-    )
-    timings["rollout"] = time.perf_counter() - t0
-    _check_count(trajs.n_starts, n_components)
+    trajs = _rollout_head(
+        policy, env, starts, timings, n_components, n_samples=n_samples,
+        deterministic=deterministic, max_steps=max_steps, seed=seed, n_starts=n_starts,
+    )  # fmt: skip
     auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
     if method == "landmark" or auto:
         used = trajs.best()
@@ -522,12 +503,7 @@ def evaluate(
             timings=timings,
             warnings=warnings,
         )
-        why = f"method='auto' above {LANDMARK_ABOVE} starts" if auto else "method='landmark'"
-        big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
-        warnings.append(
-            f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks of "
-            f"{trajs.n_starts} starts, not all pairs; the scree is the landmarks'."
-        )
+        _say_landmarks(report, auto, landmark_method)
         return _finish(report, success, length, score, optimality, trajs, t_start)
     t0 = time.perf_counter()
     if aggregate == "best":
@@ -554,6 +530,35 @@ def evaluate(
     return _finish(report, success, length, score, optimality, trajs, t_start)
 
 
+def _check_method(
+    method: str, landmark_method: str, distance: Any, aggregate: str, n_samples: int
+) -> bool:
+    """Validate ``method`` and ``landmark_method``; return whether landmark MDS applies."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
+    if landmark_method not in LANDMARK_METHODS:
+        raise ValueError(
+            f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
+        )
+    landmark_ok = distance in LANDMARK_DISTANCES and (aggregate == "best" or n_samples == 1)
+    if method == "landmark" and not landmark_ok:
+        raise ValueError(
+            f"method='landmark' needs distance in {LANDMARK_DISTANCES} and aggregate='best' (or "
+            f"n_samples=1); got distance={_check_distance(distance)!r}, aggregate={aggregate!r}."
+        )
+    return landmark_ok
+
+
+def _say_landmarks(report: EmbeddingReport, auto: bool, landmark_method: str) -> None:
+    """Add the line that says the report is landmark MDS, and why."""
+    why = f"method='auto' above {LANDMARK_ABOVE} starts" if auto else "method='landmark'"
+    big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
+    report.warnings.append(
+        f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks of "
+        f"{report.n_points} starts, not all pairs; the scree is the landmarks'."
+    )
+
+
 def _finish(
     report: EmbeddingReport,
     success: float,
@@ -570,6 +575,25 @@ def _finish(
     return report
 
 
+def _rollout_head(
+    policy: Policy,
+    env: Any,
+    starts: npt.ArrayLike | None,
+    timings: dict[str, float],
+    n_components: int,
+    **kwargs: Any,
+) -> Trajectories:
+    """Roll out, timed: the head :func:`evaluate` and :func:`evaluate_ballistic` share.
+
+    ``kwargs`` go to :func:`rollout`; ``timings["rollout"]`` gets its seconds. Raises
+    ``ValueError`` when there are fewer than two starts or ``n_components`` does not fit them.
+    """
+    with timed(timings, "rollout"):
+        trajs = rollout(policy, env, starts, **kwargs)
+    _check_count(trajs.n_starts, n_components)
+    return trajs
+
+
 def _check_count(n: int, n_components: int) -> None:
     if n == 1:
         raise ValueError("there is one trajectory only; embedding needs at least 2 starts.")
@@ -581,7 +605,7 @@ def _check_count(n: int, n_components: int) -> None:
 
 
 def evaluate_ballistic(
-    policy: Any,
+    policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
@@ -619,19 +643,10 @@ def evaluate_ballistic(
     t_start = time.perf_counter()
     check("aggregate", aggregate, OneOf(AGGREGATES))
     timings: dict[str, float] = {}
-    t0 = time.perf_counter()
-    trajs = rollout(
-        policy,
-        env,
-        starts,
-        n_samples=n_samples,
-        deterministic=deterministic,
-        max_steps=1,
-        seed=seed,
-        n_starts=n_starts,
-    )
-    timings["rollout"] = time.perf_counter() - t0
-    _check_count(trajs.n_starts, 1)
+    trajs = _rollout_head(
+        policy, env, starts, timings, 1, n_samples=n_samples, deterministic=deterministic,
+        max_steps=1, seed=seed, n_starts=n_starts,
+    )  # fmt: skip
     used = trajs.best() if aggregate == "best" else trajs
     points = np.array(
         [np.mean([m.sum(axis=0) for m in per_start], axis=0) for per_start in used.motor]
