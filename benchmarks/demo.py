@@ -121,7 +121,8 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
     print(
         f"largest region: x {xs.min()}..{xs.max()}, y {ys.min()}..{ys.max()}; the gradient "
         f"policy reaches the goal from {np.mean(reach > 0):.1%} of its {len(reach):,} pixels "
-        f"farther than goal_radius (in at most {reach.max()} moves): the evaluation starts"
+        f"farther than goal_radius (in at most {reach.max()} moves); evaluation starts: "
+        f"{base.eval_starts}"
     )
     starts = base.evaluation_starts(n=args.starts, rng=np.random.default_rng(args.seed))
     k = base.render_scale

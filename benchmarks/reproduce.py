@@ -52,11 +52,32 @@ class ReproduceConfig:
     output: Path = Path("results")
     progress: bool = True
     """A progress bar per experiment (tqdm, on stderr)."""
+    image: str | None = None
+    """RovingEye experiments: an image file or a scikit-learn sample name (``flower.jpg``);
+    None: the env's default photograph. Results go to ``<output>/<name>-<image stem>/``."""
+    eval_starts: str = "region"
+    """RovingEye experiments: ``region`` (uniform over the region of attraction) or
+    ``gradient-reachable`` (only starts the gradient policy finishes from)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.seeds, int) or self.seeds < 1:
             raise ValueError(f"seeds must be an int >= 1; got {self.seeds!r}.")
         self.output = Path(self.output)
+        from smembed.envs.roving_eye import EVAL_STARTS
+
+        if self.eval_starts not in EVAL_STARTS:
+            raise ValueError(
+                f"--eval-starts must be one of {list(EVAL_STARTS)}; got {self.eval_starts!r}."
+            )
+        if self.image is not None:
+            check_image(self.image)
+
+    def folder(self, name: str) -> Path:
+        """``<output>/<name>``, or ``<output>/<name>-<image stem>[-<eval_starts>]`` off defaults."""
+        suffix = "" if self.image is None else f"-{Path(self.image).stem}"
+        if self.eval_starts != "region":
+            suffix += f"-{self.eval_starts}"
+        return self.output / f"{name}{suffix}"
 
     def progress_bar(self, iterable: Iterable[Any], desc: str, total: int | None = None) -> Any:
         """Wrap ``iterable`` in a tqdm bar when progress is on."""
@@ -81,6 +102,22 @@ class Summary:
     figures: list[str] = field(default_factory=list)
     """PNG file names inside the experiment's folder."""
     notes: list[str] = field(default_factory=list)
+
+
+def check_image(image: str) -> None:
+    """Raise ``ValueError`` (naming ``--image``) unless ``image`` loads as a RovingEye image."""
+    from smembed.envs.roving_eye import SAMPLE_IMAGES, load_image
+
+    if not Path(image).is_file() and image not in SAMPLE_IMAGES:
+        if "/" in image or Path(image).suffix:
+            raise ValueError(f"--image: no file {image!r}.")
+        raise ValueError(
+            f"--image must be an image file or one of {list(SAMPLE_IMAGES)}; got {image!r}."
+        )
+    try:
+        load_image(image)
+    except ValueError as e:
+        raise ValueError(f"--image: {e}") from e
 
 
 # -- helpers for experiments ---------------------------------------------------------------------
@@ -150,6 +187,10 @@ def versions() -> dict[str, str]:
 def command_line(name: str, config: ReproduceConfig) -> str:
     """Return the exact command that regenerates ``results/<name>``."""
     parts = ["smembed", "reproduce", name, "--seeds", str(config.seeds)]
+    if config.image is not None:
+        parts += ["--image", config.image]
+    if config.eval_starts != "region":
+        parts += ["--eval-starts", config.eval_starts]
     if config.quick:
         parts.append("--quick")
     if config.output != Path("results"):
@@ -157,22 +198,52 @@ def command_line(name: str, config: ReproduceConfig) -> str:
     return shlex.join(parts)
 
 
-def run_experiment(name: str, config: ReproduceConfig) -> Summary:
-    """Run one experiment into ``<output>/<name>/`` and write its ``summary.md``."""
+def experiment_module(name: str) -> Any:
+    """Import experiment ``name``'s module (``-`` in the name is ``_`` in the module's)."""
     if name not in EXPERIMENTS:
         raise ValueError(f"name must be one of {[*EXPERIMENTS, 'all', 'readme']}; got {name!r}.")
-    out = config.output / name
+    return importlib.import_module(f"smembed.benchmarks.experiments.{name.replace('-', '_')}")
+
+
+def takes_image(name: str) -> bool:
+    """Whether experiment ``name`` runs on a RovingEye image (``--image``)."""
+    return bool(getattr(experiment_module(name), "TAKES_IMAGE", False))
+
+
+def run_experiment(
+    name: str, config: ReproduceConfig, shared: dict[Any, Any] | None = None
+) -> Summary:
+    """Run one experiment into :meth:`ReproduceConfig.folder` and write its ``summary.md``.
+
+    An experiment module that names ``SHARED_WORK`` (a class taking the config) gets an
+    instance as ``run``'s third argument: the one in ``shared`` for that class (made there if
+    missing), so experiments run together compute what they share once; without ``shared``, a
+    fresh one.
+    """
+    module = experiment_module(name)
+    off_default = config.image is not None or config.eval_starts != "region"
+    if off_default and not getattr(module, "TAKES_IMAGE", False):
+        raise ValueError(
+            f"--image and --eval-starts apply to the RovingEye experiments; {name} takes neither."
+        )
+    out = config.folder(name)
     out.mkdir(parents=True, exist_ok=True)
-    module = importlib.import_module(f"smembed.benchmarks.experiments.{name.replace('-', '_')}")
     t0 = time.perf_counter()
-    summary: Summary = module.run(config, out)
+    work_cls = getattr(module, "SHARED_WORK", None)
+    if work_cls is None:
+        summary: Summary = module.run(config, out)
+    else:
+        shared = {} if shared is None else shared
+        if work_cls not in shared:
+            shared[work_cls] = work_cls(config)
+        summary = module.run(config, out, shared[work_cls])
     elapsed = time.perf_counter() - t0
     lines = [f"### {summary.title}", "", f"*Claim (paper):* {summary.claim}", ""]
     lines += [f"**Here:** {summary.verdict}", ""]
     for table in summary.tables:
         lines += [table, ""]
     for fig in summary.figures:
-        lines += [f"![{name}]({config.output.name}/{name}/{fig})", ""]
+        lines += [f"![{name}]({config.output.name}/{out.name}/{fig})", ""]
     lines += [f"- {note}" for note in summary.notes]
     v = ", ".join(f"{k} {val}" for k, val in versions().items())
     lines += [
@@ -220,6 +291,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--output", default="results", help="results folder (default results/)")
     parser.add_argument("--readme", default="README.md", help="README to update (name 'readme')")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.add_argument(
+        "--image", default=None,
+        help="RovingEye experiments: an image file or a scikit-learn sample name (flower.jpg); "
+        "results go to <output>/<name>-<image stem>/ (default: the env's photograph)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--eval-starts", default="region",
+        help="RovingEye experiments: 'region' (uniform over the region of attraction, default) "
+        "or 'gradient-reachable' (only starts the gradient policy finishes from)",
+    )  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -231,17 +312,25 @@ def run(args: argparse.Namespace) -> int:
     try:
         config = ReproduceConfig(
             seeds=args.seeds, quick=args.quick, output=Path(args.output),
-            progress=not args.no_progress,
+            progress=not args.no_progress, image=args.image, eval_starts=args.eval_starts,
         )  # fmt: skip
+        names = list(EXPERIMENTS) if args.name == "all" else [args.name]
+        if config.image is not None or config.eval_starts != "region":
+            if args.name == "all":  # a RovingEye world: the experiments that run on it
+                names = [n for n in names if takes_image(n)]
+            elif not takes_image(args.name):
+                raise ValueError(
+                    f"--image and --eval-starts apply to the RovingEye experiments "
+                    f"({', '.join(n for n in EXPERIMENTS if takes_image(n))}); got {args.name}."
+                )
     except ValueError as e:
         raise SystemExit(f"smembed reproduce: error: {e}") from e
-    names = list(EXPERIMENTS) if args.name == "all" else [args.name]
     t0 = time.perf_counter()
+    shared: dict[Any, Any] = {}  # work the experiments share (``SHARED_WORK``)
     for name in names:
         t = time.perf_counter()
-        summary = run_experiment(name, config)
-        print(
-            f"{name}: {summary.verdict} ({time.perf_counter() - t:.0f} s) -> {config.output / name}"
-        )
+        summary = run_experiment(name, config, shared)
+        seconds = time.perf_counter() - t
+        print(f"{name}: {summary.verdict} ({seconds:.0f} s) -> {config.folder(name)}")
     print(f"done in {time.perf_counter() - t0:.0f} s; `smembed reproduce readme` updates README.md")
     return 0

@@ -18,7 +18,11 @@ from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS, Scene, get_scene, ke
 #: The default photograph (shipped inside scikit-learn) and the factor it is downscaled by.
 DEFAULT_IMAGE = "china.jpg"
 DEFAULT_SCALE = 0.5
+#: The photographs that ship with scikit-learn (``sklearn.datasets.load_sample_image``).
+SAMPLE_IMAGES = ("china.jpg", "flower.jpg")
 ACTION_TYPES = ("discrete16", "continuous")
+#: How :meth:`RovingEyeEnv.evaluation_starts` picks its starts (``eval_starts=``).
+EVAL_STARTS = ("region", "gradient-reachable")
 
 
 class EyeAction(IntEnum):
@@ -71,7 +75,9 @@ def load_image(image: Any) -> npt.NDArray[np.uint8]:
     Parameters
     ----------
     image : None, str, os.PathLike or ndarray
-        ``None``: :func:`default_image`. A path: read by OpenCV as grayscale. An array of shape
+        ``None``: :func:`default_image`. A path: read by OpenCV as grayscale. A name of
+        :data:`SAMPLE_IMAGES` that is not a file: that scikit-learn photograph, as
+        :func:`default_image` loads it (grayscale, half size). An array of shape
         (H, W), (H, W, 1) or (H, W, 3) (RGB): uint8, or floating point with values in [0, 1]
         (scaled by 255 and rounded).
 
@@ -84,7 +90,11 @@ def load_image(image: Any) -> npt.NDArray[np.uint8]:
     if isinstance(image, (str, os.PathLike)):
         path = os.fspath(image)
         if not os.path.isfile(path):
-            raise FileNotFoundError(f"image file not found: {path!r}.")
+            if path in SAMPLE_IMAGES:
+                return default_image(path)
+            raise FileNotFoundError(
+                f"image must be an image file or one of {list(SAMPLE_IMAGES)}; no file {path!r}."
+            )
         read = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
         if read is None:
             raise ValueError(f"image file {path!r} could not be decoded by OpenCV.")
@@ -180,8 +190,18 @@ def gradient_rollout(
     -------
     ndarray of int, shape (n,)
         Steps taken to come within ``goal_radius`` of the goal; -1 if not within ``max_steps``.
+
+    Notes
+    -----
+    The policy is deterministic and its move depends on the pose alone, so an eye that comes
+    back to the pose it had two moves earlier (within 1e-9 px) bounces between the two poses
+    for ever: it is stopped there with -1, which is what ``max_steps`` moves would give. That
+    2-cycle is how the policy fails inside a region of attraction (``docs/roving-eye.md``): a
+    ridge narrower than one move, crossed by opposite moves whose along-ridge part the 16
+    directions round away.
     """
     pos = np.array(starts, dtype=np.float64).reshape(-1, 2)
+    before = np.full_like(pos, np.nan)  # each eye's pose one move earlier
     gx, gy = (float(v) for v in np.asarray(goal, dtype=np.float64))
     lo, hi = scene.pose_low, scene.pose_high
     moves = step_size * DIRECTIONS
@@ -201,11 +221,13 @@ def gradient_rollout(
         p = pos[active]
         eyes = np.stack([cv2.getRectSubPix(image, (e, e), (x + off, y + off)) for x, y in p])
         k = scene.gradient_directions(eyes)
-        p = np.minimum(np.maximum(p + moves[k], lo), hi)
-        pos[active] = p
-        reached = dist(p) <= goal_radius
+        q = np.minimum(np.maximum(p + moves[k], lo), hi)
+        pos[active] = q
+        reached = dist(q) <= goal_radius
         steps[active[reached]] = t
-        active = active[~reached]
+        bouncing = np.all(np.abs(q - before[active]) < 1e-9, axis=1)
+        before[active] = p
+        active = active[~(reached | bouncing)]
     return steps
 
 
@@ -288,7 +310,10 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     ``max_steps``: 100 (the gradient policy needs at most about 30 moves from the default
     region). ``sigma``: filter scale, default ``((eye_size - 1) // 2) / 3`` (the widest that fits
     in the eye). ``merge_radius``: 5.0. ``render_mode``: ``"rgb_array"``. ``render_scale``: pixels
-    per image pixel in frames (2).
+    per image pixel in frames (2). ``eval_starts``: how :meth:`evaluation_starts` samples,
+    ``"region"`` (uniform over the region of attraction, the paper's "random points of the
+    region") or ``"gradient-reachable"`` (only the region's pixels from which the 16-way gradient
+    policy arrives; a selection that favours that policy).
 
     ## Version History
     * v0: initial version.
@@ -317,9 +342,13 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         merge_radius: float = 5.0,
         render_mode: str | None = None,
         render_scale: int = 2,
+        eval_starts: str = "region",
     ) -> None:
         if action_type not in ACTION_TYPES:
             raise ValueError(f"action_type must be one of {ACTION_TYPES}; got {action_type!r}.")
+        if eval_starts not in EVAL_STARTS:
+            raise ValueError(f"eval_starts must be one of {EVAL_STARTS}; got {eval_starts!r}.")
+        self.eval_starts = eval_starts
         if not isinstance(ballistic, (bool, np.bool_)):
             raise TypeError(f"ballistic must be a bool; got {ballistic!r}.")
         if ballistic and action_type != "continuous":
@@ -629,15 +658,18 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     ) -> npt.NDArray[np.float64]:
         """Start poses sampled in the goal's region of attraction.
 
-        The candidates are the region's pixels farther than ``goal_radius`` from the goal from
-        which the 16-way gradient policy (:func:`gradient_rollout`, ``step_size`` moves) arrives
-        within ``max_steps``: the pixel-grid ascent that defines the region and the policy's
-        5-pixel moves disagree near the region's border (about 5 % of the default region), and a
-        start the gradient policy cannot finish from would make its trajectory meaningless. The
-        sample is drawn by rejection (pixels in a random order, the first ``n`` the policy
-        finishes from, :meth:`reach_steps`), so only about ``n`` rollouts run. The candidates do
-        not depend on ``action_type``, so discrete, continuous and ballistic environments on the
-        same image and ``rng`` share their evaluation starts.
+        ``eval_starts="region"`` (default): distinct pixels of the region farther than
+        ``goal_radius`` from the goal (:attr:`start_candidates`), uniform, whatever any policy
+        does from them. ``eval_starts="gradient-reachable"``: only the candidates from which the
+        16-way gradient policy (:func:`gradient_rollout`, ``step_size`` moves) arrives within
+        ``max_steps``. The pixel-grid ascent that defines the region and the policy's moves
+        disagree: on ridges narrower than one move the policy bounces between two poses
+        (about 5 % of the default region, half of ``flower.jpg``'s; ``docs/roving-eye.md``), so
+        this filter selects the starts the gradient policy finishes from; it is drawn by
+        rejection (candidates in a random order, the first ``n`` the policy finishes from,
+        :meth:`reach_steps`), so only about ``n`` rollouts run. The candidates do not depend on
+        ``action_type``, so discrete, continuous and ballistic environments on the same image,
+        ``eval_starts`` and ``rng`` share their evaluation starts.
 
         Parameters
         ----------
@@ -655,6 +687,11 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
             raise ValueError(f"n must be an int >= 1; got {n!r}.")
         want = 100 if n is None else int(n)
         rng = self.np_random if rng is None else rng
+        if self.eval_starts == "region":
+            if n is not None and want > len(self._starts):
+                raise ValueError(f"n must be an int in [1, {len(self._starts)}]; got {n!r}.")
+            pick = rng.permutation(len(self._starts))[: min(want, len(self._starts))]
+            return self._starts[np.sort(pick)]
         # Rejection sampling in a random order: a uniform sample of the candidates the gradient
         # policy finishes from, running only about n rollouts instead of one per region pixel.
         order = rng.permutation(len(self._starts))

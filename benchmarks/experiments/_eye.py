@@ -1,17 +1,18 @@
 """What the RovingEye experiments (``table1``, ``scree``, ``figure6``, ``beyond-eye``) share.
 
-Per seed: the evaluation starts (sampled in the largest region of attraction, the same for every
-method), the paper's methods measured on them, and SB3 agents trained with ``smembed train``'s
-own code and hyperparameter files. Trained agents and measured methods are memoised in this
-process, so ``smembed reproduce all`` trains each agent once for ``table1`` and ``beyond-eye``,
-while each command run alone computes everything it needs.
+:class:`EyeWork` holds one world's shared work (an image and how its evaluation starts are
+drawn): per seed the evaluation starts (uniform in the largest region of attraction, the same
+for every method), the paper's methods measured on them, and SB3 agents trained with ``smembed
+train``'s own code and hyperparameter files, each computed once per object. An experiment run
+alone makes its own; ``smembed reproduce all`` makes one and passes it to every experiment that
+names it (``SHARED_WORK``), so ``table1`` and ``beyond-eye`` train each agent once.
 """
 
 from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,21 +25,21 @@ __all__ = [
     "AGENTS",
     "BALLISTIC_FIT",
     "BALLISTIC_OTHER",
+    "BY_CONSTRUCTION",
     "EPSILON",
     "GRADIENT",
     "HAND_CODED",
     "PAPER_METHODS",
+    "SCRIPTED_METHODS",
     "SENSOR_MDS",
     "AgentRun",
     "Budget",
-    "agent_run",
+    "EyeWork",
     "budget",
     "draw_embedding",
-    "is_trained",
-    "make_envs",
-    "method_reports",
     "reached_error",
     "spearman",
+    "synthetic_image",
 ]
 
 SENSOR_MDS = "MDS (sensor)"
@@ -47,10 +48,14 @@ EPSILON = "epsilon-gradient"
 HAND_CODED = "hand-coded (oracle)"
 BALLISTIC_FIT = "ballistic (fit on these starts)"
 BALLISTIC_OTHER = "ballistic (fit on other starts)"
-#: Table I's methods, in the paper's order; the ballistic one is fit on the evaluation starts,
-#: as the paper's stochastic estimation presumably was (its text does not say).
-PAPER_METHODS = (SENSOR_MDS, GRADIENT, EPSILON, HAND_CODED, BALLISTIC_FIT)
-SCRIPTED_METHODS = (*PAPER_METHODS, BALLISTIC_OTHER)
+#: Rows whose error is true by construction: the jump learned on a start *is* goal - start, and
+#: the Procrustes error of (goal - s) against s is 0. Shown, labelled, and left out of every
+#: ordering, rank correlation and verdict.
+BY_CONSTRUCTION = (BALLISTIC_FIT,)
+#: Table I's methods, in the paper's order. The ballistic one that counts is fit on other
+#: starts and must generalise to the evaluation starts.
+PAPER_METHODS = (SENSOR_MDS, GRADIENT, EPSILON, HAND_CODED, BALLISTIC_OTHER)
+SCRIPTED_METHODS = (SENSOR_MDS, GRADIENT, EPSILON, HAND_CODED, BALLISTIC_FIT, BALLISTIC_OTHER)
 
 #: SB3 agents: label -> (algorithm, env id). Hyperparameters and budgets are those of
 #: ``benchmarks/hyperparams/<algo>.yml``, as ``smembed train`` uses them.
@@ -96,31 +101,6 @@ def budget(config: ReproduceConfig) -> Budget:
     return Budget(n_starts=100, epsilon_samples=10, quick=False)
 
 
-def make_envs() -> tuple[Any, Any]:
-    """``RovingEye-v0`` and ``RovingEyeBallistic-v0`` on their defaults."""
-    import gymnasium as gym
-
-    from smembed import envs  # noqa: F401  (registers them)
-
-    return gym.make("RovingEye-v0"), gym.make("RovingEyeBallistic-v0")
-
-
-def evaluation_starts(seed: int, n: int) -> npt.NDArray[np.float64]:
-    """Return the seed's evaluation starts (what the training callback draws with that seed)."""
-    eye, _ = make_envs()
-    return np.asarray(eye.unwrapped.evaluation_starts(n, rng=np.random.default_rng(seed)))
-
-
-def other_starts(seed: int, n: int, exclude: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """``n`` evaluation-start candidates of the same region that are not in ``exclude``."""
-    eye, _ = make_envs()
-    rng = np.random.default_rng([seed, 1])
-    pool = eye.unwrapped.evaluation_starts(min(3 * n, 5000), rng=rng)
-    taken = {tuple(p) for p in exclude}
-    fresh = np.array([p for p in pool if tuple(p) not in taken])
-    return fresh[rng.permutation(len(fresh))[:n]]
-
-
 def reached_error(report: Any, n_components: int = 2) -> float | None:
     """Procrustes error of the same distances restricted to the starts that reached the goal.
 
@@ -145,73 +125,6 @@ def reached_error(report: Any, n_components: int = 2) -> float | None:
     return float(sub.procrustes_error)
 
 
-# -- the paper's methods ----------------------------------------------------------------------
-_METHODS: dict[tuple[int, Budget], dict[str, Any]] = {}
-
-
-def method_reports(seed: int, b: Budget) -> dict[str, Any]:
-    """Every scripted method and the sensor baseline on the seed's evaluation starts.
-
-    Returns
-    -------
-    dict of str to EmbeddingReport
-        Keys :data:`SCRIPTED_METHODS`; each report's ``timings["total"]`` includes fitting.
-    """
-    key = (seed, b)
-    if key in _METHODS:
-        return _METHODS[key]
-    from smembed.agents import (
-        BallisticPolicy,
-        EpsilonGradientPolicy,
-        GradientPolicy,
-        HandCodedOraclePolicy,
-    )
-    from smembed.embedding import evaluate, evaluate_ballistic, evaluate_sensor_mds
-    from smembed.envs import PoseObservation
-
-    eye, ball = make_envs()
-    starts = evaluation_starts(seed, b.n_starts)
-    out: dict[str, Any] = {}
-
-    def timed(name: str, fn: Any) -> None:
-        t0 = time.perf_counter()
-        report = fn()
-        report.timings["total"] = time.perf_counter() - t0
-        out[name] = report
-
-    timed(SENSOR_MDS, lambda: evaluate_sensor_mds(eye, starts))
-    timed(GRADIENT, lambda: evaluate(GradientPolicy(eye), eye, starts))
-    timed(
-        EPSILON,
-        lambda: evaluate(
-            EpsilonGradientPolicy(eye, seed=seed),
-            eye,
-            starts,
-            n_samples=b.epsilon_samples,
-            aggregate="best",
-            deterministic=False,
-            seed=seed,
-        ),
-    )
-    timed(HAND_CODED, lambda: evaluate(HandCodedOraclePolicy(eye), PoseObservation(eye), starts))
-    timed(
-        BALLISTIC_FIT,
-        lambda: evaluate_ballistic(
-            BallisticPolicy(ball, seed=seed, **b.ballistic_kwargs).fit(starts), ball, starts
-        ),
-    )
-    train = other_starts(seed, b.n_starts, starts)
-    timed(
-        BALLISTIC_OTHER,
-        lambda: evaluate_ballistic(
-            BallisticPolicy(ball, seed=seed, **b.ballistic_kwargs).fit(train), ball, starts
-        ),
-    )
-    _METHODS[key] = out
-    return out
-
-
-# -- SB3 agents -------------------------------------------------------------------------------
 @dataclass
 class AgentRun:
     """One trained agent: the model, its checkpoints and its final measurement."""
@@ -231,34 +144,211 @@ class AgentRun:
     hyperparams: dict[str, Any] = field(default_factory=dict)
 
 
-_AGENTS: dict[tuple[str, int, Budget], AgentRun] = {}
+class EyeWork:
+    """One RovingEye world's shared work: starts, measured methods and trained agents per seed.
 
+    Parameters
+    ----------
+    config : ReproduceConfig
+        Its ``image`` (None: the env's default photograph), ``eval_starts`` and budget.
 
-def is_trained(label: str, seed: int, b: Budget) -> bool:
-    """Whether :func:`agent_run` has this agent already (trained earlier in this process)."""
-    return (label, seed, b) in _AGENTS
-
-
-def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
-    """Train (or reuse from this process) the agent ``label`` of :data:`AGENTS` for ``seed``.
-
-    Training is ``smembed train``'s (:func:`benchmarks.train.prepare`): the hyperparameter
-    file's entry and budget, the embedding callback at 10 checkpoints on the seed's evaluation
-    starts, no TensorBoard and no figures, in a temporary run folder.
+    Each method's reports and each agent are computed on first use and kept in this object (not
+    in the process), so two experiments given the same object share them and an experiment
+    given a fresh one computes everything it needs.
     """
-    key = (label, seed, b)
-    if key in _AGENTS:
-        return _AGENTS[key]
+
+    def __init__(self, config: ReproduceConfig) -> None:
+        self.budget = budget(config)
+        self.image = config.image
+        self.eval_starts = config.eval_starts
+        self._methods: dict[int, dict[str, Any]] = {}
+        self._agents: dict[tuple[str, int], AgentRun] = {}
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """``gym.make`` keywords of this world (the same for training and evaluation)."""
+        kwargs: dict[str, Any] = {"eval_starts": self.eval_starts}
+        if self.image is not None:
+            kwargs["image"] = self.image
+        return kwargs
+
+    @property
+    def world(self) -> str:
+        """The image, as the summaries name it."""
+        return "the default photograph (china.jpg)" if self.image is None else f"`{self.image}`"
+
+    def make_envs(self) -> tuple[Any, Any]:
+        """``RovingEye-v0`` and ``RovingEyeBallistic-v0`` in this world."""
+        import gymnasium as gym
+
+        from smembed import envs  # noqa: F401  (registers them)
+
+        kw = self.env_kwargs
+        return gym.make("RovingEye-v0", **kw), gym.make("RovingEyeBallistic-v0", **kw)
+
+    def evaluation_starts(self, seed: int) -> npt.NDArray[np.float64]:
+        """Return the seed's evaluation starts (what the training callback draws with it)."""
+        eye, _ = self.make_envs()
+        n = self.budget.n_starts
+        return np.asarray(eye.unwrapped.evaluation_starts(n, rng=np.random.default_rng(seed)))
+
+    def other_starts(self, seed: int, exclude: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """As many start candidates of the same region as the budget's, none in ``exclude``."""
+        eye, _ = self.make_envs()
+        n = self.budget.n_starts
+        rng = np.random.default_rng([seed, 1])
+        base = eye.unwrapped
+        pool = base.evaluation_starts(min(3 * n, 5000, len(base.start_candidates)), rng=rng)
+        taken = {tuple(p) for p in exclude}
+        fresh = np.array([p for p in pool if tuple(p) not in taken])
+        return fresh[rng.permutation(len(fresh))[:n]]
+
+    # -- the paper's methods ------------------------------------------------------------------
+    def method_reports(self, seed: int) -> dict[str, Any]:
+        """Every scripted method and the sensor baseline on the seed's evaluation starts.
+
+        Returns
+        -------
+        dict of str to EmbeddingReport
+            Keys :data:`SCRIPTED_METHODS`; each report's ``timings["total"]`` includes fitting.
+        """
+        if seed not in self._methods:
+            self._methods[seed] = {name: _timed(fn) for name, fn in self._method_jobs(seed).items()}
+        return self._methods[seed]
+
+    def _method_jobs(self, seed: int) -> dict[str, Callable[[], Any]]:
+        from smembed.agents import (
+            BallisticPolicy,
+            EpsilonGradientPolicy,
+            GradientPolicy,
+            HandCodedOraclePolicy,
+        )
+        from smembed.embedding import evaluate, evaluate_ballistic, evaluate_sensor_mds
+        from smembed.envs import PoseObservation
+
+        b = self.budget
+        eye, ball = self.make_envs()
+        starts = self.evaluation_starts(seed)
+
+        def ballistic(train: npt.NDArray[np.float64]) -> Any:
+            policy = BallisticPolicy(ball, seed=seed, **b.ballistic_kwargs).fit(train)
+            return evaluate_ballistic(policy, ball, starts)
+
+        epsilon: dict[str, Any] = {
+            "n_samples": b.epsilon_samples,
+            "aggregate": "best",
+            "deterministic": False,
+        }
+        return {
+            SENSOR_MDS: lambda: evaluate_sensor_mds(eye, starts),
+            GRADIENT: lambda: evaluate(GradientPolicy(eye), eye, starts),
+            EPSILON: lambda: evaluate(
+                EpsilonGradientPolicy(eye, seed=seed), eye, starts, seed=seed, **epsilon
+            ),
+            HAND_CODED: lambda: evaluate(HandCodedOraclePolicy(eye), PoseObservation(eye), starts),
+            BALLISTIC_FIT: lambda: ballistic(starts),
+            BALLISTIC_OTHER: lambda: ballistic(self.other_starts(seed, starts)),
+        }
+
+    # -- SB3 agents ---------------------------------------------------------------------------
+    def is_trained(self, label: str, seed: int) -> bool:
+        """Whether :meth:`agent_run` has this agent already."""
+        return (label, seed) in self._agents
+
+    def agent_run(self, label: str, seed: int) -> AgentRun:
+        """Train (or reuse) the agent ``label`` of :data:`AGENTS` for ``seed``.
+
+        Training is ``smembed train``'s (:func:`benchmarks.train.prepare`): the hyperparameter
+        file's entry and budget, the embedding callback at 10 checkpoints on the seed's
+        evaluation starts, no TensorBoard and no figures, in a temporary run folder.
+        """
+        if (label, seed) not in self._agents:
+            self._agents[label, seed] = self._train(label, seed)
+        return self._agents[label, seed]
+
+    def _train(self, label: str, seed: int) -> AgentRun:
+        algo, env_id = AGENTS[label]
+        one_jump = env_id == "RovingEyeBallistic-v0"
+        n_timesteps, overrides = self.budget.agent_overrides(algo, env_id)
+        starts = self.evaluation_starts(seed)
+        with tempfile.TemporaryDirectory(prefix="smembed-reproduce-") as folder:
+            run = self._prepare(algo, env_id, seed, n_timesteps, overrides, folder)
+            run.embedding_callback.starts = starts  # the same starts as every other method
+            run.callbacks.append(_reached_error_callback(run.embedding_callback, one_jump))
+            result = run.train()
+        return AgentRun(
+            label=label,
+            algo=algo,
+            env_id=env_id,
+            seed=seed,
+            model=run.model,
+            history=result["history"],
+            report=self._final_report(run, one_jump, starts),
+            wall_time=float(result["wall_time"]),
+            n_timesteps=run.n_timesteps,
+            hyperparams=overrides,
+        )
+
+    def _prepare(
+        self,
+        algo: str,
+        env_id: str,
+        seed: int,
+        n_timesteps: int | None,
+        overrides: dict[str, Any],
+        folder: str,
+    ) -> Any:
+        from smembed.benchmarks.train import TrainConfig, prepare
+
+        eval_freq = None
+        if self.budget.checkpoints is not None:
+            n_envs = int(overrides.get("n_envs", 1))
+            eval_freq = max(1, int(n_timesteps or 0) // (self.budget.checkpoints * n_envs))
+        return prepare(
+            TrainConfig(
+                algo=algo,
+                env=env_id,
+                n_timesteps=n_timesteps,
+                seed=seed,
+                env_kwargs=self.env_kwargs,
+                hyperparams=overrides,
+                eval_freq=eval_freq,
+                n_eval_starts=self.budget.n_starts,
+                tensorboard_log=None,
+                log_folder=folder,
+                figures=False,
+                verbose=0,
+            )
+        )
+
+    def _final_report(self, run: Any, one_jump: bool, starts: npt.NDArray[np.float64]) -> Any:
+        """Measure the final policy; one jump: like the scripted ballistic policies.
+
+        The jumps are the embedding; the callback's DTW between one-jump sequences is their
+        Euclidean distance, so MDS of it gives the same points up to a rotation, which
+        Procrustes removes.
+        """
+        if not one_jump:
+            return run.embedding_callback.last_report
+        from smembed.embedding import evaluate_ballistic
+
+        _, ball = self.make_envs()
+        return evaluate_ballistic(run.model, ball, starts)
+
+
+def _timed(fn: Callable[[], Any]) -> Any:
+    t0 = time.perf_counter()
+    report = fn()
+    report.timings["total"] = time.perf_counter() - t0
+    return report
+
+
+def _reached_error_callback(embedding_callback: Any, one_jump: bool) -> Any:
+    """Return a callback that adds :func:`reached_error` to the embedding callback's rows.
+
+    Defined here so that SB3 (and torch) are imported only when an agent trains.
+    """
     from stable_baselines3.common.callbacks import BaseCallback
-
-    from smembed.benchmarks.train import TrainConfig, prepare
-
-    algo, env_id = AGENTS[label]
-    n_timesteps, overrides = b.agent_overrides(algo, env_id)
-    starts = evaluation_starts(seed, b.n_starts)
-
-    _, ball = make_envs()
-    one_jump = env_id == "RovingEyeBallistic-v0"
 
     class ReachedError(BaseCallback):
         """After each checkpoint of the embedding callback, add :func:`reached_error`.
@@ -266,14 +356,15 @@ def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
         Not for one-jump agents: "reached" there means a jump within ``goal_radius``.
         """
 
-        def __init__(self, embedding_callback: Any) -> None:
+        def __init__(self, embedding_callback: Any, one_jump: bool) -> None:
             super().__init__()
             self.cb = embedding_callback
+            self.one_jump = one_jump
 
         def _sync(self) -> None:
             for row in self.cb.history:
                 if "error_reached" not in row:
-                    last = None if one_jump else self.cb.last_report
+                    last = None if self.one_jump else self.cb.last_report
                     row["error_reached"] = reached_error(last)
 
         def _on_training_start(self) -> None:
@@ -286,53 +377,25 @@ def agent_run(label: str, seed: int, b: Budget) -> AgentRun:
         def _on_training_end(self) -> None:
             self._sync()
 
-    eval_freq = None
-    if b.checkpoints is not None:
-        n_envs = int(overrides.get("n_envs", 1))
-        eval_freq = max(1, int(n_timesteps or 0) // (b.checkpoints * n_envs))
-    with tempfile.TemporaryDirectory(prefix="smembed-reproduce-") as folder:
-        run = prepare(
-            TrainConfig(
-                algo=algo,
-                env=env_id,
-                n_timesteps=n_timesteps,
-                seed=seed,
-                hyperparams=overrides,
-                eval_freq=eval_freq,
-                n_eval_starts=b.n_starts,
-                tensorboard_log=None,
-                log_folder=folder,
-                figures=False,
-                verbose=0,
-            )
-        )
-        run.embedding_callback.starts = starts  # the same starts as every other method
-        run.callbacks.append(ReachedError(run.embedding_callback))
-        result = run.train()
-    # One jump: measured like the scripted ballistic policies (the jumps are the embedding; the
-    # callback's DTW between one-jump sequences is their Euclidean distance, so MDS of it gives
-    # the same points up to a rotation, which Procrustes removes).
-    from smembed.embedding import evaluate_ballistic
+    return ReachedError(embedding_callback, one_jump)
 
-    report = (
-        evaluate_ballistic(run.model, ball, starts)
-        if one_jump
-        else run.embedding_callback.last_report
-    )
-    out = AgentRun(
-        label=label,
-        algo=algo,
-        env_id=env_id,
-        seed=seed,
-        model=run.model,
-        history=result["history"],
-        report=report,
-        wall_time=float(result["wall_time"]),
-        n_timesteps=run.n_timesteps,
-        hyperparams=overrides,
-    )
-    _AGENTS[key] = out
-    return out
+
+def synthetic_image(seed: int = 0, shape: tuple[int, int] = (214, 320)) -> npt.NDArray[np.uint8]:
+    """Make a smooth synthetic image: a sum of 14 random Gaussian blobs, scaled to 0..255.
+
+    ``benchmarks/images/blobs.png`` is ``synthetic_image()`` (a test checks it): a held-out world
+    with no texture, where every intensity change is a slow slope.
+    """
+    rng = np.random.default_rng(seed)
+    h, w = shape
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    out = np.zeros(shape)
+    for _ in range(14):
+        cx, cy = rng.uniform(0, w), rng.uniform(0, h)
+        sigma, amp = rng.uniform(12, 40), rng.uniform(0.3, 1.0)
+        out += amp * np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * sigma**2))
+    out = (out - out.min()) / (out.max() - out.min())
+    return np.rint(255 * out).astype(np.uint8)
 
 
 # -- statistics and drawing -------------------------------------------------------------------

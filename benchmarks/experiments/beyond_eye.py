@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.experiments._eye import EyeWork
 from smembed.benchmarks.reproduce import (
     ReproduceConfig,
     Summary,
@@ -30,6 +31,8 @@ CLAIM = (
 DISTANCES = ("dtw", "dtw-remaining", "goal-aligned")
 #: Multi-step policies whose trajectories the distances compare.
 POLICIES = (_eye.GRADIENT, _eye.EPSILON, _eye.HAND_CODED, "PPO (16 moves)")
+TAKES_IMAGE = True
+SHARED_WORK = EyeWork
 
 
 def _checkpoint_rows(runs: list[Any]) -> list[dict[str, Any]]:
@@ -66,15 +69,16 @@ def _spearman_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _distance_rows(config: ReproduceConfig, b: _eye.Budget) -> list[dict[str, Any]]:
+def _distance_rows(config: ReproduceConfig, work: EyeWork) -> list[dict[str, Any]]:
     from smembed.agents import EpsilonGradientPolicy, GradientPolicy, HandCodedOraclePolicy
     from smembed.embedding import evaluate
     from smembed.envs import PoseObservation
 
-    eye, _ = _eye.make_envs()
+    b = work.budget
+    eye, _ = work.make_envs()
     rows = []
     for seed in config.progress_bar(range(config.seeds), desc="beyond-eye distances"):
-        starts = _eye.evaluation_starts(seed, b.n_starts)
+        starts = work.evaluation_starts(seed)
         cases: dict[str, tuple[Any, Any, dict[str, Any]]] = {
             _eye.GRADIENT: (GradientPolicy(eye), eye, {}),
             _eye.EPSILON: (
@@ -83,7 +87,7 @@ def _distance_rows(config: ReproduceConfig, b: _eye.Budget) -> list[dict[str, An
                 {"n_samples": b.epsilon_samples, "deterministic": False, "seed": seed},
             ),
             _eye.HAND_CODED: (HandCodedOraclePolicy(eye), PoseObservation(eye), {}),
-            "PPO (16 moves)": (_eye.agent_run("PPO (16 moves)", seed, b).model, eye, {}),
+            "PPO (16 moves)": (work.agent_run("PPO (16 moves)", seed).model, eye, {}),
         }
         for name, (policy, env, kwargs) in cases.items():
             for distance in DISTANCES:
@@ -203,18 +207,19 @@ def _distances_figure(rows: list[dict[str, Any]], out: Path) -> str:
     return name
 
 
-def run(config: ReproduceConfig, out: Path) -> Summary:
+def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
     """Train (or reuse) the agents, compare the distances; write CSVs, figures and tables."""
-    b = _eye.budget(config)
+    work = EyeWork(config) if work is None else work
+    b = work.budget
     jobs = [(label, seed) for seed in range(config.seeds) for label in _eye.AGENTS]
-    reused = all(_eye.is_trained(label, seed, b) for label, seed in jobs)
+    reused = all(work.is_trained(label, seed) for label, seed in jobs)
     runs = [
-        _eye.agent_run(label, seed, b)
+        work.agent_run(label, seed)
         for label, seed in config.progress_bar(jobs, desc="beyond-eye agents")
     ]
     rows = _checkpoint_rows(runs)
     spear = _spearman_rows(rows)
-    dist = _distance_rows(config, b)
+    dist = _distance_rows(config, work)
     write_csv(out / "beyond-eye_checkpoints.csv", rows)
     write_csv(out / "beyond-eye_spearman.csv", spear)
     write_csv(out / "beyond-eye_distances.csv", dist)
@@ -290,7 +295,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         ],
     )
     return Summary(
-        title="Beyond the paper: SB3 agents on RovingEye, and trajectory distances",
+        title=f"Beyond the paper: SB3 agents on RovingEye ({work.world}), and trajectory distances",
         claim=CLAIM,
         verdict=_verdict(spear, dist, agents),
         tables=[table_agents, table_dist],

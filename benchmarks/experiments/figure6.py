@@ -2,8 +2,10 @@
 
 Seed 0's evaluation starts (random points of the largest region of attraction, those of
 ``table1``), each embedding aligned on the truth by Procrustes and every point linked to its true
-pose. Both ballistic variants are drawn: fit on these starts (the paper's, presumably) and fit on
-other starts of the region (new eyes get interpolated jumps).
+pose. Both ballistic variants are drawn: fit on other starts of the region (new eyes get
+interpolated jumps; the one the verdict uses) and fit on these starts (the paper's, presumably:
+its error is 0 by construction, so it is drawn, labelled and left out of the verdict).
+``--image`` runs it on another image.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.experiments._eye import EyeWork
 from smembed.benchmarks.reproduce import (
     ReproduceConfig,
     Summary,
@@ -25,20 +28,26 @@ CLAIM = (
     "The ballistic embedding approximates the ground-truth arrangement of the points better "
     "than the gradient embedding."
 )
-PANELS = (_eye.GRADIENT, _eye.BALLISTIC_FIT, _eye.BALLISTIC_OTHER)
+PANELS = (_eye.GRADIENT, _eye.BALLISTIC_OTHER, _eye.BALLISTIC_FIT)
+TAKES_IMAGE = True
+SHARED_WORK = EyeWork
 
 
-def run(config: ReproduceConfig, out: Path) -> Summary:
+def _label(method: str) -> str:
+    return f"{method}, by construction" if method in _eye.BY_CONSTRUCTION else method
+
+
+def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
     """Embed seed 0's starts (and measure every seed); write the figure, points and table."""
     from matplotlib.figure import Figure
 
     from smembed.embedding.figures import DPI, save_figure
 
-    b = _eye.budget(config)
+    work = EyeWork(config) if work is None else work
     errors: dict[str, list[float]] = {m: [] for m in PANELS}
     shown = {}
     for seed in config.progress_bar(range(config.seeds), desc="figure6"):
-        reports = _eye.method_reports(seed, b)
+        reports = work.method_reports(seed)
         for m in PANELS:
             errors[m].append(float(reports[m].procrustes_error))
         if seed == 0:
@@ -46,7 +55,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     poses = shown[_eye.GRADIENT].poses
     for m in PANELS:  # every panel embeds the same starts, in the same order
         np.testing.assert_array_equal(shown[m].poses, poses)
-    eye, _ = _eye.make_envs()
+    eye, _ = work.make_envs()
     goal = eye.unwrapped.goal
     colors = _eye.pose_colors(poses)
 
@@ -64,11 +73,12 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             r.aligned_points,
             goal,
             colors=colors,
-            title=f"{m}\nProcrustes error {r.procrustes_error:.3f}",
+            title=f"{_label(m)}\nProcrustes error {r.procrustes_error:.3f}",
         )
     axes[1].legend(loc="lower left", fontsize="x-small", framealpha=0.8)
     fig.suptitle(
-        "RovingEye-v0, seed 0: embeddings aligned on the true poses (star: the goal)",
+        f"RovingEye-v0 on {work.world}, seed 0: embeddings aligned on the true poses "
+        "(star: the goal)",
         fontsize="medium",
     )
     save_figure(fig, out / "figure6.png", palette=True)
@@ -101,32 +111,22 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     )
 
     mean = {m: float(np.mean(errors[m])) for m in PANELS}
-    wins = {
-        m: int(np.sum(np.array(errors[m]) < np.array(errors[_eye.GRADIENT])))
-        for m in (_eye.BALLISTIC_FIT, _eye.BALLISTIC_OTHER)
-    }
-    fit, other = _eye.BALLISTIC_FIT, _eye.BALLISTIC_OTHER
-
-    def verdict_part(m: str, name: str) -> str:
-        better = mean[m] < mean[_eye.GRADIENT]
-        return (
-            f"{name} {'beats' if better else 'does not beat'} gradient "
-            f"({mean[m]:.3f} against {mean[_eye.GRADIENT]:.3f}, lower in {wins[m]}/{config.seeds} "
-            "seeds)"
-        )
-
-    held = mean[fit] < mean[_eye.GRADIENT]
+    other = _eye.BALLISTIC_OTHER
+    wins = int(np.sum(np.array(errors[other]) < np.array(errors[_eye.GRADIENT])))
+    held = mean[other] < mean[_eye.GRADIENT]
     verdict = (
-        f"{'Held' if held else 'Did not hold'} for the ballistic policy fit on these starts: "
-        f"{verdict_part(fit, 'it')}; fit on other starts, "
-        f"{verdict_part(other, 'it')}."
+        f"{'Held' if held else 'Did not hold'}: the ballistic policy fit on other starts "
+        f"{'beats' if held else 'does not beat'} gradient ({mean[other]:.3f} against "
+        f"{mean[_eye.GRADIENT]:.3f}, lower in {wins}/{config.seeds} seeds). Fit on these starts "
+        f"({mean[_eye.BALLISTIC_FIT]:.3f}) is left out as true by construction."
     )
     table = markdown_table(
         ["embedding", "Procrustes error (seed 0, drawn)", "mean ± sd over seeds"],
-        [[m, float(errors[m][0]), mean_sd(errors[m])] for m in PANELS],
+        [[_label(m), float(errors[m][0]), mean_sd(errors[m])] for m in PANELS],
     )
     return Summary(
-        title="Figure 6: ground truth, gradient and ballistic embeddings, RovingEye-v0",
+        title=f"Figure 6: ground truth, gradient and ballistic embeddings, RovingEye-v0 on "
+        f"{work.world}",
         claim=CLAIM,
         verdict=verdict,
         tables=[table],
@@ -135,6 +135,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             f"Points: seed 0's {len(poses)} evaluation starts (`table1`'s); colour = position "
             "about their centre, the same in every panel; grey segments join each aligned point "
             "to its true pose.",
+            "*By construction*: the jump learned on a start is goal - start, whose Procrustes "
+            "error against the starts is 0 whatever the policy knows.",
             "`figure6_points.csv`: true pose, aligned point and raw embedding per point and "
             "panel; `figure6_errors.csv`: the error per seed.",
         ],

@@ -2,6 +2,7 @@
 SB3 agents on RovingEye with ``smembed train``."""
 
 import csv
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -11,7 +12,8 @@ import torch
 from smembed import envs  # noqa: F401
 from smembed.agents import GradientPolicy, PooledEyeExtractor
 from smembed.benchmarks.cli import main as cli
-from smembed.benchmarks.experiments import _eye
+from smembed.benchmarks.experiments import _eye, scree, table1
+from smembed.benchmarks.reproduce import ReproduceConfig
 from smembed.benchmarks.train import load_hyperparams, parse_value
 from smembed.embedding import evaluate
 
@@ -21,15 +23,15 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
-def _reproduce(name, tmp_path):
+def _reproduce(name, tmp_path, *extra):
     out = tmp_path / "results"
-    code = cli(
-        ["reproduce", name, "--quick", "--seeds", "1", "--output", str(out), "--no-progress"]
-    )
-    assert code == 0
-    folder = out / name
+    argv = ["reproduce", name, "--quick", "--seeds", "1", "--output", str(out), "--no-progress"]
+    assert cli([*argv, *extra]) == 0
+    suffix = f"-{Path(extra[1]).stem}" if extra else ""
+    folder = out / f"{name}{suffix}"
     summary = (folder / "summary.md").read_text()
-    assert "**Here:**" in summary and f"smembed reproduce {name} --seeds 1 --quick" in summary
+    assert "**Here:**" in summary
+    assert f"smembed reproduce {name} --seeds 1 {' '.join(extra)}".strip() in summary
     return folder
 
 
@@ -71,27 +73,75 @@ def test_table1_quick(tmp_path):
         assert 0.0 <= float(r["procrustes_error"]) <= 1.0
 
 
-def test_scree_quick(tmp_path):
-    folder = _reproduce("scree", tmp_path)
-    assert (folder / "scree.png").exists()
+@pytest.mark.slow
+def test_scree_quick_on_a_synthetic_image(tmp_path):
+    folder = _reproduce("scree", tmp_path, "--image", "benchmarks/images/blobs.png")
+    assert folder.name == "scree-blobs" and (folder / "scree.png").exists()
+    summary = (folder / "summary.md").read_text()
+    assert "`benchmarks/images/blobs.png`" in summary
     rows = _rows(folder / "scree.csv")
-    assert list(rows[0]) == ["method", "component", "weight_mean", "weight_sd", "n_seeds"]
+    assert list(rows[0]) == [
+        "method", "component", "weight_mean", "weight_sd", "n_seeds", "by_construction"
+    ]  # fmt: skip
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    assert methods == ["ballistic (fit on these starts)", "hand-coded (oracle)", "MDS (sensor)"]
+    assert methods == METHODS  # every method, gradient and epsilon-gradient included
     for m in methods:
         w = [float(r["weight_mean"]) for r in rows if r["method"] == m]
         assert len(w) == 10 and w == sorted(w, reverse=True)
         assert sum(w) == pytest.approx(1.0)
-    ballistic = [float(r["weight_mean"]) for r in rows if r["method"] == methods[0]]
-    assert ballistic[2:] == [0.0] * 8  # 2-D jumps: no third component
+    flagged = {r["method"] for r in rows if r["by_construction"] == "True"}
+    assert flagged == {m for m in METHODS if "ballistic" in m}
+    for m in flagged:  # 2-D jumps: no third component, whatever the jumps
+        w = [float(r["weight_mean"]) for r in rows if r["method"] == m]
+        assert w[2:] == [0.0] * 8
+
+
+def test_scree_verdict_leaves_out_what_is_true_by_construction():
+    beyond = {
+        _eye.SENSOR_MDS: np.array([0.10, 0.12]),
+        _eye.GRADIENT: np.array([0.20, 0.05]),
+        _eye.HAND_CODED: np.array([0.05, 0.04]),
+        _eye.BALLISTIC_OTHER: np.array([0.0, 0.0]),  # 2-D jumps: 0 whatever they are
+    }
+    verdict = scree._verdict(beyond, 2)
+    assert verdict.startswith("Held partly") and "more than 1 of the 2 multi-step" in verdict
+    assert "all of them in 1/2 seeds" in verdict and "less than gradient" in verdict
+    beyond[_eye.GRADIENT] = np.array([0.01, 0.01])
+    assert scree._verdict(beyond, 2).startswith("Held:")
+
+
+def _agg(method, score, error):
+    group = table1._group(method)
+    return {"method": method, "group": group, "env": "RovingEye-v0", "mean_score_mean": score,
+            "procrustes_error_mean": error}  # fmt: skip
+
+
+def test_table1_verdict_leaves_out_what_is_true_by_construction():
+    agg = [
+        _agg(_eye.SENSOR_MDS, None, 0.5),
+        _agg(_eye.GRADIENT, 0.4, 0.3),
+        _agg(_eye.EPSILON, 0.5, 0.2),
+        _agg(_eye.HAND_CODED, 0.6, 0.1),
+        _agg(_eye.BALLISTIC_FIT, 1.0, 0.0),
+        _agg(_eye.BALLISTIC_OTHER, 0.9, 0.15),
+    ]
+    rows = [{**a, "seed": 0, "procrustes_error": a["procrustes_error_mean"]} for a in agg]
+    verdict = table1._verdict(agg, rows, 1)
+    # the generalising ballistic row is not the lowest: the by-construction 0 cannot rescue it
+    assert "fit on other starts does not have the lowest (0.150; lowest in 0/1 seeds; lowest: " \
+        "hand-coded (oracle))" in verdict  # fmt: skip
+    assert "Ordering held only partly" in verdict  # over the 4 scored paper methods
+    assert "Left out as true by construction: ballistic (fit on these starts)" in verdict
+    sets = table1._within_action_type(agg)
+    assert all(_eye.BALLISTIC_FIT not in s["methods"] for s in sets)
 
 
 def test_figure6_quick(tmp_path):
     folder = _reproduce("figure6", tmp_path)
     assert (folder / "figure6.png").exists()
     points = _rows(folder / "figure6_points.csv")
-    panels = ["ground truth", "gradient", "ballistic (fit on these starts)",
-              "ballistic (fit on other starts)"]  # fmt: skip
+    panels = ["ground truth", "gradient", "ballistic (fit on other starts)",
+              "ballistic (fit on these starts)"]  # fmt: skip
     assert list(dict.fromkeys(r["method"] for r in points)) == panels
     assert len(points) == 4 * 30
     for column in ("seed", "point", "true_x", "true_y", "aligned_x", "aligned_y",
@@ -138,7 +188,7 @@ def test_beyond_eye_quick(tmp_path):
 
 def test_reached_error_is_the_error_of_the_starts_that_reached():
     env = gym.make("RovingEye-v0")
-    starts = _eye.evaluation_starts(0, 40)
+    starts = env.unwrapped.evaluation_starts(40, rng=np.random.default_rng(0))
     policy = GradientPolicy(env)
     # a cap of 8 moves: the starts farther away do not reach the goal
     report = evaluate(policy, env, starts, max_steps=8)
@@ -146,17 +196,63 @@ def test_reached_error_is_the_error_of_the_starts_that_reached():
     assert 5 < reached.sum() < len(starts)
     alone = evaluate(policy, env, starts[reached], max_steps=8)
     assert _eye.reached_error(report) == pytest.approx(alone.procrustes_error)
-    full = evaluate(policy, env, starts)
+    picky = gym.make("RovingEye-v0", eval_starts="gradient-reachable")
+    full = evaluate(policy, env, picky.unwrapped.evaluation_starts(40))
     assert full.trajectories.reached.all()
     assert _eye.reached_error(full) == full.procrustes_error
 
 
 def test_other_starts_are_disjoint_from_the_evaluation_starts():
-    starts = _eye.evaluation_starts(3, 50)
-    other = _eye.other_starts(3, 50, starts)
-    assert other.shape == (50, 2)
+    work = _eye.EyeWork(ReproduceConfig(quick=True))
+    starts = work.evaluation_starts(3)
+    other = work.other_starts(3, starts)
+    assert other.shape == (30, 2)
     assert not {tuple(p) for p in starts} & {tuple(p) for p in other}
-    np.testing.assert_array_equal(starts, _eye.evaluation_starts(3, 50))  # seeded
+    np.testing.assert_array_equal(starts, work.evaluation_starts(3))  # seeded
+    # another image, another world: its starts lie in its own region
+    flower = _eye.EyeWork(ReproduceConfig(quick=True, image="flower.jpg"))
+    eye, _ = flower.make_envs()
+    x, y = flower.evaluation_starts(3).astype(int).T
+    assert np.all(eye.unwrapped.region_map[y, x] == 0)
+    assert eye.unwrapped.image.shape == (214, 320) and flower.world == "`flower.jpg`"
+
+
+def test_shared_work_is_explicit(monkeypatch):
+    # one object computes each seed's methods once; a new object computes them again
+    calls = []
+    monkeypatch.setattr(_eye.EyeWork, "_method_jobs", lambda self, seed: calls.append(seed) or {})
+    work = _eye.EyeWork(ReproduceConfig(quick=True))
+    assert work.method_reports(0) is work.method_reports(0) and calls == [0]
+    _eye.EyeWork(ReproduceConfig(quick=True)).method_reports(0)
+    assert calls == [0, 0]
+
+
+def test_synthetic_image_file_is_the_generator():
+    import cv2
+
+    saved = cv2.imread("benchmarks/images/blobs.png", cv2.IMREAD_GRAYSCALE)
+    np.testing.assert_array_equal(saved, _eye.synthetic_image())
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--image", "mona"], r"--image must be an image file or one of \['china.jpg', 'flower"),
+        (["--image", "no/such.png"], r"--image: no file 'no/such.png'"),
+        (["--eval-starts", "best"], r"--eval-starts must be one of \['region', 'gradient-re"),
+    ],
+)
+def test_bad_image_or_starts_fail_before_anything_runs(tmp_path, extra, message):
+    out = tmp_path / "results"
+    with pytest.raises(SystemExit, match=message):
+        cli(["reproduce", "table1", "--output", str(out), *extra])
+    assert not out.exists()
+
+
+def test_image_only_for_the_eye_experiments(tmp_path):
+    with pytest.raises(SystemExit, match=r"--image and --eval-starts apply to the RovingEye"):
+        cli(["reproduce", "figure1", "--image", "flower.jpg", "--output", str(tmp_path)])
+    assert not any(tmp_path.iterdir())
 
 
 # -- the feature extractor ------------------------------------------------------------------

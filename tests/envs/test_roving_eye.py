@@ -207,26 +207,74 @@ def test_evaluation_starts(env):
     np.testing.assert_array_equal(cont.evaluation_starts(rng=np.random.default_rng(0)), starts)
     with pytest.raises(ValueError, match=r"n must be an int >= 1; got 0"):
         env.evaluation_starts(n=0)
-    n_ok = int(np.count_nonzero(env.reach_steps() > 0))
-    with pytest.raises(ValueError, match=rf"n must be an int in \[1, {n_ok}\]; got 100000"):
+    n_all = len(env.start_candidates)
+    with pytest.raises(ValueError, match=rf"n must be an int in \[1, {n_all}\]; got 100000"):
         env.evaluation_starts(n=100_000)
-    assert len(env.evaluation_starts(n=n_ok)) == n_ok
+    np.testing.assert_array_equal(env.evaluation_starts(n=n_all), env.start_candidates)
+
+
+def test_region_starts_are_uniform_whatever_the_gradient_policy_does():
+    # the default does not look at any policy: the starts the gradient policy cannot finish
+    # from are drawn as often as their share of the region
+    env = RovingEyeEnv(image="flower.jpg")
+    reach = env.reach_steps()
+    fails = {tuple(p) for p in env.start_candidates[reach < 0]}
+    assert 0.3 < len(fails) / len(reach) < 0.7  # flower.jpg: about half (docs/roving-eye.md)
+    starts = env.evaluation_starts(n=400, rng=np.random.default_rng(1))
+    share = np.mean([tuple(p) in fails for p in starts])
+    assert abs(share - len(fails) / len(reach)) < 0.1
+    # the named filter keeps only the starts it finishes from
+    picky = RovingEyeEnv(image="flower.jpg", eval_starts="gradient-reachable")
+    chosen = picky.evaluation_starts(n=50, rng=np.random.default_rng(1))
+    assert not {tuple(p) for p in chosen} & fails
+    with pytest.raises(ValueError, match=r"eval_starts must be one of .*'region'.*; got 'best'"):
+        RovingEyeEnv(eval_starts="best")
+
+
+def test_sample_image_names_and_missing_files():
+    env = RovingEyeEnv(image="flower.jpg")
+    np.testing.assert_array_equal(env.image, default_image("flower.jpg"))
+    with pytest.raises(FileNotFoundError, match=r"one of \['china.jpg', 'flower.jpg'\]; no file"):
+        RovingEyeEnv(image="no-such-photo.png")
 
 
 def test_no_evaluation_start_when_the_gradient_policy_never_arrives(monkeypatch):
-    env = RovingEyeEnv()
+    env = RovingEyeEnv(eval_starts="gradient-reachable")
     monkeypatch.setattr(env, "reach_steps", lambda index=None: np.full(np.size(index), -1))
     with pytest.raises(ValueError, match="there is no evaluation start"):
         env.evaluation_starts()
+    n_ok = int(np.count_nonzero(RovingEyeEnv().reach_steps() > 0))
+    picky = RovingEyeEnv(eval_starts="gradient-reachable")
+    with pytest.raises(ValueError, match=rf"n must be an int in \[1, {n_ok}\]; got 100000"):
+        picky.evaluation_starts(n=100_000)
 
 
 def test_most_of_the_region_is_reachable_by_the_gradient_policy(env):
-    # evaluation starts are the part of the region the 16-way gradient policy finishes from
     reach = env.reach_steps()
     assert reach.shape == (len(env.start_candidates),) and reach.min() >= -1
     assert np.mean(reach > 0) > 0.9
     # memoised in the shared scene, and the same through any index
     np.testing.assert_array_equal(RovingEyeEnv().reach_steps([5, 3, 5]), reach[[5, 3, 5]])
+
+
+def test_gradient_rollout_stops_bouncing_eyes_as_failures():
+    # a 2-cycle stops early with -1: the same answer as running max_steps moves
+    from smembed.envs.roving_eye import gradient_rollout
+
+    env = RovingEyeEnv(image="flower.jpg")
+    sc, pick = env.scene, np.arange(0, len(env.start_candidates), 97)
+    starts = env.start_candidates[pick]
+    fast = gradient_rollout(sc, starts, env.step_size, env.goal, env.goal_radius, 100)
+    assert (fast < 0).any() and (fast > 0).any()
+    pos = starts.copy()  # the environment itself, 100 steps from each failing start
+    for i in np.flatnonzero(fast < 0)[:5]:
+        env.reset(options={"start": pos[i]})
+        for _ in range(100):
+            obs = env._observe()[None]
+            _, _, terminated, truncated, info = env.step(int(env.gradient_directions(obs)[0]))
+            if terminated or truncated:
+                break
+        assert truncated and not info["is_success"]
 
 
 def test_perception_equals_the_filter_field(env):
