@@ -8,10 +8,20 @@
 - ``"sensor-mds"``: classical MDS of the Euclidean distances between the observations at the
   start poses (``gymnasium.spaces.utils.flatten``, so a ``Discrete`` index becomes one-hot).
 - ``"random-walk"``: a uniform random policy through the ordinary :func:`evaluate` path.
+- ``"are"``: Action Respecting Embedding (Bowling, Ghodsi & Wilkinson, ICML 2005) on the same
+  exploration graph as embodied Isomap: maximum-variance unfolding (maximise ``trace(K)`` over
+  centred PSD Gram matrices ``K``) with each pose's ``n_neighbors`` nearest poses (graph
+  geodesics) kept no farther apart than that geodesic, and the action-respecting constraints:
+  for two neighbouring poses ``i, j`` and an action ``a`` observed from both (``i -> i'``,
+  ``j -> j'``), ``|phi(i') - phi(j')| = |phi(i) - phi(j)|``, so each action acts as a
+  distance-preserving map. Solved with cvxpy (SCS); an SDP in ``n_nodes**2 / 2`` unknowns, so
+  it refuses more than ``max_nodes`` poses with an error instead of running for hours. The
+  start poses' rows of ``K`` give the points (classical MDS of the distances ``K`` implies).
 
 Node identity in embodied Isomap is the ground-truth pose: the baseline is granted perfect
 recognition of revisited states, which can only help it. It needs poses that repeat (a grid, a
 pixel lattice reached from every start); where they do not, it raises ``ValueError``.
+Nothing here hand-writes a solver: graphs and shortest paths are scipy's, the SDP is cvxpy's.
 """
 
 from __future__ import annotations
@@ -34,6 +44,7 @@ from smembed.embedding.rollouts import RandomPolicy
 
 __all__ = [
     "BASELINES",
+    "evaluate_are",
     "evaluate_baseline",
     "evaluate_isomap",
     "evaluate_random_walk",
@@ -185,46 +196,18 @@ def evaluate_isomap(
     """
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
-    warnings: list[str] = []
     starts = _default_starts(env, starts, n_starts, seed)
-    _, poses = start_observations(env, starts)
     t0 = time.perf_counter()
-    nodes, graph = exploration_graph(env, n_steps=n_steps, seed=seed)
+    _, graph, start_nodes, poses, warnings = _graph_starts(env, starts, n_steps, seed)
     timings["exploration"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    lookup = {tuple(p): i for i, p in enumerate(nodes)}
-    node_of = np.array([lookup.get(tuple(p), -1) for p in poses])
-    if np.any(node_of < 0):
-        warnings.append(
-            f"{int(np.sum(node_of < 0))} of {len(poses)} starts were never visited by the "
-            f"exploration ({n_steps} steps) and are left out."
-        )
-    seen = np.flatnonzero(node_of >= 0)
-    _, labels = scipy.sparse.csgraph.connected_components(graph, directed=False)
-    if seen.size:
-        groups, counts = np.unique(labels[node_of[seen]], return_counts=True)
-        largest = groups[np.argmax(counts)]
-        in_group = labels[node_of[seen]] == largest
-        if not in_group.all():
-            warnings.append(
-                f"{int(np.sum(~in_group))} visited starts are not connected to the largest group "
-                "of starts in the exploration graph and are left out."
-            )
-        seen = seen[in_group]
-    if seen.size < 2:
-        raise ValueError(
-            f"embodied Isomap needs at least 2 connected starts; got {seen.size} of "
-            f"{len(poses)} ({int(np.sum(node_of < 0))} never visited). Increase n_steps; nodes "
-            "are exact poses, so on an env whose poses rarely repeat (continuous or sub-pixel "
-            "moves) the exploration graph does not join the starts at all."
-        )
     geodesic = scipy.sparse.csgraph.shortest_path(
-        graph, method="D", directed=False, indices=node_of[seen]
-    )[:, node_of[seen]]
+        graph, method="D", directed=False, indices=start_nodes
+    )[:, start_nodes]
     timings["distances"] = time.perf_counter() - t0
     report = embed_distances(
         geodesic,
-        poses[seen],
+        poses,
         method="isomap" if n_components == 2 else f"isomap-{n_components}d",
         n_components=n_components,
         n_spectrum=n_spectrum,
@@ -305,11 +288,231 @@ def evaluate_random_walk(
     return report
 
 
+def _graph_starts(
+    env: Any, starts: npt.ArrayLike, n_steps: int, seed: int | None
+) -> tuple[npt.NDArray[np.float64], Any, npt.NDArray[np.int64], npt.NDArray[np.float64], list[str]]:
+    """Exploration graph, its connected start nodes and their poses (as embodied Isomap)."""
+    warnings: list[str] = []
+    _, poses = start_observations(env, starts)
+    nodes, graph = exploration_graph(env, n_steps=n_steps, seed=seed)
+    lookup = {tuple(p): i for i, p in enumerate(nodes)}
+    node_of = np.array([lookup.get(tuple(p), -1) for p in poses])
+    if np.any(node_of < 0):
+        warnings.append(
+            f"{int(np.sum(node_of < 0))} of {len(poses)} starts were never visited by the "
+            f"exploration ({n_steps} steps) and are left out."
+        )
+    seen = np.flatnonzero(node_of >= 0)
+    _, labels = scipy.sparse.csgraph.connected_components(graph, directed=False)
+    if seen.size:
+        groups, counts = np.unique(labels[node_of[seen]], return_counts=True)
+        largest = groups[np.argmax(counts)]
+        in_group = labels[node_of[seen]] == largest
+        if not in_group.all():
+            warnings.append(
+                f"{int(np.sum(~in_group))} visited starts are not connected to the largest group "
+                "of starts in the exploration graph and are left out."
+            )
+        seen = seen[in_group]
+    if seen.size < 2:
+        raise ValueError(
+            f"embodied Isomap and ARE need at least 2 connected starts; got {seen.size} of "
+            f"{len(poses)} ({int(np.sum(node_of < 0))} never visited). Increase n_steps; nodes "
+            "are exact poses, so on an env whose poses rarely repeat (continuous or sub-pixel "
+            "moves) the exploration graph does not join the starts at all."
+        )
+    return nodes, graph, node_of[seen], poses[seen], warnings
+
+
+def _transitions(
+    env: Any, nodes: npt.NDArray[np.float64], n_steps: int, seed: int | None
+) -> dict[Any, dict[int, int]]:
+    """Map each action to ``{node: node it moved to}``, from :func:`exploration_graph`'s walk."""
+    rng = np.random.default_rng(seed)
+    e = copy.deepcopy(env)
+    space = copy.deepcopy(env.action_space)
+    space.seed(int(rng.integers(2**63 - 1)))
+    _, info = e.reset(seed=int(rng.integers(2**63 - 1)))
+    lookup = {tuple(p): i for i, p in enumerate(nodes)}
+    here = lookup[tuple(np.asarray(info["pose"], dtype=np.float64).reshape(-1))]
+    moves: dict[Any, dict[int, int]] = {}
+    for _ in range(int(n_steps)):
+        a = space.sample()
+        _, _, terminated, truncated, info = e.step(a)
+        there = lookup[tuple(np.asarray(info["pose"], dtype=np.float64).reshape(-1))]
+        if there != here:
+            moves.setdefault(np.asarray(a).tobytes(), {})[here] = there
+        here = there
+        if terminated or truncated:
+            _, info = e.reset()
+            here = lookup[tuple(np.asarray(info["pose"], dtype=np.float64).reshape(-1))]
+    e.close()
+    return moves
+
+
+#: SCS's tolerances for ARE: 1e-3 (SCS's default 1e-5 takes minutes for 90 poses; the points
+#: move by far less than a cell) and an iteration cap, so that it stops rather than hangs.
+SCS_OPTIONS = {"eps_abs": 1e-3, "eps_rel": 1e-3, "max_iters": 20_000}
+
+
+def are_gram(
+    geodesic: npt.NDArray[np.float64],
+    moves: dict[Any, dict[int, int]],
+    *,
+    n_neighbors: int = 7,
+    solver: str = "SCS",
+    **solver_options: Any,
+) -> npt.NDArray[np.float64]:
+    """Solve ARE's semidefinite program (module docstring) for the Gram matrix ``K``.
+
+    Parameters
+    ----------
+    geodesic : ndarray of shape (n, n)
+        Graph distances between all nodes (finite: one connected graph).
+    moves : dict
+        Per action, ``{node: node reached}`` as observed.
+    n_neighbors : int, default=7
+        Neighbours per node by geodesic (the first author's Isomap uses 7).
+    solver : str, default="SCS"
+        A cvxpy solver name with SDP support (``"SCS"``; interior-point solvers such as
+        Clarabel fail on the many dependent action equalities).
+    **solver_options
+        Passed to ``Problem.solve`` (SCS: over :data:`SCS_OPTIONS`).
+
+    Returns
+    -------
+    ndarray of shape (n, n)
+        The centred PSD Gram matrix of maximum trace.
+    """
+    try:
+        import cvxpy as cp
+    except ImportError as e:  # pragma: no cover - cvxpy is in the test extra
+        raise ImportError(
+            "Action Respecting Embedding needs cvxpy: pip install 'sensorimotor-embedding[are]'."
+        ) from e
+    n = len(geodesic)
+    k = cp.Variable((n, n), PSD=True)
+    diag = cp.reshape(cp.diag(k), (n, 1), order="C")
+    ones = np.ones((1, n))
+    squared = cp.vec(diag @ ones + (diag @ ones).T - 2 * k, order="C")  # |phi_i - phi_j|^2
+
+    order = np.argsort(geodesic, axis=1, kind="stable")[:, 1 : n_neighbors + 1]
+    pairs = np.array(sorted({(min(i, j), max(i, j)) for i in range(n) for j in order[i]}))
+    pi, pj = pairs[:, 0], pairs[:, 1]
+    constraints = [cp.sum(k) == 0, squared[pi * n + pj] <= geodesic[pi, pj] ** 2]
+    before, after = [], []
+    for table in moves.values():
+        to = np.full(n, -1)
+        to[list(table)] = list(table.values())
+        both = (to[pi] >= 0) & (to[pj] >= 0) & (to[pi] != to[pj])
+        before.append(pi[both] * n + pj[both])
+        after.append(to[pi[both]] * n + to[pj[both]])
+    if before:
+        a0, a1 = np.concatenate(after), np.concatenate(before)
+        a0 = np.minimum(a0 // n, a0 % n) * n + np.maximum(a0 // n, a0 % n)  # i < j
+        same = np.unique(np.stack([a0, a1], axis=1), axis=0)
+        same = same[same[:, 0] != same[:, 1]]
+        if same.size:
+            constraints.append(squared[same[:, 0]] == squared[same[:, 1]])
+    problem = cp.Problem(cp.Maximize(cp.trace(k)), constraints)
+    options = dict(SCS_OPTIONS) if solver == "SCS" else {}
+    options.update(solver_options)
+    problem.solve(solver=solver, **options)
+    if k.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
+        raise RuntimeError(f"ARE's semidefinite program did not solve: status {problem.status}.")
+    gram = np.asarray(k.value, dtype=np.float64)
+    return (gram + gram.T) / 2
+
+
+#: More poses than this make ARE's SDP run for more than about a minute with SCS on 2 cores
+#: (91 poses: 38 s on a busy 2-core machine).
+ARE_MAX_NODES = 120
+
+
+def evaluate_are(
+    env: Any,
+    starts: npt.ArrayLike | None = None,
+    *,
+    n_components: int = 2,
+    n_steps: int = 10_000,
+    n_neighbors: int = 7,
+    max_nodes: int = ARE_MAX_NODES,
+    solver: str = "SCS",
+    seed: int | None = None,
+    n_starts: int | None = None,
+    n_spectrum: int = 10,
+) -> EmbeddingReport:
+    """Embed the start poses by Action Respecting Embedding (module docstring).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+    starts : array-like of shape (n, d_pose), optional
+        Default ``evaluation_starts(n=n_starts)``.
+    n_components : int, default=2
+    n_steps : int, default=10000
+        Random-exploration budget (:func:`exploration_graph`).
+    n_neighbors : int, default=7
+    max_nodes : int, default=ARE_MAX_NODES
+        Refuse graphs with more poses (the SDP grows with their square).
+    solver : str, default="SCS"
+    seed : int, optional
+    n_starts : int, optional
+    n_spectrum : int, default=10
+
+    Returns
+    -------
+    EmbeddingReport
+        ``method="are"`` (or ``"are-3d"``); ``distances`` are those of the Gram matrix.
+    """
+    if not isinstance(n_neighbors, (int, np.integer)) or n_neighbors < 1:
+        raise ValueError(f"n_neighbors must be an int >= 1; got {n_neighbors!r}.")
+    t_start = time.perf_counter()
+    starts = _default_starts(env, starts, n_starts, seed)
+    nodes, graph, start_nodes, poses, warnings = _graph_starts(env, starts, n_steps, seed)
+    _, labels = scipy.sparse.csgraph.connected_components(graph, directed=False)
+    keep = np.flatnonzero(labels == labels[start_nodes[0]])
+    if keep.size > max_nodes:
+        raise ValueError(
+            f"max_nodes: ARE's SDP over the {keep.size} poses the exploration reached would run "
+            f"for more than about a minute; max_nodes is {max_nodes}. Use a smaller world or "
+            "fewer exploration steps (n_steps), or raise max_nodes."
+        )
+    t0 = time.perf_counter()
+    index = {int(v): i for i, v in enumerate(keep)}
+    geodesic = scipy.sparse.csgraph.shortest_path(graph, method="D", directed=False, indices=keep)[
+        :, keep
+    ]
+    moves = {
+        a: {index[i]: index[j] for i, j in table.items() if i in index and j in index}
+        for a, table in _transitions(env, nodes, n_steps, seed).items()
+    }
+    gram = are_gram(geodesic, moves, n_neighbors=int(n_neighbors), solver=solver)
+    rows = np.array([index[int(v)] for v in start_nodes])
+    g = gram[np.ix_(rows, rows)]
+    diag = np.diag(g)
+    d = np.sqrt(np.maximum(diag[:, None] + diag[None, :] - 2 * g, 0.0))
+    np.fill_diagonal(d, 0.0)
+    timings = {"distances": time.perf_counter() - t0}
+    report = embed_distances(
+        d,
+        poses,
+        method="are" if n_components == 2 else f"are-{n_components}d",
+        n_components=n_components,
+        n_spectrum=n_spectrum,
+        timings=timings,
+        warnings=warnings,
+    )
+    timings["total"] = time.perf_counter() - t_start
+    return report
+
+
 #: Baseline name -> function ``(env, starts=None, **kwargs) -> EmbeddingReport``.
 BASELINES: dict[str, Callable[..., EmbeddingReport]] = {
     "isomap": evaluate_isomap,
     "sensor-mds": evaluate_sensor_mds,
     "random-walk": evaluate_random_walk,
+    "are": evaluate_are,
 }
 
 
@@ -320,7 +523,7 @@ def evaluate_baseline(
 
     Parameters
     ----------
-    name : {"isomap", "sensor-mds", "random-walk"}
+    name : {"isomap", "sensor-mds", "random-walk", "are"}
     env : gymnasium.Env
     starts : array-like of shape (n, d_pose), optional
     **kwargs

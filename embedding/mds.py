@@ -33,6 +33,7 @@ What this module does about the points that textbooks leave open:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -40,6 +41,7 @@ import numpy.typing as npt
 import scipy.linalg
 import scipy.linalg.blas
 import scipy.sparse.linalg
+from scipy.spatial.distance import pdist
 
 __all__ = ["ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
 
@@ -308,3 +310,43 @@ def classical_mds(
         has no negative eigenvalue among the ``n_components`` (it gives NaN there, this gives 0).
     """
     return ClassicalMDS(n_components, n_spectrum=None, solver=solver).fit_transform(distances)
+
+
+def residual_variance(
+    distances: npt.ArrayLike, dimensions: Sequence[int] = (1, 2, 3, 4, 5, 6)
+) -> npt.NDArray[np.float64]:
+    """Isomap's residual variance: how much of the input distances ``k`` MDS dimensions miss.
+
+    ``1 - R**2``, where ``R`` is Pearson's correlation between the input distances and the
+    Euclidean distances of the ``k``-dimensional classical MDS points, over all pairs ``i < j``
+    (Tenenbaum, de Silva & Langford, Science 2000, Fig. 2). The intrinsic dimension shows as the
+    ``k`` after which it stops falling. Points with no spread (every eigenvalue clipped) have
+    residual variance 1.
+
+    Parameters
+    ----------
+    distances : array-like of shape (n, n)
+        See :func:`check_distance_matrix`.
+    dimensions : sequence of int, default=(1, ..., 6)
+        Each in ``[1, n - 1]``.
+
+    Returns
+    -------
+    ndarray of shape (len(dimensions),)
+    """
+    d = check_distance_matrix(distances)
+    n = d.shape[0]
+    dims = [int(k) for k in dimensions]
+    if not dims or any(not 1 <= k < n for k in dims):
+        raise ValueError(
+            f"dimensions must be ints in [1, n - 1] = [1, {n - 1}]; got {list(dimensions)!r}."
+        )
+    points = classical_mds(d, max(dims))
+    upper = np.triu_indices(n, 1)
+    x = d[upper]
+    out = np.ones(len(dims))
+    for i, k in enumerate(dims):
+        y = pdist(points[:, :k])
+        if np.ptp(x) > 0 and np.ptp(y) > 0:
+            out[i] = 1.0 - float(np.corrcoef(x, y)[0, 1]) ** 2
+    return out

@@ -75,8 +75,37 @@ def test_sensor_mds_of_image_observations():
 def test_random_walk_and_the_registry(open_env):
     r = evaluate_baseline("random-walk", open_env, seed=0, max_steps=20)
     assert r.method == "random-walk:dtw" and r.success_rate < 1
-    assert set(BASELINES) == {"isomap", "sensor-mds", "random-walk"}
-    with pytest.raises(ValueError, match=r"name must be one of \['isomap', 'random-walk'"):
-        evaluate_baseline("are", open_env)
+    assert set(BASELINES) == {"isomap", "sensor-mds", "random-walk", "are"}
+    with pytest.raises(ValueError, match=r"name must be one of \['are', 'isomap', 'random-walk'"):
+        evaluate_baseline("lle", open_env)
     with pytest.raises(ValueError, match="n_steps must be an int >= 1; got 0"):
         exploration_graph(open_env, n_steps=0)
+
+
+# -- Action Respecting Embedding and residual variance ------------------------------------------
+def test_are_unfolds_a_small_open_grid_and_refuses_large_graphs():
+    from smembed.embedding.baselines import evaluate_are
+
+    env = gym.make("GridWorld-v0", layout=["....", "....", "...G"])
+    starts = env.unwrapped.evaluation_starts()
+    report = evaluate_are(env, starts, seed=0, n_steps=2000)
+    assert report.method == "are" and report.points.shape == (len(starts), 2)
+    assert report.procrustes_error < 0.01  # actions as translations: the grid itself
+    with pytest.raises(ValueError, match=r"max_nodes: ARE's SDP over the 12 poses .* is 5"):
+        evaluate_are(env, starts, seed=0, n_steps=2000, max_nodes=5)
+    with pytest.raises(ValueError, match=r"n_neighbors must be an int >= 1; got 0"):
+        evaluate_are(env, starts, seed=0, n_neighbors=0)
+
+
+def test_residual_variance_finds_the_dimension_of_euclidean_points():
+    from scipy.spatial.distance import pdist, squareform
+
+    from smembed.embedding.mds import residual_variance
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 3)) * [5.0, 2.0, 1.0]  # 3-D points
+    rv = residual_variance(squareform(pdist(x)), (1, 2, 3, 4))
+    assert rv[0] > rv[1] > rv[2] and rv[2] == pytest.approx(0.0, abs=1e-12)
+    assert rv[3] == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match=r"dimensions must be ints in \[1, n - 1\] = \[1, 39\]"):
+        residual_variance(squareform(pdist(x)), (0, 2))

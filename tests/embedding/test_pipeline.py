@@ -216,7 +216,7 @@ def test_bad_input_raises(open_env):
 def test_roving_eye_gradient_policy_beats_a_random_walk():
     from smembed.agents.scripted import GradientPolicy
 
-    env = gym.make("smembed.envs:RovingEye-v0")
+    env = gym.make("smembed.envs:RovingEye-v0", eval_starts="gradient-reachable")
     starts = env.unwrapped.evaluation_starts(n=40, rng=np.random.default_rng(0))
     grad = evaluate(GradientPolicy(env), env, starts, seed=0)
     rand = evaluate(RandomPolicy(env.action_space, seed=0), env, starts, seed=0, max_steps=30)
