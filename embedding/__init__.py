@@ -12,6 +12,7 @@ case and :func:`evaluate_baseline` runs the baselines (embodied Isomap, sensor M
 from smembed.embedding.adapter import SensorimotorAdapter
 from smembed.embedding.baselines import (
     BASELINES,
+    evaluate_are,
     evaluate_baseline,
     evaluate_isomap,
     evaluate_random_walk,
@@ -49,6 +50,7 @@ __all__ = [
     "embed_distances",
     "embed_sequences",
     "evaluate",
+    "evaluate_are",
     "evaluate_ballistic",
     "evaluate_baseline",
     "evaluate_isomap",

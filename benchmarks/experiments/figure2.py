@@ -7,9 +7,15 @@ exploration steps) are measured by Procrustes against the true poses. For 3-D Is
 are zero-padded (:func:`embedding.evaluate_isomap`), so the error is that of the best rotation
 of the 3-D points onto the floor plane.
 
+Dimensionality the way Isomap tests it (Tenenbaum, de Silva & Langford 2000): the residual
+variance ``1 - R**2`` between each method's input distances (DTW; graph geodesics) and the
+distances of its 1- to 6-dimensional MDS points (:func:`embedding.mds.residual_variance`).
+Action Respecting Embedding (:func:`embedding.evaluate_are`, an SDP) runs on seed 0 only.
+
 Files: ``figure2.png`` (seed 0: one column per layout, one row per method); ``figure2.csv`` (one
 row per layout, seed and method); ``figure2_points.csv`` (the plotted points: each start's
-true pose and aligned embedding, seed 0).
+true pose and aligned embedding, seed 0); ``figure2_residual_variance.csv`` (per layout, seed,
+method and dimension); ``figure2_are.csv`` (ARE per layout, seed 0).
 """
 
 from __future__ import annotations
@@ -42,6 +48,10 @@ CLAIM = (
     "good two-dimensional map."
 )
 METHODS = ("sensorimotor 2-D", "Isomap 2-D", "Isomap 3-D")
+#: Residual variance is computed for 1 .. 6 dimensions; a method's dimension, declared before
+#: any run, is the first k after which one more dimension explains less than RV_GAIN more.
+DIMENSIONS = (1, 2, 3, 4, 5, 6)
+RV_GAIN = 0.02
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
@@ -54,6 +64,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     rows: list[dict[str, Any]] = []
     points: list[dict[str, Any]] = []
     shown: dict[tuple[str, str], Any] = {}
+    shown_all: dict[tuple[str, int, str], Any] = {}
     for name, seed in config.progress_bar(tasks, desc="figure2 (layouts x seeds)"):
         env = make_env(LAYOUTS_COMPARED[name])
         model = train_lspi(env, seed, n_samples)
@@ -63,6 +74,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             "Isomap 2-D": evaluate_isomap(env, starts, seed=seed),
             "Isomap 3-D": evaluate_isomap(env, starts, n_components=3, seed=seed),
         }
+        shown_all[name, seed, "sensorimotor 2-D"] = reports["sensorimotor 2-D"]
+        shown_all[name, seed, "Isomap 2-D"] = reports["Isomap 2-D"]
         for method, report in reports.items():
             rows.append(
                 {
@@ -91,7 +104,118 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     write_csv(out / "figure2.csv", rows)
     write_csv(out / "figure2_points.csv", points)
     save_figure(_figure(shown), out / "figure2.png", palette=True)
-    return _summary(rows, n_starts, config)
+    rv = _residual_variance_rows(shown_all)
+    write_csv(out / "figure2_residual_variance.csv", rv)
+    are = _are_rows(config, n_starts)
+    write_csv(out / "figure2_are.csv", are)
+    summary = _summary(rows, n_starts, config)
+    return _with_dimensions(summary, rows, rv, are)
+
+
+def _residual_variance_rows(reports: dict[tuple[str, int, str], Any]) -> list[dict[str, Any]]:
+    from smembed.embedding.mds import residual_variance
+
+    out = []
+    for (name, seed, method), report in reports.items():
+        for k, v in zip(DIMENSIONS, residual_variance(report.distances, DIMENSIONS), strict=True):
+            out.append(
+                {"layout": name, "seed": seed, "method": method, "dimensions": k,
+                 "residual_variance": float(v)}
+            )  # fmt: skip
+    return out
+
+
+def _are_rows(config: ReproduceConfig, n_starts: int | None) -> list[dict[str, Any]]:
+    """ARE on seed 0's starts of every layout (quick: the first layout only)."""
+    from smembed.embedding import evaluate_are
+
+    names = list(LAYOUTS_COMPARED)[:1] if config.quick else list(LAYOUTS_COMPARED)
+    out = []
+    for name in config.progress_bar(names, desc="figure2 ARE"):
+        env = make_env(LAYOUTS_COMPARED[name])
+        starts = evaluation_starts(env, n_starts, 0)
+        try:
+            r = evaluate_are(env, starts, seed=0)
+        except ValueError as e:  # too many poses for the SDP: reported, not hidden
+            out.append({"layout": name, "seed": 0, "procrustes_error": None, "note": str(e)})
+            continue
+        out.append(
+            {"layout": name, "seed": 0, "procrustes_error": r.procrustes_error,
+             **{f"weight_{k}": float(r.weights[k - 1]) for k in (1, 2, 3)},
+             "seconds": r.timings["total"], "note": ""}
+        )  # fmt: skip
+    return out
+
+
+def dimension(rv: Any) -> int:
+    """First k of :data:`DIMENSIONS` after which one more explains less than :data:`RV_GAIN`."""
+    v = np.asarray(rv, dtype=float)
+    for i in range(len(v) - 1):
+        if v[i] - v[i + 1] < RV_GAIN:
+            return DIMENSIONS[i]
+    return DIMENSIONS[-1]
+
+
+def _with_dimensions(
+    summary: Summary,
+    rows: list[dict[str, Any]],
+    rv: list[dict[str, Any]],
+    are: list[dict[str, Any]],
+) -> Summary:
+    names = list(dict.fromkeys(r["layout"] for r in rows))
+    iso_by_layout = {
+        x: [r for r in rows if r["layout"] == x and r["method"] == "Isomap 2-D"] for x in names
+    }
+
+    def curve(name: str, method: str) -> np.ndarray:
+        mine = [r for r in rv if r["layout"] == name and r["method"] == method]
+        seeds = sorted({r["seed"] for r in mine})
+        return np.mean(
+            [[r["residual_variance"] for r in mine if r["seed"] == s] for s in seeds], axis=0
+        )
+
+    are_by = {r["layout"]: r for r in are}
+    table_rows, dims = [], {}
+    for name in names:
+        sm, iso = curve(name, "sensorimotor 2-D"), curve(name, "Isomap 2-D")
+        dims[name] = (dimension(sm), dimension(iso))
+        a = are_by.get(name, {})
+        table_rows.append(
+            [name, " / ".join(f"{v:.3f}" for v in sm), dims[name][0],
+             " / ".join(f"{v:.3f}" for v in iso), dims[name][1],
+             float(np.mean([r["procrustes_error"] for r in iso_by_layout[name]])),
+             a.get("procrustes_error"), a.get("weight_3")]
+        )  # fmt: skip
+    table = markdown_table(
+        ["layout", "sensorimotor residual variance, 1-6 dims", "dimension",
+         "Isomap residual variance, 1-6 dims", "dimension", "Isomap 2-D error",
+         "ARE 2-D error (seed 0)", "ARE 3rd-component weight"],
+        table_rows,
+    )  # fmt: skip
+    walled = [x for x in names if any("#" in r for r in layout_rows(LAYOUTS_COMPARED[x]))]
+    iso3 = [x for x in walled if dims[x][1] >= 3]
+    sm2 = [x for x in walled if dims[x][0] <= 2]
+    summary.verdict += (
+        f" By residual variance (the Isomap paper's test): embodied Isomap needs 3 or more "
+        f"dimensions on {len(iso3)} of the {len(walled)} layouts with walls{_listing(iso3)}, "
+        f"sensorimotor embedding 2 or fewer on {len(sm2)}{_listing(sm2)}."
+    )
+    summary.tables.append(table)
+    skipped = [r["layout"] for r in are if r["procrustes_error"] is None]
+    summary.notes += [
+        "Residual variance (Tenenbaum, de Silva & Langford 2000): 1 - R^2 between a method's "
+        "input distances (sensorimotor: DTW; Isomap: graph geodesics) and the Euclidean "
+        "distances of its k-dimensional MDS points, mean over seeds. A method's dimension, "
+        f"declared before the run: the first k after which one more dimension lowers the "
+        f"residual variance by less than {RV_GAIN}. The padded Procrustes comparison above "
+        "stays as the secondary measure.",
+        "ARE (Bowling, Ghodsi & Wilkinson 2005; `embedding.evaluate_are`): maximum-variance "
+        "unfolding of the exploration graph with action-respecting constraints, solved by "
+        "cvxpy/SCS; seed 0 only (the SDP takes tens of seconds per layout)"
+        + (f"; not run on {', '.join(skipped)} (too many poses)" if skipped else "")
+        + ".",
+    ]
+    return summary
 
 
 def _figure(shown: dict[tuple[str, str], Any]) -> Any:

@@ -59,7 +59,9 @@ def gradient_result(env, starts):
     return rollout(env, GradientPolicy(env), starts)
 
 
-def test_gradient_policy_reaches_the_goal_from_every_gradient_reachable_start(env, starts, gradient_result):
+def test_gradient_policy_reaches_the_goal_from_every_gradient_reachable_start(
+    env, starts, gradient_result
+):
     score, steps, success = gradient_result
     assert success.all()
     # the same number of moves as the vectorised gradient rollout that chose the starts

@@ -96,6 +96,18 @@ def test_figure2_quick(tmp_path):
         mine = [p for p in points if p["layout"] == r["layout"] and p["method"] == r["method"]]
         assert len(mine) == int(r["n_points"])
         assert all((p["aligned_2"] != "") == (r["method"] == "Isomap 3-D") for p in mine)
+    # Residual variance for 1-6 dimensions, per layout, seed and method.
+    rv = _rows(out / "figure2_residual_variance.csv")
+    assert len(rv) == len(LAYOUTS_COMPARED) * 2 * 6
+    for name in LAYOUTS_COMPARED:
+        iso = [float(r["residual_variance"]) for r in rv if r["layout"] == name
+               and r["method"] == "Isomap 2-D"]  # fmt: skip
+        assert all(0.0 <= v <= 1.0 for v in iso) and iso[-1] < iso[0]  # 6 dims fit better
+    # ARE: the first layout (quick), the open grid, unfolded nearly exactly
+    (are,) = _rows(out / "figure2_are.csv")
+    assert are["layout"] == "open" and float(are["procrustes_error"]) < 0.05
+    summary = (out / "summary.md").read_text()
+    assert "By residual variance (the Isomap paper's test)" in summary
     # The verdict names exactly the walled layouts where sensorimotor beats both Isomaps.
     error = {(r["layout"], r["method"]): float(r["procrustes_error"]) for r in rows}
     walled = [
@@ -217,3 +229,11 @@ def test_every_compared_layout_is_a_valid_gridworld():
         "barrier", (9, 0)
     )
     assert moved[9][0] == "G" and "G" not in "".join(moved[:9]) and moved[4] == "########.."
+
+
+def test_dimension_is_the_first_k_after_which_the_gain_is_small():
+    from smembed.benchmarks.experiments.figure2 import dimension
+
+    assert dimension([0.5, 0.3, 0.05, 0.04, 0.04, 0.04]) == 3
+    assert dimension([0.2, 0.19, 0.0, 0.0, 0.0, 0.0]) == 1  # declared rule: the first flat step
+    assert dimension([0.9, 0.7, 0.5, 0.3, 0.1, 0.0]) == 6
