@@ -38,6 +38,8 @@ import scipy.sparse.csgraph
 from gymnasium.spaces.utils import flatten
 from scipy.spatial.distance import pdist, squareform
 
+from smembed._timing import timed
+from smembed.embedding.mds import N_SPECTRUM
 from smembed.embedding.pipeline import EmbeddingReport, embed_distances, evaluate
 from smembed.embedding.protocol import check_sensorimotor_env
 from smembed.embedding.rollouts import RandomPolicy
@@ -169,7 +171,7 @@ def evaluate_isomap(
     n_steps: int = 10_000,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
 ) -> EmbeddingReport:
     """Embodied Isomap of the start poses (module docstring).
 
@@ -197,9 +199,8 @@ def evaluate_isomap(
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
     starts = _default_starts(env, starts, n_starts, seed)
-    t0 = time.perf_counter()
-    _, graph, start_nodes, poses, warnings = _graph_starts(env, starts, n_steps, seed)
-    timings["exploration"] = time.perf_counter() - t0
+    with timed(timings, "exploration"):
+        _, graph, start_nodes, poses, warnings = _graph_starts(env, starts, n_steps, seed)
     t0 = time.perf_counter()
     geodesic = scipy.sparse.csgraph.shortest_path(
         graph, method="D", directed=False, indices=start_nodes
@@ -225,7 +226,7 @@ def evaluate_sensor_mds(
     n_components: int = 2,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
 ) -> EmbeddingReport:
     """Classical MDS of the Euclidean distances between the observations at the starts.
 
@@ -245,13 +246,11 @@ def evaluate_sensor_mds(
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
     starts = _default_starts(env, starts, n_starts, seed)
-    t0 = time.perf_counter()
-    obs, poses = start_observations(env, starts)
-    timings["observations"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    x = np.stack([np.asarray(flatten(env.observation_space, o), dtype=np.float64) for o in obs])
-    d = squareform(pdist(x))
-    timings["distances"] = time.perf_counter() - t0
+    with timed(timings, "observations"):
+        obs, poses = start_observations(env, starts)
+    with timed(timings, "distances"):
+        x = np.stack([np.asarray(flatten(env.observation_space, o), np.float64) for o in obs])
+        d = squareform(pdist(x))
     report = embed_distances(
         d,
         poses,
