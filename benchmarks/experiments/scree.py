@@ -16,6 +16,7 @@ import numpy as np
 from smembed.benchmarks.experiments import _eye
 from smembed.benchmarks.experiments._eye import EyeWork
 from smembed.benchmarks.reproduce import ReproduceConfig, Summary, markdown_table, write_csv
+from smembed.embedding.mds import N_SPECTRUM
 
 CLAIM = (
     "A compact representation (ballistic trajectories) has a small number of high-weight "
@@ -23,7 +24,7 @@ CLAIM = (
 )
 TAKES_IMAGE = True
 SHARED_WORK = EyeWork
-N_COMPONENTS = 10
+N_COMPONENTS = N_SPECTRUM  # the ten components of the paper's scree
 #: The verdict's measure, fixed before any run: the weight beyond the poses' dimension.
 POSE_DIMENSION = 2
 
