@@ -50,9 +50,11 @@ nav:
   - Environments: environments.md
   - Measuring a policy: measuring.md
   - Trajectory distances: distances.md
+  - Scale (landmark MDS): scale.md
   - LSPI: lspi.md
   - Reproduction results: results.md
   - Benchmarks: benchmarks.md
+  - The geometry suite: suite.md
   - Extending: extending.md
   - Development: development.md
   - API reference:

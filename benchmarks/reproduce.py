@@ -24,8 +24,11 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 #: name -> one-line description; ``all`` runs them in this order.
 EXPERIMENTS: dict[str, str] = {
@@ -182,8 +185,6 @@ def markdown_table(
 
 def mean_sd(values: Sequence[float]) -> str:
     """``mean ± sd`` (sample sd; just the mean for one value)."""
-    import numpy as np
-
     v = np.asarray([x for x in values if x is not None], dtype=float)
     if v.size == 0:
         return "-"
@@ -204,7 +205,6 @@ def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[floa
     n : int
         Pairs used.
     """
-    import numpy as np
     from scipy.stats import spearmanr
 
     pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
@@ -219,8 +219,6 @@ def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[floa
 # -- the harness ---------------------------------------------------------------------------------
 def versions() -> dict[str, str]:
     """Versions of Python and the packages that shape the numbers."""
-    from importlib.metadata import PackageNotFoundError, version
-
     out = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -304,8 +302,6 @@ def run_experiment(
 
 
 def _machine() -> str:
-    import os
-
     return f"{os.cpu_count()} CPU cores"
 
 
@@ -374,7 +370,9 @@ def leaderboard_block(results: Path) -> str:
     path = results / "suite" / "leaderboard.md"
     if not path.exists():
         return ""
-    return f"{path.read_text().strip()}\n\nAll suite results: `{(results / 'suite').as_posix()}/`."
+    from smembed.benchmarks.suite.report import readme_section
+
+    return readme_section(results / "suite")
 
 
 def results_page(results: Path, page: Path) -> str:
