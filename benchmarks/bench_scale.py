@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import multiprocessing
+import os
 import resource
 import sys
 import time
@@ -274,8 +275,13 @@ def _child(case: str, config: dict[str, Any]) -> dict[str, Any]:
     return RUNNERS[case](Config(**config))
 
 
-def main(config: Config) -> dict[str, Any]:
-    """Run each case of ``config.cases`` in a fresh child process; return their results."""
+def main(
+    config: Config, on_case: Callable[[str, dict[str, Any]], None] | None = None
+) -> dict[str, Any]:
+    """Run each case of ``config.cases`` in a fresh child process; return their results.
+
+    ``on_case(name, result)`` is called as each case finishes (``run`` prints it then).
+    """
     if config.eye_n < 10 or config.accuracy_n < 10 or config.grid_side < 3:
         raise ValueError(
             "eye_n and accuracy_n must be >= 10 and grid_side >= 3; got "
@@ -286,10 +292,14 @@ def main(config: Config) -> dict[str, Any]:
     for case in config.cases:
         with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as pool:
             results[case] = pool.submit(_child, case, asdict(config)).result()
+        if on_case is not None:
+            on_case(case, results[case])
     return results
 
 
-def _stage_row(name: str, r: dict[str, Any], target_s: float | None) -> list[str]:
+def _stage_row(
+    name: str, r: dict[str, Any], target_s: float, target_gib: float | None = None
+) -> list[str]:
     lm, full = r["landmark"], r["full"]
     st = r["stages"]
     emb = lm["mds"]
@@ -303,16 +313,14 @@ def _stage_row(name: str, r: dict[str, Any], target_s: float | None) -> list[str
         row += [
             f"{full['distances']:.1f} s DTW + {full['mds']:.2f} s MDS, error {full['error']:.4f}"
         ]
-    verdict = "-" if target_s is None else ("yes" if r["total_s"] < target_s else "NO")
+    ok = r["total_s"] < target_s and (target_gib is None or r["peak_gib"] < target_gib)
+    verdict = "yes" if ok else "NO"
     return [*row, verdict]
 
 
 def _print(results: dict[str, Any]) -> None:
-    import os
-
     from smembed.benchmarks.reproduce import markdown_table
 
-    print(f"machine: {os.cpu_count()} CPUs ({_cpu_name()}); one run per case; seconds")
     header = ["case", "n", "mean steps", "L", "env", "starts", "rollout", "distances"]
     header += ["embedding", "procrustes", "total", "peak GiB", "landmark error", "full method"]
     header += ["under target"]
@@ -323,7 +331,7 @@ def _print(results: dict[str, Any]) -> None:
             f"eye: generated image, largest region {r['region']} pixels, gradient policy, "
             f"{100 * r['reached']:.1f} % reached the goal"
         )
-        rows.append(_stage_row("RovingEye", r, TARGETS["eye_s"]))
+        rows.append(_stage_row("RovingEye", r, TARGETS["eye_s"], TARGETS["eye_gib"]))
     if "grid" in results:
         rows.append(_stage_row("GridWorld", results["grid"], TARGETS["grid_s"]))
     if rows:
@@ -388,9 +396,9 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         cases=args.cases,
     )
+    print(f"machine: {os.cpu_count()} CPUs ({_cpu_name()}); one run per case; seconds")
     try:
-        results = main(config)
+        main(config, on_case=lambda name, result: _print({name: result}))
     except ValueError as e:
         raise SystemExit(str(e)) from e
-    _print(results)
     return 0

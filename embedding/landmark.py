@@ -35,8 +35,8 @@ distances any ``L > k`` landmarks in general position are exact. DTW matrices ar
 and the triangulated points then depend on which landmarks were chosen: too few (``L`` near
 ``k``) and the map is distorted by the landmarks' own non-Euclidean error. ``smembed bench scale``
 measures the Procrustes error of landmark MDS beside the full method on the same starts (RovingEye
-with the gradient policy, n = 2,000) for several ``L``; :data:`DEFAULT_N_LANDMARKS` is the
-smallest of those within 0.02 of the full method there (see ``docs/scale.md`` for the table).
+with the gradient policy, n = 2,000) for several ``L`` and marks those within 0.02 of the full
+method; :data:`DEFAULT_N_LANDMARKS` = 200 is where that criterion is to hold (``docs/scale.md``).
 
 Why this is written here: scikit-learn has classical (``ClassicalMDS``) and SMACOF MDS but no
 landmark MDS, and scipy has no MDS at all; a search of PyPI's package names and summaries (for

@@ -16,7 +16,7 @@ def test_tiny_scale_bench_runs_every_case_and_prints_the_tables(capsys):
     assert all(0.0 <= r["error"] <= 1.0 for r in acc["rows"])
     for stage in ("env", "starts", "rollout"):
         assert eye["stages"][stage] >= 0.0
-    bench_scale._print(results)
+    bench_scale._print(results)  # what run prints per case
     out = capsys.readouterr().out
     assert "| RovingEye" in out and "| GridWorld" in out and "within 0.02" in out
 
