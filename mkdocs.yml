@@ -54,6 +54,7 @@ nav:
   - LSPI: lspi.md
   - Reproduction results: results.md
   - Benchmarks: benchmarks.md
+  - The geometry suite: suite.md
   - Extending: extending.md
   - Development: development.md
   - API reference:

@@ -299,7 +299,9 @@ def leaderboard_block(results: Path) -> str:
     path = results / "suite" / "leaderboard.md"
     if not path.exists():
         return ""
-    return f"{path.read_text().strip()}\n\nAll suite results: `{(results / 'suite').as_posix()}/`."
+    from smembed.benchmarks.suite.report import readme_section
+
+    return readme_section(results / "suite")
 
 
 def results_page(results: Path, page: Path) -> str:

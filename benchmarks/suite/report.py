@@ -1,0 +1,390 @@
+"""``smembed suite report [DIR]``: the leaderboard, per-experiment tables and figures of a run.
+
+Reads ``results.csv``, ``trials.csv`` and ``suite.yml`` of a run folder, scores every finished
+trial (:mod:`benchmarks.suite.scores`) and aggregates per algorithm with rliable's estimators
+(:mod:`benchmarks.suite.stats`): IQM over experiments x seeds with stratified bootstrap 95 %
+intervals, probability of improvement between every pair, performance profiles. Writes, into
+the folder: ``scores.csv`` (one row per trial), ``leaderboard.md``, ``experiments.md``,
+``improvement.csv``, ``iqm.png``, ``profiles.png``, ``heatmap.png`` and ``summary.md`` (the form
+of ``results/*/summary.md``). The references (random walk 0, oracle 1 by construction) are
+listed apart and kept out of ranks, orderings and the verdict.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError, load_suite
+from smembed.benchmarks.suite.runner import RESULTS, RUN_INFO, SUITE_COPY, read_trials
+from smembed.benchmarks.suite.scores import score_table
+
+#: Thresholds of the performance profiles (geometry score).
+TAUS = np.linspace(-0.25, 1.25, 61)
+
+
+def _load(folder: Path) -> tuple[Suite, list[dict[str, str]], dict[str, dict[str, str]], dict]:
+    if not (folder / RESULTS).exists() or not (folder / SUITE_COPY).exists():
+        raise SuiteError(f"folder {folder} holds no suite run (no {RESULTS} and {SUITE_COPY}).")
+    suite = load_suite(folder / SUITE_COPY)
+    with open(folder / RESULTS, newline="") as f:
+        rows = list(csv.DictReader(f))
+    info = json.loads((folder / RUN_INFO).read_text()) if (folder / RUN_INFO).exists() else {}
+    return suite, rows, read_trials(folder), info
+
+
+def _ci(p: float, lo: float, hi: float) -> str:
+    if not math.isfinite(p):
+        return "-"
+    return f"{p:.3f} [{lo:.3f}, {hi:.3f}]"
+
+
+def _ms(values: list[float]) -> str:
+    v = np.array([x for x in values if math.isfinite(x)])
+    if not v.size:
+        return "-"
+    return f"{v.mean():.3f}" if v.size == 1 else f"{v.mean():.3f} ± {v.std(ddof=1):.3f}"
+
+
+def aggregate(
+    scores: list[dict[str, Any]], experiments: list[str], reps: int = 2000
+) -> dict[str, dict[str, Any]]:
+    """Per algorithm: IQM geometry score and quality with intervals, mean rank, task arrays."""
+    from scipy.stats import rankdata
+
+    from smembed.benchmarks.suite.stats import iqm_interval
+
+    algos = list(dict.fromkeys(s["algo"] for s in scores))
+    per: dict[str, dict[str, list[float]]] = {a: defaultdict(list) for a in algos}
+    qual: dict[str, dict[str, list[float]]] = {a: defaultdict(list) for a in algos}
+    for s in scores:
+        per[s["algo"]][s["experiment"]].append(s["geometry_score"])
+        qual[s["algo"]][s["experiment"]].append(s["quality"])
+    learners = [a for a in algos if a not in REFERENCES]
+    ranks: dict[str, list[float]] = defaultdict(list)
+    for e in experiments:
+        present = [a for a in learners if np.isfinite(per[a].get(e, [np.nan])).any()]
+        if len(present) < 2:
+            continue
+        means = [np.nanmean(per[a][e]) for a in present]
+        for a, r in zip(present, rankdata([-m for m in means]), strict=True):
+            ranks[a].append(float(r))
+    out = {}
+    for a in algos:
+        tasks = [np.array(per[a][e]) for e in experiments if e in per[a]]
+        qtasks = [np.array(qual[a][e]) for e in experiments if e in qual[a]]
+        out[a] = {
+            "geometry": iqm_interval(tasks, reps=reps),
+            "quality": iqm_interval(qtasks, reps=reps),
+            "mean_rank": float(np.mean(ranks[a])) if ranks.get(a) else math.nan,
+            "tasks": {e: np.array(per[a][e]) for e in experiments if e in per[a]},
+            "n_runs": sum(len(t) for t in tasks),
+        }
+    return out
+
+
+def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
+    """Write the report files into ``folder``; return their paths."""
+    folder = Path(folder)
+    suite, rows, trials, info = _load(folder)
+    scores = score_table(rows, trials, suite)
+    if not scores:
+        raise SuiteError(f"folder {folder} has no finished trial to report.")
+    experiments = [e for e in suite.experiments if any(s["experiment"] == e for s in scores)]
+    agg = aggregate(scores, experiments, reps)
+    learners = sorted(
+        (a for a in agg if a not in REFERENCES),
+        key=lambda a: -agg[a]["geometry"][0] if math.isfinite(agg[a]["geometry"][0]) else math.inf,
+    )
+    paths = [_write_scores(folder, scores)]
+    status = defaultdict(lambda: defaultdict(int))  # type: ignore[var-annotated]
+    for t in trials.values():
+        status[t["algo"]][t["status"]] += 1
+    board = _leaderboard(agg, learners, status)
+    (folder / "leaderboard.md").write_text(board + "\n")
+    paths.append(folder / "leaderboard.md")
+    exp_md = _experiment_tables(scores, suite, experiments, learners)
+    (folder / "experiments.md").write_text(exp_md + "\n")
+    paths.append(folder / "experiments.md")
+    poi = _improvement(agg, learners, experiments, reps)
+    paths.append(_write_poi(folder, poi))
+    paths += _figures(folder, agg, learners, experiments, scores)
+    paths.append(_summary(folder, suite, info, agg, learners, poi, board, status))
+    return paths
+
+
+def _write_scores(folder: Path, scores: list[dict[str, Any]]) -> Path:
+    from smembed.benchmarks.reproduce import write_csv
+
+    return write_csv(folder / "scores.csv", scores)
+
+
+def _leaderboard(agg: dict[str, Any], learners: list[str], status: Any) -> str:
+    from smembed.benchmarks.reproduce import markdown_table
+
+    def row(a: str, label: str) -> list[Any]:
+        g, q = agg[a]["geometry"], agg[a]["quality"]
+        s = status.get(a, {})
+        trials = f"{s.get('done', 0)} done" + "".join(
+            f", {s[k]} {k}" for k in ("skipped", "failed") if s.get(k)
+        )
+        rank = agg[a]["mean_rank"]
+        return [label, _ci(*g), _ci(*q), "-" if not math.isfinite(rank) else f"{rank:.2f}", trials]
+
+    header = [
+        "algorithm",
+        "IQM geometry score [95% CI]",
+        "IQM quality [95% CI]",
+        "mean rank",
+        "trials",
+    ]
+    body = [row(a, a) for a in learners]
+    body += [
+        row(a, f"{a} (reference: {0 if a == 'random' else 1} by construction)")
+        for a in REFERENCES
+        if a in agg
+    ]
+    return markdown_table(header, body)
+
+
+def _experiment_tables(
+    scores: list[dict[str, Any]], suite: Suite, experiments: list[str], learners: list[str]
+) -> str:
+    from smembed.benchmarks.reproduce import markdown_table
+
+    m = suite.measures
+    parts = []
+    for e in experiments:
+        exp = suite.experiments[e]
+        header = ["algorithm", "geometry score", exp.quality]
+        for name in m:
+            header += [f"final {name}", f"AUC {name}", f"Spearman ({exp.quality}, {name})"]
+        body = []
+        for a in [*learners, *REFERENCES]:
+            ss = [s for s in scores if s["experiment"] == e and s["algo"] == a]
+            if not ss:
+                continue
+            line = [a, _ms([s["geometry_score"] for s in ss]), _ms([s["quality"] for s in ss])]
+            for name in m:
+                line += [
+                    _ms([s[f"final_{name}"] for s in ss]),
+                    _ms([s[f"auc_{name}"] for s in ss]),
+                    _ms([s[f"spearman_{name}"] for s in ss]),
+                ]
+            body.append(line)
+        desc = f" ({exp.description})" if exp.description else ""
+        parts.append(
+            f"#### {e}{desc}\n\n`{exp.env}` {exp.env_kwargs}\n\n" + markdown_table(header, body)
+        )
+    return "\n\n".join(parts)
+
+
+def _improvement(
+    agg: dict[str, Any], learners: list[str], experiments: list[str], reps: int
+) -> list[dict[str, Any]]:
+    from smembed.benchmarks.suite.stats import probability_of_improvement
+
+    out = []
+    for i, a in enumerate(learners):
+        for b in learners[i + 1 :]:
+            common = [e for e in experiments if e in agg[a]["tasks"] and e in agg[b]["tasks"]]
+            if not common:
+                continue
+            p, lo, hi = probability_of_improvement(
+                [agg[a]["tasks"][e] for e in common],
+                [agg[b]["tasks"][e] for e in common],
+                reps=reps,
+            )
+            out.append(
+                {"x": a, "y": b, "p_x_better": p, "low": lo, "high": hi, "experiments": len(common)}
+            )
+    return out
+
+
+def _write_poi(folder: Path, poi: list[dict[str, Any]]) -> Path:
+    from smembed.benchmarks.reproduce import write_csv
+
+    return write_csv(folder / "improvement.csv", poi or [{"x": "", "y": "", "p_x_better": None}])
+
+
+def _figures(
+    folder: Path,
+    agg: dict[str, Any],
+    learners: list[str],
+    experiments: list[str],
+    scores: list[dict[str, Any]],
+) -> list[Path]:
+    from matplotlib.figure import Figure
+
+    from smembed.benchmarks.suite.stats import performance_profile
+    from smembed.embedding.figures import DPI, save_figure
+
+    paths = []
+    names = [*learners, *(r for r in REFERENCES if r in agg)]
+    fig = Figure(figsize=(9, 0.45 * len(names) + 1.4), dpi=DPI)
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, key, title in zip(
+        axes, ("geometry", "quality"), ("geometry score", "quality"), strict=True
+    ):
+        for y, a in enumerate(names):
+            p, lo, hi = agg[a][key]
+            if math.isfinite(p):
+                color = "0.6" if a in REFERENCES else "tab:blue"
+                ax.barh(y, hi - lo, left=lo, height=0.6, color=color, alpha=0.5)
+                ax.plot([p, p], [y - 0.3, y + 0.3], color="k")
+        ax.set_yticks(range(len(names)), names)
+        ax.set_xlabel(f"IQM {title} (95% CI)")
+    axes[0].invert_yaxis()  # shared: the first learner on top
+    fig.tight_layout()
+    paths.append(save_figure(fig, folder / "iqm.png", palette=True))
+
+    fig = Figure(figsize=(6, 4), dpi=DPI)
+    ax = fig.subplots()
+    for a in learners:
+        prof, lo, hi = performance_profile(list(agg[a]["tasks"].values()), TAUS, reps=500)
+        (line,) = ax.plot(TAUS, prof, label=a)
+        ax.fill_between(TAUS, lo, hi, color=line.get_color(), alpha=0.15)
+    ax.set_xlabel(r"geometry score $\tau$ (0 random walk, 1 oracle)")
+    ax.set_ylabel(r"fraction of runs with score $> \tau$")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    paths.append(save_figure(fig, folder / "profiles.png", palette=True))
+
+    grid = np.full((len(learners), len(experiments)), np.nan)
+    for i, a in enumerate(learners):
+        for j, e in enumerate(experiments):
+            v = [s["geometry_score"] for s in scores if s["algo"] == a and s["experiment"] == e]
+            v = [x for x in v if math.isfinite(x)]
+            grid[i, j] = np.mean(v) if v else np.nan
+    fig = Figure(figsize=(1.0 * len(experiments) + 3, 0.5 * len(learners) + 2), dpi=DPI)
+    ax = fig.subplots()
+    im = ax.imshow(grid, cmap="viridis", vmin=0, vmax=1, aspect="auto")
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            text = "skip" if not math.isfinite(grid[i, j]) else f"{grid[i, j]:.2f}"
+            ax.text(
+                j,
+                i,
+                text,
+                ha="center",
+                va="center",
+                fontsize="x-small",
+                color="w" if not math.isfinite(grid[i, j]) or grid[i, j] < 0.5 else "k",
+            )
+    ax.set_xticks(range(len(experiments)), experiments, rotation=35, ha="right")
+    ax.set_yticks(range(len(learners)), learners)
+    fig.colorbar(im, ax=ax, label="mean geometry score")
+    fig.tight_layout()
+    paths.append(save_figure(fig, folder / "heatmap.png", palette=True))
+    return paths
+
+
+def _verdict(agg: dict[str, Any], learners: list[str], poi: list[dict[str, Any]]) -> str:
+    ranked = [a for a in learners if math.isfinite(agg[a]["geometry"][0])]
+    if not ranked:
+        return "no learner has a geometry score."
+    best = ranked[0]
+    g = agg[best]["geometry"]
+    text = f"{best} has the highest IQM geometry score, {_ci(*g)}"
+    if len(ranked) > 1:
+        second = ranked[1]
+        pair = next((p for p in poi if p["x"] == best and p["y"] == second), None)
+        if pair is not None:
+            sure = "an interval above 0.5" if pair["low"] > 0.5 else "an interval that holds 0.5"
+            text += (
+                f"; P({best} > {second}) = {_ci(pair['p_x_better'], pair['low'], pair['high'])}"
+                f" ({sure})"
+            )
+    return text + "."
+
+
+def _summary(
+    folder: Path,
+    suite: Suite,
+    info: dict[str, Any],
+    agg: dict[str, Any],
+    learners: list[str],
+    poi: list[dict[str, Any]],
+    board: str,
+    status: Any,
+) -> Path:
+    from smembed.benchmarks.reproduce import _machine, markdown_table, versions
+
+    rel = folder.as_posix() if not folder.is_absolute() else folder.name
+    seeds = sorted({int(t["seed"]) for t in read_trials(folder).values()})
+    poi_rows = [
+        [p["x"], p["y"], _ci(p["p_x_better"], p["low"], p["high"]), p["experiments"]] for p in poi
+    ]
+    lines = [
+        f"### The geometry suite ({suite.tag}): which learner's policies know most geometry?",
+        "",
+        "*Claim (beyond the paper):* a policy that knows more geometry embeds its world closer "
+        "to the truth; the geometry score puts each experiment's final Procrustes error on one "
+        "scale, 0 = random walk, 1 = oracle (same starts).",
+        "",
+        f"**Here:** {_verdict(agg, learners, poi)}",
+        "",
+        board,
+        "",
+        markdown_table(["X", "Y", "P(X > Y) [95% CI]", "experiments"], poi_rows)
+        if poi_rows
+        else "",
+        "",
+    ]
+    for fig in ("iqm.png", "profiles.png", "heatmap.png"):
+        lines += [f"![suite]({rel}/{fig})", ""]
+    v = ", ".join(f"{k} {val}" for k, val in versions().items())
+    wall = info.get("wall_time")
+    took = f" ({wall / 60:.0f} min on {_machine()})" if wall else f" (on {_machine()})"
+    finished = sum(1 for t in read_trials(folder).values() if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    if planned > finished:
+        lines += [
+            f"- **Partial run: {finished} of {planned} planned trials finished** (the plan goes "
+            "seed by seed); `--resume` with the same command finishes the others.",
+        ]
+    lines += [
+        "- IQM: interquartile mean over experiments x seeds; 95 % stratified bootstrap "
+        "intervals (experiments are the strata); mean rank over the experiments each learner ran "
+        "(1 = best); quality is SPL on GridWorld, the mean score on RovingEye (docs/suite.md).",
+        f"- Per-experiment tables: `{rel}/experiments.md`; per-trial scores: `{rel}/scores.csv`.",
+        f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
+        f"{', '.join(map(str, seeds))}.",
+        f"- Versions: {v}.",
+        "",
+    ]
+    path = folder / "summary.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def readme_section(folder: Path) -> str:
+    """Return the README's Leaderboard section: table, command, suite version, seeds, machine.
+
+    ``smembed reproduce readme`` puts it between the README's ``leaderboard`` markers.
+    """
+    board = (folder / "leaderboard.md").read_text().strip()
+    info = json.loads((folder / RUN_INFO).read_text()) if (folder / RUN_INFO).exists() else {}
+    trials = read_trials(folder).values()
+    seeds = sorted({int(t["seed"]) for t in trials})
+    seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""
+    wall = info.get("wall_time")
+    took = f", {wall / 60:.0f} min on {info.get('machine', '?')}" if wall else ""
+    finished = sum(1 for t in trials if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    partial = (
+        f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
+    )
+    return (
+        "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM over "
+        f"experiments x seeds, 0 = random walk, 1 = oracle.{partial}\n\n"
+        f"{board}\n\nSuite `{info.get('suite', '?')}`{seeds_s}{took}: "
+        f"`{info.get('command') or 'smembed suite run'}`. Details: "
+        f"[`{folder.as_posix()}/summary.md`]({folder.as_posix()}/summary.md)."
+    )
