@@ -2,6 +2,7 @@
 SB3 agents on RovingEye with ``smembed train``."""
 
 import csv
+import re
 from pathlib import Path
 
 import gymnasium as gym
@@ -238,16 +239,17 @@ def test_synthetic_image_file_is_the_generator():
         (["--eval-starts", "best"], r"--eval-starts must be one of \['region', 'gradient-re"),
     ],
 )
-def test_bad_image_or_starts_fail_before_anything_runs(tmp_path, extra, message):
+def test_bad_image_or_starts_fail_before_anything_runs(tmp_path, capsys, extra, message):
     out = tmp_path / "results"
-    with pytest.raises(SystemExit, match=message):
-        cli(["reproduce", "table1", "--output", str(out), *extra])
+    assert cli(["reproduce", "table1", "--output", str(out), *extra]) == 2
+    assert re.search(message, capsys.readouterr().err)
     assert not out.exists()
 
 
-def test_image_only_for_the_eye_experiments(tmp_path):
-    with pytest.raises(SystemExit, match=r"--image and --eval-starts apply to the RovingEye"):
-        cli(["reproduce", "figure1", "--image", "flower.jpg", "--output", str(tmp_path)])
+def test_image_only_for_the_eye_experiments(tmp_path, capsys):
+    code = cli(["reproduce", "figure1", "--image", "flower.jpg", "--output", str(tmp_path)])
+    assert code == 2
+    assert "--image and --eval-starts apply to the RovingEye" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
 
 
