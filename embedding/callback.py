@@ -17,9 +17,10 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
+from smembed._checks import Int, OneOf, ParameterError, check
 from smembed.embedding.landmark import LANDMARK_METHODS
 from smembed.embedding.mds import N_SPECTRUM
-from smembed.embedding.pipeline import METHODS, EmbeddingReport, evaluate
+from smembed.embedding.pipeline import METHODS, EmbeddingReport, _check_distance, evaluate
 
 #: Columns of ``embedding.csv``, in order (``weight_1`` .. ``weight_<N_SPECTRUM>`` follow).
 CSV_COLUMNS = (
@@ -56,7 +57,11 @@ class SensorimotorEmbeddingCallback(BaseCallback):
 
     A poor policy never stops training: what went wrong (no start reached the goal, identical
     trajectories, a degenerate distance matrix) is printed, counted in ``embedding/n_warnings``
-    and written to the CSV's ``warnings`` column.
+    and written to the CSV's ``warnings`` column; a measurement that raised ``ValueError`` or
+    ``LinAlgError`` is such a flagged row (counted in :attr:`n_failed`). A broken measurement is
+    not: a bad setting (unknown ``distance``, fewer than ``n_components + 1`` starts) is an error
+    at construction, a :class:`smembed._checks.ParameterError` at a checkpoint is raised, and so
+    is any other exception.
 
     It measures the policy that was trained, as it was trained: the evaluation env repeats the
     training env's ``VecEnv`` wrappers (``VecNormalize``, ``VecFrameStack``,
@@ -82,7 +87,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
         with ``seed`` so every checkpoint uses the same starts.
     n_eval_starts : int, optional
-        How many default starts (None: the env's default); up to 100,000 and more: above
+        How many default starts (None: the env's default), at least ``n_components + 1``; up
+        to 100,000 and more: above
         :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts the measurement uses landmark
         MDS (``method="auto"``), and the warnings column says so.
     method : {"auto", "full", "landmark"}, default="auto"
@@ -146,10 +152,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         super().__init__(verbose=verbose)
         from smembed.embedding.protocol import check_sensorimotor_env
 
-        if isinstance(eval_freq, bool) or not isinstance(eval_freq, (int, np.integer)):
-            raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
-        if eval_freq < 1:
-            raise ValueError(f"eval_freq must be a positive int; got {eval_freq!r}.")
+        check("eval_freq", eval_freq, Int(low=1))
         if isinstance(eval_env, str):
             import gymnasium as gym
 
@@ -158,24 +161,24 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
         if eval_env is not None:
             check_sensorimotor_env(eval_env)
+        _check_distance(distance)
         #: The env as given (or rebuilt from the training env); ``eval_env`` is it wrapped as the
         #: training env is, once :meth:`setup` has seen the model.
         self.given_env = eval_env
         self.eval_env = eval_env
         self._setup_for: int | None = None
         self.eval_freq = int(eval_freq)
+        if starts is None:
+            check("n_eval_starts", n_eval_starts, Int(low=n_components + 1, none=True))
         self._starts_arg = starts
         self._n_eval_starts = n_eval_starts
         self._seed = seed
+        self._n_components = n_components
         self.starts = np.zeros((0, 0))
         if eval_env is not None:
             self._draw_starts()
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
-        if landmark_method not in LANDMARK_METHODS:
-            raise ValueError(
-                f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
-            )
+        check("method", method, OneOf(METHODS))
+        check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
         self.eval_kwargs: dict[str, Any] = {
             "distance": distance,
             "n_components": n_components,
@@ -187,8 +190,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "n_landmarks": n_landmarks,
             "landmark_method": landmark_method,
         }
-        if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
-            raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")
+        check("figure_freq", figure_freq, Int(low=1))
         self.log_figures = log_figures
         self.figure_freq = int(figure_freq)
         self._training_ended = False
@@ -197,6 +199,8 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         self.last_report: EmbeddingReport | None = None
         self.hparams = hparams
         self.total_time = 0.0
+        self.n_failed = 0
+        """Checkpoints whose measurement failed (a flagged row with no report)."""
         self._last_step: int | None = None
         self._measured_fingerprint: str | None = None
         self.log_path: Path | None
@@ -206,17 +210,22 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     def _draw_starts(self) -> None:
         from smembed.embedding.protocol import check_sensorimotor_env
 
-        starts = self._starts_arg
+        starts, name, k = self._starts_arg, "starts", self._n_components
         if starts is None:
+            name = "n_eval_starts"
             base = check_sensorimotor_env(self.given_env)
-            starts = base.evaluation_starts(
-                self._n_eval_starts, rng=np.random.default_rng(self._seed)
-            )
+            try:
+                starts = base.evaluation_starts(
+                    self._n_eval_starts, rng=np.random.default_rng(self._seed)
+                )
+            except ParameterError as e:  # the env's own limit, said about our parameter
+                raise ParameterError(name, e.must, e.got) from None
         self.starts = np.asarray(starts, dtype=np.float64)
-        if self.starts.ndim != 2 or len(self.starts) < 2:
-            raise ValueError(
-                f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
-            )
+        if self.starts.ndim != 2 or len(self.starts) <= k:
+            must = f"an array of shape (n, d_pose) with n >= {k + 1} (n_components + 1)"
+            if name == "n_eval_starts":  # the env gave fewer than asked for
+                must = f"an int >= {k + 1} that the env can supply"
+            raise ParameterError(name, must, self.starts.shape)
 
     def setup(self, model: Any) -> None:
         """Build the evaluation env for ``model`` and check it, before anything is trained.
@@ -344,8 +353,11 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         try:
             report = evaluate(self.model, self.eval_env, self.starts, **self.eval_kwargs)
             notes = list(report.warnings)
+        except ParameterError:  # a configuration error: the measurement itself is broken
+            raise
         except (ValueError, np.linalg.LinAlgError) as e:  # a degenerate policy, not a bug of ours
             report, notes = None, [f"embedding failed: {e}"]
+            self.n_failed += 1
         elapsed = time.perf_counter() - t0
         row = self._row(report, step, elapsed, notes)
         self.history.append(row)

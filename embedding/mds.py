@@ -34,6 +34,8 @@ What this module does about the points that textbooks leave open:
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -41,6 +43,7 @@ import numpy.typing as npt
 import scipy.linalg
 import scipy.linalg.blas
 import scipy.sparse.linalg
+from scipy.spatial.distance import pdist
 
 __all__ = ["N_SPECTRUM", "ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
 
@@ -166,6 +169,8 @@ def _extremes(
     """
     n = sq.shape[0]
     dense = solver == "eigh" or (solver == "auto" and n <= DENSE_MAX_N) or 2 * m >= n
+    if not dense and not sq.any():  # all distances zero (one repeated trajectory): B = 0
+        dense = True
     low = np.zeros(0)
     if dense:
         b = _centre_squared(sq)
@@ -179,9 +184,14 @@ def _extremes(
     # A fixed start vector makes ARPACK repeat itself; not the constant vector, which B maps
     # to 0 (B is double-centred).
     v0 = np.random.default_rng(0).standard_normal(n)
-    w, u = scipy.sparse.linalg.eigsh(
-        _centred_operator(sq), k=2 * m if bottom else m, which="BE" if bottom else "LA", v0=v0
-    )
+    try:
+        w, u = scipy.sparse.linalg.eigsh(
+            _centred_operator(sq), k=2 * m if bottom else m, which="BE" if bottom else "LA", v0=v0
+        )
+    except scipy.sparse.linalg.ArpackError as e:
+        # Lanczos fails on some degenerate matrices (rank 1, say); dense eigh never does.
+        warnings.warn(f"eigsh failed ({e}); classical MDS used dense eigh", stacklevel=3)
+        return _extremes(sq, m, "eigh", bottom)
     order = np.argsort(w)[::-1]
     w, u = w[order], u[:, order]
     if bottom:
@@ -314,3 +324,43 @@ def classical_mds(
         has no negative eigenvalue among the ``n_components`` (it gives NaN there, this gives 0).
     """
     return ClassicalMDS(n_components, n_spectrum=None, solver=solver).fit_transform(distances)
+
+
+def residual_variance(
+    distances: npt.ArrayLike, dimensions: Sequence[int] = (1, 2, 3, 4, 5, 6)
+) -> npt.NDArray[np.float64]:
+    """Isomap's residual variance: how much of the input distances ``k`` MDS dimensions miss.
+
+    ``1 - R**2``, where ``R`` is Pearson's correlation between the input distances and the
+    Euclidean distances of the ``k``-dimensional classical MDS points, over all pairs ``i < j``
+    (Tenenbaum, de Silva & Langford, Science 2000, Fig. 2). The intrinsic dimension shows as the
+    ``k`` after which it stops falling. Points with no spread (every eigenvalue clipped) have
+    residual variance 1.
+
+    Parameters
+    ----------
+    distances : array-like of shape (n, n)
+        See :func:`check_distance_matrix`.
+    dimensions : sequence of int, default=(1, ..., 6)
+        Each in ``[1, n - 1]``.
+
+    Returns
+    -------
+    ndarray of shape (len(dimensions),)
+    """
+    d = check_distance_matrix(distances)
+    n = d.shape[0]
+    dims = [int(k) for k in dimensions]
+    if not dims or any(not 1 <= k < n for k in dims):
+        raise ValueError(
+            f"dimensions must be ints in [1, n - 1] = [1, {n - 1}]; got {list(dimensions)!r}."
+        )
+    points = classical_mds(d, max(dims))
+    upper = np.triu_indices(n, 1)
+    x = d[upper]
+    out = np.ones(len(dims))
+    for i, k in enumerate(dims):
+        y = pdist(points[:, :k])
+        if np.ptp(x) > 0 and np.ptp(y) > 0:
+            out[i] = 1.0 - float(np.corrcoef(x, y)[0, 1]) ** 2
+    return out
