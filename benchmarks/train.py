@@ -45,6 +45,8 @@ class TrainConfig:
     """Evaluation starts; ``None``: the env's default (GridWorld: every free non-goal cell)."""
     distance: str = "dtw"
     """Trajectory distance of the embedding (``dtw`` is the paper's)."""
+    eval_max_steps: int | None = None
+    """Step cap of the evaluation rollouts; ``None``: the env's ``max_episode_steps``."""
     tensorboard_log: str | None = "logs/tensorboard"
     log_folder: str = "logs"
     progress: bool = False
@@ -265,6 +267,12 @@ def prepare(config: TrainConfig) -> TrainingRun:
         raise ValueError(f"vec_env must be 'dummy' or 'subproc'; got {config.vec_env!r}.")
     if config.eval_freq is not None and config.eval_freq < 1:
         raise ValueError(f"eval_freq must be a positive int; got {config.eval_freq}.")
+    if config.eval_max_steps is not None and config.eval_max_steps < 1:
+        raise ValueError(f"--eval-max-steps must be an int >= 1; got {config.eval_max_steps}.")
+    from smembed.embedding.distances import DISTANCES
+
+    if config.distance not in DISTANCES:
+        raise ValueError(f"--distance must be one of {sorted(DISTANCES)}; got {config.distance!r}.")
 
     hp = load_hyperparams(algo_label, env_id)
     hp.update(config.hyperparams)
@@ -316,6 +324,7 @@ def prepare(config: TrainConfig) -> TrainingRun:
         eval_freq=eval_freq,
         n_eval_starts=config.n_eval_starts,
         distance=config.distance,
+        max_steps=config.eval_max_steps,
         log_figures=config.figures,
         seed=config.seed,
         verbose=config.verbose,
@@ -415,7 +424,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: every LSPI iteration; 10 per run otherwise)",
     )
     a("--n-eval-starts", type=int, default=None, help="evaluation starts (default: the env's)")
-    a("--distance", default=d.distance, help="trajectory distance (default: %(default)s)")
+    a(
+        "--distance",
+        default=d.distance,
+        help="trajectory distance: dtw (the paper's), erp-cut (the graded one), ... "
+        "(default: %(default)s)",
+    )
+    a(
+        "--eval-max-steps",
+        type=int,
+        default=None,
+        help="step cap of the evaluation rollouts (default: the env's max_episode_steps)",
+    )
     a(
         "-tb",
         "--tensorboard-log",
@@ -450,6 +470,7 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         eval_freq=args.eval_freq,
         n_eval_starts=args.n_eval_starts,
         distance=args.distance,
+        eval_max_steps=args.eval_max_steps,
         tensorboard_log=args.tensorboard_log or None,
         log_folder=args.log_folder,
         progress=args.progress,

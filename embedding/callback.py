@@ -17,13 +17,16 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
-from smembed.embedding.pipeline import EmbeddingReport, evaluate
+from smembed.embedding.pipeline import MEASURES, EmbeddingReport, evaluate
 
-#: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow).
+#: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow): the paper's error,
+#: then every :data:`embedding.pipeline.MEASURES` entry (coverage, error_reached, aliased_share,
+#: graded_error), then policy quality.
 CSV_COLUMNS = (
     "checkpoint",
     "timesteps",
     "procrustes_error",
+    *(m.name for m in MEASURES),
     "success_rate",
     "mean_length",
     "mean_score",
@@ -45,7 +48,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     - scalars ``embedding/procrustes_error``, ``embedding/negative_share``,
       ``embedding/weight_1..k`` (scree), ``policy/success_rate``, ``policy/mean_length``,
       ``policy/mean_score``, ``policy/optimality`` (where the env knows shortest paths),
-      ``embedding/eval_time`` (seconds) and ``embedding/n_warnings``;
+      ``embedding/eval_time`` (seconds), ``embedding/n_warnings`` and what the error is made of
+      (:data:`embedding.pipeline.MEASURES`): ``policy/coverage``, ``embedding/error_reached``,
+      ``embedding/aliased_share``, ``embedding/graded_error``;
     - figures, as TensorBoard images and as PNG files under ``<log_path>/figures/``: the
       embedding aligned on the ground truth with a segment to each true pose (the paper's Fig. 6),
       the scree plot, and Procrustes error against policy quality over all checkpoints so far;
@@ -80,6 +85,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     aggregate : {"best", "mean"}, default="best"
     deterministic : bool, default=True
         Passed to the policy's ``predict``.
+    max_steps : int, optional
+        Step cap of the evaluation rollouts (default: the eval env's ``max_episode_steps``; see
+        :func:`embedding.rollouts.resolve_max_steps`).
     log_path : str or Path, optional
         Run folder for ``embedding.csv`` and ``figures/``; None: the SB3 logger's folder when
         training starts (the TensorBoard run folder, or SB3's default temporary folder).
@@ -110,6 +118,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         n_samples: int = 1,
         aggregate: str = "best",
         deterministic: bool = True,
+        max_steps: int | None = None,
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
@@ -141,7 +150,14 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             raise ValueError(
                 f"starts must be an array of shape (n >= 2, d_pose); got shape {self.starts.shape}."
             )
+        if max_steps is not None and (
+            isinstance(max_steps, bool)
+            or not isinstance(max_steps, (int, np.integer))
+            or max_steps < 1
+        ):
+            raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
         self.eval_kwargs: dict[str, Any] = {
+            "max_steps": max_steps,
             "distance": distance,
             "n_components": n_components,
             "n_samples": n_samples,
@@ -251,6 +267,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             row.update({c: None for c in CSV_COLUMNS[2:-2]})
             row["procrustes_error"] = 1.0  # nothing of the geometry was recovered
         else:
+            row.update(report.measures)
             row.update(
                 procrustes_error=report.procrustes_error,
                 success_rate=report.success_rate,

@@ -8,20 +8,36 @@ Sequences are used as given: the rollout layer decides what a sequence holds. It
 sequence with a zero motor vector at the goal, so that the goal state itself has a sequence (the
 one-element ``[[0, 0]]``); the DTW distance from any sequence to it is then the sum of the norms
 of its motor vectors, i.e. the path's motor length.
+
+Every base distance also comes as ``<name>-cut``: the trajectories that did not reach the goal are
+first cut after their first full cycle (:func:`embedding.edit_distances.cut_cycles`), so that a
+capped trajectory's repetition does not dominate the matrix. Those distances need to know which
+trajectories reached the goal (``reached`` of :func:`trajectory_distances`); nothing else about
+the policy enters them. :data:`GRADED` names the graded measure that every report carries beside
+the paper's (``docs/measures.md`` says how it was chosen).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial.distance import pdist, squareform
 
 from smembed.embedding.dtw import as_sequences, pairwise_dtw
+from smembed.embedding.edit_distances import (
+    cut_cycles,
+    pairwise_dtw_penalty,
+    pairwise_erp,
+    pairwise_twed,
+)
 
 __all__ = [
     "DISTANCES",
+    "GRADED",
+    "cut_capped",
     "dtw_distances",
     "goal_aligned_distances",
     "remaining_displacement",
@@ -104,16 +120,61 @@ def goal_aligned_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDAr
     return squareform(condensed)
 
 
-#: Trajectory distances by name; ``"dtw"`` (the paper's) is the default.
-DISTANCES: dict[str, DistanceFn] = {
+def dtw_penalty_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+    """DTW charging 1 (one unit move) per repeat (:func:`~embedding.edit_distances.dtw_penalty`)."""
+    return pairwise_dtw_penalty(sequences, penalty=1.0)
+
+
+def twed_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+    """Time-warp edit distance, nu 0.001, lam 1 (:func:`~embedding.edit_distances.twed`)."""
+    return pairwise_twed(sequences, nu=0.001, lam=1.0)
+
+
+def cut_capped(fn: DistanceFn) -> Callable[..., npt.NDArray[np.float64]]:
+    """``fn`` after cutting the trajectories that did not reach the goal after their first cycle.
+
+    The returned function takes ``(sequences, reached)``; ``reached`` is a bool per sequence.
+    A sequence ends with the rollout layer's zero vector, which is kept after the cut.
+    """
+
+    def distances(
+        sequences: list[npt.NDArray[np.float64]], reached: npt.NDArray[np.bool_]
+    ) -> npt.NDArray[np.float64]:
+        cut = [
+            s if ok or s.shape[0] < 3 else np.vstack([cut_cycles(s[:-1]), s[-1:]])
+            for s, ok in zip(sequences, reached, strict=True)
+        ]
+        return fn(cut)
+
+    distances.__name__ = f"{fn.__name__}_cut"
+    distances.needs_reached = True  # type: ignore[attr-defined]
+    return distances
+
+
+_BASE: dict[str, DistanceFn] = {
     "dtw": dtw_distances,
     "dtw-remaining": remaining_displacement_dtw_distances,
     "goal-aligned": goal_aligned_distances,
+    "dtw-penalty": dtw_penalty_distances,
+    "erp": pairwise_erp,
+    "twed": twed_distances,
 }
+
+#: Trajectory distances by name; ``"dtw"`` (the paper's) is the default. Each base distance has a
+#: ``-cut`` variant (module docstring), which needs ``reached``.
+DISTANCES: dict[str, Callable[..., npt.NDArray[np.float64]]] = {
+    **_BASE,
+    **{f"{name}-cut": cut_capped(fn) for name, fn in _BASE.items()},
+}
+
+#: The graded measure reported beside the paper's error (``graded_error``).
+GRADED = "erp-cut"
 
 
 def trajectory_distances(
-    sequences: Sequence[npt.ArrayLike], distance: str | DistanceFn = "dtw"
+    sequences: Sequence[npt.ArrayLike],
+    distance: str | DistanceFn = "dtw",
+    reached: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float64]:
     """Distance matrix between motor-vector sequences.
 
@@ -125,7 +186,11 @@ def trajectory_distances(
         A name in :data:`DISTANCES` (``"dtw"``: the paper's DTW over motor vectors;
         ``"dtw-remaining"``: DTW over remaining-displacement sequences; ``"goal-aligned"``:
         per-step distance aligned at the goal), or a function taking the validated ``list`` of
-        ndarray of shape ``(length_i, d)`` and returning an ``(n, n)`` matrix.
+        ndarray of shape ``(length_i, d)`` and returning an ``(n, n)`` matrix. The ``-cut``
+        variants of every name cut the trajectories that did not reach the goal first.
+    reached : array-like of bool, shape (n,), optional
+        Whether each trajectory reached the goal; required by the ``-cut`` distances (and by a
+        callable with an attribute ``needs_reached = True``, which is then called with it).
 
     Returns
     -------
@@ -139,6 +204,7 @@ def trajectory_distances(
     TypeError
         If ``distance`` is neither a string nor a callable.
     """
+    fn: Callable[..., Any]
     if isinstance(distance, str):
         if distance not in DISTANCES:
             raise ValueError(
@@ -153,8 +219,20 @@ def trajectory_distances(
             f"got {type(distance).__name__}."
         )
     seqs = as_sequences(sequences)
-    out = np.asarray(fn(seqs), dtype=np.float64)
     n = len(seqs)
+    if getattr(fn, "needs_reached", False):
+        if reached is None:
+            raise ValueError(
+                f"distance {distance!r} cuts the trajectories that did not reach the goal and "
+                "needs reached (one bool per sequence); got None."
+            )
+        ok = np.asarray(reached, dtype=bool).reshape(-1)
+        if ok.shape != (n,):
+            raise ValueError(f"reached must hold one bool per sequence ({n}); got {ok.shape}.")
+        needs: Any = fn  # a DistanceFn that also takes reached
+        out = np.asarray(needs(seqs, ok), dtype=np.float64)
+    else:
+        out = np.asarray(fn(seqs), dtype=np.float64)
     if out.shape != (n, n):
         raise ValueError(
             f"distance must return a matrix of shape ({n}, {n}) for {n} sequences; "

@@ -4,6 +4,12 @@
 to the goal, compare the motor-vector sequences pairwise (DTW by default), embed the distance
 matrix with classical MDS and measure the Procrustes error against the true start poses. It never
 crashes on a poor policy: what went wrong is in :attr:`EmbeddingReport.warnings`.
+
+Beside the paper's error every report carries what the number is made of
+(:data:`MEASURES`, in :attr:`EmbeddingReport.measures`): coverage, the error over the starts
+that reached the goal, the share of aliased pairs and the graded error. A new measure is one
+:class:`Measure` appended to :data:`MEASURES`; the callback's CSV and TensorBoard and the
+experiment tables pick it up from there.
 :func:`evaluate_ballistic` is the paper's ballistic special case (no MDS), and
 :mod:`embedding.baselines` returns the same :class:`EmbeddingReport` for the baselines.
 """
@@ -11,13 +17,14 @@ crashes on a poor policy: what went wrong is in :attr:`EmbeddingReport.warnings`
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from smembed.embedding.distances import DISTANCES, DistanceFn, trajectory_distances
+from smembed.embedding.distances import DISTANCES, GRADED, DistanceFn, trajectory_distances
 from smembed.embedding.mds import ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
 from smembed.embedding.protocol import check_sensorimotor_env
@@ -25,7 +32,9 @@ from smembed.embedding.rollouts import Trajectories, rollout
 
 __all__ = [
     "AGGREGATES",
+    "MEASURES",
     "EmbeddingReport",
+    "Measure",
     "embed_distances",
     "evaluate",
     "evaluate_ballistic",
@@ -77,6 +86,10 @@ class EmbeddingReport:
         The distance matrix that was embedded.
     trajectories : Trajectories or None
         The rollouts (all samples), when there were any.
+    measures : dict of str to float or None
+        What the error is made of, by :data:`MEASURES` name (``coverage``, ``error_reached``,
+        ``aliased_share``, ``graded_error``); None where a measure does not apply (a baseline
+        has no coverage) or cannot be computed (fewer than three starts reached the goal).
     """
 
     method: str
@@ -95,11 +108,32 @@ class EmbeddingReport:
     warnings: list[str] = field(default_factory=list)
     distances: npt.NDArray[np.float64] | None = None
     trajectories: Trajectories | None = None
+    measures: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def n_points(self) -> int:
         """Number of embedded starts."""
         return int(self.points.shape[0])
+
+    @property
+    def coverage(self) -> float | None:
+        """Share of starts whose trajectory reached the goal (:data:`MEASURES`)."""
+        return self.measures.get("coverage")
+
+    @property
+    def error_reached(self) -> float | None:
+        """Procrustes error of the starts that reached the goal, embedded alone."""
+        return self.measures.get("error_reached")
+
+    @property
+    def aliased_share(self) -> float | None:
+        """Share of pairs of distinct starts at distance 0."""
+        return self.measures.get("aliased_share")
+
+    @property
+    def graded_error(self) -> float | None:
+        """Procrustes error under the graded distance (:data:`embedding.distances.GRADED`)."""
+        return self.measures.get("graded_error")
 
     def to_dict(self, n_weights: int = 10) -> dict[str, float]:
         """Scalars for logging (TensorBoard, CSV), with their tag names.
@@ -107,13 +141,18 @@ class EmbeddingReport:
         ``embedding/procrustes_error``, ``embedding/negative_share``, ``embedding/weight_1`` ..
         ``embedding/weight_<n_weights>`` (as many as were computed), ``embedding/n_points``,
         ``embedding/n_warnings``, ``policy/success_rate``, ``policy/mean_length``,
-        ``policy/mean_score``, ``policy/optimality`` (those that are not None) and
-        ``time/<stage>`` in seconds.
+        ``policy/mean_score``, ``policy/optimality``, the tag of every :data:`MEASURES` entry
+        (``policy/coverage``, ``embedding/error_reached``, ``embedding/aliased_share``,
+        ``embedding/graded_error``; those that are not None) and ``time/<stage>`` in seconds.
         """
         out: dict[str, float] = {
             "embedding/procrustes_error": float(self.procrustes_error),
             "embedding/negative_share": float(self.negative_share),
         }
+        for measure in MEASURES:
+            value = self.measures.get(measure.name)
+            if value is not None:
+                out[measure.tag] = float(value)
         for i, w in enumerate(self.weights[:n_weights], start=1):
             out[f"embedding/weight_{i}"] = float(w)
         out["embedding/n_points"] = float(self.n_points)
@@ -125,6 +164,133 @@ class EmbeddingReport:
         for stage, seconds in self.timings.items():
             out[f"time/{stage}"] = float(seconds)
         return out
+
+
+@dataclass
+class MeasureInput:
+    """What a :class:`Measure` may look at (nothing of the policy but its trajectories)."""
+
+    report: EmbeddingReport
+    """The report so far: ``distances``, ``poses``, ``procrustes_error``."""
+    reached: npt.NDArray[np.bool_] | None
+    """Per start, whether its embedded trajectory reached the goal (None: no policy)."""
+    sequences: list[list[npt.NDArray[np.float64]]] | None
+    """Per sample, the motor-vector sequences of every start (None: no policy)."""
+    distance: str | DistanceFn
+    n_components: int
+    solver: str
+    graded: str | DistanceFn | None
+
+
+@dataclass(frozen=True)
+class Measure:
+    """One column beside the paper's error: a name, a TensorBoard tag and how it is computed."""
+
+    name: str
+    tag: str
+    description: str
+    compute: Callable[[MeasureInput], float | None]
+
+
+def _coverage(m: MeasureInput) -> float | None:
+    return None if m.reached is None else float(np.mean(m.reached))
+
+
+def _error_subset(
+    d: npt.NDArray[np.float64],
+    poses: npt.NDArray[np.float64],
+    keep: npt.NDArray[np.bool_],
+    n_components: int,
+    solver: str,
+) -> float | None:
+    """Procrustes error of the rows ``keep`` of ``d`` embedded by themselves."""
+    k = int(keep.sum())
+    if k < max(3, n_components + 1):
+        return None
+    sub = d[np.ix_(keep, keep)]
+    mds = ClassicalMDS(n_components, n_spectrum=min(10, k), solver=solver).fit(sub)
+    return float(procrustes(poses[keep], mds.embedding_).error)
+
+
+def _error_reached(m: MeasureInput) -> float | None:
+    if m.reached is None or m.report.distances is None:
+        return None
+    if m.reached.all():
+        return float(m.report.procrustes_error)
+    return _error_subset(m.report.distances, m.report.poses, m.reached, m.n_components, m.solver)
+
+
+def aliased_share(distances: npt.ArrayLike, poses: npt.ArrayLike) -> float | None:
+    """Share of the pairs of distinct starts (different poses) whose distance is 0.
+
+    Parameters
+    ----------
+    distances : array-like of shape (n, n)
+    poses : array-like of shape (n, d_pose)
+
+    Returns
+    -------
+    float or None
+        None when no two starts differ.
+    """
+    d = np.asarray(distances, dtype=np.float64)
+    p = np.asarray(poses, dtype=np.float64)
+    i, j = np.triu_indices(d.shape[0], k=1)
+    distinct = np.any(p[i] != p[j], axis=1)
+    if not distinct.any():
+        return None
+    return float(np.mean(d[i, j][distinct] == 0))
+
+
+def _aliased(m: MeasureInput) -> float | None:
+    if m.report.distances is None:
+        return None
+    return aliased_share(m.report.distances, m.report.poses)
+
+
+def _graded_error(m: MeasureInput) -> float | None:
+    if m.graded is None or m.sequences is None:
+        return None
+    if m.graded == m.distance:
+        return float(m.report.procrustes_error)
+    d = np.mean([trajectory_distances(s, m.graded, reached=m.reached) for s in m.sequences], axis=0)
+    mds = ClassicalMDS(m.n_components, solver=m.solver).fit(d)
+    return float(procrustes(m.report.poses, mds.embedding_).error)
+
+
+#: The measures every report carries beside the paper's ``procrustes_error``, in column order.
+MEASURES: list[Measure] = [
+    Measure(
+        "coverage",
+        "policy/coverage",
+        "share of starts whose embedded trajectory reached the goal",
+        _coverage,
+    ),
+    Measure(
+        "error_reached",
+        "embedding/error_reached",
+        "Procrustes error of the starts that reached the goal, their distances embedded alone",
+        _error_reached,
+    ),
+    Measure(
+        "aliased_share",
+        "embedding/aliased_share",
+        "share of the pairs of distinct starts at distance 0 (the distance cannot tell them apart)",
+        _aliased,
+    ),
+    Measure(
+        "graded_error",
+        "embedding/graded_error",
+        "Procrustes error of the same trajectories under the graded distance "
+        "(embedding.distances.GRADED)",
+        _graded_error,
+    ),
+]
+
+
+def compute_measures(context: MeasureInput) -> dict[str, float | None]:
+    """Every :data:`MEASURES` entry of one report."""
+    return {m.name: m.compute(context) for m in MEASURES}
 
 
 def embed_distances(
@@ -198,7 +364,7 @@ def embed_distances(
     t0 = time.perf_counter()
     fit = procrustes(p, mds.embedding_)
     timings["procrustes"] = time.perf_counter() - t0
-    return EmbeddingReport(
+    report = EmbeddingReport(
         method=method,
         points=mds.embedding_,
         aligned_points=fit.aligned,
@@ -211,6 +377,10 @@ def embed_distances(
         warnings=warnings,
         distances=d,
     )
+    report.measures = compute_measures(
+        MeasureInput(report, None, None, method, n_components, solver, None)
+    )
+    return report
 
 
 def policy_quality(
@@ -254,12 +424,12 @@ def policy_quality(
     )
 
 
-def _check_distance(distance: Any) -> str:
+def _check_distance(distance: Any, name: str = "distance") -> str:
     if callable(distance):
         return getattr(distance, "__name__", "callable")
     if not isinstance(distance, str) or distance not in DISTANCES:
         raise ValueError(
-            f"distance must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
+            f"{name} must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
         )
     return distance
 
@@ -279,6 +449,7 @@ def evaluate(
     n_starts: int | None = None,
     n_spectrum: int = 10,
     solver: str = "auto",
+    graded: str | DistanceFn | None = GRADED,
 ) -> EmbeddingReport:
     """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
 
@@ -315,10 +486,13 @@ def evaluate(
         Eigenvalues kept for the scree weights and the negative share.
     solver : {"auto", "eigh", "eigsh"}, default="auto"
         Eigen-solver of classical MDS.
+    graded : str or callable or None, default=embedding.distances.GRADED
+        Distance of the ``graded_error`` measure (None: not computed).
 
     Returns
     -------
     EmbeddingReport
+        With :attr:`EmbeddingReport.measures` (:data:`MEASURES`).
 
     Raises
     ------
@@ -336,6 +510,8 @@ def evaluate(
     t_start = time.perf_counter()
     check_sensorimotor_env(env)
     label = _check_distance(distance)
+    if graded is not None:
+        _check_distance(graded, "graded")
     if aggregate not in AGGREGATES:
         raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
     timings: dict[str, float] = {}
@@ -353,15 +529,15 @@ def evaluate(
     timings["rollout"] = time.perf_counter() - t0
     _check_count(trajs.n_starts, n_components)
     t0 = time.perf_counter()
-    if aggregate == "best":
-        used = trajs.best()
-        d = trajectory_distances(used.sequences(0), distance=distance)
-    else:
-        used = trajs
-        d = np.mean(
-            [trajectory_distances(trajs.sequences(s), distance=distance) for s in range(n_samples)],
-            axis=0,
-        )
+    used = trajs.best() if aggregate == "best" else trajs
+    # A start counts as reached when its embedded trajectory did: the best sample, or every
+    # sample whose distances are averaged.
+    reached: npt.NDArray[np.bool_] = np.asarray(used.reached.all(axis=1), dtype=bool)
+    sequences = [used.sequences(s) for s in range(used.n_samples)]
+    d = np.mean(
+        [trajectory_distances(seqs, distance=distance, reached=reached) for seqs in sequences],
+        axis=0,
+    )
     timings["distances"] = time.perf_counter() - t0
     success, length, score, optimality, warnings = policy_quality(used, env)
     report = embed_distances(
@@ -377,6 +553,11 @@ def evaluate(
     report.success_rate, report.mean_length, report.mean_score = success, length, score
     report.optimality = optimality
     report.trajectories = trajs
+    t0 = time.perf_counter()
+    report.measures = compute_measures(
+        MeasureInput(report, reached, sequences, distance, n_components, solver, graded)
+    )
+    timings["measures"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_start
     return report
 
@@ -461,7 +642,7 @@ def evaluate_ballistic(
     fit = procrustes(trajs.starts, points)
     timings["procrustes"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_start
-    return EmbeddingReport(
+    report = EmbeddingReport(
         method="ballistic",
         points=points,
         aligned_points=fit.aligned,
@@ -478,3 +659,13 @@ def evaluate_ballistic(
         warnings=warnings,
         trajectories=trajs,
     )
+    # No distances: coverage only (the error over the reached starts is their Procrustes fit).
+    reached: npt.NDArray[np.bool_] = np.asarray(used.reached.all(axis=1), dtype=bool)
+    report.measures = compute_measures(
+        MeasureInput(report, reached, None, "ballistic", 1, "auto", None)
+    )
+    if reached.sum() >= 3:
+        report.measures["error_reached"] = float(
+            procrustes(trajs.starts[reached], points[reached]).error
+        )
+    return report

@@ -72,6 +72,21 @@ LAYOUTS: dict[str, tuple[str, ...]] = {
         "...........",
         ".....#.....",
     ),
+    # Corridors joined at one end: five dead-end corridors hang from the top row, the goal at its
+    # west end. Every start has a unique shortest path (north up its corridor, then west), and
+    # starts whose paths differ only in run lengths (N^r W^c) alias each other under DTW.
+    "corridors": (
+        "G.........",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+        ".#.#.#.#.#",
+    ),
     # A U-shaped corridor: the goal is at the end of one arm, starts in the other arm are close
     # in the world but far along any path.
     "u-maze": (

@@ -183,6 +183,8 @@ def test_interrupt_saves_model_and_keeps_csv(tmp_path):
         (["--eval-freq", "0"], "eval_freq must be a positive int"),
         (["-n", "0"], "n_timesteps must be a positive int; got 0"),
         (["-params", "gamma"], "takes key:value pairs"),
+        (["--distance", "frechet"], r"--distance must be one of \[.*'erp-cut'.*\]; got 'frechet'"),
+        (["--eval-max-steps", "0"], "--eval-max-steps must be an int >= 1; got 0"),
     ],
 )
 def test_bad_input_is_a_clear_error_and_writes_nothing(tmp_path, argv, match):

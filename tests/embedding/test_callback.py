@@ -201,3 +201,27 @@ def test_final_model_of_off_policy_agent_is_measured(tmp_path):
     lspi.learn(3000, callback=cb)
     steps = [r["timesteps"] for r in cb.history]
     assert len(steps) == len(set(steps))  # LSPI's last iteration was measured: no repeat
+
+
+def test_csv_and_tensorboard_carry_every_measure_and_max_steps_caps_rollouts(tmp_path):
+    from smembed.embedding.pipeline import MEASURES
+
+    env = gym.make("GridWorld-v0")
+    model = LSPI("LinearQPolicy", env, seed=0, tensorboard_log=str(tmp_path / "tb"))
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), log_path=tmp_path, seed=0, max_steps=7, log_figures=False
+    )
+    model.learn(3000, callback=cb, tb_log_name="run")
+    rows = _csv_rows(tmp_path / "embedding.csv")
+    # Capped at 7 steps, starts farther than 7 moves from the goal never arrive.
+    assert all(float(r["mean_length"]) <= 7 for r in rows)
+    assert float(rows[-1]["coverage"]) < 1
+    for m in MEASURES:
+        assert m.name in rows[0], m.name
+        _, scalars = _read_scalars(tmp_path / "tb" / "run_1", m.tag)
+        logged = [float(r[m.name]) for r in rows if r[m.name] != ""]  # None: not computable
+        assert len(logged) >= 2, m.name
+        np.testing.assert_allclose([v for _, v in scalars], logged, rtol=1e-6)
+    assert cb.last_report.coverage == pytest.approx(float(rows[-1]["coverage"]))
+    with pytest.raises(ValueError, match="max_steps must be an int >= 1 or None; got 0"):
+        SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), max_steps=0)

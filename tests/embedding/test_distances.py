@@ -65,7 +65,7 @@ def test_goal_aligned_equals_loop(seqs):
 
 @pytest.mark.parametrize("name", sorted(DISTANCES))
 def test_every_distance_is_a_symmetric_nonnegative_matrix(seqs, name):
-    D = trajectory_distances(seqs, name)
+    D = trajectory_distances(seqs, name, reached=np.arange(len(seqs)) % 2 == 0)
     assert D.shape == (len(seqs), len(seqs))
     np.testing.assert_allclose(D, D.T, atol=1e-12)
     np.testing.assert_array_equal(np.diag(D), 0.0)
@@ -83,9 +83,21 @@ def test_callable_distance(seqs):
 
 def test_unknown_name_lists_valid_names(seqs):
     with pytest.raises(
-        ValueError, match=r"distance must be one of \['dtw', 'dtw-remaining', 'goal-aligned'\]"
+        ValueError, match=r"distance must be one of \['dtw', 'dtw-cut', .*'erp', .*\]"
     ):
         trajectory_distances(seqs, "frechet")
+
+
+def test_cut_distances_need_reached(seqs):
+    with pytest.raises(ValueError, match=r"distance 'erp-cut' .* needs reached"):
+        trajectory_distances(seqs, "erp-cut")
+    with pytest.raises(ValueError, match=r"reached must hold one bool per sequence \(9\)"):
+        trajectory_distances(seqs, "erp-cut", reached=[True])
+    # Reached trajectories are never cut: with every one reached, -cut is the base distance.
+    np.testing.assert_array_equal(
+        trajectory_distances(seqs, "erp-cut", reached=np.ones(9, bool)),
+        trajectory_distances(seqs, "erp"),
+    )
 
 
 def test_distance_of_wrong_type(seqs):

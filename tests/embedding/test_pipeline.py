@@ -60,7 +60,7 @@ def test_report_contents_and_logging_dict(optimal_report):
     assert 0 <= r.negative_share <= 1 and 0 <= r.procrustes_error <= 1
     assert r.mean_length == pytest.approx(np.mean(r.poses.sum(axis=1)))  # Manhattan to (0, 0)
     assert r.mean_score == pytest.approx(np.mean(0.9 ** (r.poses.sum(axis=1) - 1)))
-    assert set(r.timings) == {"rollout", "distances", "mds", "procrustes", "total"}
+    assert set(r.timings) == {"rollout", "distances", "mds", "procrustes", "measures", "total"}
     log = r.to_dict()
     for key in (
         "embedding/procrustes_error",

@@ -1,0 +1,292 @@
+"""Trajectory distances that charge for repeating a step, and a treatment of capped trajectories.
+
+The paper's DTW (:mod:`embedding.dtw`) charges nothing for repeating a step: ``E E N W W W``
+and ``E N N W W W`` are at distance 0, so starts whose shortest paths differ only in where a run
+is longer alias each other. The distances here charge for it:
+
+``dtw_penalty(a, b, penalty)``
+    DTW with a cost ``penalty`` for every non-diagonal step (dtaidistance's ``penalty``; with
+    ``inner_dist="euclidean"`` it computes the same)::
+
+        D(i, j) = c(i-1, j-1) + min(D(i-1, j-1), D(i-1, j) + penalty, D(i, j-1) + penalty)
+
+``erp(a, b)``
+    Edit distance with real penalty (Chen & Ng, VLDB 2004) with the gap ``g = 0`` (standing
+    still): a step matched to nothing costs its own length, ``||a[i]||``. A metric.
+
+``twed(a, b, nu, lam)``
+    Time-warp edit distance (Marteau, IEEE TPAMI 2009) with time stamps ``0, 1, 2, ...``:
+    deletions cost ``||x[i] - x[i-1]|| + nu + lam``, a match
+    ``||a[i] - b[j]|| + ||a[i-1] - b[j-1]|| + 2 nu |i - j|``. A metric.
+
+Local costs are Euclidean (not squared), there is no window and no normalisation.
+
+:func:`cut_cycles` is a treatment of the trajectories that did not reach the goal: a
+deterministic policy in a deterministic world that has not arrived repeats a cycle until the
+step cap, and that repetition, not the geometry, then dominates any distance. It keeps the steps
+up to the end of the first full cycle (found from the actions alone).
+
+Why hand-written: dtaidistance has DTW with a penalty but no ERP or TWED, and its pairwise
+``dtw_ndim`` is several times slower than these kernels at our sizes; tslearn and sktime are
+heavy dependencies for three recurrences. The kernels are compiled by numba (``cache=True``)
+and run over all pairs in parallel.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numba
+import numpy as np
+import numpy.typing as npt
+from numba import prange
+
+from smembed.embedding.dtw import as_sequences
+
+__all__ = [
+    "cut_cycles",
+    "dtw_penalty",
+    "erp",
+    "pairwise_dtw_penalty",
+    "pairwise_erp",
+    "pairwise_twed",
+    "twed",
+]
+
+_DTW, _ERP, _TWED = 0, 1, 2
+
+
+@numba.njit(cache=True, nogil=True)
+def _cost(a: np.ndarray, i: int, b: np.ndarray, j: int) -> float:  # pragma: no cover
+    c = 0.0
+    for k in range(a.shape[1]):
+        t = a[i, k] - b[j, k]
+        c += t * t
+    return np.sqrt(c)
+
+
+@numba.njit(cache=True, nogil=True)
+def _pair(
+    kind: int,
+    a: np.ndarray,
+    b: np.ndarray,
+    la: np.ndarray,
+    lb: np.ndarray,
+    sa: np.ndarray,
+    sb: np.ndarray,
+    p1: float,
+    p2: float,
+) -> float:  # pragma: no cover
+    """One distance with two row buffers.
+
+    ``la, lb``: the length of every vector; ``sa, sb``: of every step ``x[i] - x[i-1]`` (``x[-1]
+    = 0``); ``p1, p2``: (penalty, -) for DTW, (nu, lam) for TWED.
+    """
+    n, m = a.shape[0], b.shape[0]
+    prev = np.empty(m + 1)
+    cur = np.empty(m + 1)
+    prev[0] = 0.0
+    for j in range(1, m + 1):
+        prev[j] = prev[j - 1] + lb[j - 1] if kind == _ERP else np.inf
+    for i in range(1, n + 1):
+        cur[0] = prev[0] + la[i - 1] if kind == _ERP else np.inf
+        for j in range(1, m + 1):
+            c = _cost(a, i - 1, b, j - 1)
+            if kind == _DTW:
+                best = prev[j - 1]
+                if prev[j] + p1 < best:
+                    best = prev[j] + p1
+                if cur[j - 1] + p1 < best:
+                    best = cur[j - 1] + p1
+                cur[j] = c + best
+            elif kind == _ERP:
+                best = prev[j - 1] + c
+                if prev[j] + la[i - 1] < best:
+                    best = prev[j] + la[i - 1]
+                if cur[j - 1] + lb[j - 1] < best:
+                    best = cur[j - 1] + lb[j - 1]
+                cur[j] = best
+            else:  # TWED with time stamps 1, 2, ... and x[0] = 0 before the sequence
+                if i > 1 and j > 1:
+                    before = _cost(a, i - 2, b, j - 2)
+                elif i > 1:
+                    before = la[i - 2]
+                elif j > 1:
+                    before = lb[j - 2]
+                else:
+                    before = 0.0
+                best = prev[j - 1] + c + before + 2.0 * p1 * abs(i - j)
+                if prev[j] + sa[i - 1] + p1 + p2 < best:
+                    best = prev[j] + sa[i - 1] + p1 + p2
+                if cur[j - 1] + sb[j - 1] + p1 + p2 < best:
+                    best = cur[j - 1] + sb[j - 1] + p1 + p2
+                cur[j] = best
+        prev, cur = cur, prev
+    return float(prev[m])
+
+
+@numba.njit(cache=True, parallel=True)
+def _all_pairs(
+    kind: int,
+    flat: np.ndarray,
+    lengths: np.ndarray,
+    steps: np.ndarray,
+    offsets: np.ndarray,
+    p1: float,
+    p2: float,
+    out: np.ndarray,
+) -> None:  # pragma: no cover
+    n = offsets.size - 1
+    for i in prange(n):
+        s, e = offsets[i], offsets[i + 1]
+        for j in range(i + 1, n):
+            t, f = offsets[j], offsets[j + 1]
+            v = _pair(
+                kind, flat[s:e], flat[t:f], lengths[s:e], lengths[t:f], steps[s:e], steps[t:f],
+                p1, p2,
+            )  # fmt: skip
+            out[i, j] = v
+            out[j, i] = v
+
+
+def _norms(seqs: list[npt.NDArray[np.float64]]) -> tuple[np.ndarray, np.ndarray]:
+    """Lengths of the vectors and of the steps between them (``x[-1] = 0``), concatenated."""
+    lengths = np.concatenate([np.linalg.norm(s, axis=1) for s in seqs])
+    steps = np.concatenate(
+        [
+            np.linalg.norm(np.diff(s, axis=0, prepend=np.zeros((1, s.shape[1]))), axis=1)
+            for s in seqs
+        ]
+    )
+    return lengths, steps
+
+
+def _one(kind: int, a: npt.ArrayLike, b: npt.ArrayLike, p1: float, p2: float) -> float:
+    x, y = as_sequences([a, b])
+    (lx, ly), (sx, sy) = ([np.linalg.norm(v, axis=1) for v in (x, y)],
+                          [_norms([v])[1] for v in (x, y)])  # fmt: skip
+    return float(_pair(kind, x, y, lx, ly, sx, sy, p1, p2))
+
+
+def _pairwise(
+    kind: int, sequences: Sequence[npt.ArrayLike], p1: float, p2: float
+) -> npt.NDArray[np.float64]:
+    seqs = as_sequences(sequences)
+    offsets = np.zeros(len(seqs) + 1, dtype=np.int64)
+    np.cumsum([s.shape[0] for s in seqs], out=offsets[1:])
+    lengths, steps = _norms(seqs)
+    out = np.zeros((len(seqs), len(seqs)))
+    _all_pairs(kind, np.concatenate(seqs, axis=0), lengths, steps, offsets, p1, p2, out)
+    return out
+
+
+def _check_nonnegative(value: float, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a float >= 0; got {value!r}.")
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a float >= 0; got {value!r}.")
+    return float(value)
+
+
+def dtw_penalty(a: npt.ArrayLike, b: npt.ArrayLike, penalty: float = 1.0) -> float:
+    """DTW with ``penalty`` added for every non-diagonal step (module docstring).
+
+    Parameters
+    ----------
+    a : array-like of shape (len_a, d) or (len_a,)
+    b : array-like of shape (len_b, d) or (len_b,)
+    penalty : float, default=1.0
+        Cost of each repeat (a step that advances one sequence only); 0 is the paper's DTW.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> dtw_penalty([1, 2, 3], [1, 2, 2, 3], penalty=0.5)
+    0.5
+    """
+    return _one(_DTW, a, b, _check_nonnegative(penalty, "penalty"), 0.0)
+
+
+def pairwise_dtw_penalty(
+    sequences: Sequence[npt.ArrayLike], penalty: float = 1.0
+) -> npt.NDArray[np.float64]:
+    """:func:`dtw_penalty` between all pairs; ``distances`` of shape (n, n), symmetric."""
+    return _pairwise(_DTW, sequences, _check_nonnegative(penalty, "penalty"), 0.0)
+
+
+def erp(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
+    """Edit distance with real penalty, gap 0 (module docstring).
+
+    Examples
+    --------
+    >>> erp([[1, 0], [0, 1]], [[1, 0]])
+    1.0
+    """
+    return _one(_ERP, a, b, 0.0, 0.0)
+
+
+def pairwise_erp(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
+    """:func:`erp` between all pairs; ``distances`` of shape (n, n), symmetric."""
+    return _pairwise(_ERP, sequences, 0.0, 0.0)
+
+
+def twed(a: npt.ArrayLike, b: npt.ArrayLike, nu: float = 0.001, lam: float = 1.0) -> float:
+    """Time-warp edit distance with time stamps 0, 1, 2, ... (module docstring).
+
+    Parameters
+    ----------
+    a, b : array-like of shape (length, d) or (length,)
+    nu : float, default=0.001
+        Stiffness: cost per step of time shift between matched elements.
+    lam : float, default=1.0
+        Cost of a deletion on top of the step it deletes.
+    """
+    nu_, lam_ = _check_nonnegative(nu, "nu"), _check_nonnegative(lam, "lam")
+    return _one(_TWED, a, b, nu_, lam_)
+
+
+def pairwise_twed(
+    sequences: Sequence[npt.ArrayLike], nu: float = 0.001, lam: float = 1.0
+) -> npt.NDArray[np.float64]:
+    """:func:`twed` between all pairs; ``distances`` of shape (n, n), symmetric."""
+    nu_, lam_ = _check_nonnegative(nu, "nu"), _check_nonnegative(lam, "lam")
+    return _pairwise(_TWED, sequences, nu_, lam_)
+
+
+def cut_cycles(sequence: npt.ArrayLike, min_repeats: int = 2) -> npt.NDArray[np.float64]:
+    """Keep a capped trajectory up to the end of its first full cycle.
+
+    Finds the period ``p`` and the start ``t0`` of the longest periodic tail
+    (``x[t] == x[t + p]`` for every ``t >= t0``) that repeats at least ``min_repeats`` times,
+    choosing the one that keeps the fewest steps, ``t0 + p``; returns ``x[: t0 + p]``. A
+    sequence without such a tail is returned whole. Apply it to the trajectories that did not
+    reach the goal only: a straight run of a successful path is periodic too.
+
+    Parameters
+    ----------
+    sequence : array-like of shape (length, d) or (length,)
+    min_repeats : int, default=2
+        How many times the cycle must be seen.
+
+    Returns
+    -------
+    ndarray of shape (kept, d)
+
+    Examples
+    --------
+    >>> cut_cycles([[0, 1], [1, 0], [0, -1], [0, 1], [0, -1], [0, 1], [0, -1]]).tolist()
+    [[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]]
+    """
+    (x,) = as_sequences([sequence])
+    n = x.shape[0]
+    best = n
+    for p in range(1, n // min_repeats + 1):
+        same = np.all(x[p:] == x[:-p], axis=1)  # same[t]: x[t] == x[t + p]
+        bad = np.flatnonzero(~same)
+        t0 = int(bad[-1]) + 1 if bad.size else 0
+        if n - t0 >= min_repeats * p and t0 + p < best:
+            best = t0 + p
+    return x[:best].copy()

@@ -1,0 +1,93 @@
+"""DTW with a penalty, ERP, TWED and the cycle cut: known answers, oracles and metric properties."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from smembed.embedding.dtw import dtw, pairwise_dtw
+from smembed.embedding.edit_distances import (
+    cut_cycles,
+    dtw_penalty,
+    erp,
+    pairwise_dtw_penalty,
+    pairwise_erp,
+    pairwise_twed,
+    twed,
+)
+
+E, N, W, Z = [0, 1], [-1, 0], [0, -1], [0, 0]
+
+
+def _seqs(seed, n=8):
+    rng = np.random.default_rng(seed)
+    return [rng.integers(-1, 2, size=(int(rng.integers(1, 10)), 2)).astype(float) for _ in range(n)]
+
+
+def test_known_answers():
+    a = np.array([E, E, N, W, W, W, Z], float)
+    b = np.array([E, N, N, W, W, W, Z], float)
+    assert dtw(a, b) == 0.0
+    # One repeat each way (E matched twice, N matched twice): 2 * penalty, or one mismatch.
+    assert dtw_penalty(a, b, penalty=0.5) == pytest.approx(1.0)
+    assert dtw_penalty(a, b, penalty=1.0) == pytest.approx(np.sqrt(2))
+    # ERP with gap 0: the single mismatch E vs N costs sqrt 2, as little as deleting E and N.
+    assert erp(a, b) == pytest.approx(np.sqrt(2))
+    assert erp([E, E, Z], [E, Z]) == pytest.approx(1.0)  # one unit move deleted
+    assert erp([Z], [E, N, Z]) == pytest.approx(2.0)  # the motor length of a path to the goal
+    assert twed(a, a) == 0.0 and twed(a, b) > 0
+
+
+def test_penalty_zero_is_the_papers_dtw():
+    seqs = _seqs(1)
+    np.testing.assert_allclose(pairwise_dtw_penalty(seqs, penalty=0.0), pairwise_dtw(seqs))
+
+
+def test_dtw_penalty_matches_dtaidistance():
+    dtw_ndim = pytest.importorskip("dtaidistance.dtw_ndim")
+    seqs = _seqs(2)
+    d = pairwise_dtw_penalty(seqs, penalty=0.7)
+    for i in range(len(seqs)):
+        for j in range(i + 1, len(seqs)):
+            ref = dtw_ndim.distance(seqs[i], seqs[j], inner_dist="euclidean", penalty=0.7)
+            assert d[i, j] == pytest.approx(ref, abs=1e-9)
+
+
+@pytest.mark.parametrize("pairwise", [pairwise_erp, pairwise_twed, pairwise_dtw_penalty])
+def test_pairwise_equals_pairs_and_is_symmetric(pairwise):
+    seqs = _seqs(3)
+    single = {pairwise_erp: erp, pairwise_twed: twed, pairwise_dtw_penalty: dtw_penalty}[pairwise]
+    d = pairwise(seqs)
+    np.testing.assert_array_equal(d, d.T)
+    np.testing.assert_array_equal(np.diag(d), 0.0)
+    assert d[0, 3] == pytest.approx(single(seqs[0], seqs[3]), abs=1e-12)
+
+
+sequence = arrays(np.float64, st.tuples(st.integers(1, 6), st.just(2)), elements=st.integers(-1, 1))
+
+
+@settings(max_examples=40, deadline=None)
+@given(sequence, sequence, sequence)
+def test_erp_and_twed_are_metrics(a, b, c):
+    for f in (erp, twed):
+        assert f(a, b) == pytest.approx(f(b, a), abs=1e-9)
+        assert f(a, c) <= f(a, b) + f(b, c) + 1e-9
+        assert f(a, a) == 0.0
+
+
+def test_cut_cycles():
+    # Stuck against a wall: N forever after two E; one N kept.
+    assert cut_cycles([E, E, N, N, N, N]).tolist() == [E, E, N]
+    # A two-step oscillation.
+    assert cut_cycles([N, E, W, E, W, E, W]).tolist() == [N, E, W]
+    # No cycle seen twice: whole.
+    assert cut_cycles([N, E, W, S := [1, 0]]).tolist() == [N, E, W, S]
+    assert cut_cycles([N, E, N, E, N], min_repeats=3).tolist() == [N, E, N, E, N]
+
+
+def test_bad_parameters():
+    with pytest.raises(ValueError, match=r"penalty must be a float >= 0; got -1"):
+        dtw_penalty([1.0], [1.0], penalty=-1)
+    with pytest.raises(TypeError, match=r"nu must be a float >= 0"):
+        twed([1.0], [1.0], nu="x")
