@@ -17,7 +17,8 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback
 
-from smembed.embedding.pipeline import MEASURES, EmbeddingReport, evaluate
+from smembed.embedding.landmark import LANDMARK_METHODS
+from smembed.embedding.pipeline import MEASURES, METHODS, EmbeddingReport, evaluate
 
 #: Columns of ``embedding.csv``, in order (weights up to ``weight_10`` follow): the paper's error,
 #: then every :data:`embedding.pipeline.MEASURES` entry (coverage, error_reached, aliased_share,
@@ -76,7 +77,13 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
         with ``seed`` so every checkpoint uses the same starts.
     n_eval_starts : int, optional
-        How many default starts (None: the env's default).
+        How many default starts (None: the env's default); up to 100,000 and more: above
+        :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts the measurement uses landmark
+        MDS (``method="auto"``), and the warnings column says so.
+    method : {"auto", "full", "landmark"}, default="auto"
+        Passed to :func:`embedding.evaluate`, as are ``n_landmarks`` and ``landmark_method``.
+    n_landmarks : int, optional
+    landmark_method : {"maxmin", "random"}, default="maxmin"
     distance : str or callable, default="dtw"
         Trajectory distance (:data:`embedding.distances.DISTANCES`; ``"dtw"`` is the paper's).
     n_components : int, default=2
@@ -119,6 +126,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         aggregate: str = "best",
         deterministic: bool = True,
         max_steps: int | None = None,
+        method: str = "auto",
+        n_landmarks: int | None = None,
+        landmark_method: str = "maxmin",
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
@@ -156,6 +166,12 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             or max_steps < 1
         ):
             raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
+        if landmark_method not in LANDMARK_METHODS:
+            raise ValueError(
+                f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
+            )
         self.eval_kwargs: dict[str, Any] = {
             "max_steps": max_steps,
             "distance": distance,
@@ -164,6 +180,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             "aggregate": aggregate,
             "deterministic": deterministic,
             "seed": seed,
+            "method": method,
+            "n_landmarks": n_landmarks,
+            "landmark_method": landmark_method,
         }
         if not isinstance(figure_freq, (int, np.integer)) or figure_freq < 1:
             raise ValueError(f"figure_freq must be a positive int; got {figure_freq!r}.")
