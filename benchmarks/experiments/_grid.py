@@ -7,6 +7,7 @@ GridWorld embedding over its walls.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,12 +17,16 @@ from smembed.envs.layouts import LAYOUTS
 
 __all__ = [
     "LAYOUTS_COMPARED",
+    "TieBreakPolicy",
     "band",
     "carry_forward",
     "draw_embedding",
     "evaluation_starts",
     "layout_rows",
     "make_env",
+    "percentile_in",
+    "resolve_layout",
+    "tie_distribution",
     "train_lspi",
 ]
 
@@ -46,7 +51,52 @@ LAYOUTS_COMPARED: dict[str, str | tuple[str, ...]] = {
     "barrier-goal-beside": _move_goal("barrier", (3, 0)),
     "four-rooms": "four-rooms",
     "u-maze": "u-maze",
+    # Corridors joined at one end: unique shortest paths, and DTW aliases half of the pairs.
+    "corridors": "corridors",
 }
+
+
+def resolve_layout(spec: str | Path) -> tuple[str, tuple[str, ...]]:
+    """Resolve the ``--layout`` of a grid experiment: a layout name or a file of rows.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A name of :data:`LAYOUTS_COMPARED` (or :data:`envs.layouts.LAYOUTS`), or the path of a text
+        file with one row per line (``#`` wall, ``.`` free, ``G`` goal; blank lines ignored).
+
+    Returns
+    -------
+    name, rows
+        The name (a file's stem) and the validated rows.
+
+    Raises
+    ------
+    ValueError
+        Neither a known name nor a file (naming the flag and the valid names), or a file whose
+        rows are not a valid layout.
+    """
+    from smembed.envs.grid_world import MOVES
+    from smembed.envs.layouts import parse_layout
+
+    text = str(spec)
+    if text in LAYOUTS_COMPARED:
+        name, rows = text, layout_rows(LAYOUTS_COMPARED[text])
+    elif text in LAYOUTS:
+        name, rows = text, LAYOUTS[text]
+    elif Path(text).is_file():
+        name = Path(text).stem
+        rows = tuple(line.strip() for line in Path(text).read_text().splitlines() if line.strip())
+    else:
+        valid = sorted(set(LAYOUTS_COMPARED) | set(LAYOUTS))
+        raise ValueError(
+            f"--layout must be one of {valid} or the path of a file of rows; got {text!r}."
+        )
+    try:
+        parse_layout(list(rows), MOVES[:4])
+    except ValueError as e:
+        raise ValueError(f"--layout {text!r}: {e}") from e
+    return name, rows
 
 
 def layout_rows(layout: str | Sequence[str]) -> tuple[str, ...]:
@@ -175,3 +225,62 @@ def _square(r: int, c: int) -> Any:
     from matplotlib.patches import Rectangle
 
     return Rectangle((c - 0.5, r - 0.5), 1, 1, color="0.3", zorder=1)
+
+
+class TieBreakPolicy:
+    """An optimal GridWorld policy that breaks ties between equally short moves at random.
+
+    An ORACLE: it reads the env's shortest-path distances (ground truth). In every state it
+    takes one of the moves that bring it one step closer to the goal, chosen once per state with
+    ``rng``, so each draw is a deterministic optimal policy (SPL 1) and different draws differ
+    only in how ties are broken. Observations are state indices (``obs_type="index"``).
+    """
+
+    def __init__(self, env: Any, rng: np.random.Generator) -> None:
+        base = env.unwrapped
+        closer = base.distance_to_goal[base.next_state] == base.distance_to_goal[:, None] - 1
+        # A random score per (state, action); the best-scoring closer move wins.
+        self.table = np.argmax(np.where(closer, rng.random(closer.shape), -1.0), axis=1)
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[npt.NDArray[np.int64], None]:  # fmt: skip
+        """Return the policy's move in each observed state."""
+        return self.table[np.asarray(observation).reshape(-1).astype(np.int64)], None
+
+
+def tie_distribution(
+    layout: str | Sequence[str], starts: npt.ArrayLike | None, n_policies: int, seed: int
+) -> list[dict[str, Any]]:
+    """Error (paper's DTW) and graded error of ``n_policies`` random tie-break optimal policies.
+
+    Returns
+    -------
+    list of dict
+        One per policy: ``policy``, ``procrustes_error``, ``graded_error``, ``aliased_share``,
+        ``optimality`` (1 by construction of the policy).
+    """
+    from smembed.embedding import evaluate
+
+    env = make_env(layout)
+    rng = np.random.default_rng(seed)
+    rows = []
+    for k in range(n_policies):
+        report = evaluate(TieBreakPolicy(env, rng), env, starts)
+        rows.append(
+            {
+                "policy": k,
+                "procrustes_error": report.procrustes_error,
+                "graded_error": report.graded_error,
+                "aliased_share": report.aliased_share,
+                "optimality": report.optimality,
+            }
+        )
+    return rows
+
+
+def percentile_in(value: float, distribution: Sequence[float]) -> float:
+    """Share (in %) of ``distribution`` at or below ``value``."""
+    d = np.asarray(distribution, dtype=float)
+    return float(100.0 * np.mean(d <= value + 1e-12))

@@ -20,7 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from smembed.benchmarks.experiments._grid import band, carry_forward, make_env
+from smembed.benchmarks.experiments._grid import (
+    band,
+    carry_forward,
+    make_env,
+    percentile_in,
+    resolve_layout,
+    tie_distribution,
+)
 from smembed.benchmarks.reproduce import (
     ReproduceConfig,
     Summary,
@@ -34,7 +41,12 @@ CLAIM = (
     "As LSPI improves the GridWorld policy, the Procrustes error of the sensorimotor embedding "
     "falls; it is compared with embodied Isomap, and a random-walk policy gives a poor embedding."
 )
-QUANTITIES = ("procrustes_error", "optimality", "success_rate", "mean_length", "negative_share")
+QUANTITIES = (
+    "procrustes_error", "coverage", "error_reached", "aliased_share", "graded_error",
+    "optimality", "success_rate", "mean_length", "negative_share",
+)  # fmt: skip
+#: Optimal policies with random tie-breaks that place the final error (see ``ties``).
+N_TIE_POLICIES = 10
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
@@ -43,7 +55,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     from smembed.embedding import evaluate_isomap, evaluate_random_walk
 
     n_samples = 4000 if config.quick else None  # None: lspi.yml's 20000
-    n_starts = 30 if config.quick else None  # None: all 99 free non-goal cells
+    n_starts = 30 if config.quick else None  # None: every free non-goal cell
+    layout_name, rows_ = resolve_layout(config.layout or "open")
     rows: list[dict[str, Any]] = []
     refs: list[dict[str, Any]] = []
     histories: list[list[dict[str, Any]]] = []
@@ -53,6 +66,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             prepared = prepare(
                 TrainConfig(
                     algo="lspi", env="GridWorld-v0", seed=seed, n_timesteps=n_samples,
+                    env_kwargs={"layout": list(rows_)},
                     n_eval_starts=n_starts, tensorboard_log=None, log_folder=tmp, figures=False,
                     verbose=0,
                 )
@@ -61,7 +75,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             history = result["history"]
             histories.append(history)
             converged_at.append(history[-1]["timesteps"] if prepared.model.converged else None)
-            env = make_env("open")
+            env = make_env(rows_)
             starts = prepared.embedding_callback.starts
             for name, report in (
                 ("embodied Isomap 2-D", evaluate_isomap(env, starts, seed=seed)),
@@ -76,7 +90,11 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
                         "n_points": report.n_points,
                     }
                 )
-    curves = {q: carry_forward([[r[q] for r in h] for h in histories]) for q in QUANTITIES}
+    curves = {
+        q: carry_forward([[np.nan if r[q] is None else r[q] for r in h] for h in histories])
+        for q in QUANTITIES
+    }
+    ties = tie_distribution(rows_, starts, 3 if config.quick else N_TIE_POLICIES, 0)
     measured = curves["procrustes_error"][1]
     iterations = np.arange(measured.shape[1])
     for seed in range(config.seeds):
@@ -89,8 +107,11 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     means = _means(curves, iterations)
     write_csv(out / "figure1_mean.csv", means)
     write_csv(out / "figure1_references.csv", refs)
-    save_figure(_figure(curves, iterations, refs, config.seeds), out / "figure1.png", palette=True)
-    return _summary(curves, iterations, refs, converged_at, n_starts, config)
+    save_figure(
+        _figure(curves, iterations, refs, config.seeds, layout_name), out / "figure1.png",
+        palette=True,
+    )  # fmt: skip
+    return _summary(curves, iterations, refs, converged_at, n_starts, config, layout_name, ties)
 
 
 def _means(curves: dict[str, Any], iterations: np.ndarray) -> list[dict[str, Any]]:
@@ -114,7 +135,11 @@ def _reference_means(refs: list[dict[str, Any]]) -> dict[str, float]:
 
 
 def _figure(
-    curves: dict[str, Any], iterations: np.ndarray, refs: list[dict[str, Any]], n_seeds: int
+    curves: dict[str, Any],
+    iterations: np.ndarray,
+    refs: list[dict[str, Any]],
+    n_seeds: int,
+    layout: str,
 ) -> Any:
     from matplotlib.figure import Figure
 
@@ -142,7 +167,7 @@ def _figure(
 
     bottom.xaxis.set_major_locator(MaxNLocator(integer=True))
     fig.suptitle(
-        f"Figure 1: LSPI on GridWorld-v0 (open 10x10), mean ± 1 sd over {n_seeds} seed(s)",
+        f"Figure 1: LSPI on GridWorld-v0 ({layout}), mean ± 1 sd over {n_seeds} seed(s)",
         fontsize="medium",
     )
     return fig
@@ -155,6 +180,8 @@ def _summary(
     converged_at: list[int | None],
     n_starts: int | None,
     config: ReproduceConfig,
+    layout: str,
+    ties: list[dict[str, Any]],
 ) -> Summary:
     err, measured = curves["procrustes_error"]
     success = curves["success_rate"][0]
@@ -185,24 +212,42 @@ def _summary(
         f"; embodied Isomap (2-D) gets {ref['embodied Isomap 2-D']:.3f}, "
         f"a random walk {ref['random walk']:.3f}."
     )
+
+    def cell(q: str, it: int) -> str:
+        return mean_sd([float(v) for v in curves[q][0][:, it] if not np.isnan(v)])
+
     table = markdown_table(
         [
             "iteration",
             "Procrustes error",
+            "coverage",
+            "error, reached starts",
+            "aliased share",
+            "graded error",
             "optimality (SPL)",
-            "reaching the goal",
             "seeds measured",
         ],
         [
             [
                 int(it),
                 mean_sd(list(err[:, it])),
-                mean_sd(list(curves["optimality"][0][:, it])),
-                mean_sd(list(success[:, it])),
+                *(cell(q, it) for q in ("coverage", "error_reached", "aliased_share",
+                                        "graded_error", "optimality")),
                 f"{int(measured[:, it].sum())}/{n}",
             ]
             for it in iterations
         ],
+    )  # fmt: skip
+    tie_errors = [r["procrustes_error"] for r in ties]
+    tie_graded = [r["graded_error"] for r in ties]
+    place = (
+        f"Against {len(ties)} optimal policies with random tie-breaks on the same starts "
+        f"(`smembed reproduce ties`): their paper's error spans {min(tie_errors):.3f}-"
+        f"{max(tie_errors):.3f} (median {np.median(tie_errors):.3f}); LSPI's final error "
+        f"{np.mean(last):.3f} sits at the {percentile_in(float(np.mean(last)), tie_errors):.0f}th "
+        f"percentile. Graded: {min(tie_graded):.3f}-{max(tie_graded):.3f}, LSPI's final "
+        f"{np.nanmean(curves['graded_error'][0][:, -1]):.3f} at the "
+        f"{percentile_in(float(np.nanmean(curves['graded_error'][0][:, -1])), tie_graded):.0f}th."
     )
     names = list(dict.fromkeys(r["method"] for r in refs))
     ref_table = markdown_table(
@@ -223,10 +268,12 @@ def _summary(
         ],
     )  # fmt: skip
     conv = ", ".join("-" if c is None else str(c) for c in converged_at)
-    starts = "all 99 free non-goal cells" if n_starts is None else f"{n_starts} random cells"
+    starts = "every free non-goal cell" if n_starts is None else f"{n_starts} random cells"
     notes = [
-        f"Starts: {starts}; trajectories capped at the env's 100 steps; LSPI with "
-        "`benchmarks/hyperparams/lspi.yml` (tabular features, gamma 0.9, uniform samples).",
+        place,
+        f"Layout `{layout}`. Starts: {starts}; trajectories capped at the env's 100 steps; "
+        "LSPI with `benchmarks/hyperparams/lspi.yml` (tabular features, gamma 0.9, uniform "
+        "samples).",
         f"LSPI reached its fixed point (no greedy action changes) at iteration {conv} (per "
         "seed); later iterations repeat that seed's last measurement (`measured` False in "
         "`figure1.csv`).",
@@ -235,13 +282,17 @@ def _summary(
         "large, so the few capped trajectories dominate the distance matrix and its first two "
         "MDS coordinates separate them from the rest instead of laying out the grid. The measure "
         "is the paper's and is kept as is.",
-        "Embodied Isomap's geodesic distances on the open grid are exact Manhattan distances "
-        "(the exploration sees every transition), which classical MDS lays out almost perfectly; "
-        "the sensorimotor embedding of the optimal policy does not reach that, since DTW between "
-        "two shortest paths to the same corner is not their distance in the world.",
     ]
+    if layout == "open":
+        notes.append(
+            "Embodied Isomap's geodesic distances on the open grid are exact Manhattan "
+            "distances (the exploration sees every transition), which classical MDS lays out "
+            "almost perfectly; the sensorimotor embedding of the optimal policy does not reach "
+            "that, since DTW between two shortest paths to the same corner is not their "
+            "distance in the world."
+        )
     return Summary(
-        title="Figure 1: Procrustes error against LSPI policy iteration (GridWorld-v0)",
+        title=f"Figure 1: Procrustes error against LSPI policy iteration (GridWorld-v0, {layout})",
         claim=CLAIM,
         verdict=verdict,
         tables=[table, ref_table],

@@ -25,6 +25,9 @@ from smembed.benchmarks.experiments._grid import (
     evaluation_starts,
     layout_rows,
     make_env,
+    percentile_in,
+    resolve_layout,
+    tie_distribution,
     train_lspi,
 )
 from smembed.benchmarks.reproduce import (
@@ -42,6 +45,8 @@ CLAIM = (
     "good two-dimensional map."
 )
 METHODS = ("sensorimotor 2-D", "Isomap 2-D", "Isomap 3-D")
+#: Optimal policies with random tie-breaks per layout that place the sensorimotor error.
+N_TIE_POLICIES = 10
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
@@ -50,12 +55,16 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
 
     n_samples = 4000 if config.quick else None  # None: lspi.yml's 20000
     n_starts = 30 if config.quick else None
-    tasks = [(name, seed) for name in LAYOUTS_COMPARED for seed in range(config.seeds)]
+    if config.layout is None:
+        layouts = {name: layout_rows(rows) for name, rows in LAYOUTS_COMPARED.items()}
+    else:
+        layouts = dict([resolve_layout(config.layout)])
+    tasks = [(name, seed) for name in layouts for seed in range(config.seeds)]
     rows: list[dict[str, Any]] = []
     points: list[dict[str, Any]] = []
     shown: dict[tuple[str, str], Any] = {}
     for name, seed in config.progress_bar(tasks, desc="figure2 (layouts x seeds)"):
-        env = make_env(LAYOUTS_COMPARED[name])
+        env = make_env(layouts[name])
         model = train_lspi(env, seed, n_samples)
         starts = evaluation_starts(env, n_starts, seed)
         reports = {
@@ -73,6 +82,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
                     "optimality": report.optimality,
                     "success_rate": report.success_rate,
                     "n_points": report.n_points,
+                    **report.measures,
                     **{f"weight_{k}": float(report.weights[k - 1]) for k in (1, 2, 3)},
                     "lspi_iterations": int(model.num_timesteps),
                     "lspi_converged": bool(model.converged),
@@ -88,13 +98,21 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
                     }  # fmt: skip
                     point.update({f"aligned_{k}": float(v) for k, v in enumerate(q)})
                     points.append(point)
+    ties: dict[str, list[float]] = {}
+    for name in config.progress_bar(layouts, desc="figure2 (tie-breaks)"):
+        env = make_env(layouts[name])
+        starts = evaluation_starts(env, n_starts, 0)
+        n_ties = 2 if config.quick else N_TIE_POLICIES
+        ties[name] = [
+            r["procrustes_error"] for r in tie_distribution(layouts[name], starts, n_ties, 0)
+        ]
     write_csv(out / "figure2.csv", rows)
     write_csv(out / "figure2_points.csv", points)
-    save_figure(_figure(shown), out / "figure2.png", palette=True)
-    return _summary(rows, n_starts, config)
+    save_figure(_figure(shown, layouts), out / "figure2.png", palette=True)
+    return _summary(rows, n_starts, config, layouts, ties)
 
 
-def _figure(shown: dict[tuple[str, str], Any]) -> Any:
+def _figure(shown: dict[tuple[str, str], Any], layouts: dict[str, tuple[str, ...]]) -> Any:
     from matplotlib.figure import Figure
 
     names = list(dict.fromkeys(name for name, _ in shown))
@@ -106,7 +124,7 @@ def _figure(shown: dict[tuple[str, str], Any]) -> Any:
             report = shown[name, method]
             draw_embedding(
                 axes[i, j],
-                LAYOUTS_COMPARED[name],
+                layouts[name],
                 report.poses,
                 report.aligned_points,
                 title=f"{name}\n{method}: error {report.procrustes_error:.3f}",
@@ -121,7 +139,13 @@ def _figure(shown: dict[tuple[str, str], Any]) -> Any:
     return fig
 
 
-def _summary(rows: list[dict[str, Any]], n_starts: int | None, config: ReproduceConfig) -> Summary:
+def _summary(
+    rows: list[dict[str, Any]],
+    n_starts: int | None,
+    config: ReproduceConfig,
+    layouts: dict[str, tuple[str, ...]],
+    ties: dict[str, list[float]],
+) -> Summary:
     names = list(dict.fromkeys(r["layout"] for r in rows))
     n = config.seeds
 
@@ -141,12 +165,21 @@ def _summary(rows: list[dict[str, Any]], n_starts: int | None, config: Reproduce
             cells.append(f"{'yes' if sm.mean() < iso.mean() else 'no'} ({wins}/{n} seeds)")
         third = {m: float(errors(name, m, "weight_3").mean()) for m in METHODS[:2]}
         cells.append(f"{third['sensorimotor 2-D']:.3f} / {third['Isomap 2-D']:.3f}")
+        cells += [
+            mean_sd(list(errors(name, "sensorimotor 2-D", key)))
+            for key in ("coverage", "aliased_share", "graded_error")
+        ]
+        t = ties[name]
+        cells.append(
+            f"{min(t):.3f}-{max(t):.3f}; {percentile_in(float(sm.mean()), t):.0f}th percentile"
+        )
         table_rows.append(cells)
     header = ["layout", *(f"{m} error" for m in METHODS),
               "sensorimotor < Isomap 2-D", "sensorimotor < Isomap 3-D",
-              "3rd-component weight, sensorimotor / Isomap"]  # fmt: skip
+              "3rd-component weight, sensorimotor / Isomap", "coverage", "DTW aliased share",
+              "graded error", "optimal tie-breaks: error range; LSPI's place"]  # fmt: skip
     table = markdown_table(header, table_rows)
-    walled = [x for x in names if any("#" in r for r in layout_rows(LAYOUTS_COMPARED[x]))]
+    walled = [x for x in names if any("#" in r for r in layouts[x])]
     controls = [x for x in names if x not in walled]
     both = [x for x in walled if x in beats["Isomap 2-D"] and x in beats["Isomap 3-D"]]
     if len(both) == len(walled):
@@ -182,6 +215,11 @@ def _summary(rows: list[dict[str, Any]], n_starts: int | None, config: Reproduce
         f"fixed point in {sum(r['lspi_converged'] for r in sm_rows)} of {len(sm_rows)} runs; "
         f"its policy is optimal (SPL 1: every start on a shortest path) in {optimal} of "
         f"{len(sm_rows)}.",
+        f"The last column: the paper's error of {len(next(iter(ties.values())))} optimal policies "
+        "with random tie-breaks on the same starts (`smembed reproduce ties`) and where LSPI's "
+        "mean error sits among them. `corridors` (corridors joined at one end) has unique "
+        "shortest paths: no ties, and DTW aliases every pair of starts whose paths differ only "
+        "in run lengths.",
         "Every layout tried is reported; none was tuned or dropped. `open` and `open-center` "
         "have no wall and are the control; `barrier-goal-below` and `barrier-goal-beside` are "
         "the `barrier` wall with the goal moved (bottom-left corner; row 3 at the wall's west "
