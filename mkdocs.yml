@@ -49,6 +49,7 @@ nav:
   - Tutorial: tutorial.md
   - Environments: environments.md
   - Measuring a policy: measuring.md
+  - What a measurement is made of: measures.md
   - Trajectory distances: distances.md
   - LSPI: lspi.md
   - Reproduction results: results.md

@@ -152,28 +152,34 @@ def _train(
 
 
 def collect(config: ReproduceConfig, cache: Path) -> list[dict[str, Any]]:
-    """Every checkpoint of every (layout, algo, seed), from the cache when it has them."""
+    """Every checkpoint of every (layout, algo, seed); each run is cached once trained.
+
+    A run's file in ``cache`` is keyed by its layout's rows, algorithm, seed and budget, so a
+    run with more seeds or layouts trains only what is missing, and an interrupted one keeps
+    what it finished.
+    """
     budget = _budget(config)
     layouts = _layouts(config)
-    key = json.dumps([layouts, ALGOS, config.seeds, budget], sort_keys=True)
-    path = cache / f"checkpoints-{hashlib.sha1(key.encode()).hexdigest()[:12]}.pkl"
-    if path.exists():
-        with open(path, "rb") as f:
-            cached: list[dict[str, Any]] = pickle.load(f)
-        return cached
     out: list[dict[str, Any]] = []
     tasks = [(name, rows, algo, s) for name, rows in layouts for algo in ALGOS
              for s in range(config.seeds)]  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         for name, rows, algo, seed in config.progress_bar(tasks, desc="measures (training)"):
-            for k, row in enumerate(_train(algo, rows, seed, budget, tmp)):
+            key = json.dumps([rows, algo, seed, budget], sort_keys=True)
+            path = cache / f"{algo}-{seed}-{hashlib.sha1(key.encode()).hexdigest()[:12]}.pkl"
+            if path.exists():
+                with open(path, "rb") as f:
+                    run: list[dict[str, Any]] = pickle.load(f)
+            else:
+                run = _train(algo, rows, seed, budget, tmp)
+                cache.mkdir(parents=True, exist_ok=True)
+                part = path.with_suffix(".tmp")
+                with open(part, "wb") as f:
+                    pickle.dump(run, f)
+                part.replace(path)  # never a half-written cache file
+            for k, row in enumerate(run):
                 out.append({"layout": name, "rows": rows, "algo": algo, "seed": seed,
                             "checkpoint": k, "n_starts": budget["n_starts"], **row})  # fmt: skip
-    cache.mkdir(parents=True, exist_ok=True)
-    tmp_path = path.with_suffix(".tmp")
-    with open(tmp_path, "wb") as f:
-        pickle.dump(out, f)
-    tmp_path.replace(path)  # never a half-written cache
     return out
 
 

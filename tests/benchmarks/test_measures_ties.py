@@ -97,6 +97,6 @@ def test_measures_and_ties_quick(tmp_path):
     verdicts = _rows(tmp_path / "measures" / "measures.csv")
     assert [v["candidate"] for v in verdicts] == list(DISTANCES)  # every candidate, failed too
     assert {v["held"] for v in verdicts} <= {"True", "False"}
-    assert list((tmp_path / "measures" / "cache").glob("checkpoints-*.pkl"))
+    assert len(list((tmp_path / "measures" / "cache").glob("*.pkl"))) == len(measures.ALGOS)
     ties = _rows(tmp_path / "ties" / "ties.csv")
     assert {r["optimality"] for r in ties} == {"1.0"}
