@@ -376,7 +376,8 @@ def run(args: argparse.Namespace) -> int:
         t = time.perf_counter()
         summary = run_experiment(name, config)
         print(
-            f"{name}: {summary.verdict} ({time.perf_counter() - t:.0f} s) -> {config.output / name}"
+            f"{name}: {summary.verdict} ({time.perf_counter() - t:.0f} s) -> "
+            f"{config.output / folder_name(name, config)}"
         )
     print(f"done in {time.perf_counter() - t0:.0f} s; `smembed reproduce readme` updates the docs")
     return 0

@@ -280,7 +280,9 @@ def tie_distribution(
     return rows
 
 
-def percentile_in(value: float, distribution: Sequence[float]) -> float:
-    """Share (in %) of ``distribution`` at or below ``value``."""
+def percentile_in(value: float, distribution: Sequence[float]) -> str:
+    """Where ``value`` sits in ``distribution``: the shares (in %) below it and equal to it."""
     d = np.asarray(distribution, dtype=float)
-    return float(100.0 * np.mean(d <= value + 1e-12))
+    below = float(100.0 * np.mean(d < value - 1e-9))
+    equal = float(100.0 * np.mean(np.abs(d - value) <= 1e-9))
+    return f"{below:.0f} % of them lower" + (f", {equal:.0f} % equal" if equal else "")

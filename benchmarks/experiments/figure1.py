@@ -240,14 +240,14 @@ def _summary(
     )  # fmt: skip
     tie_errors = [r["procrustes_error"] for r in ties]
     tie_graded = [r["graded_error"] for r in ties]
+    final_graded = float(np.nanmean(curves["graded_error"][0][:, -1]))
     place = (
         f"Against {len(ties)} optimal policies with random tie-breaks on the same starts "
         f"(`smembed reproduce ties`): their paper's error spans {min(tie_errors):.3f}-"
         f"{max(tie_errors):.3f} (median {np.median(tie_errors):.3f}); LSPI's final error "
-        f"{np.mean(last):.3f} sits at the {percentile_in(float(np.mean(last)), tie_errors):.0f}th "
-        f"percentile. Graded: {min(tie_graded):.3f}-{max(tie_graded):.3f}, LSPI's final "
-        f"{np.nanmean(curves['graded_error'][0][:, -1]):.3f} at the "
-        f"{percentile_in(float(np.nanmean(curves['graded_error'][0][:, -1])), tie_graded):.0f}th."
+        f"{np.mean(last):.3f}: {percentile_in(float(np.mean(last)), tie_errors)}. Graded: "
+        f"{min(tie_graded):.3f}-{max(tie_graded):.3f}; LSPI's final {final_graded:.3f}: "
+        f"{percentile_in(final_graded, tie_graded)}."
     )
     names = list(dict.fromkeys(r["method"] for r in refs))
     ref_table = markdown_table(

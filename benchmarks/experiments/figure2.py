@@ -170,14 +170,12 @@ def _summary(
             for key in ("coverage", "aliased_share", "graded_error")
         ]
         t = ties[name]
-        cells.append(
-            f"{min(t):.3f}-{max(t):.3f}; {percentile_in(float(sm.mean()), t):.0f}th percentile"
-        )
+        cells.append(f"{min(t):.3f}-{max(t):.3f}; {percentile_in(float(sm.mean()), t)}")
         table_rows.append(cells)
     header = ["layout", *(f"{m} error" for m in METHODS),
               "sensorimotor < Isomap 2-D", "sensorimotor < Isomap 3-D",
               "3rd-component weight, sensorimotor / Isomap", "coverage", "DTW aliased share",
-              "graded error", "optimal tie-breaks: error range; LSPI's place"]  # fmt: skip
+              "graded error", "optimal tie-breaks: range; LSPI's mean against them"]  # fmt: skip
     table = markdown_table(header, table_rows)
     walled = [x for x in names if any("#" in r for r in layouts[x])]
     controls = [x for x in names if x not in walled]

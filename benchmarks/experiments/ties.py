@@ -38,7 +38,7 @@ CRITERION = (
 
 def n_policies(config: ReproduceConfig) -> int:
     """Optimal policies drawn per layout and seed."""
-    return 4 if config.quick else 20
+    return 2 if config.quick else 4
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:

@@ -59,9 +59,11 @@ def test_figure1_quick(tmp_path):
     _png(out / "figure1.png")
     rows = _rows(out / "figure1.csv")
     assert _columns(out / "figure1.csv") == [
-        "seed", "iteration", "procrustes_error", "optimality", "success_rate", "mean_length",
-        "negative_share", "measured",
+        "seed", "iteration", "procrustes_error", "coverage", "error_reached", "aliased_share",
+        "graded_error", "optimality", "success_rate", "mean_length", "negative_share", "measured",
     ]  # fmt: skip
+    # One trajectory per start: coverage is the success rate.
+    assert all(r["coverage"] == r["success_rate"] for r in _rows(out / "figure1.csv"))
     errors = [float(r["procrustes_error"]) for r in rows]
     iterations = [int(r["iteration"]) for r in rows]
     assert iterations == list(range(len(rows))) and len(rows) >= 3

@@ -153,7 +153,7 @@ def test_evaluation_starts():
 @pytest.mark.parametrize(
     ("layout", "match"),
     [
-        ("nope", r"layout must be one of \['barrier', 'four-rooms'"),
+        ("nope", r"layout must be one of \['barrier', 'corridors', 'four-rooms'"),
         (["G..", ".."], "row 1 has 2 characters, row 0 has 3"),
         (["...", "..."], "exactly one goal 'G'; found 0"),
         (["G..", "..G"], r"found 2 at \(row 0, column 0\), \(row 1, column 2\)"),
