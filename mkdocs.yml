@@ -39,7 +39,7 @@ plugins:
             show_signature_annotations: true
             separate_signature: true
 validation:
-  omitted_files: warn
+  omitted_files: info  # pages not (yet) in the nav are built and linkable
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn
@@ -49,11 +49,12 @@ nav:
   - Tutorial: tutorial.md
   - Environments: environments.md
   - Measuring a policy: measuring.md
-  - What a measurement is made of: measures.md
   - Trajectory distances: distances.md
+  - Scale (landmark MDS): scale.md
   - LSPI: lspi.md
   - Reproduction results: results.md
   - Benchmarks: benchmarks.md
+  - The geometry suite: suite.md
   - Extending: extending.md
   - Development: development.md
   - API reference:

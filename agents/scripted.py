@@ -13,6 +13,9 @@ rollout code path evaluates them, SB3 models and LSPI alike. The paper's RovingE
 - :class:`HandCodedOraclePolicy`: near-optimal, reads the ground-truth pose (an oracle).
 - :class:`BallisticPolicy`: one jump to the goal, learned by stochastic estimation from rewards
   only, generalised to new starts by nearest neighbours on the eye's pixels.
+
+And for GridWorld, :class:`ShortestPathOraclePolicy`: a shortest path from every cell (an oracle,
+the geometry suite's ceiling).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed.envs.grid_world import GridWorldEnv
 from smembed.envs.roving_eye import RovingEyeEnv
 from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS
 
@@ -36,6 +40,17 @@ def _as_batch(observation: Any, shape: tuple[int, ...] | None) -> tuple[npt.NDAr
     if shape is not None and obs.shape == tuple(shape):
         return obs[None], True
     return obs, False
+
+
+def _pose_batch(observation: Any, who: str, axes: str) -> tuple[npt.NDArray[np.float64], bool]:
+    """Poses of an oracle's observation as a float batch (n, 2), and whether one was given."""
+    poses, single = _as_batch(observation, (2,))
+    if poses.ndim != 2 or poses.shape[1] != 2:
+        raise ValueError(
+            f"{who} observes {axes} poses: wrap the env with envs.PoseObservation; got "
+            f"observations of shape {np.shape(observation)}."
+        )
+    return poses.astype(np.float64), single
 
 
 def _roving_eye(env: Any, who: str) -> RovingEyeEnv:
@@ -210,13 +225,7 @@ class HandCodedOraclePolicy:
         actions : ndarray of shape (n,) or (n, 2)
         state : None
         """
-        poses, single = _as_batch(observation, (2,))
-        if poses.ndim != 2 or poses.shape[1] != 2:
-            raise ValueError(
-                "HandCodedOraclePolicy observes (x, y) poses: wrap the env with "
-                f"envs.PoseObservation; got observations of shape {np.shape(observation)}."
-            )
-        poses = poses.astype(np.float64)
+        poses, single = _pose_batch(observation, "HandCodedOraclePolicy", "(x, y)")
         if self.action_type == "discrete16":
             after = np.clip(poses[:, None, :] + self.moves[None], self.low, self.high)
             dist = np.hypot(*(after - self.goal).transpose(2, 0, 1))
@@ -224,6 +233,57 @@ class HandCodedOraclePolicy:
         else:
             actions = np.clip((self.goal - poses) / self.max_displacement, -1, 1)
             actions = actions.astype(np.float32)
+        return (actions[0] if single else actions), None
+
+
+class ShortestPathOraclePolicy:
+    """A shortest path to the goal from every GridWorld cell. An ORACLE: it reads the true pose.
+
+    From each cell it takes the first action (in :class:`envs.Action` order) whose target cell is
+    one step closer to the goal by breadth-first search (``env.distance_to_goal``), so every start
+    reaches the goal in ``shortest_path_lengths`` steps (SPL 1). Like
+    :class:`HandCodedOraclePolicy` it observes ``(row, col)`` poses: wrap the env with
+    :class:`envs.PoseObservation`. It is the ceiling of the geometry suite on GridWorld.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A GridWorld environment (wrapped or not); its transition and distance tables are read.
+    """
+
+    def __init__(self, env: Any) -> None:
+        base = getattr(env, "unwrapped", env)
+        if not isinstance(base, GridWorldEnv):
+            raise TypeError(
+                f"{type(self).__name__} needs a GridWorld environment; got {type(base).__name__}."
+            )
+        self.env = base
+        after = base.distance_to_goal[base.next_state]  # (n_states, n_actions)
+        self.actions: npt.NDArray[np.int64] = np.argmin(after, axis=1)
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[Any], State]:
+        """Shortest-path actions for a batch of ``(row, col)`` poses.
+
+        Parameters
+        ----------
+        observation : array-like of shape (n, 2) or (2,)
+            Ground-truth poses (the observation of :class:`envs.PoseObservation`).
+        state, episode_start, deterministic : ignored (the policy is deterministic)
+
+        Returns
+        -------
+        actions : ndarray of int, shape (n,) (or a scalar for one pose)
+        state : None
+        """
+        poses, single = _pose_batch(observation, "ShortestPathOraclePolicy", "(row, col)")
+        states = [self.env.state_of(p) for p in poses]
+        actions = self.actions[states]
         return (actions[0] if single else actions), None
 
 
