@@ -461,13 +461,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the named experiment(s)."""
+    """Run the named experiment(s); a bad flag or a missing README is a one-line error."""
+    from smembed.benchmarks.cli import UsageError
+    from smembed.benchmarks.train import check_writable
+
     if args.name == "readme":
+        if not Path(args.readme).is_file():
+            raise UsageError(
+                f"--readme must be the project's README.md (run in a checkout or pass --readme); "
+                f"got {args.readme!r}, which is not a file."
+            )
         page = None if args.page is None else Path(args.page)
-        n = update_readme(Path(args.output), Path(args.readme), page)
+        try:
+            n = update_readme(Path(args.output), Path(args.readme), page)
+        except ValueError as e:
+            raise UsageError(str(e)) from e
         print(f"{args.readme} and its Results page rebuilt from {n} summaries in {args.output}/")
         return 0
     try:
+        check_writable("--output", args.output)
         config = ReproduceConfig(
             seeds=args.seeds, quick=args.quick, output=Path(args.output),
             progress=not args.no_progress, image=args.image, eval_starts=args.eval_starts,
@@ -493,7 +505,7 @@ def run(args: argparse.Namespace) -> int:
                     f"got {args.name!r}."
                 )
     except ValueError as e:
-        raise SystemExit(f"smembed reproduce: error: {e}") from e
+        raise UsageError(str(e)) from e
     t0 = time.perf_counter()
     shared: dict[Any, Any] = {}  # work the experiments share (``SHARED_WORK``)
     for name in names:

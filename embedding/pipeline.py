@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from smembed._checks import OneOf, check
 from smembed._timing import timed
 from smembed.embedding.distances import DISTANCES, GRADED, DistanceFn, trajectory_distances
 from smembed.embedding.landmark import (
@@ -656,8 +657,7 @@ def evaluate(
     label = _check_distance(distance)
     if graded is not None:
         _check_distance(graded, "graded")
-    if aggregate not in AGGREGATES:
-        raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    check("aggregate", aggregate, OneOf(AGGREGATES))
     landmark_ok = _check_method(method, landmark_method, distance, aggregate, n_samples)
     timings: dict[str, float] = {}
     trajs = _rollout_head(
@@ -828,8 +828,7 @@ def evaluate_ballistic(
         ``method="ballistic"``; ``success_rate`` tells how many jumps landed on the goal.
     """
     t_start = time.perf_counter()
-    if aggregate not in AGGREGATES:
-        raise ValueError(f"aggregate must be one of {AGGREGATES}; got {aggregate!r}.")
+    check("aggregate", aggregate, OneOf(AGGREGATES))
     timings: dict[str, float] = {}
     trajs = _rollout_head(
         policy, env, starts, timings, 1, n_samples=n_samples, deterministic=deterministic,

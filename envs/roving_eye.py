@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
+from smembed._checks import Bool, Int, OneOf, ParameterError, Real, check
 from smembed.envs.saliency import DIRECTIONS, N_DIRECTIONS, Scene, get_scene, kernel_radius
 
 #: The default photograph (shipped inside scikit-learn) and the factor it is downscaled by.
@@ -132,11 +133,7 @@ def _is_int(v: Any) -> bool:
 
 
 def _positive(name: str, v: Any) -> float:
-    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a positive number; got {v!r}.")
-    if not (math.isfinite(float(v)) and float(v) > 0):
-        raise ValueError(f"{name} must be a positive finite number; got {v!r}.")
-    return float(v)
+    return float(check(name, v, Real(0, low_open=True)))
 
 
 _UNKNOWN = -2  # reach_steps not computed yet
@@ -235,17 +232,14 @@ def _check_options(
     render_modes: list[str], action_type: str, ballistic: Any, render_mode: str | None
 ) -> None:
     """Validate the action type, ``ballistic`` and the render mode (one-line errors)."""
-    if action_type not in ACTION_TYPES:
-        raise ValueError(f"action_type must be one of {ACTION_TYPES}; got {action_type!r}.")
-    if not isinstance(ballistic, (bool, np.bool_)):
-        raise TypeError(f"ballistic must be a bool; got {ballistic!r}.")
+    check("action_type", action_type, OneOf(ACTION_TYPES))
+    check("ballistic", ballistic, Bool())
     if ballistic and action_type != "continuous":
         raise ValueError(
             "ballistic=True needs action_type='continuous' (one jump of any length); "
             f"got action_type={action_type!r}."
         )
-    if render_mode is not None and render_mode not in render_modes:
-        raise ValueError(f"render_mode must be one of {render_modes} or None; got {render_mode!r}.")
+    check("render_mode", render_mode, OneOf((*render_modes, None)))
 
 
 def load_scene(
@@ -413,10 +407,8 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         if eval_starts not in EVAL_STARTS:
             raise ValueError(f"eval_starts must be one of {EVAL_STARTS}; got {eval_starts!r}.")
         self.eval_starts = eval_starts
-        if not _is_int(render_scale) or render_scale < 1:
-            raise ValueError(f"render_scale must be an int >= 1; got {render_scale!r}.")
-        if not _is_int(max_steps) or max_steps < 1:
-            raise ValueError(f"max_steps must be an int >= 1; got {max_steps!r}.")
+        check("render_scale", render_scale, Int(low=1))
+        check("max_steps", max_steps, Int(low=1))
         self.scene: Scene = load_scene(image, eye_size, sigma, merge_radius)
         sc = self.scene
         self.step_size = _positive("step_size", step_size)
@@ -600,13 +592,17 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
     ) -> tuple[npt.NDArray[np.uint8], SupportsFloat, bool, bool, dict[str, Any]]:
         """Move the eye (clipped to the pose domain); an episode's last step pays the reward."""
         if self.action_type == "discrete16":
-            if not 0 <= action < N_DIRECTIONS:
-                raise ValueError(f"action must be an int in 0..{N_DIRECTIONS - 1}; got {action!r}.")
-            dx, dy = self._moves[action]
+            if not self.action_space.contains(action):
+                raise ParameterError("action", f"an int in [0, {N_DIRECTIONS - 1}]", action)
+            dx, dy = self._moves[int(action)]
         else:
-            a0, a1 = float(action[0]), float(action[1])
-            if not (math.isfinite(a0) and math.isfinite(a1)):
-                raise ValueError(f"action must be finite; got {action!r}.")
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = np.full(0, np.nan)
+            if a.shape != (2,) or not np.all(np.isfinite(a)):
+                raise ParameterError("action", "a finite array of shape (2,)", action)
+            a0, a1 = float(a[0]), float(a[1])
             m = self.max_displacement
             dx, dy = m * min(max(a0, -1.0), 1.0), m * min(max(a1, -1.0), 1.0)
         x, y = self.pose
@@ -794,8 +790,7 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         ndarray of shape (n, 2)
             Integer-valued ``(x, y)`` poses as floats, row-major.
         """
-        if n is not None and (not _is_int(n) or n < 1):
-            raise ValueError(f"n must be an int >= 1; got {n!r}.")
+        check("n", n, Int(low=1, none=True))
         want = 100 if n is None else int(n)
         rng = self.np_random if rng is None else rng
         if self.eval_starts == "region":
@@ -820,7 +815,7 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
             )
         if n is not None and found < want:
             n_ok = int(np.count_nonzero(self.reach_steps() > 0))
-            raise ValueError(f"n must be an int in [1, {n_ok}]; got {n!r}.")
+            raise ParameterError("n", f"an int in [1, {n_ok}]", n)
         return self._starts[np.sort(np.concatenate(chosen))]
 
     def gradient_directions(self, observations: npt.ArrayLike) -> npt.NDArray[np.int64]:

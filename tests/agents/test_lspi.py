@@ -298,11 +298,33 @@ def test_logger_records_each_iteration(tmp_path):
     assert {"time/collect_s", "time/lstdq_s", "train/n_samples"} <= set(rows[0])
 
 
-def test_tensorboard_log_and_progress_bar(tmp_path, capsys):
-    pytest.importorskip("tensorboard")
+def test_tensorboard_log_and_progress_bar(tmp_path, monkeypatch):
+    from stable_baselines3.common import callbacks
+
+    bars = []
+
+    class Bar:  # records what SB3's ProgressBarCallback tells its tqdm bar
+        def __init__(self, total):
+            self.total, self.n, self.closed = total, 0, False
+            bars.append(self)
+
+        def update(self, k):
+            self.n += k
+
+        def refresh(self):
+            pass
+
+        def close(self):
+            self.closed = True
+
+    monkeypatch.setattr(callbacks, "tqdm", Bar)
     model = LSPI("LinearQPolicy", make("open"), tensorboard_log=str(tmp_path), seed=0)
-    model.learn(3000, progress_bar=True, tb_log_name="run")
+    rec = Recorder()
+    model.learn(3000, callback=rec, progress_bar=True, tb_log_name="run")
     assert glob.glob(str(tmp_path / "run_1" / "events.out.tfevents.*"))
+    # one bar over the policy iterations, advanced once per iteration, then closed
+    (bar,) = bars
+    assert bar.total == model.max_iterations and bar.n == len(rec.steps) >= 2 and bar.closed
 
 
 def test_save_load_round_trip(tmp_path):
@@ -371,13 +393,13 @@ def test_untrained_policy_breaks_ties_by_seeded_scores():
 @pytest.mark.parametrize(
     "kwargs,match",
     [
-        ({"gamma": 1.5}, r"gamma must be in \[0, 1\]; got 1.5"),
+        ({"gamma": 1.5}, r"gamma must be a number in \[0, 1\]; got 1.5"),
         ({"max_iterations": 0}, "max_iterations must be an int >= 1; got 0"),
-        ({"tol": -1.0}, "tol must be finite and >= 0; got -1.0"),
-        ({"ridge": float("nan")}, "ridge must be finite and >= 0"),
-        ({"epsilon": 2}, r"epsilon must be in \[0, 1\]"),
-        ({"tie_tol": 3.0}, r"tie_tol must be in \[0, 1\]"),
-        ({"sampling": "grid"}, r"sampling must be one of \['auto', 'uniform', 'random-walk'\]"),
+        ({"tol": -1.0}, "tol must be a number >= 0; got -1.0"),
+        ({"ridge": float("nan")}, "ridge must be a number >= 0; got nan"),
+        ({"epsilon": 2}, r"epsilon must be a number in \[0, 1\]; got 2"),
+        ({"tie_tol": 3.0}, r"tie_tol must be a number in \[0, 1\] or None; got 3.0"),
+        ({"sampling": "grid"}, "sampling must be one of 'auto', 'uniform', 'random-walk'; got"),
         ({"features": "fourier"}, r"features must be one of \['rbf', 'tabular'\]"),
     ],
 )
@@ -387,7 +409,7 @@ def test_bad_hyperparameters(kwargs, match):
 
 
 def test_bad_features_type_and_policy_name():
-    with pytest.raises(TypeError, match=r"gamma must be a number; got '0\.9'"):
+    with pytest.raises(TypeError, match=r"gamma must be a number in \[0, 1\]; got '0\.9'"):
         LSPI("LinearQPolicy", make("open"), gamma="0.9")
     with pytest.raises(TypeError, match="features must be a name or a BasisFunction"):
         LSPI("LinearQPolicy", make("open"), features=3)
@@ -397,9 +419,9 @@ def test_bad_features_type_and_policy_name():
 
 def test_bad_total_timesteps():
     model = LSPI("LinearQPolicy", make("open"))
-    with pytest.raises(ValueError, match="total_timesteps must be >= 1"):
+    with pytest.raises(ValueError, match="total_timesteps must be an int >= 1; got 0"):
         model.learn(0)
-    with pytest.raises(TypeError, match="total_timesteps must be an int"):
+    with pytest.raises(TypeError, match="total_timesteps must be an int >= 1; got"):
         model.learn(10.5)
 
 
@@ -431,10 +453,20 @@ def test_uniform_sampling_needs_evaluation_starts():
 
 
 def test_policy_is_a_sb3_policy():
-    from smembed.embedding.protocol import Policy
+    from stable_baselines3.common.policies import BasePolicy
 
-    model = LSPI(LinearQPolicy, make("open"))
-    assert isinstance(model.policy, LinearQPolicy) and isinstance(model, Policy)
+    model = LSPI(LinearQPolicy, make("open"), seed=0).learn(3000)
+    assert isinstance(model.policy, LinearQPolicy) and isinstance(model.policy, BasePolicy)
+    # SB3's predict through the policy is the greedy action of the linear Q function
+    obs = np.arange(model.basis.n_states)
+    q = np.column_stack(
+        [model.basis.features(obs, np.full(len(obs), a)) @ model.policy.w for a in range(4)]
+    )
+    actions, _ = model.predict(obs)
+    np.testing.assert_array_equal(actions, model.policy.predict(obs)[0])
+    best = q.max(axis=1)
+    assert np.all(q[obs, actions] >= best - model.tie_tol * np.abs(best) - 1e-12)
+    assert len(np.unique(actions)) > 1  # not a constant policy
     assert set(model.policy.state_dict()) == {"weights", "tie_scores"}
     with pytest.raises(ValueError, match="weights must have shape"):
         model.policy.set_weights(np.zeros(3))

@@ -1,6 +1,7 @@
 """``smembed reproduce measures`` and ``ties``, ``--layout``: known answers and the quick runs."""
 
 import csv
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -70,20 +71,23 @@ def test_tie_break_policies_are_optimal_and_differ():
     assert all(np.array_equal(tables[0], t) for t in tables)
 
 
-def test_layout_flag(tmp_path):
+def test_layout_flag(tmp_path, capsys):
     path = tmp_path / "mine.txt"
     path.write_text("G..\n.#.\n...\n")
     assert resolve_layout(str(path)) == ("mine", ("G..", ".#.", "..."))
-    with pytest.raises(
-        SystemExit, match=r"--layout must be one of \[.*'corridors'.*\] or the path"
-    ):
-        cli(["reproduce", "figure1", "--layout", "nope", "--output", str(tmp_path / "r")])
-    with pytest.raises(SystemExit, match=r"--layout applies to the grid experiments"):
-        cli(["reproduce", "table1", "--layout", "open", "--output", str(tmp_path / "r")])
     bad = tmp_path / "bad.txt"
     bad.write_text("G.\n..x\n")
-    with pytest.raises(SystemExit, match=r"--layout .*bad.txt.*: layout rows must all have"):
-        cli(["reproduce", "ties", "--layout", str(bad), "--output", str(tmp_path / "r")])
+    cases = [
+        (
+            ["figure1", "--layout", "nope"],
+            r"--layout must be one of \[.*'corridors'.*\] or the path",
+        ),
+        (["table1", "--layout", "open"], r"--layout applies to the grid experiments"),
+        (["ties", "--layout", str(bad)], r"--layout .*bad.txt.*: layout rows must all have"),
+    ]
+    for argv, match in cases:
+        assert cli(["reproduce", *argv, "--output", str(tmp_path / "r")]) == 2
+        assert re.search(match, capsys.readouterr().err)
     assert not (tmp_path / "r").exists()  # nothing written before the error
 
 

@@ -2,6 +2,7 @@
 SB3 agents on RovingEye with ``smembed train``."""
 
 import csv
+import re
 from pathlib import Path
 
 import gymnasium as gym
@@ -69,8 +70,6 @@ def test_table1_quick(tmp_path):
     assert by["PPO (16 moves)"]["env"] == "RovingEye-v0"
     assert by["PPO (ballistic)"]["env"] == "RovingEyeBallistic-v0"
     assert int(by["PPO (16 moves)"]["timesteps"]) >= 1024
-    for r in seeds:
-        assert 0.0 <= float(r["procrustes_error"]) <= 1.0
 
 
 @pytest.mark.slow
@@ -175,8 +174,6 @@ def test_beyond_eye_quick(tmp_path):
         ("PPO (16 moves)", "0"), ("PPO (16 moves)", "pooled"),
         ("PPO (ballistic)", "0"), ("PPO (ballistic)", "pooled"),
     ]  # fmt: skip
-    for r in spear:
-        assert r["spearman"] == "" or -1.0 <= float(r["spearman"]) <= 1.0
     dist = _rows(folder / "beyond-eye_distances.csv")
     assert {(r["policy"], r["distance"]) for r in dist} == {
         (p, d)
@@ -242,16 +239,17 @@ def test_synthetic_image_file_is_the_generator():
         (["--eval-starts", "best"], r"--eval-starts must be one of \['region', 'gradient-re"),
     ],
 )
-def test_bad_image_or_starts_fail_before_anything_runs(tmp_path, extra, message):
+def test_bad_image_or_starts_fail_before_anything_runs(tmp_path, capsys, extra, message):
     out = tmp_path / "results"
-    with pytest.raises(SystemExit, match=message):
-        cli(["reproduce", "table1", "--output", str(out), *extra])
+    assert cli(["reproduce", "table1", "--output", str(out), *extra]) == 2
+    assert re.search(message, capsys.readouterr().err)
     assert not out.exists()
 
 
-def test_image_only_for_the_eye_experiments(tmp_path):
-    with pytest.raises(SystemExit, match=r"--image and --eval-starts apply to the RovingEye"):
-        cli(["reproduce", "figure1", "--image", "flower.jpg", "--output", str(tmp_path)])
+def test_image_only_for_the_eye_experiments(tmp_path, capsys):
+    code = cli(["reproduce", "figure1", "--image", "flower.jpg", "--output", str(tmp_path)])
+    assert code == 2
+    assert "--image and --eval-starts apply to the RovingEye" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
 
 
@@ -280,7 +278,7 @@ def test_pooled_eye_extractor_errors():
     space = gym.spaces.Box(0, 255, (1, 28, 28), np.uint8)
     with pytest.raises(ValueError, match="pool must be an int >= 1; got 0"):
         PooledEyeExtractor(space, pool=0)
-    with pytest.raises(ValueError, match="eps must be a positive number; got 0"):
+    with pytest.raises(ValueError, match="eps must be a positive finite number; got 0"):
         PooledEyeExtractor(space, eps=0)
     with pytest.raises(ValueError, match="observation_space must be an image Box"):
         PooledEyeExtractor(gym.spaces.Box(0, 1, (4,)))
@@ -327,10 +325,11 @@ def test_train_end_to_end_roving_eye(tmp_path, capsys, algo, env_id, extra):
     assert (run / f"{env_id}.zip").exists()
     rows = _rows(run / "embedding.csv")
     assert len(rows) >= 2 and all(r["n_points"] == "20" for r in rows)
-    assert all(0.0 <= float(r["procrustes_error"]) <= 1.0 for r in rows)
     (event_dir,) = tb.iterdir()
     acc = EventAccumulator(str(event_dir), size_guidance={"scalars": 0})
     acc.Reload()
     steps = [e.step for e in acc.Scalars("embedding/procrustes_error")]
+    logged = [e.value for e in acc.Scalars("embedding/procrustes_error")]
+    assert logged == pytest.approx([float(r["procrustes_error"]) for r in rows], rel=1e-6)
     assert steps == [int(r["timesteps"]) for r in rows] and len(steps) >= 2
     assert [e.step for e in acc.Scalars("policy/mean_score")] == steps

@@ -8,6 +8,7 @@ from stable_baselines3.common.logger import configure
 
 from smembed import envs  # noqa: F401  (registers the ids)
 from smembed.agents import LSPI
+from smembed.embedding import evaluate
 from smembed.embedding.callback import CSV_COLUMNS, SensorimotorEmbeddingCallback
 
 
@@ -100,7 +101,9 @@ def test_poor_policy_is_logged_not_fatal(tmp_path):
     row = cb.history[-1]
     assert row["success_rate"] == 0.0
     assert "no start reached the goal" in row["warnings"]
-    assert report is None or report.procrustes_error == pytest.approx(1.0)
+    # a report, not a failure: every trajectory is the same, so the error is 1 by definition
+    assert report is not None and report.procrustes_error == 1.0
+    assert "all trajectories identical" in row["warnings"] and cb.n_failed == 0
     assert _csv_rows(tmp_path / "embedding.csv")[0]["warnings"] == row["warnings"]
 
 
@@ -133,11 +136,15 @@ def test_existing_csv_is_never_overwritten(tmp_path):
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        ({"eval_freq": 0}, ValueError, "eval_freq must be a positive int; got 0"),
-        ({"eval_freq": True}, ValueError, "eval_freq must be a positive int; got True"),
-        ({"starts": [[0, 1]]}, ValueError, r"starts must be an array of shape \(n >= 2"),
-        ({"method": "sparse"}, ValueError, r"method must be one of \('auto', 'full'"),
-        ({"landmark_method": "grid"}, ValueError, r"landmark_method must be one of"),
+        ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1; got 0"),
+        ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1; got True"),
+        (
+            {"starts": [[0, 1]]},
+            ValueError,
+            r"starts must be an array .* n >= 3 \(n_components \+ 1\); got \(1, 2\)",
+        ),
+        ({"method": "sparse"}, ValueError, r"method must be one of 'auto', 'full'"),
+        ({"landmark_method": "grid"}, ValueError, r"landmark_method must be 'maxmin' or 'random'"),
     ],
 )
 def test_bad_arguments(kwargs, exc, match):
@@ -181,7 +188,7 @@ def test_figures_every_figure_freq_checkpoints_and_at_the_end(tmp_path):
     steps = [r["timesteps"] for r in cb.history]
     drawn = sorted(int(p.stem.split("_")[1]) for p in (tmp_path / "figures").glob("embedding_*"))
     assert drawn == sorted({*steps[::3], steps[-1]})
-    with pytest.raises(ValueError, match="figure_freq must be a positive int; got 0"):
+    with pytest.raises(ValueError, match="figure_freq must be an int >= 1; got 0"):
         SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), figure_freq=0)
 
 
@@ -196,7 +203,12 @@ def test_final_model_of_off_policy_agent_is_measured(tmp_path):
     model.learn(200, callback=cb)
     steps = [r["timesteps"] for r in cb.history]
     assert steps == [0, 100, 200, 200]  # the last row: after DQN's final gradient step
-    assert cb._measured_fingerprint == cb._fingerprint()
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    last = cb.history[-1]
+    assert (last["procrustes_error"], last["mean_length"]) == (
+        final.procrustes_error,
+        final.mean_length,
+    )
 
     lspi = LSPI("LinearQPolicy", gym.make("GridWorld-v0"), seed=0)
     cb = SensorimotorEmbeddingCallback(gym.make("GridWorld-v0"), n_eval_starts=10, seed=0)
