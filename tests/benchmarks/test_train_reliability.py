@@ -40,7 +40,10 @@ CASES = [
     (["--env-kwargs", "layout:42"], "--env-kwargs layout must be one of ['barrier'"),
     (["--env-kwargs", "layout:['G']"], "a free cell besides the goal"),
     (["--env-kwargs", "n_actions:4.0"], "--env-kwargs n_actions must be 4 or 8; got 4.0"),
-    (["--env", "RovingEye-v0", "--env-kwargs", "image:/nonexistent.png"], "image file not found"),
+    (
+        ["--env", "RovingEye-v0", "--env-kwargs", "image:/nonexistent.png"],
+        "no file '/nonexistent.png'",
+    ),
     (["--device", "cuda:7"], "--device must be a device this machine has (cpu"),
     (["--device", "gpu"], "--device must be a torch device"),
     (["--algo", "ppp"], "Did you mean 'ppo'"),
@@ -49,7 +52,7 @@ CASES = [
     (["--eval-freq", "0"], "--eval-freq must be an int >= 1 or None; got 0"),
     (["-n", "0"], "--n-timesteps must be an int >= 1 or None; got 0"),
     (["-params", "gamma"], "takes key:value pairs"),
-    (["--distance", "frechet"], "--distance must be one of ['dtw', 'dtw-cut'"),
+    (["--distance", "frechet"], "'erp-cut', 'twed-cut'; got 'frechet'"),
     (["--eval-max-steps", "0"], "--eval-max-steps must be an int >= 1; got 0"),
 ]
 
