@@ -39,7 +39,11 @@ EXPERIMENTS: dict[str, str] = {
     "figure6": "RovingEye-v0: ground truth, gradient and ballistic embeddings",
     "beyond-grid": "beyond the paper: DQN and PPO on GridWorld-v0, trajectory-distance variants",
     "beyond-eye": "beyond the paper: SB3 agents on RovingEye-v0, trajectory-distance variants",
+    "measures": "a graded measure chosen by a declared criterion over LSPI/DQN/PPO/A2C checkpoints",
+    "ties": "the error over many optimal policies with random tie-breaks, per layout",
 }
+#: The experiments on GridWorld, which take ``--layout``.
+GRID_EXPERIMENTS = ("figure1", "figure2", "beyond-grid", "measures", "ties")
 #: What the README shows as the main job's output (written by :data:`MAIN_JOB_COMMAND`).
 MAIN_JOB_FILE = "main-job.txt"
 MAIN_JOB_COMMAND = "smembed train > results/main-job.txt"
@@ -60,6 +64,9 @@ class ReproduceConfig:
     output: Path = Path("results")
     progress: bool = True
     """A progress bar per experiment (tqdm, on stderr)."""
+    layout: str | None = None
+    """Grid experiments: the world (a layout name or a file of rows) instead of their default;
+    results go to ``<output>/<name>--<layout>``."""
     image: str | None = None
     """RovingEye experiments: an image file or a scikit-learn sample name (``flower.jpg``);
     None: the env's default photograph. Results go to ``<output>/<name>-<image stem>/``."""
@@ -85,6 +92,8 @@ class ReproduceConfig:
         suffix = "" if self.image is None else f"-{Path(self.image).stem}"
         if self.eval_starts != "region":
             suffix += f"-{self.eval_starts}"
+        if self.layout is not None:  # a grid experiment on another world
+            suffix += f"--{Path(self.layout).stem}"
         return self.output / f"{name}{suffix}"
 
     def progress_bar(self, iterable: Iterable[Any], desc: str, total: int | None = None) -> Any:
@@ -239,6 +248,8 @@ def command_line(name: str, config: ReproduceConfig) -> str:
         parts.append("--quick")
     if config.output != Path("results"):
         parts += ["--output", str(config.output)]
+    if config.layout is not None:
+        parts += ["--layout", config.layout]
     return shlex.join(parts)
 
 
@@ -318,12 +329,14 @@ def _block(text: str, name: str, body: str, path: Path) -> str:
 
 
 def _summaries(results: Path) -> dict[str, str]:
-    """Return ``name -> summary.md text`` of the experiments that have one, in order."""
+    """Return ``folder -> summary.md text`` of the experiments that have one, in order."""
     out = {}
     for name in EXPERIMENTS:
-        path = results / name / "summary.md"
-        if path.exists():
-            out[name] = path.read_text().strip()
+        # ``<name>--<layout>``: the same experiment on another world, right after it.
+        for folder in [results / name, *sorted(results.glob(f"{name}--*"))]:
+            path = folder / "summary.md"
+            if path.exists():
+                out[folder.name] = path.read_text().strip()
     return out
 
 
@@ -431,6 +444,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     parser.add_argument(
+        "--layout",
+        default=None,
+        help="grid experiments: a layout name or a file of rows instead of their default world",
+    )
+    parser.add_argument(
         "--image", default=None,
         help="RovingEye experiments: an image file or a scikit-learn sample name (flower.jpg); "
         "results go to <output>/<name>-<image stem>/ (default: the env's photograph)",
@@ -465,6 +483,7 @@ def run(args: argparse.Namespace) -> int:
         config = ReproduceConfig(
             seeds=args.seeds, quick=args.quick, output=Path(args.output),
             progress=not args.no_progress, image=args.image, eval_starts=args.eval_starts,
+            layout=args.layout,
         )  # fmt: skip
         names = list(EXPERIMENTS) if args.name == "all" else [args.name]
         if config.image is not None or config.eval_starts != "region":
@@ -474,6 +493,16 @@ def run(args: argparse.Namespace) -> int:
                 raise ValueError(
                     f"--image and --eval-starts apply to the RovingEye experiments "
                     f"({', '.join(n for n in EXPERIMENTS if takes_image(n))}); got {args.name}."
+                )
+        if config.layout is not None:
+            from smembed.benchmarks.experiments._grid import resolve_layout
+
+            resolve_layout(config.layout)  # a bad --layout fails before anything trains
+            names = [n for n in names if n in GRID_EXPERIMENTS]
+            if not names:
+                raise ValueError(
+                    f"--layout applies to the grid experiments {list(GRID_EXPERIMENTS)}; "
+                    f"got {args.name!r}."
                 )
     except ValueError as e:
         raise UsageError(str(e)) from e

@@ -99,7 +99,14 @@ class TrainConfig:
         "(default: every iteration of a batch algorithm such as LSPI; 10 per run otherwise)",
     )
     n_eval_starts: int | None = _flag(None, "evaluation starts (default: the env's)")
-    distance: str = _flag("dtw", "trajectory distance of the embedding; dtw is the paper's")
+    distance: str = _flag(
+        "dtw",
+        "trajectory distance of the embedding: dtw is the paper's, erp-cut the graded one "
+        "(docs/measures.md)",
+    )
+    eval_max_steps: int | None = _flag(
+        None, "step cap of the evaluation rollouts (default: the env's max_episode_steps)"
+    )
     tensorboard_log: str | None = _flag(
         "logs/tensorboard", "TensorBoard folder ('' for none)", short="-tb"
     )
@@ -354,6 +361,12 @@ def resolve(config: TrainConfig) -> Settings:
     algo = algorithm_name(algo_cls)
     algo_label = algo if ":" not in algo else algo_cls.__name__.lower()
     env_id = check_env_id(config.env)
+    if config.eval_max_steps is not None and config.eval_max_steps < 1:
+        raise ValueError(f"--eval-max-steps must be an int >= 1; got {config.eval_max_steps}.")
+    from smembed.embedding.distances import DISTANCES
+
+    if config.distance not in DISTANCES:
+        raise ValueError(f"--distance must be one of {sorted(DISTANCES)}; got {config.distance!r}.")
 
     hp = load_hyperparams(algo_label, env_id, conf_file=config.conf_file)
     saved_hp = raw_hyperparams(algo_label, env_id, conf_file=config.conf_file)
@@ -709,6 +722,7 @@ def make_embedding_callback(s: Settings, eval_env: Any) -> Any:
         eval_freq=s.eval_freq,
         n_eval_starts=cfg.n_eval_starts,
         distance=cfg.distance,
+        max_steps=cfg.eval_max_steps,
         log_figures=cfg.figures,
         seed=cfg.seed,
         verbose=cfg.verbose,

@@ -20,13 +20,16 @@ from stable_baselines3.common.callbacks import BaseCallback
 from smembed._checks import Int, OneOf, ParameterError, check
 from smembed.embedding.landmark import LANDMARK_METHODS
 from smembed.embedding.mds import N_SPECTRUM
-from smembed.embedding.pipeline import METHODS, EmbeddingReport, _check_distance, evaluate
+from smembed.embedding.pipeline import MEASURES, METHODS, EmbeddingReport, _check_distance, evaluate
 
-#: Columns of ``embedding.csv``, in order (``weight_1`` .. ``weight_<N_SPECTRUM>`` follow).
+#: Columns of ``embedding.csv``, in order (``weight_1`` .. ``weight_<N_SPECTRUM>`` follow): the
+#: paper's error, then every :data:`embedding.pipeline.MEASURES` entry (coverage,
+#: error_reached, aliased_share, graded_error), then policy quality.
 CSV_COLUMNS = (
     "checkpoint",
     "timesteps",
     "procrustes_error",
+    *(m.name for m in MEASURES),
     "success_rate",
     "mean_length",
     "mean_score",
@@ -48,7 +51,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     - scalars ``embedding/procrustes_error``, ``embedding/negative_share``,
       ``embedding/weight_1..k`` (scree), ``policy/success_rate``, ``policy/mean_length``,
       ``policy/mean_score``, ``policy/optimality`` (where the env knows shortest paths),
-      ``embedding/eval_time`` (seconds) and ``embedding/n_warnings``;
+      ``embedding/eval_time`` (seconds), ``embedding/n_warnings`` and what the error is made of
+      (:data:`embedding.pipeline.MEASURES`): ``policy/coverage``, ``embedding/error_reached``,
+      ``embedding/aliased_share``, ``embedding/graded_error``;
     - figures, as TensorBoard images and as PNG files under ``<log_path>/figures/``: the
       embedding aligned on the ground truth with a segment to each true pose (the paper's Fig. 6),
       the scree plot, and Procrustes error against policy quality over all checkpoints so far;
@@ -103,6 +108,9 @@ class SensorimotorEmbeddingCallback(BaseCallback):
     aggregate : {"best", "mean"}, default="best"
     deterministic : bool, default=True
         Passed to the policy's ``predict``.
+    max_steps : int, optional
+        Step cap of the evaluation rollouts (default: the eval env's ``max_episode_steps``; see
+        :func:`embedding.rollouts.resolve_max_steps`).
     log_path : str or Path, optional
         Run folder for ``embedding.csv`` and ``figures/``; None: the SB3 logger's folder when
         training starts (the TensorBoard run folder, or SB3's default temporary folder).
@@ -138,6 +146,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         n_samples: int = 1,
         aggregate: str = "best",
         deterministic: bool = True,
+        max_steps: int | None = None,
         method: str = "auto",
         n_landmarks: int | None = None,
         landmark_method: str = "maxmin",
@@ -179,7 +188,14 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             self._draw_starts()
         check("method", method, OneOf(METHODS))
         check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
+        if max_steps is not None and (
+            isinstance(max_steps, bool)
+            or not isinstance(max_steps, (int, np.integer))
+            or max_steps < 1
+        ):
+            raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
         self.eval_kwargs: dict[str, Any] = {
+            "max_steps": max_steps,
             "distance": distance,
             "n_components": n_components,
             "n_samples": n_samples,
@@ -381,6 +397,7 @@ class SensorimotorEmbeddingCallback(BaseCallback):
             row.update({c: None for c in CSV_COLUMNS[2:-2]})
             row["procrustes_error"] = 1.0  # nothing of the geometry was recovered
         else:
+            row.update(report.measures)
             row.update(
                 procrustes_error=report.procrustes_error,
                 success_rate=report.success_rate,
