@@ -576,7 +576,8 @@ def _check_hyperparam_names(algo_cls: type[Any], hp: dict[str, Any]) -> None:
         if name not in known:
             close = difflib.get_close_matches(name, [*known, *ZOO_KEYS], n=3, cutoff=0.6)
             hint = f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
-            must = f"names of {algo_cls.__name__}'s hyperparameters"
+            zoo = ", ".join(ZOO_KEYS)
+            must = f"names of {algo_cls.__name__}'s hyperparameters or zoo keys ({zoo})"
             raise ParameterError("hyperparams", must, name).with_hint(hint)
 
 

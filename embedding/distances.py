@@ -27,12 +27,9 @@ import numpy.typing as npt
 from scipy.spatial.distance import pdist, squareform
 
 from smembed.embedding.dtw import as_sequences, pairwise_dtw
-from smembed.embedding.edit_distances import (
-    cut_cycles,
-    pairwise_dtw_penalty,
-    pairwise_erp,
-    pairwise_twed,
-)
+
+# The edit distances' numba kernels are imported when one is first used (not with this module), so
+# `import smembed.embedding` stays free of numba and the paper's DTW keeps its cold-start path.
 
 __all__ = [
     "DISTANCES",
@@ -122,12 +119,23 @@ def goal_aligned_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDAr
 
 def dtw_penalty_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
     """DTW charging 1 (one unit move) per repeat (:func:`~embedding.edit_distances.dtw_penalty`)."""
+    from smembed.embedding.edit_distances import pairwise_dtw_penalty
+
     return pairwise_dtw_penalty(sequences, penalty=1.0)
 
 
 def twed_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
     """Time-warp edit distance, nu 0.001, lam 1 (:func:`~embedding.edit_distances.twed`)."""
+    from smembed.embedding.edit_distances import pairwise_twed
+
     return pairwise_twed(sequences, nu=0.001, lam=1.0)
+
+
+def erp_distances(sequences: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+    """Edit distance with real penalty (:func:`~embedding.edit_distances.pairwise_erp`)."""
+    from smembed.embedding.edit_distances import pairwise_erp
+
+    return pairwise_erp(sequences)
 
 
 def cut_capped(fn: DistanceFn) -> Callable[..., npt.NDArray[np.float64]]:
@@ -140,6 +148,8 @@ def cut_capped(fn: DistanceFn) -> Callable[..., npt.NDArray[np.float64]]:
     def distances(
         sequences: list[npt.NDArray[np.float64]], reached: npt.NDArray[np.bool_]
     ) -> npt.NDArray[np.float64]:
+        from smembed.embedding.edit_distances import cut_cycles
+
         cut = [
             s if ok or s.shape[0] < 3 else np.vstack([cut_cycles(s[:-1]), s[-1:]])
             for s, ok in zip(sequences, reached, strict=True)
@@ -156,7 +166,7 @@ _BASE: dict[str, DistanceFn] = {
     "dtw-remaining": remaining_displacement_dtw_distances,
     "goal-aligned": goal_aligned_distances,
     "dtw-penalty": dtw_penalty_distances,
-    "erp": pairwise_erp,
+    "erp": erp_distances,
     "twed": twed_distances,
 }
 

@@ -287,6 +287,15 @@ def _check_starts(starts: Any) -> npt.NDArray[np.float64]:
 BOOKKEEPING_WRAPPERS = ("TimeLimit", "OrderEnforcing", "PassiveEnvChecker")
 
 
+def _is_a(wrapper: Any, names: tuple[str, ...]) -> bool:
+    """Whether ``wrapper`` is one of gymnasium's ``names`` or a subclass of one.
+
+    By name along the MRO, because rl-baselines3-zoo replaces ``gymnasium.wrappers.TimeLimit``
+    with its ``PatchedTimeLimit`` subclass on import (which truncates at the same step).
+    """
+    return any(c.__name__ in names for c in type(wrapper).__mro__)
+
+
 def _batch_capable(env: Any, base: Any) -> bool:
     """Whether ``rollout`` may use ``base``'s batch protocol for ``env``."""
     if not (
@@ -295,7 +304,7 @@ def _batch_capable(env: Any, base: Any) -> bool:
         return False
     e = env
     while e is not base:
-        if type(e).__name__ not in BOOKKEEPING_WRAPPERS or not hasattr(e, "env"):
+        if not _is_a(e, BOOKKEEPING_WRAPPERS) or not hasattr(e, "env"):
             return False
         e = e.env
     return True
@@ -305,7 +314,7 @@ def _time_limit(env: Any) -> int | None:
     """Return the limit of the ``TimeLimit`` wrapper in ``env``'s chain, if any."""
     e = env
     while hasattr(e, "env"):
-        if type(e).__name__ == "TimeLimit":
+        if _is_a(e, ("TimeLimit",)):
             return int(e._max_episode_steps)
         e = e.env
     return None

@@ -106,7 +106,7 @@ def test_malformed_hyperparameter_files_are_one_line_errors(tmp_path, monkeypatc
     folder.mkdir()
     (folder / "lspi.yml").write_text(text)
     load = train.load_hyperparams
-    monkeypatch.setattr(train, "load_hyperparams", lambda a, e: load(a, e, folder))
+    monkeypatch.setattr(train, "load_hyperparams", lambda a, e, **kw: load(a, e, folder, **kw))
     with pytest.raises(ValueError) as info:
         train.resolve(train.TrainConfig())
     assert fragment in str(info.value) and "\n" not in str(info.value).strip()

@@ -105,12 +105,14 @@ def test_the_default_lspi_conf_is_ours_unless_given():
     [
         (
             {"normalise": True},
-            r"'normalise' is neither an argument of PPO nor a zoo key.*'normalize'",
+            r"hyperparams must be names of PPO's hyperparameters or zoo keys.*'normalise'.*"
+            r"'normalize'",
         ),
         ({"normalize": "yes"}, "normalize must be true, false or a dict"),
         ({"frame_stack": 0}, "frame_stack must be an int >= 1; got 0"),
         ({"env_wrapper": "no.such.Wrapper"}, "env_wrapper: cannot import 'no.such.Wrapper'"),
-        ({"learning_rate": "cos_0.1"}, "learning_rate must be a number or 'lin_<number>'"),
+        ({"learning_rate": "cos_0.1"}, "learning_rate must be a positive finite number"),
+        ({"learning_rate": "lin_fast"}, "learning_rate must be a number or 'lin_<number>'"),
     ],
 )
 def test_bad_zoo_keys_are_one_error_before_anything_is_written(tmp_path, hyperparams, match):
