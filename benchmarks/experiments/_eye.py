@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from smembed.benchmarks.reproduce import ReproduceConfig
+from smembed.benchmarks.reproduce import ReproduceConfig, spearman
 
 __all__ = [
     "AGENTS",
@@ -399,27 +399,6 @@ def synthetic_image(seed: int = 0, shape: tuple[int, int] = (214, 320)) -> npt.N
 
 
 # -- statistics and drawing -------------------------------------------------------------------
-def spearman(x: Sequence[float | None], y: Sequence[float | None]) -> tuple[float | None, int]:
-    """Spearman's rank correlation of the pairs where both are known; None if undefined.
-
-    Returns
-    -------
-    rho : float or None
-        None with fewer than 3 pairs or a constant side.
-    n : int
-        Pairs used.
-    """
-    from scipy.stats import spearmanr
-
-    pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
-    if len(pairs) < 3:
-        return None, len(pairs)
-    a, b = np.array(pairs, dtype=float).T
-    if np.ptp(a) == 0 or np.ptp(b) == 0:
-        return None, len(pairs)
-    return float(spearmanr(a, b).statistic), len(pairs)
-
-
 def draw_embedding(
     ax: Any,
     poses: npt.ArrayLike,

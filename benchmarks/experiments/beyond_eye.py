@@ -21,6 +21,7 @@ from smembed.benchmarks.reproduce import (
     Summary,
     markdown_table,
     mean_sd,
+    spearman,
     write_csv,
 )
 
@@ -62,9 +63,7 @@ def _spearman_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         mine = [r for r in rows if r["agent"] == agent]
         for seed in [*sorted({r["seed"] for r in mine}), "pooled"]:
             sel = mine if seed == "pooled" else [r for r in mine if r["seed"] == seed]
-            rho, n = _eye.spearman(
-                [r["mean_score"] for r in sel], [r["procrustes_error"] for r in sel]
-            )
+            rho, n = spearman([r["mean_score"] for r in sel], [r["procrustes_error"] for r in sel])
             out.append({"agent": agent, "seed": seed, "spearman": rho, "n_checkpoints": n})
     return out
 

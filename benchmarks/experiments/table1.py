@@ -24,6 +24,7 @@ from smembed.benchmarks.reproduce import (
     Summary,
     markdown_table,
     mean_sd,
+    spearman,
     write_csv,
 )
 
@@ -147,7 +148,7 @@ def _verdict(agg: list[dict[str, Any]], rows: list[dict[str, Any]], n_seeds: int
     by = {a["method"]: a for a in agg}
     paper = [by[m] for m in _eye.PAPER_METHODS]
     scored = [a for a in paper if a["mean_score_mean"] is not None]
-    rho, _ = _eye.spearman(
+    rho, _ = spearman(
         [a["mean_score_mean"] for a in scored], [a["procrustes_error_mean"] for a in scored]
     )
     errors = {a["method"]: a["procrustes_error_mean"] for a in paper}
@@ -207,7 +208,7 @@ def _within_action_type(agg: list[dict[str, Any]]) -> list[dict[str, Any]]:
     }
     out = []
     for name, members in sets.items():
-        rho, n = _eye.spearman(
+        rho, n = spearman(
             [a["mean_score_mean"] for a in members], [a["procrustes_error_mean"] for a in members]
         )
         out.append(
