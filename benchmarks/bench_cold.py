@@ -112,18 +112,14 @@ def main(config: Config) -> dict[str, Any]:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run :func:`main` on the flags and print the table."""
+def print_result(config: Config, result: dict[str, Any]) -> None:
+    """Print :func:`main`'s ``result``: the machine, the settings' table and the verdict."""
     from smembed.benchmarks.reproduce import markdown_table
+    from smembed.benchmarks.timing import machine
 
-    config = Config(algo=args.algo, env=args.env, repeats=args.repeats)
-    try:
-        result = main(config)
-    except ValueError as e:
-        raise SystemExit(str(e)) from e
     print(
-        f"smembed train --algo {config.algo} --env {config.env}, fresh process per run, "
-        f"median of {config.repeats}; cold = empty NUMBA_CACHE_DIR"
+        f"machine: {machine()}; smembed train --algo {config.algo} --env {config.env}, fresh "
+        f"process per run, median of {config.repeats}; cold = empty NUMBA_CACHE_DIR"
     )
     rows = []
     for name, label in SETTINGS.items():
@@ -140,4 +136,14 @@ def run(args: argparse.Namespace) -> int:
         f"{result['compiled_extra_s']:.3f} s (ratio {ratio}); under {TARGET_EXTRA_S} s: "
         f"{verdict}"
     )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run :func:`main` on the flags and print the table."""
+    config = Config(algo=args.algo, env=args.env, repeats=args.repeats)
+    try:
+        result = main(config)
+    except ValueError as e:
+        raise SystemExit(str(e)) from e
+    print_result(config, result)
     return 0

@@ -25,9 +25,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import multiprocessing
-import os
 import resource
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -35,6 +33,8 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+
+from smembed.benchmarks.timing import machine
 
 #: The issue's targets (declared before any run): seconds end to end, GiB peak, and the accuracy
 #: gap at n = 2,000.
@@ -372,17 +372,6 @@ def _print_accuracy(a: dict[str, Any]) -> None:
     print(markdown_table(header, rows, align=True))
 
 
-def _cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return sys.platform
-
-
 def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the tables."""
     config = Config(
@@ -396,7 +385,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         cases=args.cases,
     )
-    print(f"machine: {os.cpu_count()} CPUs ({_cpu_name()}); one run per case; seconds")
+    print(f"machine: {machine()}; one run per case; seconds")
     try:
         main(config, on_case=lambda name, result: _print({name: result}))
     except ValueError as e:

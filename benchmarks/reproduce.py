@@ -388,6 +388,69 @@ def leaderboard_block(results: Path) -> str:
     return readme_section(results / "suite")
 
 
+#: The benchmark outputs the README's performance block is cut from (``results/bench/``).
+PERFORMANCE_FILES = {"scale": "scale.txt", "cold": "cold.txt"}
+
+
+def _table_rows(text: str) -> list[dict[str, str]]:
+    """Every row of every markdown table in ``text``, as ``header -> cell``."""
+    rows: list[dict[str, str]] = []
+    header: list[str] | None = None
+    for line in text.splitlines():
+        if not line.startswith("|"):
+            header = None
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if header is None:
+            header = cells
+        elif not set("".join(cells)) <= set("-: "):
+            rows.append(dict(zip(header, cells, strict=False)))
+    return rows
+
+
+def performance_block(results: Path) -> str:
+    """Return the README's performance lines, cut from what ``smembed bench scale|cold`` printed.
+
+    Every figure is copied from ``results/bench/scale.txt`` and ``cold.txt`` (their first line
+    is the command, their second the machine); nothing is measured or rounded here.
+    """
+    bench = results / "bench"
+    paths = {k: bench / f for k, f in PERFORMANCE_FILES.items()}
+    if not all(p.exists() for p in paths.values()):
+        return "_Not recorded: run `smembed bench scale` and `smembed bench cold` (docs/scale.md)._"
+    scale, cold = paths["scale"].read_text(), paths["cold"].read_text()
+    machine = re.search(r"^machine: ([^;]+)", scale, re.M)
+    lines = [
+        f"`smembed bench scale` and `smembed bench cold` on {machine.group(1) if machine else '?'}"
+        " ([the full tables](docs/scale.md#benchmarks)):",
+        "",
+        "| case | starts | end to end s | peak GiB | under target |",
+        "|------|--------|--------------|----------|--------------|",
+    ]
+    for row in _table_rows(scale):
+        if "total" in row and "case" in row:
+            lines.append(
+                f"| {row['case']}, L = {row['L']} | {row['n']} | {row['total']} | "
+                f"{row['peak GiB']} | {row['under target']} |"
+            )
+    targets = re.search(r"^targets: (.+)$", scale, re.M)
+    if targets:
+        lines += ["", f"Targets: {targets.group(1)}."]
+    full = re.search(r"full method \(all pairs \+ classical MDS\): error ([0-9.]+)", scale)
+    default = next((r for r in _table_rows(scale) if "(default)" in r.get("L", "")), None)
+    if full and default:
+        lines += [
+            "",
+            f"Accuracy at 2,000 starts: landmark error {default['landmark error']} at the default "
+            f"L ({default['L'].split()[0]}), full method {full.group(1)}; within 0.02: "
+            f"{default['within 0.02']}.",
+        ]
+    extra = re.search(r"^first checkpoint's extra cost.*$", cold, re.M)
+    if extra:
+        lines += ["", f"Cold start (fresh install, empty numba cache): {extra.group(0)}."]
+    return "\n".join(lines)
+
+
 def results_page(results: Path, page: Path) -> str:
     """Return the documentation's Results page: every ``summary.md`` in full."""
     parts = [
@@ -414,13 +477,15 @@ def update_readme(results: Path, readme: Path, page: Path | None = None) -> int:
 
     Blocks (between ``<!-- name:start ... -->`` and ``<!-- name:end -->``): ``main-job`` from
     ``results/main-job.txt``, ``results`` (one line per claim), ``leaderboard`` (empty until
-    ``results/suite/leaderboard.md`` exists). ``page`` (default ``docs/results.md`` beside the
-    README) gets every summary in full. Nothing is written if a marker is missing.
+    ``results/suite/leaderboard.md`` exists), ``performance`` (:func:`performance_block`).
+    ``page`` (default ``docs/results.md`` beside the README) gets every summary in full.
+    Nothing is written if a marker is missing.
     """
     text = readme.read_text()
     text = _block(text, "main-job", main_job_block(results), readme)
     text = _block(text, "results", results_lines(results, readme.parent), readme)
     text = _block(text, "leaderboard", leaderboard_block(results), readme)
+    text = _block(text, "performance", performance_block(results), readme)
     page = readme.parent / "docs" / "results.md" if page is None else page
     readme.write_text(text)
     page.parent.mkdir(parents=True, exist_ok=True)

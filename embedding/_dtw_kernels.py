@@ -3,7 +3,8 @@
 :mod:`embedding.dtw` holds the definition, the validation and the data layout; this module holds
 the loops. Importing numba and loading (or, on a fresh install, compiling) these kernels costs
 0.5 to 5 s, so :mod:`embedding.dtw` imports this module on first use, and only for work above
-:data:`embedding.dtw.NUMPY_BELOW` (smaller work runs the same operations in numpy).
+:data:`embedding.dtw.NUMPY_BELOW` or once another process has compiled it (smaller work runs the
+same operations in numpy, :mod:`embedding._diagonal`).
 """
 
 from __future__ import annotations

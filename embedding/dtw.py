@@ -101,21 +101,27 @@ LANES = 16
 
 
 #: Below this estimated cost (``max_length**2 * (pairs + 1000)``, about 0.5 s of numpy on one
-#: core; and at most :data:`NUMPY_MAX_PAIRS` pairs), :func:`pairwise_dtw` runs the DP in numpy,
-#: vectorised over all pairs, until the compiled kernel is ready (:func:`compiled_ready`): the
-#: same floating-point operations, so the same bits, without waiting for numba to import and
-#: compile (4-5 s on a fresh install). A default ``smembed train`` checkpoint stays below it,
+#: core; and at most :data:`NUMPY_MAX_PAIRS` pairs), :func:`pairwise_dtw` (and the ERP and
+#: penalised DTW of :mod:`embedding.edit_distances`) run the DP in numpy
+#: (:mod:`embedding._diagonal`) until the compiled kernels are ready (:func:`compiled_ready`):
+#: the same floating-point operations, so the same bits, without waiting for numba to import and
+#: compile (5-15 s on a fresh install). A default ``smembed train`` checkpoint stays below it,
 #: untrained policies' 100-step trajectories included.
 NUMPY_BELOW = 100_000_000
-#: The numpy path holds a few arrays of ``max_length * d * pairs`` floats; above this many pairs
-#: (about 630 sequences) the compiled kernel is used whatever the cost.
+#: Above this many pairs (about 630 sequences) the compiled kernel is used whatever the cost.
 NUMPY_MAX_PAIRS = 200_000
 
+#: What the warm-up process compiles into numba's cache: every kernel a default measurement
+#: runs (the paper's DTW on one thread and on several, and the graded measure's ERP).
 _WARM_UP = (
     "import numpy as np\n"
-    "from smembed.embedding import dtw\n"
+    "from smembed.embedding import dtw, edit_distances\n"
     "rng = np.random.default_rng(0)\n"
-    "dtw._compiled_pairwise([rng.standard_normal((3, 2)) for _ in range(3)])\n"
+    "seqs = [rng.standard_normal((3, 2)) for _ in range(3)]\n"
+    "dtw._compiled_pairwise(seqs)\n"
+    "dtw.SERIAL_BELOW = 0\n"
+    "dtw._compiled_pairwise(seqs)\n"
+    "edit_distances._compiled_pairwise(edit_distances._ERP, seqs, 0.0, 0.0)\n"
 )
 _state: dict[str, Any] = {"ready": False, "process": None}
 
@@ -127,14 +133,23 @@ def _kernels() -> ModuleType:
     return _dtw_kernels
 
 
+def numpy_first(seqs: list[npt.NDArray[np.float64]]) -> bool:
+    """Whether all-pairs work on ``seqs`` should run in numpy now (small, kernels not ready)."""
+    longest = max(x.shape[0] for x in seqs)
+    pairs = len(seqs) * (len(seqs) - 1) // 2
+    small = pairs <= NUMPY_MAX_PAIRS and longest * longest * (pairs + 1000) < NUMPY_BELOW
+    return small and not compiled_ready()
+
+
 def compiled_ready(start: bool = True) -> bool:
     """Whether :func:`pairwise_dtw` should use the compiled kernel for small work now.
 
     True once the kernel has run in this process. Before that, the first call starts a separate
-    Python process (``start``) that loads the kernel, compiling it into numba's on-disk cache if
-    it is not there (on another core, without holding this process's GIL); once that process has
-    finished, this returns True and the next call loads the kernel from the cache (about 0.5 s,
-    once). Until then small work runs in numpy, so no measurement waits for a compilation.
+    Python process (``start``) that loads the kernels (:data:`_WARM_UP`), compiling them into
+    numba's on-disk cache if they are not there (on another core, without holding this
+    process's GIL); once that process has finished, this returns True and the next call loads
+    the kernels from the cache (about 0.5 s, once). Until then small work runs in numpy, so no
+    measurement waits for a compilation.
     """
     if _state["ready"]:
         return True
@@ -211,11 +226,7 @@ def pairwise_dtw(sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
         On an empty list, an empty sequence, different ``d`` or a NaN/inf value.
     """
     seqs = as_sequences(sequences)
-    n = len(seqs)
-    longest = max(x.shape[0] for x in seqs)
-    pairs = n * (n - 1) // 2
-    small = pairs <= NUMPY_MAX_PAIRS and longest * longest * (pairs + 1000) < NUMPY_BELOW
-    if small and not compiled_ready():
+    if numpy_first(seqs):
         return _numpy_pairwise(seqs)
     out = _compiled_pairwise(seqs)
     _state["ready"] = True
@@ -245,44 +256,10 @@ def _compiled_pairwise(seqs: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.fl
 
 
 def _numpy_pairwise(seqs: list[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
-    """:func:`pairwise_dtw` in numpy, the DP vectorised over all pairs ``i < j`` at once.
+    """:func:`pairwise_dtw` in numpy (:mod:`embedding._diagonal`): the same bits, no compilation."""
+    from smembed.embedding import _diagonal
 
-    Each cell takes the same operations as the compiled kernels (``sqrt`` of the sum of squared
-    differences, accumulated in ``k`` order from 0, plus the minimum of the three neighbours),
-    so the entries are the same bits. Sequences are zero-padded to the longest; a pair's
-    distance is read at its own lengths (padding only feeds cells after them).
-    """
-    n, d = len(seqs), seqs[0].shape[1]
-    lengths = np.array([x.shape[0] for x in seqs], dtype=np.int64)
-    m = int(lengths.max())
-    padded = np.zeros((n, m, d))
-    for i, x in enumerate(seqs):
-        padded[i, : x.shape[0]] = x
-    rows, cols = np.triu_indices(n, 1)
-    a = np.ascontiguousarray(padded[rows].transpose(1, 2, 0))  # (m, d, P)
-    b = np.ascontiguousarray(padded[cols].transpose(1, 2, 0))
-    la, lb = lengths[rows], lengths[cols]
-    prev = np.full((m + 1, len(rows)), np.inf)
-    prev[0] = 0.0
-    cur = np.empty_like(prev)
-    result = np.zeros(len(rows))
-    for i in range(m):
-        acc = np.zeros((m, len(rows)))
-        for k in range(d):
-            t = a[i, k][None, :] - b[:, k, :]
-            acc += t * t
-        cost = np.sqrt(acc)
-        cur[0] = np.inf
-        for j in range(m):
-            best = np.minimum(np.minimum(prev[j], prev[j + 1]), cur[j])
-            np.add(cost[j], best, out=cur[j + 1])
-        ends = np.flatnonzero(la == i + 1)
-        result[ends] = cur[lb[ends], ends]
-        prev, cur = cur, prev
-    out = np.zeros((n, n))
-    out[rows, cols] = result
-    out[cols, rows] = result
-    return out
+    return _diagonal.pairwise(seqs, "dtw")
 
 
 def _flatten(

@@ -28,19 +28,22 @@ up to the end of the first full cycle (found from the actions alone).
 
 Why hand-written: dtaidistance has DTW with a penalty but no ERP or TWED, and its pairwise
 ``dtw_ndim`` is several times slower than these kernels at our sizes; tslearn and sktime are
-heavy dependencies for three recurrences. The kernels are compiled by numba (``cache=True``)
-and run over all pairs in parallel.
+heavy dependencies for three recurrences. The kernels (:mod:`embedding._edit_kernels`) are
+compiled by numba (``cache=True``) and run over all pairs in parallel; as for the paper's DTW,
+small all-pairs DTW-with-penalty and ERP work runs the same operations in numpy
+(:mod:`embedding._diagonal`) until another process has compiled them
+(:func:`embedding.dtw.numpy_first`), so importing this module does not import numba.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from types import ModuleType
 
-import numba
 import numpy as np
 import numpy.typing as npt
-from numba import prange
 
+from smembed.embedding import dtw
 from smembed.embedding.dtw import as_sequences
 
 __all__ = [
@@ -54,99 +57,15 @@ __all__ = [
 ]
 
 _DTW, _ERP, _TWED = 0, 1, 2
+#: The recurrences that also run in numpy (:mod:`embedding._diagonal`), by kind.
+_NUMPY_KINDS = {_DTW: "dtw-penalty", _ERP: "erp"}
 
 
-@numba.njit(cache=True, nogil=True)
-def _cost(a: np.ndarray, i: int, b: np.ndarray, j: int) -> float:  # pragma: no cover
-    c = 0.0
-    for k in range(a.shape[1]):
-        t = a[i, k] - b[j, k]
-        c += t * t
-    return np.sqrt(c)
+def _kernels() -> ModuleType:
+    """Return the compiled kernels, imported (numba, and the on-disk cache) on first use."""
+    from smembed.embedding import _edit_kernels
 
-
-@numba.njit(cache=True, nogil=True)
-def _pair(
-    kind: int,
-    a: np.ndarray,
-    b: np.ndarray,
-    la: np.ndarray,
-    lb: np.ndarray,
-    sa: np.ndarray,
-    sb: np.ndarray,
-    p1: float,
-    p2: float,
-) -> float:  # pragma: no cover
-    """One distance with two row buffers.
-
-    ``la, lb``: the length of every vector; ``sa, sb``: of every step ``x[i] - x[i-1]`` (``x[-1]
-    = 0``); ``p1, p2``: (penalty, -) for DTW, (nu, lam) for TWED.
-    """
-    n, m = a.shape[0], b.shape[0]
-    prev = np.empty(m + 1)
-    cur = np.empty(m + 1)
-    prev[0] = 0.0
-    for j in range(1, m + 1):
-        prev[j] = prev[j - 1] + lb[j - 1] if kind == _ERP else np.inf
-    for i in range(1, n + 1):
-        cur[0] = prev[0] + la[i - 1] if kind == _ERP else np.inf
-        for j in range(1, m + 1):
-            c = _cost(a, i - 1, b, j - 1)
-            if kind == _DTW:
-                best = prev[j - 1]
-                if prev[j] + p1 < best:
-                    best = prev[j] + p1
-                if cur[j - 1] + p1 < best:
-                    best = cur[j - 1] + p1
-                cur[j] = c + best
-            elif kind == _ERP:
-                best = prev[j - 1] + c
-                if prev[j] + la[i - 1] < best:
-                    best = prev[j] + la[i - 1]
-                if cur[j - 1] + lb[j - 1] < best:
-                    best = cur[j - 1] + lb[j - 1]
-                cur[j] = best
-            else:  # TWED with time stamps 1, 2, ... and x[0] = 0 before the sequence
-                if i > 1 and j > 1:
-                    before = _cost(a, i - 2, b, j - 2)
-                elif i > 1:
-                    before = la[i - 2]
-                elif j > 1:
-                    before = lb[j - 2]
-                else:
-                    before = 0.0
-                best = prev[j - 1] + c + before + 2.0 * p1 * abs(i - j)
-                if prev[j] + sa[i - 1] + p1 + p2 < best:
-                    best = prev[j] + sa[i - 1] + p1 + p2
-                if cur[j - 1] + sb[j - 1] + p1 + p2 < best:
-                    best = cur[j - 1] + sb[j - 1] + p1 + p2
-                cur[j] = best
-        prev, cur = cur, prev
-    return float(prev[m])
-
-
-@numba.njit(cache=True, parallel=True)
-def _all_pairs(
-    kind: int,
-    flat: np.ndarray,
-    lengths: np.ndarray,
-    steps: np.ndarray,
-    offsets: np.ndarray,
-    p1: float,
-    p2: float,
-    out: np.ndarray,
-) -> None:  # pragma: no cover
-    n = offsets.size - 1
-    for i in prange(n):
-        s, e = offsets[i], offsets[i + 1]
-        for j in range(i + 1, n):
-            t, f = offsets[j], offsets[j + 1]
-            v = _pair(
-                kind, flat[s:e], flat[t:f], lengths[s:e], lengths[t:f], steps[s:e], steps[t:f],
-                p1, p2,
-            )  # fmt: skip
-            out[i, j] = v
-            out[j, i] = v
+    return _edit_kernels
 
 
 def _norms(seqs: list[npt.NDArray[np.float64]]) -> tuple[np.ndarray, np.ndarray]:
@@ -165,18 +84,29 @@ def _one(kind: int, a: npt.ArrayLike, b: npt.ArrayLike, p1: float, p2: float) ->
     x, y = as_sequences([a, b])
     (lx, ly), (sx, sy) = ([np.linalg.norm(v, axis=1) for v in (x, y)],
                           [_norms([v])[1] for v in (x, y)])  # fmt: skip
-    return float(_pair(kind, x, y, lx, ly, sx, sy, p1, p2))
+    return float(_kernels()._pair(kind, x, y, lx, ly, sx, sy, p1, p2))
 
 
 def _pairwise(
     kind: int, sequences: Sequence[npt.ArrayLike], p1: float, p2: float
 ) -> npt.NDArray[np.float64]:
     seqs = as_sequences(sequences)
+    if kind in _NUMPY_KINDS and dtw.numpy_first(seqs):
+        from smembed.embedding import _diagonal
+
+        return _diagonal.pairwise(seqs, _NUMPY_KINDS[kind], penalty=p1)
+    return _compiled_pairwise(kind, seqs, p1, p2)
+
+
+def _compiled_pairwise(
+    kind: int, seqs: list[npt.NDArray[np.float64]], p1: float, p2: float
+) -> npt.NDArray[np.float64]:
+    """:func:`_pairwise` through the compiled kernel."""
     offsets = np.zeros(len(seqs) + 1, dtype=np.int64)
     np.cumsum([s.shape[0] for s in seqs], out=offsets[1:])
     lengths, steps = _norms(seqs)
     out = np.zeros((len(seqs), len(seqs)))
-    _all_pairs(kind, np.concatenate(seqs, axis=0), lengths, steps, offsets, p1, p2, out)
+    _kernels()._all_pairs(kind, np.concatenate(seqs, axis=0), lengths, steps, offsets, p1, p2, out)
     return out
 
 

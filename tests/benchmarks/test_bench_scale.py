@@ -1,6 +1,7 @@
 import pytest
 
-from smembed.benchmarks import bench_scale
+from smembed.benchmarks import bench_cold, bench_scale
+from smembed.benchmarks.reproduce import performance_block
 
 
 def test_tiny_scale_bench_runs_every_case_and_prints_the_tables(capsys):
@@ -19,6 +20,32 @@ def test_tiny_scale_bench_runs_every_case_and_prints_the_tables(capsys):
     bench_scale._print(results)  # what run prints per case
     out = capsys.readouterr().out
     assert "| RovingEye" in out and "| GridWorld" in out and "within 0.02" in out
+
+
+def test_readme_performance_block_copies_what_the_benches_printed(tmp_path, capsys):
+    """The README's figures are cut from the printed tables, cell for cell."""
+    assert performance_block(tmp_path).startswith("_Not recorded")
+    config = bench_scale.Config(eye_n=30, image_side=60, grid_side=5, accuracy_n=30,
+                                landmarks=[8], n_landmarks=8)  # fmt: skip
+    print("machine: 7 CPUs (Made-up CPU); one run per case; seconds")
+    bench_scale._print(bench_scale.main(config))
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "scale.txt").write_text(capsys.readouterr().out)
+    settings = {"first_checkpoint_s": 1.25, "run_s": 9.5}
+    cold = {name: dict(settings) for name in bench_cold.SETTINGS}
+    bench_cold.print_result(bench_cold.Config(), {**cold, "extra_s": 0.4, "compiled_extra_s": 8.0})
+    (tmp_path / "bench" / "cold.txt").write_text(capsys.readouterr().out)
+    block = performance_block(tmp_path)
+    assert "on 7 CPUs (Made-up CPU)" in block
+    printed = (tmp_path / "bench" / "scale.txt").read_text().splitlines()
+    for case in ("RovingEye", "GridWorld"):
+        row = next(line for line in printed if line.startswith(f"| {case} "))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        n, total, peak, met = cells[1], cells[10], cells[11], cells[14]
+        assert f"| {case}, L = 8 | {n} | {total} | {peak} | {met} |" in block
+    assert "Targets: RovingEye < 120 s and < 4 GiB, GridWorld < 60 s" in block
+    assert "Accuracy at" not in block  # the default L was not among the L run
+    assert "ours 0.400 s, compiled only 8.000 s (ratio 20.0); under 1.5 s: yes." in block
 
 
 def test_bad_sizes_are_named():

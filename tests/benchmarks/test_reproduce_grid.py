@@ -185,7 +185,7 @@ def test_readme_rebuilt_between_markers(tmp_path, capsys):
     (results / "main-job.txt").write_text("checkpoint error\n0 0.5\n")
     blocks = "".join(
         f"<!-- {b}:start (generated) -->\nold {b}\n<!-- {b}:end -->\n\n"
-        for b in ("main-job", "results", "leaderboard")
+        for b in ("main-job", "results", "leaderboard", "performance")
     )
     readme = tmp_path / "README.md"
     readme.write_text(f"# Title\n\nintro\n\n{blocks}## After\n")
@@ -195,8 +195,9 @@ def test_readme_rebuilt_between_markers(tmp_path, capsys):
     text = readme.read_text()
     assert "old " not in text
     assert text.startswith("# Title\n\nintro\n\n") and text.endswith(
-        "<!-- leaderboard:end -->\n\n## After\n"
+        "<!-- performance:end -->\n\n## After\n"
     )
+    assert "_Not recorded: run `smembed bench scale`" in text  # no results/bench/ yet
     body = text.split("<!-- results:start (generated) -->", 1)[1].split("<!-- results:end -->", 1)[
         0
     ]

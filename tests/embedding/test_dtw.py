@@ -234,10 +234,13 @@ def test_small_work_waits_for_no_compilation_in_a_fresh_process(tmp_path):
         "rng = np.random.default_rng(0)\n"
         "seqs = [rng.standard_normal((int(rng.integers(1, 20)), 2)) for _ in range(60)]\n"
         "first = m.pairwise_dtw(seqs)\n"
+        "from smembed.embedding import edit_distances as ed\n"
+        "erp = ed.pairwise_erp(seqs)\n"
         "assert 'numba' not in sys.modules and not m._state['ready']\n"
         "assert m._state['process'].wait() == 0\n"
         "assert m.compiled_ready()\n"
         "assert np.array_equal(m.pairwise_dtw(seqs), first)\n"
+        "assert np.array_equal(ed.pairwise_erp(seqs), erp)\n"
         "assert 'numba' in sys.modules and m._state['ready']\n"
         "print('ok')\n"
     )
@@ -247,4 +250,6 @@ def test_small_work_waits_for_no_compilation_in_a_fresh_process(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
-    assert any(tmp_path.rglob("*.nbi")), "the warm-up process filled the on-disk cache"
+    cached = {p.name.split(".")[0] for p in tmp_path.rglob("*.nbi")}
+    # The warm-up process filled the on-disk cache with every kernel a default measurement runs.
+    assert {"_dtw_kernels", "_edit_kernels"} <= cached, cached

@@ -91,3 +91,32 @@ def test_bad_parameters():
         dtw_penalty([1.0], [1.0], penalty=-1)
     with pytest.raises(TypeError, match=r"nu must be a float >= 0"):
         twed([1.0], [1.0], nu="x")
+
+
+# -- the numpy path for small work (no numba import or compilation) ---------------------------
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(sequence, min_size=1, max_size=9), st.sampled_from([0.0, 0.3, 1.0]))
+def test_numpy_path_equals_the_compiled_kernels_bit_for_bit(seqs, penalty):
+    from smembed.embedding import _diagonal
+    from smembed.embedding import edit_distances as ed
+
+    np.testing.assert_array_equal(
+        _diagonal.pairwise(seqs, "erp"), ed._compiled_pairwise(ed._ERP, seqs, 0.0, 0.0)
+    )
+    np.testing.assert_array_equal(
+        _diagonal.pairwise(seqs, "dtw-penalty", penalty=penalty),
+        ed._compiled_pairwise(ed._DTW, seqs, penalty, 0.0),
+    )
+
+
+def test_numpy_path_sweeps_in_chunks_with_the_same_result(monkeypatch):
+    from smembed.embedding import _diagonal
+
+    seqs = _seqs(4, n=12)
+    whole = _diagonal.pairwise(seqs, "erp")
+    monkeypatch.setattr(_diagonal, "CHUNK", 5)  # 66 pairs in 14 chunks, the last one short
+    np.testing.assert_array_equal(_diagonal.pairwise(seqs, "erp"), whole)
+    with pytest.raises(ValueError, match="kind must be one of"):
+        _diagonal.pairwise(seqs, "twed")
