@@ -15,7 +15,7 @@ families:
 # (LSPI: one per policy iteration).
 checkpoints: 4
 # Error columns of the embedding report that are scored; the first is the geometry score's.
-measures: [procrustes_error]
+measures: [procrustes_error, graded_error]
 # What --quick runs: fewer experiments and seeds, budgets scaled down.
 quick:
   experiments: [grid/open, eye/ballistic]

@@ -208,8 +208,10 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
             config = replace(config, eval_freq=every)
         try:
             run = prepare(config)
-        except ValueError as e:
-            if "action space" in str(e):  # the algorithm cannot act in this env
+        except (ValueError, TypeError) as e:
+            # The algorithm cannot act in this env (SB3's check is worded as a ValueError by
+            # prepare; LSPI raises a TypeError): a skip with the reason, not a failed trial.
+            if "action space" in str(e):
                 raise TrialSkipped(str(e).split(":")[0]) from e
             raise
         cb = run.embedding_callback

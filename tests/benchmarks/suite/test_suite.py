@@ -234,3 +234,15 @@ def test_readme_leaderboard_section_is_generated(tmp_path):
     text = leaderboard_block(tmp_path)
     assert text.startswith("## Leaderboard") and "| ppo |" in text
     assert "`tiny-v1`, seeds 0..2, 2 min on 2 CPU cores: `smembed x`" in text
+
+
+@pytest.mark.parametrize("algo", ["lspi", "dqn"])
+def test_a_learner_that_cannot_act_in_the_env_is_skipped_with_the_reason(algo):
+    """LSPI (a TypeError) and DQN (SB3's check) on the ballistic eye's Box actions: skipped."""
+    from smembed.benchmarks.suite.trial import TrialSpec, run_trial
+
+    exp = load_suite().experiments["eye/ballistic"]
+    rows = []
+    result = run_trial(TrialSpec(exp, algo, 0, budget=64, checkpoints=1), rows.append)
+    assert result["status"] == "skipped" and rows == []
+    assert "action space" in result["reason"] and "Box" in result["reason"]
