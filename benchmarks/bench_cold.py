@@ -140,10 +140,12 @@ def print_result(config: Config, result: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
+    from smembed.benchmarks.cli import UsageError
+
     config = Config(algo=args.algo, env=args.env, repeats=args.repeats)
     try:
         result = main(config)
     except ValueError as e:
-        raise SystemExit(str(e)) from e
+        raise UsageError(str(e)) from e
     print_result(config, result)
     return 0

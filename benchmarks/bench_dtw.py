@@ -142,13 +142,15 @@ def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the table."""
     import numba
 
+    from smembed.benchmarks.cli import UsageError
+
     config = Config(
         n=args.n, min_len=args.min_len, max_len=args.max_len, repeats=args.repeats, seed=args.seed
     )
     try:
         result = main(config)
     except ValueError as e:
-        raise SystemExit(str(e)) from e
+        raise UsageError(str(e)) from e
     how = "loaded from" if result["cache"] == "hit" else "compiled into"
     print(
         f"first call of pairwise_dtw in this process: {result['first_call_s']:.3f} s, second "

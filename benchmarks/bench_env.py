@@ -99,8 +99,10 @@ def goal_timings(repeats: int) -> list[tuple[str, float]]:
 
 def run(args: argparse.Namespace) -> int:
     """Measure every case and the peer; print a table with the ratios, then the goal timings."""
+    from smembed.benchmarks.cli import UsageError
+
     if args.steps < 1 or args.repeats < 1:
-        raise SystemExit(f"--steps and --repeats must be >= 1; got {args.steps}, {args.repeats}.")
+        raise UsageError(f"--steps and --repeats must be >= 1; got {args.steps}, {args.repeats}.")
     peer = steps_per_second(PEER[1], PEER[2], args.steps, args.repeats)
     rows = [[PEER[0] + " (peer)", f"{peer:,.0f}", "1.00"]]
     for label, env_id, kwargs in CASES:

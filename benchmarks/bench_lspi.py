@@ -360,6 +360,8 @@ def _targets(result: dict[str, Any]) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Parse the flags, run the benchmark, print the table."""
+    from smembed.benchmarks.cli import UsageError
+
     try:
         config = Config(
             sizes=list(args.sizes),
@@ -372,7 +374,7 @@ def run(args: argparse.Namespace) -> int:
             figure=args.figure,
         )
     except ValueError as e:
-        raise SystemExit(str(e)) from e
+        raise UsageError(str(e)) from e
     result = main(config)
     print(
         "LSPI on open GridWorlds (goal in a corner, 4 actions, gamma 0.9, tabular features), "

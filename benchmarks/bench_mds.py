@@ -66,10 +66,11 @@ def run(args: argparse.Namespace) -> int:
     from scipy.spatial.distance import pdist, squareform
     from sklearn.manifold import ClassicalMDS as PeerMDS
 
+    from smembed.benchmarks.cli import UsageError
     from smembed.embedding.mds import ClassicalMDS, classical_mds
 
     if args.repeats < 1 or args.k < 1 or min(args.n) <= max(args.k, 21):
-        raise SystemExit(
+        raise UsageError(
             f"--repeats and --k must be >= 1 and every --n > max(k, 21); got {args.repeats}, "
             f"{args.k}, {args.n}."
         )

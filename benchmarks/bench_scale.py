@@ -275,6 +275,15 @@ def _child(case: str, config: dict[str, Any]) -> dict[str, Any]:
     return RUNNERS[case](Config(**config))
 
 
+def check(config: Config) -> None:
+    """Raise ``ValueError`` naming the sizes of ``config`` that cannot run."""
+    if config.eye_n < 10 or config.accuracy_n < 10 or config.grid_side < 3:
+        raise ValueError(
+            "eye_n and accuracy_n must be >= 10 and grid_side >= 3; got "
+            f"eye_n={config.eye_n}, accuracy_n={config.accuracy_n}, grid_side={config.grid_side}."
+        )
+
+
 def main(
     config: Config, on_case: Callable[[str, dict[str, Any]], None] | None = None
 ) -> dict[str, Any]:
@@ -282,11 +291,7 @@ def main(
 
     ``on_case(name, result)`` is called as each case finishes (``run`` prints it then).
     """
-    if config.eye_n < 10 or config.accuracy_n < 10 or config.grid_side < 3:
-        raise ValueError(
-            "eye_n and accuracy_n must be >= 10 and grid_side >= 3; got "
-            f"eye_n={config.eye_n}, accuracy_n={config.accuracy_n}, grid_side={config.grid_side}."
-        )
+    check(config)
     results: dict[str, Any] = {}
     context = multiprocessing.get_context("spawn")
     for case in config.cases:
@@ -374,6 +379,8 @@ def _print_accuracy(a: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run :func:`main` on the flags and print the tables."""
+    from smembed.benchmarks.cli import UsageError
+
     config = Config(
         eye_n=args.eye_n,
         image_side=args.image_side,
@@ -385,9 +392,10 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         cases=args.cases,
     )
-    print(f"machine: {machine()}; one run per case; seconds")
     try:
+        check(config)  # before the first line is printed
+        print(f"machine: {machine()}; one run per case; seconds")
         main(config, on_case=lambda name, result: _print({name: result}))
     except ValueError as e:
-        raise SystemExit(str(e)) from e
+        raise UsageError(str(e)) from e
     return 0

@@ -73,10 +73,15 @@ class ReproduceConfig:
     eval_starts: str = "region"
     """RovingEye experiments: ``region`` (uniform over the region of attraction) or
     ``gradient-reachable`` (only starts the gradient policy finishes from)."""
+    jobs: int = 1
+    """Trainings at once, each in its own process with one torch thread (``measures``); the
+    results do not depend on it (every training is seeded and cached by its key)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.seeds, int) or self.seeds < 1:
             raise ValueError(f"seeds must be an int >= 1; got {self.seeds!r}.")
+        if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or self.jobs < 1:
+            raise ValueError(f"--jobs must be an int >= 1; got {self.jobs!r}.")
         self.output = Path(self.output)
         from smembed.envs.roving_eye import EVAL_STARTS
 
@@ -500,6 +505,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="an experiment, 'all' of them, or 'readme' (rebuild README blocks, docs/results.md)",
     )  # fmt: skip
     parser.add_argument("--seeds", type=int, default=5, help="seeds per configuration (default 5)")
+    parser.add_argument(
+        "--jobs", type=int, default=1,
+        help="trainings at once in separate processes (measures; default 1)",
+    )  # fmt: skip
     parser.add_argument("--quick", action="store_true", help="tiny budgets (for tests)")
     parser.add_argument("--output", default="results", help="results folder (default results/)")
     parser.add_argument("--readme", default="README.md", help="README to update (name 'readme')")
@@ -548,7 +557,7 @@ def run(args: argparse.Namespace) -> int:
         config = ReproduceConfig(
             seeds=args.seeds, quick=args.quick, output=Path(args.output),
             progress=not args.no_progress, image=args.image, eval_starts=args.eval_starts,
-            layout=args.layout,
+            layout=args.layout, jobs=args.jobs,
         )  # fmt: skip
         names = list(EXPERIMENTS) if args.name == "all" else [args.name]
         if config.image is not None or config.eval_starts != "region":

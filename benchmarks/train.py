@@ -363,10 +363,6 @@ def resolve(config: TrainConfig) -> Settings:
     env_id = check_env_id(config.env)
     if config.eval_max_steps is not None and config.eval_max_steps < 1:
         raise ValueError(f"--eval-max-steps must be an int >= 1; got {config.eval_max_steps}.")
-    from smembed.embedding.distances import DISTANCES
-
-    if config.distance not in DISTANCES:
-        raise ValueError(f"--distance must be one of {sorted(DISTANCES)}; got {config.distance!r}.")
 
     hp = load_hyperparams(algo_label, env_id, conf_file=config.conf_file)
     saved_hp = raw_hyperparams(algo_label, env_id, conf_file=config.conf_file)

@@ -23,8 +23,10 @@ DTW and the graded distance).
 
 from __future__ import annotations
 
+import concurrent.futures
 import hashlib
 import json
+import multiprocessing
 import pickle
 import tempfile
 from pathlib import Path
@@ -126,8 +128,13 @@ def _starts(env: Any, n: int) -> np.ndarray:
 
 
 def _train(
-    algo: str, rows: tuple[str, ...], seed: int, budget: dict[str, Any], tmp: str
+    algo: str, rows: tuple[str, ...], seed: int, budget: dict[str, Any]
 ) -> list[dict[str, Any]]:
+    """Train one (layout, algo, seed) on one torch thread and return its checkpoints.
+
+    One thread whether or not other trainings run beside it (``--jobs``), so that the
+    checkpoints do not depend on ``--jobs`` (a reduction split over threads may round otherwise).
+    """
     import gymnasium as gym
 
     from smembed.benchmarks.train import TrainConfig, load_hyperparams, prepare
@@ -136,19 +143,28 @@ def _train(
     n = budget["lspi_samples"] if lspi else budget["n_timesteps"]
     n_envs = 1 if lspi else int(load_hyperparams(algo, "GridWorld-v0").get("n_envs", 1))
     every = 1 if lspi else max(1, n // (budget["n_checkpoints"] * n_envs))
-    prepared = prepare(
-        TrainConfig(
-            algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n, eval_freq=10**9,
-            env_kwargs={"layout": list(rows)}, tensorboard_log=None, log_folder=tmp,
-            figures=False, verbose=0,
-        )
-    )  # fmt: skip
-    env = gym.make("GridWorld-v0", layout=list(rows))
-    starts = _starts(env, budget["n_starts"])
-    recorder = _Recorder.make(env, starts, every)
-    prepared.callbacks.append(recorder)
-    prepared.train()
+    with tempfile.TemporaryDirectory() as tmp:
+        prepared = prepare(
+            TrainConfig(
+                algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n, eval_freq=10**9,
+                env_kwargs={"layout": list(rows)}, tensorboard_log=None, log_folder=tmp,
+                figures=False, verbose=0, num_threads=1,
+            )
+        )  # fmt: skip
+        env = gym.make("GridWorld-v0", layout=list(rows))
+        starts = _starts(env, budget["n_starts"])
+        recorder = _Recorder.make(env, starts, every)
+        prepared.callbacks.append(recorder)
+        prepared.train()
     return list(recorder.rows)
+
+
+def _save(path: Path, run: list[dict[str, Any]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    part = path.with_suffix(".tmp")
+    with open(part, "wb") as f:
+        pickle.dump(run, f)
+    part.replace(path)  # never a half-written cache file
 
 
 def collect(config: ReproduceConfig, cache: Path) -> list[dict[str, Any]]:
@@ -156,30 +172,37 @@ def collect(config: ReproduceConfig, cache: Path) -> list[dict[str, Any]]:
 
     A run's file in ``cache`` is keyed by its layout's rows, algorithm, seed and budget, so a
     run with more seeds or layouts trains only what is missing, and an interrupted one keeps
-    what it finished.
+    what it finished. With ``config.jobs > 1`` the missing runs train in that many processes
+    (spawned); the checkpoints are the same (each run is seeded).
     """
     budget = _budget(config)
-    layouts = _layouts(config)
-    out: list[dict[str, Any]] = []
-    tasks = [(name, rows, algo, s) for name, rows in layouts for algo in ALGOS
+    tasks = [(name, rows, algo, s) for name, rows in _layouts(config) for algo in ALGOS
              for s in range(config.seeds)]  # fmt: skip
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, rows, algo, seed in config.progress_bar(tasks, desc="measures (training)"):
-            key = json.dumps([rows, algo, seed, budget], sort_keys=True)
-            path = cache / f"{algo}-{seed}-{hashlib.sha1(key.encode()).hexdigest()[:12]}.pkl"
-            if path.exists():
-                with open(path, "rb") as f:
-                    run: list[dict[str, Any]] = pickle.load(f)
-            else:
-                run = _train(algo, rows, seed, budget, tmp)
-                cache.mkdir(parents=True, exist_ok=True)
-                part = path.with_suffix(".tmp")
-                with open(part, "wb") as f:
-                    pickle.dump(run, f)
-                part.replace(path)  # never a half-written cache file
-            for k, row in enumerate(run):
-                out.append({"layout": name, "rows": rows, "algo": algo, "seed": seed,
-                            "checkpoint": k, "n_starts": budget["n_starts"], **row})  # fmt: skip
+    paths = []
+    for _, rows, algo, seed in tasks:
+        key = json.dumps([rows, algo, seed, budget], sort_keys=True)
+        paths.append(cache / f"{algo}-{seed}-{hashlib.sha1(key.encode()).hexdigest()[:12]}.pkl")
+    missing = [i for i, p in enumerate(paths) if not p.exists()]
+    if config.jobs > 1 and len(missing) > 1:
+        ctx = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(config.jobs, mp_context=ctx) as pool:
+            futures = {
+                pool.submit(_train, tasks[i][2], tasks[i][1], tasks[i][3], budget): i
+                for i in missing
+            }
+            done = concurrent.futures.as_completed(futures)
+            for future in config.progress_bar(done, "measures (training)", total=len(futures)):
+                _save(paths[futures[future]], future.result())
+    else:
+        for i in config.progress_bar(missing, desc="measures (training)"):
+            _save(paths[i], _train(tasks[i][2], tasks[i][1], tasks[i][3], budget))
+    out: list[dict[str, Any]] = []
+    for (name, rows, algo, seed), path in zip(tasks, paths, strict=True):
+        with open(path, "rb") as f:
+            run: list[dict[str, Any]] = pickle.load(f)
+        for k, row in enumerate(run):
+            out.append({"layout": name, "rows": rows, "algo": algo, "seed": seed,
+                        "checkpoint": k, "n_starts": budget["n_starts"], **row})  # fmt: skip
     return out
 
 

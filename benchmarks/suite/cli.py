@@ -36,6 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``list``, ``run`` or ``report``; bad input exits with one line."""
+    from smembed.benchmarks.cli import UsageError
     from smembed.benchmarks.suite.definition import SuiteError, describe, load_suite
 
     try:
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
             return _report(Path(args.folder), args.reps)
         return _run(args, load_suite(args.suite))
     except SuiteError as e:
-        raise SystemExit(f"smembed suite {args.action}: error: {e}") from e
+        raise UsageError(f"suite {args.action}: {e}") from e
 
 
 def _report(folder: Path, reps: int) -> int:

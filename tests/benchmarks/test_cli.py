@@ -1,5 +1,8 @@
+import re
 import subprocess
 import sys
+
+import pytest
 
 from smembed.benchmarks import bench_env
 from smembed.benchmarks.cli import main
@@ -32,3 +35,23 @@ def test_demo_writes_png(tmp_path):
     )
     assert code.returncode == 0, code.stderr
     assert out.stat().st_size > 100 and "random rollout" in code.stdout
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["bench", "env", "--steps", "0"], r"--steps and --repeats must be >= 1; got 0"),
+        (["bench", "mds", "--repeats", "0"], r"--repeats and --k must be >= 1"),
+        (["bench", "dtw", "--n", "1"], r"every n >= 2"),
+        (["bench", "lspi", "--sizes", "1"], r"sizes must be ints >= 2; got \[1\]"),
+        (["bench", "scale", "--eye-n", "3"], r"eye_n and accuracy_n must be >= 10"),
+        (["bench", "cold", "--repeats", "0"], r"repeats must be >= 1; got 0"),
+    ],
+    ids=["env", "mds", "dtw", "lspi", "scale", "cold"],
+)
+def test_bad_bench_flags_exit_2_with_one_line_and_print_nothing(argv, match, capsys):
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.startswith("smembed: error: ") and captured.err.count("\n") == 1
+    assert re.search(match, captured.err), captured.err

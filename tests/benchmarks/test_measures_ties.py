@@ -2,6 +2,7 @@
 
 import csv
 import re
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -104,3 +105,21 @@ def test_measures_and_ties_quick(tmp_path):
     assert len(list((tmp_path / "measures" / "cache").glob("*.pkl"))) == len(measures.ALGOS)
     ties = _rows(tmp_path / "ties" / "ties.csv")
     assert {r["optimality"] for r in ties} == {"1.0"}
+
+
+@pytest.mark.slow
+def test_measures_trainings_in_two_processes_give_the_same_checkpoints(tmp_path):
+    """--jobs 2 trains the missing runs in spawned processes; the checkpoints do not change."""
+    from smembed.benchmarks.reproduce import ReproduceConfig
+
+    config = ReproduceConfig(seeds=1, quick=True, progress=False, layout="open")
+    serial = measures.collect(config, tmp_path / "serial")
+    pooled = measures.collect(replace(config, jobs=2), tmp_path / "pooled")
+    assert len(pooled) == len(serial) > len(measures.ALGOS)
+    for a, b in zip(serial, pooled, strict=True):
+        same = ("algo", "checkpoint", "timesteps")
+        assert [a[k] for k in same] == [b[k] for k in same]
+        np.testing.assert_array_equal(a["reached"], b["reached"])
+        assert all(np.array_equal(x, y) for x, y in zip(a["actions"], b["actions"], strict=True))
+    with pytest.raises(ValueError, match="--jobs must be an int >= 1; got 0"):
+        ReproduceConfig(jobs=0)

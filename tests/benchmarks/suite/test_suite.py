@@ -1,6 +1,7 @@
 """The suite without Ray: the definition, bad input, scores and rliable's estimators."""
 
 import json
+import re
 import socket
 from pathlib import Path
 
@@ -86,6 +87,14 @@ def _closed_port():
         return s.getsockname()[1]
 
 
+def _fails(argv, match, capsys):
+    """``smembed <argv>`` exits 2 with one line naming the problem."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("smembed: error: suite ") and err.count("\n") == 1, err
+    assert re.search(match, err), err
+
+
 @pytest.mark.parametrize(
     ("flags", "match"),
     [
@@ -98,32 +107,30 @@ def _closed_port():
     ],
     ids=["experiment", "algo", "reference", "seeds", "concurrency", "address"],
 )
-def test_bad_run_flags_fail_before_anything_runs(tmp_path, flags, match):
+def test_bad_run_flags_fail_before_anything_runs(tmp_path, flags, match, capsys):
     out = tmp_path / "out"
-    with pytest.raises(SystemExit, match=match):
-        main(["suite", "run", "--suite", str(TINY), "-o", str(out), *flags])
+    _fails(["suite", "run", "--suite", str(TINY), "-o", str(out), *flags], match, capsys)
     assert not out.exists()
 
 
-def test_bad_suite_file_names_the_flag(tmp_path):
+def test_bad_suite_file_names_the_flag(tmp_path, capsys):
     bad = tmp_path / "bad.yml"
     bad.write_text(TINY.read_text().replace("checkpoints:", "checkponts:"))
-    with pytest.raises(SystemExit, match=r"--suite .*unknown key 'checkponts'"):
-        main(["suite", "run", "--suite", str(bad), "-o", str(tmp_path / "out")])
-    with pytest.raises(SystemExit, match=r"--suite must be a suite YAML file"):
-        main(["suite", "list", "--suite", str(tmp_path / "missing.yml")])
+    argv = ["suite", "run", "--suite", str(bad), "-o", str(tmp_path / "out")]
+    _fails(argv, r"--suite .*unknown key 'checkponts'", capsys)
+    missing = ["suite", "list", "--suite", str(tmp_path / "missing.yml")]
+    _fails(missing, r"--suite must be a suite YAML file", capsys)
 
 
-def test_folder_of_another_suite_version_is_refused(tmp_path):
+def test_folder_of_another_suite_version_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
     (out / "run.json").write_text(json.dumps({"suite": "tiny-v0"}))
     (out / "results.csv").write_text("trial\nx\n")
-    with pytest.raises(SystemExit, match=r"-o .* holds results of suite 'tiny-v0', not 'tiny-v1'"):
-        main(["suite", "run", "--suite", str(TINY), "-o", str(out), "--resume"])
+    argv = ["suite", "run", "--suite", str(TINY), "-o", str(out)]
+    _fails([*argv, "--resume"], r"-o .* holds results of suite 'tiny-v0', not 'tiny-v1'", capsys)
     (out / "run.json").write_text(json.dumps({"suite": "tiny-v1"}))
-    with pytest.raises(SystemExit, match=r"pass --resume to finish it"):
-        main(["suite", "run", "--suite", str(TINY), "-o", str(out)])
+    _fails(argv, r"pass --resume to finish it", capsys)
     assert (out / "results.csv").read_text() == "trial\nx\n"  # nothing of the user's was touched
 
 
