@@ -501,8 +501,9 @@ def update_readme(results: Path, readme: Path, page: Path | None = None) -> int:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the flags of ``smembed reproduce``."""
     parser.add_argument(
-        "name", choices=[*EXPERIMENTS, "all", "readme"],
-        help="an experiment, 'all' of them, or 'readme' (rebuild README blocks, docs/results.md)",
+        "name", nargs="+", choices=[*EXPERIMENTS, "all", "readme"],
+        help="experiments (run in the order given, sharing their common work), 'all' of them, "
+        "or 'readme' (rebuild README blocks, docs/results.md)",
     )  # fmt: skip
     parser.add_argument("--seeds", type=int, default=5, help="seeds per configuration (default 5)")
     parser.add_argument(
@@ -539,7 +540,10 @@ def run(args: argparse.Namespace) -> int:
     from smembed.benchmarks.cli import UsageError
     from smembed.benchmarks.train import check_writable
 
-    if args.name == "readme":
+    names_given: list[str] = list(args.name)
+    if len(names_given) > 1 and {"all", "readme"} & set(names_given):
+        raise UsageError(f"name: 'all' and 'readme' stand alone; got {' '.join(names_given)}.")
+    if names_given == ["readme"]:
         if not Path(args.readme).is_file():
             raise UsageError(
                 f"--readme must be the project's README.md (run in a checkout or pass --readme); "
@@ -552,6 +556,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(str(e)) from e
         print(f"{args.readme} and its Results page rebuilt from {n} summaries in {args.output}/")
         return 0
+    run_all = names_given == ["all"]
     try:
         check_writable("--output", args.output)
         config = ReproduceConfig(
@@ -559,24 +564,28 @@ def run(args: argparse.Namespace) -> int:
             progress=not args.no_progress, image=args.image, eval_starts=args.eval_starts,
             layout=args.layout, jobs=args.jobs,
         )  # fmt: skip
-        names = list(EXPERIMENTS) if args.name == "all" else [args.name]
+        names = list(EXPERIMENTS) if run_all else list(dict.fromkeys(names_given))
         if config.image is not None or config.eval_starts != "region":
-            if args.name == "all":  # a RovingEye world: the experiments that run on it
+            wrong = [n for n in names if not takes_image(n)]
+            if run_all:  # a RovingEye world: the experiments that run on it
                 names = [n for n in names if takes_image(n)]
-            elif not takes_image(args.name):
+            elif wrong:
                 raise ValueError(
                     f"--image and --eval-starts apply to the RovingEye experiments "
-                    f"({', '.join(n for n in EXPERIMENTS if takes_image(n))}); got {args.name}."
+                    f"({', '.join(n for n in EXPERIMENTS if takes_image(n))}); got "
+                    f"{', '.join(wrong)}."
                 )
         if config.layout is not None:
             from smembed.benchmarks.experiments._grid import resolve_layout
 
             resolve_layout(config.layout)  # a bad --layout fails before anything trains
-            names = [n for n in names if n in GRID_EXPERIMENTS]
-            if not names:
+            wrong = [n for n in names if n not in GRID_EXPERIMENTS]
+            if run_all:
+                names = [n for n in names if n in GRID_EXPERIMENTS]
+            elif wrong:
                 raise ValueError(
                     f"--layout applies to the grid experiments {list(GRID_EXPERIMENTS)}; "
-                    f"got {args.name!r}."
+                    f"got {' '.join(repr(n) for n in wrong)}."
                 )
     except ValueError as e:
         raise UsageError(str(e)) from e

@@ -84,6 +84,9 @@ def test_layout_flag(tmp_path, capsys):
             r"--layout must be one of \[.*'corridors'.*\] or the path",
         ),
         (["table1", "--layout", "open"], r"--layout applies to the grid experiments"),
+        (["figure1", "table1", "--layout", "open"], r"grid experiments .*; got 'table1'\.$"),
+        (["figure1", "table1", "--image", "flower.jpg"], r"RovingEye experiments .*got figure1\."),
+        (["all", "readme"], r"name: 'all' and 'readme' stand alone; got all readme\."),
         (["ties", "--layout", str(bad)], r"--layout .*bad.txt.*: layout rows must all have"),
     ]
     for argv, match in cases:
