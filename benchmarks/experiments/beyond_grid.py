@@ -1,14 +1,15 @@
 """Beyond the paper on GridWorld-v0: DQN and PPO checkpoints, and the trajectory distances.
 
 1. DQN and PPO (``benchmarks/hyperparams/{dqn,ppo}.yml``, a shorter budget) train on the default
-   ``open`` layout through :func:`benchmarks.train.prepare`, whose
+   ``open`` layout (``--layout``: that world instead) through
+   :func:`benchmarks.train.prepare`, whose
    :class:`~embedding.callback.SensorimotorEmbeddingCallback` measures the embedding (paper's
    DTW, 2-D) at evenly spaced checkpoints. Per seed, the Spearman rank correlation between
    policy quality (optimality, SPL) and Procrustes error across the checkpoints says whether a
    better policy gave a better map (negative: it did).
 2. The trajectory distances of :data:`embedding.distances.DISTANCES` (``dtw``, the paper's;
    ``dtw-remaining``; ``goal-aligned``) on the same policies: LSPI at its fixed point on four
-   layouts, the final DQN and PPO policies, and a random walk.
+   layouts (``--layout``: that one), the final DQN and PPO policies, and a random walk.
 
 Files: ``beyond-grid.png`` (error and quality against timesteps; error against quality),
 ``beyond-grid_distances.png``; ``beyond-grid_checkpoints.csv`` (algo, seed, checkpoint),
@@ -28,6 +29,7 @@ from smembed.benchmarks.experiments._grid import (
     band,
     evaluation_starts,
     make_env,
+    resolve_layout,
     train_lspi,
 )
 from smembed.benchmarks.reproduce import (
@@ -58,11 +60,12 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     n_starts = 30 if config.quick else None
     checkpoints: list[dict[str, Any]] = []
     finals: dict[tuple[str, int], Any] = {}
+    world = _world(config)
     tasks = [(algo, seed) for algo in ALGOS for seed in range(config.seeds)]
     with tempfile.TemporaryDirectory() as tmp:
         bar = config.progress_bar(tasks, desc="beyond-grid (DQN/PPO seeds)")
         for algo, seed in bar:
-            history, model = _train(algo, seed, n_timesteps, n_checkpoints, n_starts, tmp)
+            history, model = _train(algo, seed, n_timesteps, n_checkpoints, n_starts, tmp, world)
             finals[algo, seed] = model
             for row in history:
                 checkpoints.append(
@@ -82,25 +85,40 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     write_csv(out / "beyond-grid_spearman.csv", spearman)
     distances = _distances(finals, config, n_starts)
     write_csv(out / "beyond-grid_distances.csv", distances)
-    save_figure(_training_figure(checkpoints, config.seeds), out / "beyond-grid.png", palette=True)
+    save_figure(
+        _training_figure(checkpoints, config.seeds, world[0]), out / "beyond-grid.png", palette=True
+    )
     save_figure(
         _distance_figure(distances, config.seeds), out / "beyond-grid_distances.png", palette=True
     )
     return _summary(checkpoints, spearman, distances, config, n_timesteps, n_starts)
 
 
+def _world(config: ReproduceConfig) -> tuple[str, tuple[str, ...]]:
+    """Return the layout DQN and PPO train on: ``open``, or ``--layout`` (name, rows)."""
+    return resolve_layout(config.layout or "open")
+
+
 def _train(
-    algo: str, seed: int, n_timesteps: int, n_checkpoints: int, n_starts: int | None, tmp: str
+    algo: str,
+    seed: int,
+    n_timesteps: int,
+    n_checkpoints: int,
+    n_starts: int | None,
+    tmp: str,
+    world: tuple[str, tuple[str, ...]],
 ) -> tuple[list[dict[str, Any]], Any]:
     from smembed.benchmarks.train import TrainConfig, load_hyperparams, prepare
 
     n_envs = int(load_hyperparams(algo, "GridWorld-v0").get("n_envs", 1))
     every = max(1, n_timesteps // (n_checkpoints * n_envs))  # callback calls = vec-env steps
+    if n_starts is not None and n_starts >= len(make_env(world[1]).unwrapped.evaluation_starts()):
+        n_starts = None  # a small world: all of its starts
     prepared = prepare(
         TrainConfig(
             algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n_timesteps, eval_freq=every,
-            n_eval_starts=n_starts, tensorboard_log=None, log_folder=tmp, figures=False,
-            verbose=0,
+            env_kwargs={"layout": list(world[1])}, n_eval_starts=n_starts, tensorboard_log=None,
+            log_folder=tmp, figures=False, verbose=0,
         )
     )  # fmt: skip
     result = prepared.train()
@@ -136,13 +154,17 @@ def _distances(
 
     n_samples = 4000 if config.quick else None
     rows: list[dict[str, Any]] = []
+    name, rows_ = _world(config)
+    worlds: dict[str, Any] = {n: n for n in LSPI_LAYOUTS} if config.layout is None else {}
+    worlds[name] = rows_  # make_env takes a layout name or its rows
+    lspi = LSPI_LAYOUTS if config.layout is None else (name,)
     tasks: list[tuple[str, str, int]] = [
-        *((f"LSPI ({layout})", layout, s) for layout in LSPI_LAYOUTS for s in range(config.seeds)),
-        *((f"{algo.upper()} (final)", "open", s) for algo in ALGOS for s in range(config.seeds)),
-        *(("random walk", "open", s) for s in range(config.seeds)),
+        *((f"LSPI ({layout})", layout, s) for layout in lspi for s in range(config.seeds)),
+        *((f"{algo.upper()} (final)", name, s) for algo in ALGOS for s in range(config.seeds)),
+        *(("random walk", name, s) for s in range(config.seeds)),
     ]
     for policy_name, layout, seed in config.progress_bar(tasks, desc="beyond-grid (distances)"):
-        env = make_env(layout)
+        env = make_env(worlds[layout])
         starts = evaluation_starts(env, n_starts, seed)
         policy: Any = None
         if policy_name.startswith("LSPI"):
@@ -182,7 +204,7 @@ def _curves(checkpoints: list[dict[str, Any]], algo: str, n_seeds: int) -> dict[
     }
 
 
-def _training_figure(checkpoints: list[dict[str, Any]], n_seeds: int) -> Any:
+def _training_figure(checkpoints: list[dict[str, Any]], n_seeds: int, layout: str) -> Any:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(13, 4), dpi=DPI)
@@ -213,7 +235,7 @@ def _training_figure(checkpoints: list[dict[str, Any]], n_seeds: int) -> Any:
     scatter.set_title("every checkpoint of every seed", fontsize="medium")
     scatter.legend(fontsize="small")
     fig.suptitle(
-        "Beyond the paper: SB3 agents on GridWorld-v0 (open 10x10), sensorimotor embedding "
+        f"Beyond the paper: SB3 agents on GridWorld-v0 ({layout}), sensorimotor embedding "
         "(DTW, 2-D) at each checkpoint",
         fontsize="medium",
     )
@@ -320,7 +342,7 @@ def _summary(
         f"correlation): {'; '.join(parts)}. Trajectory distances, lowest mean error per policy "
         f"({len(table)} policies): {ranking}."
     )
-    starts = "all 99 free non-goal cells" if n_starts is None else f"{n_starts} random cells"
+    starts = "all free non-goal cells" if n_starts is None else f"{n_starts} random cells"
     notes = [_failing_note(checkpoints)] if _failing_note(checkpoints) else []
     notes += [
         f"DQN and PPO: the GridWorld-v0 entries of `benchmarks/hyperparams/` with "
@@ -339,7 +361,9 @@ def _summary(
         "at the goal (`embedding/distances.py`). The random walk is one sample per start.",
     ]
     return Summary(
-        title="Beyond the paper: DQN and PPO checkpoints, trajectory distances (GridWorld-v0)",
+        title="Beyond the paper: DQN and PPO checkpoints, trajectory distances (GridWorld-v0"
+        + ("" if config.layout is None else f", {_world(config)[0]}")
+        + ")",
         claim=CLAIM,
         verdict=verdict,
         tables=[train_table, dist_table],

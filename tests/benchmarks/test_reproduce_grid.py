@@ -157,6 +157,21 @@ def test_beyond_grid_quick(tmp_path):
     assert lspi == [1.0, 1.0, 1.0]
 
 
+def test_beyond_grid_takes_its_world_from_layout(tmp_path):
+    """A made-up maze: DQN, PPO, LSPI and the random walk all run on it, and only on it."""
+    maze = tmp_path / "zigzag.txt"
+    maze.write_text("G..#....\n##.#.##.\n...#..#.\n.####.#.\n......#.\n")
+    argv = ["reproduce", "beyond-grid", "--quick", "--seeds", "1", "--layout", str(maze)]
+    assert cli([*argv, "--output", str(tmp_path / "r"), "--no-progress"]) == 0
+    out = tmp_path / "r" / "beyond-grid--zigzag"
+    distances = _rows(out / "beyond-grid_distances.csv")
+    assert {r["layout"] for r in distances} == {"zigzag"}
+    assert {r["policy"] for r in distances} == {
+        "LSPI (zigzag)", "DQN (final)", "PPO (final)", "random walk"
+    }  # fmt: skip
+    assert "(GridWorld-v0, zigzag)" in (out / "summary.md").read_text()
+
+
 # -- the harness ---------------------------------------------------------------------------------
 def test_unknown_name_errors(tmp_path):
     with pytest.raises(SystemExit):
