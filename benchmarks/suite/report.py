@@ -135,13 +135,15 @@ def _leaderboard(agg: dict[str, Any], learners: list[str], status: Any) -> str:
             f", {s[k]} {k}" for k in ("skipped", "failed") if s.get(k)
         )
         rank = agg[a]["mean_rank"]
-        return [label, _ci(*g), _ci(*q), "-" if not math.isfinite(rank) else f"{rank:.2f}", trials]
+        ranked = "-" if not math.isfinite(rank) else f"{rank:.2f}"
+        return [label, _ci(*g), _ci(*q), ranked, len(agg[a]["tasks"]), trials]
 
     header = [
         "algorithm",
         "IQM geometry score [95% CI]",
         "IQM quality [95% CI]",
         "mean rank",
+        "experiments",
         "trials",
     ]
     body = [row(a, a) for a in learners]
@@ -353,6 +355,10 @@ def _summary(
         "- IQM: interquartile mean over experiments x seeds; 95 % stratified bootstrap "
         "intervals (experiments are the strata); mean rank over the experiments each learner ran "
         "(1 = best); quality is SPL on GridWorld, the mean score on RovingEye (docs/suite.md).",
+        "- A learner that cannot act in some experiments (LSPI has no continuous actions or "
+        "image features, DQN and QR-DQN no continuous actions) is aggregated over the "
+        "experiments it ran (the `experiments` column), so two rows are comparable only on "
+        "those they share: P(X > Y) uses the shared experiments alone.",
         f"- Per-experiment tables: `{rel}/experiments.md`; per-trial scores: `{rel}/scores.csv`.",
         f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
         f"{', '.join(map(str, seeds))}.",

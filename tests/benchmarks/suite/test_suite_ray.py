@@ -78,6 +78,9 @@ def test_tiny_suite_table_report_and_leaderboard(local_ray, tmp_path):
     body = [line for line in board[2:] if line.startswith("| ")]
     names = [line.split("|")[1].strip() for line in body]
     assert names[:2] in (["lspi", "a2c"], ["a2c", "lspi"])
+    header = [c.strip() for c in board[0].strip("|").split("|")]
+    experiments = header.index("experiments")
+    assert all(line.split("|")[1 + experiments].strip() == "2" for line in body)
     assert any(n.startswith("random (reference") for n in names)
     # the references are 0 and 1 by construction on their own mean
     with open(out / "scores.csv", newline="") as f:
