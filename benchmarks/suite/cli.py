@@ -59,7 +59,7 @@ def _report(folder: Path, reps: int) -> int:
 
 
 def _run(args: argparse.Namespace, suite: object) -> int:
-    from smembed.benchmarks.suite.runner import RunConfig, run_suite
+    from smembed.benchmarks.suite.runner import RunConfig, mirror_to_storage, run_suite
 
     config = RunConfig(
         suite=suite,  # type: ignore[arg-type]
@@ -83,4 +83,5 @@ def _run(args: argparse.Namespace, suite: object) -> int:
     )
     if not args.no_report:
         _report(Path(args.output), 2000)
+        mirror_to_storage(config, config.output)  # the report too
     return 1 if n_failed else 0

@@ -345,7 +345,7 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         ran = _execute(config, todo, table, trials)
     info["wall_time"] += time.perf_counter() - t_start  # over every invocation (resumes too)
     (out / RUN_INFO).write_text(json.dumps(info, indent=1) + "\n")
-    _sync(config, out)
+    mirror_to_storage(config, out)
     return {
         "output": out,
         "trials": trials,
@@ -424,7 +424,7 @@ def _execute(
                     event = f"{spec.trial_id} done in {result['wall_time']:.1f} s"
             ran.append(spec.trial_id)
             write_trials(config.output, trials)
-            _sync(config, config.output)
+            mirror_to_storage(config, config.output)
             progress.running = len(pending)
             progress.show(event)
     return ran
@@ -440,7 +440,8 @@ def _storage(uri: str) -> tuple[Any, str]:
         raise SuiteError(f"--storage must be a path or a filesystem URI pyarrow knows; {e}") from e
 
 
-def _sync(config: RunConfig, out: Path) -> None:
+def mirror_to_storage(config: RunConfig, out: Path) -> None:
+    """Copy the output folder ``out`` to ``config.storage`` (nothing without one)."""
     if not config.storage:
         return
     import pyarrow.fs as pafs

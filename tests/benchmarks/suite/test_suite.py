@@ -103,9 +103,10 @@ def _fails(argv, match, capsys):
         (["--algos", "random"], r"--algos: 'random' is a reference"),
         (["--seeds", "0"], r"--seeds must be an int >= 1; got 0"),
         (["--max-concurrent", "0"], r"--max-concurrent must be an int >= 1"),
+        (["--storage", "nope://bucket/run"], r"--storage must be a path or a filesystem URI"),
         (["--address", f"127.0.0.1:{_closed_port()}"], r"--address '127.0.0.1:\d+' is unreachable"),
     ],
-    ids=["experiment", "algo", "reference", "seeds", "concurrency", "address"],
+    ids=["experiment", "algo", "reference", "seeds", "concurrency", "storage", "address"],
 )
 def test_bad_run_flags_fail_before_anything_runs(tmp_path, flags, match, capsys):
     out = tmp_path / "out"

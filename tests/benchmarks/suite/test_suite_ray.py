@@ -60,11 +60,15 @@ def check_complete(folder, trials):
 
 
 def test_tiny_suite_table_report_and_leaderboard(local_ray, tmp_path):
-    out = tmp_path / "run"
-    result = run_suite(RunConfig(suite=load_suite(TINY), output=out, progress=False))
+    out, mirror = tmp_path / "run", tmp_path / "storage" / "run"
+    config = RunConfig(suite=load_suite(TINY), output=out, progress=False, storage=str(mirror))
+    result = run_suite(config)
     trials = read_trials(out)
     # 2 experiments x (2 learners + 2 references) x 2 seeds
     assert len(trials) == 16 and len(result["ran"]) == 16
+    # --storage: a copy of the folder after every trial (here a local path; any pyarrow URI)
+    for name in ("results.csv", "trials.csv", "run.json"):
+        assert (mirror / name).read_bytes() == (out / name).read_bytes()
     assert {t["status"] for t in trials.values()} == {"done"}
     rows = check_complete(out, trials)
     learner_rows = [r for r in rows if r["algo"] == "lspi"]
