@@ -337,8 +337,9 @@ def _summaries(results: Path) -> dict[str, str]:
     """Return ``folder -> summary.md text`` of the experiments that have one, in order."""
     out = {}
     for name in EXPERIMENTS:
-        # ``<name>--<layout>``: the same experiment on another world, right after it.
-        for folder in [results / name, *sorted(results.glob(f"{name}--*"))]:
+        # ``<name>--<layout>``, ``<name>-<image>``: the same experiment on another world, after it.
+        others = [f for f in sorted(results.glob(f"{name}-*")) if f.name not in EXPERIMENTS]
+        for folder in [results / name, *others]:
             path = folder / "summary.md"
             if path.exists():
                 out[folder.name] = path.read_text().strip()
@@ -360,14 +361,24 @@ def verdict_lead(summary: str) -> str:
 
 
 def results_lines(results: Path, relative_to: Path) -> str:
-    """One markdown line per reproduced claim: title, verdict lead, link to its summary."""
-    lines = []
+    """One markdown line per reproduced claim (title, verdict lead, link to its summary).
+
+    The same experiments on held-out worlds (``<name>--<layout>``, ``<name>-<image>``) share
+    one line of links after them: their verdicts are on the Results page, in full.
+    """
+    lines, others = [], []
     for name, text in _summaries(results).items():
-        title = re.search(r"^### (.+)$", text, re.M)
         link = Path(os.path.relpath(results / name / "summary.md", relative_to)).as_posix()
+        if name not in EXPERIMENTS:
+            base = max((e for e in EXPERIMENTS if name.startswith(e)), key=len)
+            others.append(f"[{base} on {name[len(base) :].lstrip('-')}]({link})")
+            continue
+        title = re.search(r"^### (.+)$", text, re.M)
         lines.append(
             f"- **{title.group(1) if title else name}**: {verdict_lead(text)} ([summary]({link}))"
         )
+    if others:
+        lines.append(f"- **The same on held-out worlds**: {', '.join(others)}")
     return "\n".join(lines) if lines else "_No results yet: run `smembed reproduce all`._"
 
 

@@ -193,6 +193,8 @@ def test_readme_rebuilt_between_markers(tmp_path, capsys):
     summaries = (
         ("figure2", "### second\n\n**Here:** held twice. More.\n\nB"),
         ("figure1", "### first"),
+        ("figure1--mine", "### first, on mine\n\n**Here:** not held."),
+        ("table1-flower", "### table on a flower\n\n**Here:** held."),
     )
     for name, text in summaries:
         (results / name).mkdir(parents=True)
@@ -206,7 +208,7 @@ def test_readme_rebuilt_between_markers(tmp_path, capsys):
     readme.write_text(f"# Title\n\nintro\n\n{blocks}## After\n")
     argv = ["reproduce", "readme", "--output", str(results), "--readme", str(readme)]
     assert cli(argv) == 0
-    assert "rebuilt from 2 summaries" in capsys.readouterr().out
+    assert "rebuilt from 4 summaries" in capsys.readouterr().out
     text = readme.read_text()
     assert "old " not in text
     assert text.startswith("# Title\n\nintro\n\n") and text.endswith(
@@ -218,6 +220,12 @@ def test_readme_rebuilt_between_markers(tmp_path, capsys):
     ]
     assert body.index("**first**: no verdict") < body.index("**second**: held twice (")
     assert "[summary](results/figure2/summary.md)" in body
+    # held-out worlds: one line of links after the default worlds' claims
+    assert body.strip().splitlines()[-1] == (
+        "- **The same on held-out worlds**: [figure1 on mine](results/figure1--mine/summary.md), "
+        "[table1 on flower](results/table1-flower/summary.md)"
+    )
+    assert "not held" not in body
     assert "```text\ncheckpoint error\n0 0.5\n```" in text
     page = (tmp_path / "docs" / "results.md").read_text()
     assert page.index("## first") < page.index("## second") and "More." in page
