@@ -20,9 +20,13 @@ compilation; small all-pairs work runs the same operations in numpy until they a
 
 from __future__ import annotations
 
+import hashlib
+import importlib.metadata
+import os
 import subprocess
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -122,6 +126,7 @@ _WARM_UP = (
     "dtw.SERIAL_BELOW = 0\n"
     "dtw._compiled_pairwise(seqs)\n"
     "edit_distances._compiled_pairwise(edit_distances._ERP, seqs, 0.0, 0.0)\n"
+    "dtw._ready_marker().touch()\n"
 )
 _state: dict[str, Any] = {"ready": False, "process": None}
 
@@ -141,6 +146,23 @@ def numpy_first(seqs: list[npt.NDArray[np.float64]]) -> bool:
     return small and not compiled_ready()
 
 
+def _ready_marker() -> Path:
+    """Return the file the warm-up process leaves beside numba's cache once it is filled.
+
+    Its name holds a hash of the kernels' source, numba's version and Python's, so a changed
+    kernel or an upgrade is not taken for a warm cache. The folder is where numba caches these
+    modules: ``NUMBA_CACHE_DIR`` if set, else their ``__pycache__``.
+    """
+    here = Path(__file__).parent
+    key = hashlib.sha1()
+    for name in ("_dtw_kernels.py", "_edit_kernels.py"):
+        key.update((here / name).read_bytes())
+    key.update(importlib.metadata.version("numba").encode() + sys.version.encode())
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    folder = Path(root) if root else here / "__pycache__"
+    return folder / f"smembed-kernels-{key.hexdigest()[:16]}.ready"
+
+
 def compiled_ready(start: bool = True) -> bool:
     """Whether :func:`pairwise_dtw` should use the compiled kernel for small work now.
 
@@ -149,12 +171,21 @@ def compiled_ready(start: bool = True) -> bool:
     numba's on-disk cache if they are not there (on another core, without holding this
     process's GIL); once that process has finished, this returns True and the next call loads
     the kernels from the cache (about 0.5 s, once). Until then small work runs in numpy, so no
-    measurement waits for a compilation.
+    measurement waits for a compilation. A process that finds the warm-up's marker
+    (:func:`_ready_marker`: a previous warm-up filled the cache with these very kernels) loads
+    them at once and starts no process.
     """
     if _state["ready"]:
         return True
     proc = _state["process"]
     if proc is None:
+        try:
+            warm = _ready_marker().exists()
+        except OSError:
+            warm = False
+        if warm:
+            _state["ready"] = True
+            return True
         if start:
             _state["process"] = subprocess.Popen(
                 [sys.executable, "-c", _WARM_UP],

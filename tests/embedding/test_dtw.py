@@ -253,3 +253,18 @@ def test_small_work_waits_for_no_compilation_in_a_fresh_process(tmp_path):
     cached = {p.name.split(".")[0] for p in tmp_path.rglob("*.nbi")}
     # The warm-up process filled the on-disk cache with every kernel a default measurement runs.
     assert {"_dtw_kernels", "_edit_kernels"} <= cached, cached
+    assert len(list(tmp_path.glob("smembed-kernels-*.ready"))) == 1
+    # The next process finds the warm cache: the compiled kernels at once, no warm-up process.
+    again = (
+        "import sys, numpy as np\n"
+        "import smembed.embedding.dtw as m\n"
+        "rng = np.random.default_rng(0)\n"
+        "seqs = [rng.standard_normal((int(rng.integers(1, 20)), 2)) for _ in range(60)]\n"
+        "m.pairwise_dtw(seqs)\n"
+        "assert m._state['process'] is None and 'numba' in sys.modules\n"
+        "print('warm')\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", again], capture_output=True, text=True, env=env, check=False
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "warm", out.stderr
