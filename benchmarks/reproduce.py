@@ -390,7 +390,7 @@ def main_job_block(results: Path) -> str:
     return f"```text\n{path.read_text().rstrip()}\n```"
 
 
-def leaderboard_block(results: Path) -> str:
+def leaderboard_block(results: Path, relative_to: Path | None = None) -> str:
     """Return the README's leaderboard summary: ``results/suite/leaderboard.md``, once written.
 
     Hook for the suite's report: whatever it writes to that file (a short table) is copied into
@@ -401,7 +401,9 @@ def leaderboard_block(results: Path) -> str:
         return ""
     from smembed.benchmarks.suite.report import readme_section
 
-    return readme_section(results / "suite")
+    folder = results / "suite"
+    link = Path(os.path.relpath(folder, relative_to)) if relative_to is not None else folder
+    return readme_section(folder, link)
 
 
 #: The benchmark outputs the README's performance block is cut from (``results/bench/``).
@@ -500,7 +502,7 @@ def update_readme(results: Path, readme: Path, page: Path | None = None) -> int:
     text = readme.read_text()
     text = _block(text, "main-job", main_job_block(results), readme)
     text = _block(text, "results", results_lines(results, readme.parent), readme)
-    text = _block(text, "leaderboard", leaderboard_block(results), readme)
+    text = _block(text, "leaderboard", leaderboard_block(results, readme.parent), readme)
     text = _block(text, "performance", performance_block(results), readme)
     page = readme.parent / "docs" / "results.md" if page is None else page
     readme.write_text(text)

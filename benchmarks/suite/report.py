@@ -370,12 +370,14 @@ def _summary(
     return path
 
 
-def readme_section(folder: Path) -> str:
+def readme_section(folder: Path, link: Path | None = None) -> str:
     """Return the README's Leaderboard section: table, command, suite version, seeds, machine.
 
-    ``smembed reproduce readme`` puts it between the README's ``leaderboard`` markers.
+    ``smembed reproduce readme`` puts it between the README's ``leaderboard`` markers; ``link``
+    is ``folder`` as the README reaches it (default: ``folder`` itself).
     """
     board = (folder / "leaderboard.md").read_text().strip()
+    where = (folder if link is None else link).as_posix()
     info = json.loads((folder / RUN_INFO).read_text()) if (folder / RUN_INFO).exists() else {}
     trials = read_trials(folder).values()
     seeds = sorted({int(t["seed"]) for t in trials})
@@ -392,5 +394,5 @@ def readme_section(folder: Path) -> str:
         f"experiments x seeds, 0 = random walk, 1 = oracle.{partial}\n\n"
         f"{board}\n\nSuite `{info.get('suite', '?')}`{seeds_s}{took}: "
         f"`{info.get('command') or 'smembed suite run'}`. Details: "
-        f"[`{folder.as_posix()}/summary.md`]({folder.as_posix()}/summary.md)."
+        f"[`{where}/summary.md`]({where}/summary.md)."
     )

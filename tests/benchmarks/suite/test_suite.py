@@ -242,6 +242,9 @@ def test_readme_leaderboard_section_is_generated(tmp_path):
     text = leaderboard_block(tmp_path)
     assert text.startswith("## Leaderboard") and "| ppo |" in text
     assert "`tiny-v1`, seeds 0..2, 2 min on 2 CPU cores: `smembed x`" in text
+    # linked from where the README is, wherever the results folder was found
+    linked = leaderboard_block(tmp_path, relative_to=tmp_path.parent)
+    assert f"]({tmp_path.name}/suite/summary.md)." in linked
 
 
 @pytest.mark.parametrize("algo", ["lspi", "dqn"])
