@@ -342,6 +342,8 @@ class Settings:
     ``callback``), resolved."""
     saved_hyperparams: dict[str, Any] = field(default_factory=dict)
     """The entry as written plus the overrides: the zoo's ``<run>/<env>/config.yml``."""
+    env_module: str | None = None
+    """The module of ``--env module:Id`` (it registers the id), for worker processes to import."""
 
 
 def resolve(config: TrainConfig) -> Settings:
@@ -394,6 +396,7 @@ def resolve(config: TrainConfig) -> Settings:
         hyperparams=hp,
         zoo=zoo,
         saved_hyperparams=dict(sorted(saved_hp.items())),
+        env_module=config.env.rpartition(":")[0] or None,
     )
 
 
@@ -650,7 +653,9 @@ def make_envs(s: Settings) -> tuple[Any, Any]:
     vec_cls = SubprocVecEnv if s.config.vec_env == "subproc" else DummyVecEnv
     # "<module>:<id>" makes worker processes import (and so register) our envs themselves.
     make_id = env_id
-    if env_id in envs.ENV_IDS:
+    if s.env_module:  # --env module:Id: the workers import the module, as this process did
+        make_id = f"{s.env_module}:{env_id}"
+    elif env_id in envs.ENV_IDS:
         make_id = f"smembed.envs:{env_id}"
     elif env_id in recipes.RECIPE_IDS:
         make_id = f"smembed.embedding.recipes:{env_id}"

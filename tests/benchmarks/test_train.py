@@ -1,4 +1,6 @@
 import csv
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -216,3 +218,24 @@ def test_sb3_contrib_algorithms_train(tmp_path, algo):
     assert code == 0
     rows = _rows(tmp_path / algo / "GridWorld-v0_1" / "embedding.csv")
     assert len(rows) >= 2 and rows[-1]["n_points"] == "20"
+
+
+def test_env_module_id_is_imported_by_subprocess_workers_too(tmp_path):
+    """``--env module:Id`` with a module in the current folder and ``--vec-env subproc``."""
+    (tmp_path / "mygrid.py").write_text(
+        "import gymnasium as gym\n\n"
+        'gym.register("MyGrid-v0", entry_point="smembed.envs.grid_world:GridWorldEnv",\n'
+        '             kwargs={"layout": ["G...", ".#..", "...."]}, max_episode_steps=30)\n'
+    )
+    argv = [
+        "train", "--algo", "ppo", "--env", "mygrid:MyGrid-v0", "-n", "64", "--vec-env",
+        "subproc", "-params", "n_envs:2", "n_steps:32", "batch_size:32", "--no-figures",
+        "-f", "logs", "-tb", "tb",
+    ]  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-m", "smembed.benchmarks", *argv],
+        cwd=tmp_path, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = (tmp_path / "logs" / "ppo" / "MyGrid-v0_1" / "embedding.csv").read_text().splitlines()
+    assert len(rows) >= 3 and rows[0].startswith("checkpoint,")
