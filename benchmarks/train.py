@@ -705,7 +705,7 @@ def make_model(s: Settings, train_env: Any) -> Any:
             verbose=0,
             **s.hyperparams,
         )
-    except AssertionError as e:  # SB3 asserts the action space
+    except (AssertionError, TypeError) as e:  # SB3 asserts the action space, LSPI raises
         if "action space" not in str(e):
             raise
         raise ValueError(

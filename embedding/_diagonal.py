@@ -86,8 +86,8 @@ def _sweep(
     a_t = np.ascontiguousarray(a.transpose(1, 2, 0))  # (m, d, P): a_t[i - 1] is a[i - 1]
     b_r = np.ascontiguousarray(b.transpose(1, 2, 0)[::-1])  # reversed: b_r[m - j] is b[j - 1]
     na_t, nb_r = np.ascontiguousarray(na.T), np.ascontiguousarray(nb.T[::-1])
-    edge_a = np.cumsum(na.T, axis=0)  # ERP's D(i, 0) and D(0, j): running sums, in order
-    edge_b = np.cumsum(nb.T, axis=0)
+    if kind == "erp":  # D(i, 0) and D(0, j): running sums, in order, as the kernels add them
+        edge_a, edge_b = np.cumsum(na.T, axis=0), np.cumsum(nb.T, axis=0)
     before, last, cur = (np.full((m + 1, pairs), np.inf) for _ in range(3))
     cost, tmp = np.empty((m, pairs)), np.empty((m, pairs))
     before[0] = 0.0  # diagonal 0: D(0, 0)

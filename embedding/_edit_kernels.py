@@ -11,7 +11,7 @@ import numba
 import numpy as np
 from numba import prange
 
-_DTW, _ERP, _TWED = 0, 1, 2
+from smembed.embedding.edit_distances import _DTW, _ERP
 
 
 @numba.njit(cache=True, nogil=True)

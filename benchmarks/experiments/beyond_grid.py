@@ -61,6 +61,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     checkpoints: list[dict[str, Any]] = []
     finals: dict[tuple[str, int], Any] = {}
     world = _world(config)
+    if n_starts is not None and n_starts >= len(make_env(world[1]).unwrapped.evaluation_starts()):
+        n_starts = None  # a small world: all of its starts
     tasks = [(algo, seed) for algo in ALGOS for seed in range(config.seeds)]
     with tempfile.TemporaryDirectory() as tmp:
         bar = config.progress_bar(tasks, desc="beyond-grid (DQN/PPO seeds)")
@@ -112,8 +114,6 @@ def _train(
 
     n_envs = int(load_hyperparams(algo, "GridWorld-v0").get("n_envs", 1))
     every = max(1, n_timesteps // (n_checkpoints * n_envs))  # callback calls = vec-env steps
-    if n_starts is not None and n_starts >= len(make_env(world[1]).unwrapped.evaluation_starts()):
-        n_starts = None  # a small world: all of its starts
     prepared = prepare(
         TrainConfig(
             algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n_timesteps, eval_freq=every,

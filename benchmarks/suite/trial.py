@@ -208,9 +208,9 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
             config = replace(config, eval_freq=every)
         try:
             run = prepare(config)
-        except (ValueError, TypeError) as e:
-            # The algorithm cannot act in this env (SB3's check is worded as a ValueError by
-            # prepare; LSPI raises a TypeError): a skip with the reason, not a failed trial.
+        except ValueError as e:
+            # The algorithm cannot act in this env (train.make_model's wording of SB3's and
+            # LSPI's checks): a skip with the reason, not a failed trial.
             if "action space" in str(e):
                 raise TrialSkipped(str(e).split(":")[0]) from e
             raise

@@ -49,6 +49,7 @@ CASES = [
     (["--algo", "ppp"], "Did you mean 'ppo'"),
     (["--env", "GridWorld-v1"], "Did you mean 'GridWorld-v0'"),
     (["--algo", "sac"], "cannot act in GridWorld-v0's action space"),
+    (["--env", "RovingEyeBallistic-v0"], "'lspi' cannot act in RovingEyeBallistic-v0's action"),
     (["--eval-freq", "0"], "--eval-freq must be an int >= 1 or None; got 0"),
     (["-n", "0"], "--n-timesteps must be an int >= 1 or None; got 0"),
     (["-params", "gamma"], "takes key:value pairs"),
