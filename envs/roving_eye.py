@@ -90,6 +90,11 @@ def load_image(image: Any) -> npt.NDArray[np.uint8]:
         return default_image()
     if isinstance(image, (str, os.PathLike)):
         path = os.fspath(image)
+        if os.path.isdir(path):
+            raise IsADirectoryError(
+                f"image must be an image file or one of {list(SAMPLE_IMAGES)}; {path!r} is a "
+                "directory."
+            )
         if not os.path.isfile(path):
             if path in SAMPLE_IMAGES:
                 return default_image(path)

@@ -344,6 +344,7 @@ def test_pose_observation_wrapper():
 
 BAD = [
     ({"image": "/nonexistent/dir/photo.png"}, FileNotFoundError, r"/nonexistent/dir/photo\.png"),
+    ({"image": "/"}, IsADirectoryError, r"flower.jpg'\]; '/' is a directory"),
     ({"image": [[1, 2], [3, 4]]}, TypeError, "image must be None, a path or a numpy array"),
     (
         {"image": np.zeros((4, 50, 50), np.uint8)},
