@@ -237,29 +237,33 @@ def _entry(
     import yaml
 
     path = directory / f"{algo}.yml" if conf_file is None else Path(conf_file)
+    # a user's file is named by its flag, ours by its name
+    what = f"hyperparameter file {path}" if conf_file is None else f"-conf {path}"
     if conf_file is not None and not path.is_file():
-        raise ValueError(f"conf_file must be an existing YAML file; got {conf_file!r}.")
+        kind = "a directory" if path.is_dir() else "no file"
+        raise ValueError(f"-conf must be an existing YAML file; got {conf_file!r} ({kind}).")
     if not path.exists():
         return path.name, {}
     try:
-        with open(path) as f:
-            table = yaml.safe_load(f) or {}
+        table = yaml.safe_load(path.read_bytes().decode("utf-8")) or {}
+    except UnicodeDecodeError as e:
+        raise ValueError(
+            f"{what} must be a YAML file; byte {e.start} is not UTF-8 text ({e.reason})."
+        ) from None
     except yaml.YAMLError as e:
         where = " ".join(str(e).split())  # PyYAML's message spans lines
-        raise ValueError(f"hyperparameter file {path} is not valid YAML: {where}") from None
+        raise ValueError(f"{what} is not valid YAML: {where}") from None
     if not isinstance(table, dict):
-        raise ValueError(
-            f"hyperparameter file {path} must map env ids to entries; got a {type(table).__name__}."
-        )
+        raise ValueError(f"{what} must map env ids to entries; got a {type(table).__name__}.")
     if conf_file is not None and env_id not in table and "default" not in table:
         raise ValueError(
-            f"conf_file {path} has no entry for {env_id!r} and no 'default' "
+            f"{what} has no entry for {env_id!r} and no 'default' "
             f"(entries: {', '.join(map(str, table))})."
         )
     entry = table.get(env_id, table.get("default", {})) or {}
     if not isinstance(entry, dict):
         raise ValueError(
-            f"hyperparameter file {path}: the entry for {env_id} must be a mapping of "
+            f"{what}: the entry for {env_id} must be a mapping of "
             f"hyperparameters; got a {type(entry).__name__}."
         )
     return path.name, entry
@@ -959,17 +963,22 @@ class StopOnSignal:
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self) -> None:
+    def __init__(
+        self,
+        doing: str = "stopping at the next step and saving",
+        again: str = "already stopping; the save is not interrupted",
+    ) -> None:
         self.signum: int | None = None
         self._previous: dict[int, Any] = {}
+        self._doing, self._again = doing, again
 
     def request(self, signum: int) -> None:
-        """Ask to stop (the first signal's number is kept)."""
+        """Ask to stop (the first signal's number is kept); say so on stderr."""
         if self.signum is None:
             self.signum = signum
-            what = "stopping at the next step and saving"
+            what = self._doing
         else:
-            what = "already stopping; the save is not interrupted"
+            what = self._again
         print(f"{signal.Signals(signum).name}: {what}", file=sys.stderr, flush=True)
 
     def _handle(self, signum: int, frame: Any) -> None:

@@ -59,7 +59,12 @@ def _report(folder: Path, reps: int) -> int:
 
 
 def _run(args: argparse.Namespace, suite: object) -> int:
-    from smembed.benchmarks.suite.runner import RunConfig, mirror_to_storage, run_suite
+    from smembed.benchmarks.suite.runner import (
+        RunConfig,
+        mirror_to_storage,
+        resume_command,
+        run_suite,
+    )
 
     config = RunConfig(
         suite=suite,  # type: ignore[arg-type]
@@ -76,6 +81,20 @@ def _run(args: argparse.Namespace, suite: object) -> int:
         progress=not args.no_progress,
     )
     result = run_suite(config)
+    if result["signal"] is not None:  # SIGINT or SIGTERM: the tables are written, Ray is down
+        import signal
+        import sys
+
+        done = sum(t["status"] in ("done", "skipped") for t in result["trials"].values())
+        name = signal.Signals(result["signal"]).name
+        print(
+            f"stopped by {name}: {done} of {result['planned']} trials finished and kept in "
+            f"{result['output']}; {len(result['dropped'])} in flight dropped (they run again).\n"
+            f"resume with: {resume_command(config)}",
+            file=sys.stderr,
+            flush=True,
+        )
+        return 128 + int(result["signal"])
     n_failed = len(result["failed"])
     print(
         f"{len(result['ran'])} trials run in {result['wall_time']:.0f} s "

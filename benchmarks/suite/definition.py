@@ -171,8 +171,8 @@ def _names(value: Any, where: str) -> tuple[str, ...]:
 
 def _experiment(eid: str, raw: Any, families: set[str], where: str) -> Experiment:
     t = _check_keys(raw, _EXPERIMENT_KEYS, where)
-    for key in ("env", "budget"):
-        if key not in t:
+    for key in ("env", "budget", "quality"):
+        if key not in t:  # quality too: it decides what the scores mean, so no default
             raise SuiteError(f"{where} needs the key {key!r}.")
     if not isinstance(t["env"], str):
         raise SuiteError(f"{where}.env must be a gymnasium id; got {t['env']!r}.")
@@ -182,7 +182,7 @@ def _experiment(eid: str, raw: Any, families: set[str], where: str) -> Experimen
     starts = t.get("starts", "all")
     if starts != "all":
         starts = _int(starts, f"{where}.starts", 2)
-    quality = t.get("quality", "success_rate")
+    quality = t["quality"]
     if quality not in QUALITIES:
         raise SuiteError(f"{where}.quality must be one of {QUALITIES}; got {quality!r}.")
     budget = _check_keys(t["budget"], families | {DEFAULT_FAMILY}, f"{where}.budget")

@@ -12,8 +12,6 @@ listed apart and kept out of ranks, orderings and the verdict.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -22,7 +20,13 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError, load_suite
-from smembed.benchmarks.suite.runner import RESULTS, RUN_INFO, SUITE_COPY, read_trials
+from smembed.benchmarks.suite.runner import (
+    RESULTS,
+    SUITE_COPY,
+    check_tables,
+    read_info,
+    read_trials,
+)
 from smembed.benchmarks.suite.scores import score_table
 
 #: Thresholds of the performance profiles (geometry score).
@@ -30,13 +34,21 @@ TAUS = np.linspace(-0.25, 1.25, 61)
 
 
 def _load(folder: Path) -> tuple[Suite, list[dict[str, str]], dict[str, dict[str, str]], dict]:
+    """Read a run folder; a table that is not intact is a :class:`SuiteError` naming it."""
     if not (folder / RESULTS).exists() or not (folder / SUITE_COPY).exists():
         raise SuiteError(f"folder {folder} holds no suite run (no {RESULTS} and {SUITE_COPY}).")
     suite = load_suite(folder / SUITE_COPY)
-    with open(folder / RESULTS, newline="") as f:
-        rows = list(csv.DictReader(f))
-    info = json.loads((folder / RUN_INFO).read_text()) if (folder / RUN_INFO).exists() else {}
-    return suite, rows, read_trials(folder), info
+    info = read_info(folder)
+    verdict, results, trials = check_tables(folder)
+    if not verdict.ok:
+        more = len(verdict.problems) - 1
+        also = f" (and {more} more problem{'s' * (more > 1)})" if more else ""
+        fix = info.get("command", "smembed suite run ... -o " + str(folder))
+        raise SuiteError(
+            f"{folder}/{verdict.problems[0]}{also}; nothing is reported from a damaged run. "
+            f"`{fix} --resume` runs the damaged trials again."
+        )
+    return suite, results.rows, {r["trial"]: r for r in trials.rows}, info
 
 
 def _ci(p: float, lo: float, hi: float) -> str:
@@ -378,7 +390,7 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     """
     board = (folder / "leaderboard.md").read_text().strip()
     where = (folder if link is None else link).as_posix()
-    info = json.loads((folder / RUN_INFO).read_text()) if (folder / RUN_INFO).exists() else {}
+    info = read_info(folder)
     trials = read_trials(folder).values()
     seeds = sorted({int(t["seed"]) for t in trials})
     seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""

@@ -17,20 +17,33 @@ The output folder holds:
   callback's row). Appended and flushed row by row, so a crash loses at most the checkpoint in
   flight; a new column widens the file.
 - ``trials.csv``: one row per finished trial: ``done``, ``skipped`` (with the reason) or
-  ``failed`` (with the error, after Ray's retries).
+  ``failed`` (with the error, after Ray's retries), with how many rows it wrote, their
+  checksum (:mod:`benchmarks.suite.integrity`) and the Ray node it ran on. Rewritten
+  atomically (a temporary file, fsync, ``os.replace``) after every trial.
 - ``suite.yml`` (the suite it was made with) and ``run.json`` (its version, the command).
 
-``--resume`` first drops the rows of trials that did not finish (they are rerun from scratch),
-then runs the planned trials that ``trials.csv`` does not mark done or skipped: no row is lost or
-written twice. Rows of a retried attempt replace those of the attempt that raised.
+``--resume`` first checks the tables against each other (:func:`integrity.verify`): a finished
+trial whose rows are missing, extra, repeated, undecodable or differ from its checksum is
+named on stderr and run again, after a copy of the damaged file is kept beside it
+(``results.csv.damaged-<time>``). It then drops the rows of trials that did not finish (they are
+rerun from scratch) and runs the planned trials that ``trials.csv`` does not mark done or
+skipped: no row is lost or written twice. Rows of a retried attempt replace those of the attempt
+that raised.
+
+SIGINT and SIGTERM (handlers installed once Ray is up, so Ray's own handler does not abort the
+process) stop the run: no new trial starts, the trials in flight are cancelled and their rows
+dropped (resume runs them again), the tables are written, Ray is shut down, the resume command
+is printed and the process exits 130 or 143 (``smembed train``'s contract).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
 import shlex
+import shutil
 import socket
 import sys
 import time
@@ -39,6 +52,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from smembed.benchmarks.suite import integrity
 from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError
 from smembed.benchmarks.suite.trial import TrialSpec, run_trial
 
@@ -53,6 +67,8 @@ TRIAL_COLUMNS = (
     "error",
     "attempt",
     "n_rows",
+    "checksum",
+    "node",
     "wall_time",
     "eval_time",
     "task_time",
@@ -73,13 +89,15 @@ class ResultsTable:
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self.columns: list[str] = []
-        self.rows: list[dict[str, str]] = []
-        if path.exists():
-            with open(path, newline="") as f:
-                reader = csv.DictReader(f)
-                self.columns = list(reader.fieldnames or [])
-                self.rows = [dict(r) for r in reader]
+        read = integrity.read_table(path)
+        self.read = read
+        """The table as found (its bad records and whether it was readable at all)."""
+        self.columns: list[str] = list(read.columns)
+        self.rows: list[dict[str, str]] = read.rows
+
+    def of(self, trial: str) -> list[dict[str, str]]:
+        """Return the rows of one trial."""
+        return [r for r in self.rows if r.get("trial") == trial]
 
     def add(self, row: dict[str, Any]) -> None:
         """Append one row (values formatted as text; None is empty)."""
@@ -95,25 +113,46 @@ class ResultsTable:
             f.flush()
             os.fsync(f.fileno())
 
-    def drop(self, trials: Iterable[str]) -> int:
-        """Remove every row of the given trials; return how many rows went."""
+    def drop(self, trials: Iterable[str], rewrite: bool = False) -> int:
+        """Remove every row of the given trials; return how many rows went.
+
+        The file is rewritten when rows went, or when ``rewrite`` (to leave out bad records).
+        """
         gone = set(trials)
         keep = [r for r in self.rows if r.get("trial") not in gone]
         n = len(self.rows) - len(keep)
-        if n:
-            self.rows = keep
+        self.rows = keep
+        if n or (rewrite and self.path.exists()):
             self._rewrite()
         return n
 
     def _rewrite(self) -> None:
-        tmp = self.path.with_suffix(".csv.tmp")
-        with open(tmp, "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=self.columns)
-            writer.writeheader()
-            writer.writerows(self.rows)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)  # atomic: a crash leaves the old file or the new one
+        write_csv_atomic(self.path, self.columns, self.rows)
+
+
+def write_csv_atomic(path: Path, columns: Iterable[str], rows: Iterable[dict[str, Any]]) -> None:
+    """Write a CSV table to a temporary file, fsync it and ``os.replace`` it over ``path``.
+
+    A reader (or a crash) sees the old file or the complete new one, never half of one.
+    """
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """``path.write_text(text)`` through a temporary file and ``os.replace``."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
 
 
 def _cell(v: Any) -> str:
@@ -125,23 +164,21 @@ def _cell(v: Any) -> str:
 
 
 def read_trials(folder: Path) -> dict[str, dict[str, str]]:
-    """``trials.csv`` as trial id -> row (empty when there is none)."""
-    path = folder / TRIALS
-    if not path.exists():
-        return {}
-    with open(path, newline="") as f:
-        return {r["trial"]: dict(r) for r in csv.DictReader(f)}
+    """``trials.csv`` as trial id -> row (empty when there is none; bad records left out)."""
+    return {r["trial"]: r for r in integrity.read_table(folder / TRIALS).rows}
 
 
 def write_trials(folder: Path, trials: dict[str, dict[str, Any]]) -> None:
     """Rewrite ``trials.csv`` atomically."""
-    tmp = folder / (TRIALS + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=TRIAL_COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        for row in trials.values():
-            writer.writerow({k: _cell(row.get(k)) for k in TRIAL_COLUMNS})
-    os.replace(tmp, folder / TRIALS)
+    rows = ({k: _cell(row.get(k)) for k in TRIAL_COLUMNS} for row in trials.values())
+    write_csv_atomic(folder / TRIALS, TRIAL_COLUMNS, rows)
+
+
+def check_tables(folder: Path) -> tuple[integrity.Verdict, integrity.Table, integrity.Table]:
+    """Verify ``results.csv`` against ``trials.csv`` (see :mod:`benchmarks.suite.integrity`)."""
+    results = integrity.read_table(folder / RESULTS)
+    trials = integrity.read_table(folder / TRIALS)
+    return integrity.verify(results, trials), results, trials
 
 
 # -- the plan ------------------------------------------------------------------------------------
@@ -176,13 +213,19 @@ def plan(config: RunConfig) -> list[TrialSpec]:
     exps, algos, seeds, scale = suite.select(
         config.experiments, config.algorithms, config.seeds, config.quick
     )
+    # where the names came from: the flag, or the suite file's key
+    if config.algorithms:
+        where = "--algos"
+    else:
+        key = "quick.algorithms" if config.quick else "algorithms"
+        where = f"--suite {suite.path}: {key}"
     for a in algos:
         if a in REFERENCES:
-            raise SuiteError(f"--algos: {a!r} is a reference, always run; name learners only.")
+            raise SuiteError(f"{where}: {a!r} is a reference, always run; name learners only.")
         try:
             resolve_algorithm(a)
         except (ValueError, ImportError) as err:
-            raise SuiteError(f"--algos: {err}") from err
+            raise SuiteError(f"{where}: {err}") from err
     specs = []
     # seed by seed: a run stopped half way has every experiment with its first seeds
     for seed in range(seeds):
@@ -223,7 +266,7 @@ def prepare_folder(config: RunConfig) -> dict[str, dict[str, Any]]:
     out = config.output
     info_path = out / RUN_INFO
     if info_path.exists():
-        tag = json.loads(info_path.read_text()).get("suite")
+        tag = read_info(out).get("suite")
         if tag != config.suite.tag:
             raise SuiteError(
                 f"-o {out} holds results of suite {tag!r}, not {config.suite.tag!r}: choose "
@@ -239,24 +282,42 @@ def prepare_folder(config: RunConfig) -> dict[str, dict[str, Any]]:
     return read_trials(out) if config.resume else {}
 
 
-def _init_ray(config: RunConfig) -> Any:
+def read_info(folder: Path) -> dict[str, Any]:
+    """``run.json`` of a folder ({} when there is none); unreadable: :class:`SuiteError`."""
+    path = folder / RUN_INFO
+    if not path.exists():
+        return {}
+    try:
+        info = json.loads(path.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise SuiteError(f"{path} is not the JSON a suite run writes ({e}).") from e
+    if not isinstance(info, dict):
+        raise SuiteError(f"{path} is not the JSON a suite run writes (not a mapping).")
+    return info
+
+
+def _init_ray(config: RunConfig) -> tuple[Any, bool]:
+    """Return Ray and whether it was started here (then it is shut down here too)."""
     import ray
 
     if ray.is_initialized():
-        return ray
+        return ray, False
     env = {"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}}
     if config.address:
         ray.init(address=config.address, runtime_env=env, log_to_driver=False)
     else:
         ray.init(runtime_env=env, log_to_driver=False, include_dashboard=False)
-    return ray
+    return ray, True
 
 
 def _task(spec: TrialSpec, queue: Any) -> dict[str, Any]:
     """Ray task body: run the trial, put each row on the driver's queue as it is made."""
+    import ray
+
     t0 = time.perf_counter()
     result = run_trial(spec, lambda row: queue.put((spec.trial_id, row)))
     result["task_time"] = time.perf_counter() - t0
+    result["node"] = ray.get_runtime_context().get_node_id()  # which machine of the cluster
     return result
 
 
@@ -314,15 +375,23 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         check_address(config.address)
     if config.max_concurrent is not None and config.max_concurrent < 1:
         raise SuiteError(f"--max-concurrent must be an int >= 1; got {config.max_concurrent}.")
+    r = config.retries
+    if isinstance(r, bool) or not isinstance(r, int) or r < 0:
+        raise SuiteError(f"--retries must be an int >= 0; got {r!r}.")
     if config.storage:
         _storage(config.storage)
     finished = prepare_folder(config)
+    out = config.output
+    verdict = check_tables(out)[0] if config.resume else integrity.Verdict()
+    for tid in verdict.damaged:
+        finished.pop(tid, None)  # its rows are not intact: it runs again
     todo = [s for s in specs if finished.get(s.trial_id, {}).get("status") not in DONE]
 
-    out = config.output
     out.mkdir(parents=True, exist_ok=True)
-    (out / SUITE_COPY).write_text(Path(config.suite.path).read_text())
-    old = json.loads((out / RUN_INFO).read_text()) if (out / RUN_INFO).exists() else {}
+    if not verdict.ok:
+        _keep_damaged(out, verdict)
+    write_text_atomic(out / SUITE_COPY, Path(config.suite.path).read_text())
+    old = read_info(out)
     info: dict[str, Any] = {
         "suite": config.suite.tag,
         "command": config.command or command_line(config),
@@ -331,20 +400,22 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         "wall_time": float(old.get("wall_time", 0.0)),
         "planned": len(specs),
     }
-    (out / RUN_INFO).write_text(json.dumps(info, indent=1) + "\n")
+    write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
     table = ResultsTable(out / RESULTS)
     table.drop(
-        r["trial"] for r in table.rows if finished.get(r["trial"], {}).get("status") not in DONE
+        (r["trial"] for r in table.rows if finished.get(r["trial"], {}).get("status") not in DONE),
+        rewrite=bool(table.read.bad or table.read.unreadable),  # bad records go too
     )
     trials: dict[str, dict[str, Any]] = {k: v for k, v in finished.items() if v["status"] in DONE}
     write_trials(out, trials)
 
     t_start = time.perf_counter()
     ran: list[str] = []
+    stopped: dict[str, Any] = {}
     if todo:
-        ran = _execute(config, todo, table, trials)
+        ran = _execute(config, todo, table, trials, stopped)
     info["wall_time"] += time.perf_counter() - t_start  # over every invocation (resumes too)
-    (out / RUN_INFO).write_text(json.dumps(info, indent=1) + "\n")
+    write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
     mirror_to_storage(config, out)
     return {
         "output": out,
@@ -352,7 +423,28 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         "ran": ran,
         "wall_time": time.perf_counter() - t_start,
         "failed": [k for k, v in trials.items() if v["status"] == "failed"],
+        "signal": stopped.get("signal"),
+        "dropped": stopped.get("dropped", []),
+        "planned": len(specs),
+        "repaired": sorted(verdict.damaged),
     }
+
+
+def _keep_damaged(out: Path, verdict: integrity.Verdict) -> None:
+    """Copy the damaged tables aside and say on stderr which trials run again."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for name in (RESULTS, TRIALS):
+        if (out / name).exists():
+            shutil.copy2(out / name, out / f"{name}.damaged-{stamp}")
+    for line in verdict.problems:
+        print(f"resume: {line}", file=sys.stderr)
+    print(
+        f"resume: {len(verdict.damaged)} finished trials run again (their rows are not intact); "
+        f"the tables as found are kept as {out / RESULTS}.damaged-{stamp} and "
+        f"{TRIALS}.damaged-{stamp}",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def _execute(
@@ -360,8 +452,34 @@ def _execute(
     todo: list[TrialSpec],
     table: ResultsTable,
     trials: dict[str, dict[str, Any]],
+    stopped: dict[str, Any],
 ) -> list[str]:
-    ray = _init_ray(config)
+    """Run ``todo`` on Ray; on SIGINT/SIGTERM, fill ``stopped`` (``signal``, ``dropped``)."""
+    from smembed.benchmarks.train import StopOnSignal
+
+    ray, started = _init_ray(config)
+    try:
+        # installed once Ray is up: Ray's core worker puts its own (aborting) SIGTERM handler
+        with StopOnSignal(
+            doing="no new trial starts; the trials in flight are dropped, the tables written",
+            again="already stopping; the tables are being written",
+        ) as stop:
+            ran = _loop(ray, config, todo, table, trials, stop, stopped)
+    finally:
+        if started:
+            ray.shutdown()
+    return ran
+
+
+def _loop(
+    ray: Any,
+    config: RunConfig,
+    todo: list[TrialSpec],
+    table: ResultsTable,
+    trials: dict[str, dict[str, Any]],
+    stop: Any,
+    stopped: dict[str, Any],
+) -> list[str]:
     from ray.util.queue import Queue
 
     cpus = int(ray.cluster_resources().get("CPU", 1))
@@ -383,51 +501,78 @@ def _execute(
                 table.add(row)
 
     progress.show(f"{len(todo)} trials on {cpus} CPUs, {k} at a time -> {config.output}")
-    while waiting or pending:
+    while (waiting or pending) and stop.signum is None:
         while waiting and len(pending) < k:
             spec = waiting.pop(0)
             pending[task.remote(spec, queue)] = (spec, time.perf_counter())
         progress.running = len(pending)
         ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
+        if stop.signum is not None:
+            break  # a trial that ended just now is dropped with the others: it reruns
         drain()
         for ref in ready:
             spec, started = pending.pop(ref)
-            base = {
-                "trial": spec.trial_id,
-                "experiment": spec.experiment.id,
-                "algo": spec.algo,
-                "seed": spec.seed,
-            }
-            try:
-                result = ray.get(ref)
-            except Exception as e:  # Ray's retries are spent: the trial failed
-                drain()
-                table.drop([spec.trial_id])
-                error = str(e).strip().splitlines()[-1][:300] if str(e).strip() else repr(e)
-                trials[spec.trial_id] = {**base, "status": "failed", "error": error}
-                progress.failed += 1
-                event = f"{spec.trial_id} FAILED: {error}"
-            else:
-                drain()
-                # driver_time - task_time: what Ray adds (scheduling, transfer, the queue)
-                trials[spec.trial_id] = {
-                    **base,
-                    **result,
-                    "driver_time": time.perf_counter() - started,
-                }
-                if result["status"] == "skipped":
-                    progress.skipped += 1
-                    event = f"{spec.trial_id} skipped: {result['reason']}"
-                else:
-                    progress.done += 1
-                    progress.durations.append(time.perf_counter() - started)
-                    event = f"{spec.trial_id} done in {result['wall_time']:.1f} s"
+            event = _finish(ray, ref, spec, started, table, trials, progress, drain)
             ran.append(spec.trial_id)
             write_trials(config.output, trials)
             mirror_to_storage(config, config.output)
             progress.running = len(pending)
             progress.show(event)
+    if stop.signum is not None:
+        dropped = [spec.trial_id for spec, _ in pending.values()]
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        with contextlib.suppress(Exception):  # rows still on their way are not needed
+            drain()
+        table.drop(dropped)
+        write_trials(config.output, trials)
+        stopped.update(signal=stop.signum, dropped=dropped)
     return ran
+
+
+def _finish(
+    ray: Any,
+    ref: Any,
+    spec: TrialSpec,
+    started: float,
+    table: ResultsTable,
+    trials: dict[str, dict[str, Any]],
+    progress: Progress,
+    drain: Callable[[], None],
+) -> str:
+    """Record a trial that returned (done, skipped or failed); return the progress event."""
+    tid = spec.trial_id
+    base = {"trial": tid, "experiment": spec.experiment.id, "algo": spec.algo, "seed": spec.seed}
+    try:
+        result = ray.get(ref)
+    except Exception as e:  # Ray's retries are spent: the trial failed
+        drain()
+        table.drop([tid])
+        error = str(e).strip().splitlines()[-1][:300] if str(e).strip() else repr(e)
+        trials[tid] = {**base, "status": "failed", "error": error}
+        progress.failed += 1
+        return f"{tid} FAILED: {error}"
+    drain()
+    rows = table.of(tid)
+    if len(rows) != result["n_rows"]:  # rows lost between the worker and this table
+        table.drop([tid])
+        error = f"the trial made {result['n_rows']} rows; {len(rows)} reached the driver"
+        trials[tid] = {**base, "status": "failed", "error": error}
+        progress.failed += 1
+        return f"{tid} FAILED: {error}"
+    # driver_time - task_time: what Ray adds (scheduling, transfer, the queue)
+    trials[tid] = {
+        **base,
+        **result,
+        "checksum": integrity.checksum(rows),
+        "driver_time": time.perf_counter() - started,
+    }
+    if result["status"] == "skipped":
+        progress.skipped += 1
+        return f"{tid} skipped: {result['reason']}"
+    progress.done += 1
+    progress.durations.append(time.perf_counter() - started)
+    return f"{tid} done in {result['wall_time']:.1f} s"
 
 
 def _storage(uri: str) -> tuple[Any, str]:
@@ -468,5 +613,15 @@ def command_line(config: RunConfig) -> str:
         parts.append("--quick")
     if config.max_concurrent:
         parts += ["--max-concurrent", str(config.max_concurrent)]
+    if config.retries != 1:
+        parts += ["--retries", str(config.retries)]
+    for flag, text in (("--address", config.address), ("--storage", config.storage)):
+        if text:
+            parts += [flag, text]
     parts += ["-o", str(config.output)]
     return shlex.join(parts)
+
+
+def resume_command(config: RunConfig) -> str:
+    """Return the command that finishes this run."""
+    return command_line(config) + " --resume"

@@ -9,6 +9,7 @@ import sys
 import textwrap
 import time
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -55,6 +56,11 @@ CASES = [
     (["-params", "gamma"], "takes key:value pairs"),
     (["--distance", "frechet"], "'erp-cut', 'twed-cut'; got 'frechet'"),
     (["--eval-max-steps", "0"], "--eval-max-steps must be an int >= 1; got 0"),
+    (["-conf", "/"], "-conf must be an existing YAML file; got '/' (a directory)"),
+    (
+        ["--env", "RovingEye-v0", "--env-kwargs", "image:/"],
+        "flower.jpg']; '/' is a directory",
+    ),
 ]
 
 
@@ -67,6 +73,16 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, argv,
     assert fragment in err, err
     assert "Traceback" not in err
     assert not (tmp_path / "logs").exists() and not (tmp_path / "tb").exists()
+
+
+def test_a_conf_file_of_random_bytes_names_the_flag_and_the_file(tmp_path, capsys):
+    junk = tmp_path / "junk.yml"
+    junk.write_bytes(np.random.default_rng(0).bytes(10 * 2**20))  # 10 MB, as in issue 20
+    code = cli(["train", "-f", str(tmp_path / "logs"), "-conf", str(junk), *QUIET])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"-conf {junk} must be a YAML file; byte " in err and "is not UTF-8 text" in err
+    assert not (tmp_path / "logs").exists()
 
 
 def test_reproduce_outside_a_checkout_and_into_a_file_are_one_line_errors(tmp_path, capsys):

@@ -125,7 +125,7 @@ def test_bad_zoo_keys_are_one_error_before_anything_is_written(tmp_path, hyperpa
 def test_lspi_refuses_vecenv_keys_and_a_missing_conf_file(tmp_path):
     with pytest.raises(ValueError, match="normalize is not supported with lspi"):
         resolve(TrainConfig(hyperparams={"normalize": True}))
-    with pytest.raises(ValueError, match="conf_file must be an existing YAML file"):
+    with pytest.raises(ValueError, match="-conf must be an existing YAML file"):
         resolve(TrainConfig(conf_file=str(tmp_path / "none.yml")))
 
 

@@ -14,6 +14,7 @@ from smembed.benchmarks.suite.definition import SuiteError, load_suite, parse_su
 from smembed.benchmarks.suite.scores import score_table, trial_scores
 
 TINY = Path(__file__).with_name("tiny.yml")
+Q = "optimality"
 
 
 def test_shipped_suite_covers_both_envs_and_both_action_kinds():
@@ -48,8 +49,12 @@ def test_suite_list_prints_every_experiment(capsys):
             r"experiments\['a'\] has an unknown key 'seeds'",
         ),
         (
-            {"experiments": {"a": {"env": "GridWorld-v0", "budget": {"nope": 1}}}},
+            {"experiments": {"a": {"env": "GridWorld-v0", "budget": {"nope": 1}, "quality": Q}}},
             r"budget has an unknown key 'nope'",
+        ),
+        (
+            {"experiments": {"a": {"env": "GridWorld-v0", "budget": {"x": 1}}}},
+            r"experiments\['a'\] needs the key 'quality'",
         ),
         (
             {"experiments": {"a": {"env": "GridWorld-v0", "budget": {}, "quality": "fun"}}},
@@ -57,14 +62,14 @@ def test_suite_list_prints_every_experiment(capsys):
         ),
         ({"quick": {"sedes": 1}}, r"quick has an unknown key 'sedes'"),
     ],
-    ids=["top", "experiment", "family", "quality", "quick"],
+    ids=["top", "experiment", "family", "no-quality", "quality", "quick"],
 )
 def test_bad_suite_keys_are_rejected_by_name(patch, match):
     raw = {
         "name": "t",
         "version": 0,
         "families": {"x": ["ppo"]},
-        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"x": 10}}},
+        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"x": 10}, "quality": Q}},
     }
     raw.update(patch)
     with pytest.raises(SuiteError, match=match):
@@ -76,7 +81,7 @@ def test_x_keys_hold_anchors():
         "name": "t",
         "version": 0,
         "x-common": {"a": 1},
-        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"default": 10}}},
+        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"default": 10}, "quality": Q}},
     }
     assert parse_suite(raw).budget("a", "ppo") == 10
 
@@ -103,10 +108,20 @@ def _fails(argv, match, capsys):
         (["--algos", "random"], r"--algos: 'random' is a reference"),
         (["--seeds", "0"], r"--seeds must be an int >= 1; got 0"),
         (["--max-concurrent", "0"], r"--max-concurrent must be an int >= 1"),
+        (["--retries", "-1"], r"--retries must be an int >= 0; got -1"),
         (["--storage", "nope://bucket/run"], r"--storage must be a path or a filesystem URI"),
         (["--address", f"127.0.0.1:{_closed_port()}"], r"--address '127.0.0.1:\d+' is unreachable"),
     ],
-    ids=["experiment", "algo", "reference", "seeds", "concurrency", "storage", "address"],
+    ids=[
+        "experiment",
+        "algo",
+        "reference",
+        "seeds",
+        "concurrency",
+        "retries",
+        "storage",
+        "address",
+    ],
 )
 def test_bad_run_flags_fail_before_anything_runs(tmp_path, flags, match, capsys):
     out = tmp_path / "out"
@@ -121,6 +136,34 @@ def test_bad_suite_file_names_the_flag(tmp_path, capsys):
     _fails(argv, r"--suite .*unknown key 'checkponts'", capsys)
     missing = ["suite", "list", "--suite", str(tmp_path / "missing.yml")]
     _fails(missing, r"--suite must be a suite YAML file", capsys)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "flags", "match"),
+    [
+        (
+            "[lspi, a2c]",
+            "[lspi, ppoo]",
+            [],
+            r"--suite \S*bad.yml: algorithms: .*Did you mean 'ppo'",
+        ),
+        ("seeds: 1,", "seeds: 1, algorithms: [lspi, ppoo],", ["--quick"], r": quick.algorithms: "),
+        ("[lspi, a2c]", "[lspi, random]", [], r": algorithms: 'random' is a reference"),
+    ],
+    ids=["algorithms", "quick.algorithms", "reference"],
+)
+def test_an_unknown_algorithm_of_a_suite_file_names_the_file_and_its_key(
+    tmp_path, old, new, flags, match, capsys
+):
+    bad = tmp_path / "bad.yml"
+    assert old in TINY.read_text()
+    bad.write_text(TINY.read_text().replace(old, new))
+    out = tmp_path / "out"
+    assert main(["suite", "run", "--suite", str(bad), "-o", str(out), *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("smembed: error: suite run: --suite ") and err.count("\n") == 1, err
+    assert re.search(match, err) and "--algos" not in err, err
+    assert not out.exists()
 
 
 def test_folder_of_another_suite_version_is_refused(tmp_path, capsys):

@@ -13,7 +13,13 @@ import pytest
 
 from smembed.benchmarks.suite.definition import load_suite
 from smembed.benchmarks.suite.report import write_report
-from smembed.benchmarks.suite.runner import RESULTS, RunConfig, read_trials, run_suite
+from smembed.benchmarks.suite.runner import (
+    RESULTS,
+    RunConfig,
+    check_tables,
+    read_trials,
+    run_suite,
+)
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.slow
@@ -166,6 +172,10 @@ def test_resume_after_killing_the_driver_runs_only_the_missing_trials(local_ray,
     # the rows of the trials finished before the kill are still there, unchanged
     now = {(r["trial"], r["checkpoint"]): r for r in rows}
     assert all(now[k] == v for k, v in kept.items())
+    # one row per checkpoint, and the tables agree with each other (counts, checksums)
+    keys = Counter((r["experiment"], r["algo"], r["seed"], r["timesteps"]) for r in rows)
+    assert max(keys.values()) == 1
+    assert check_tables(out)[0].ok
 
 
 def test_bench_suite_measures_both_passes(local_ray):

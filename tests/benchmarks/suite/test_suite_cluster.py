@@ -1,0 +1,170 @@
+"""The suite on a real two-node Ray cluster on this machine (issue 22): ``ray start`` twice.
+
+A head and a second node, one CPU each, both on 127.0.0.1 with ports of their own and a temp
+folder of their own (so no other ``ray.init()`` on this machine finds them), are started with
+the venv's ``ray`` CLI in ``--block`` mode and stopped at teardown by their process ids, even
+when the test fails. ``smembed suite run --address`` runs a tiny suite on them; its trials must
+have run on both nodes (the node ids in ``trials.csv``) and score exactly as a local run does.
+"""
+
+import csv
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from smembed.benchmarks.suite.runner import read_trials
+
+pytest.importorskip("ray")
+pytestmark = pytest.mark.slow
+
+# The venv's ``ray`` CLI (``.venv/bin/ray`` runs exactly this module) through this Python, so
+# that the nodes and their workers run this interpreter and this checkout even in a venv copied
+# from elsewhere (whose console scripts' first line names the other Python).
+RAY = [sys.executable, "-m", "ray.scripts.scripts"]
+TINY = Path(__file__).with_name("tiny.yml")
+SUITE = ["--suite", str(TINY), "--experiments", "grid/l-room", "--algos", "lspi", "--seeds", "2"]
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _ports(*flags):
+    return [x for flag in flags for x in (flag, str(free_port()))]
+
+
+def _stop(proc):
+    """Stop a ``ray start --block`` (it stops the processes it started) and its group."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            pass
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)  # anything of its session still alive
+    except ProcessLookupError:
+        pass
+    proc.wait()
+
+
+def _leftovers(folder):
+    """Ray processes started here that outlived their ``ray start`` (they name our folder)."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit() and entry.name != str(os.getpid()):
+            try:
+                cmdline = (entry / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if str(folder).encode() in cmdline:
+                pids.append(int(entry.name))
+    return pids
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A head and a worker node of 1 CPU each; yields (address, node ids)."""
+    tmp = Path(tempfile.mkdtemp(prefix="rc-", dir="/tmp"))  # short: Ray's unix socket paths
+    env = {**os.environ, "RAY_TMPDIR": str(tmp), "RAY_USE_RANDOM_PORTS": "1"}
+    port = free_port()
+    address = f"127.0.0.1:{port}"
+
+    def node(*flags):
+        """``ray start`` of one node: 1 CPU, 127.0.0.1, ports of its own, blocking."""
+        own = ("--node-manager-port", "--object-manager-port", "--metrics-export-port",
+               "--dashboard-agent-listen-port", "--dashboard-agent-grpc-port",
+               "--runtime-env-agent-port")  # fmt: skip
+        return [*RAY, "start", *flags, "--num-cpus", "1", "--node-ip-address", "127.0.0.1",
+                "--block", "--disable-usage-stats", "--object-store-memory", str(80 * 2**20),
+                *_ports(*own)]  # fmt: skip
+
+    procs = []
+    logs = []
+
+    def start(cmd, name):
+        log = open(tmp / f"{name}.log", "w")
+        logs.append(log)
+        proc = subprocess.Popen(
+            cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        )
+        procs.append(proc)
+
+    try:
+        head = ["--head", "--port", str(port), "--include-dashboard", "false",
+                "--temp-dir", str(tmp / "head"), *_ports("--ray-client-server-port")]  # fmt: skip
+        start(node(*head), "head")
+        _wait_for_port(port, procs[0], tmp / "head.log")
+        start(node("--address", address, "--temp-dir", str(tmp / "worker")), "worker")
+        nodes = _wait_for_nodes(address, 2, env)
+        yield address, nodes
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
+        for pid in _leftovers(tmp):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        for log in logs:
+            log.close()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _wait_for_port(port, proc, log, timeout=120):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, log.read_text()
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=1):
+                return
+        except OSError:
+            time.sleep(0.5)
+    raise AssertionError(f"the head did not answer on {port}: {log.read_text()}")
+
+
+def _wait_for_nodes(address, n, env, timeout=120):
+    """Return the ids of the cluster's nodes once ``n`` are alive."""
+    code = (
+        "import ray, sys; ray.init(address=sys.argv[1], log_to_driver=False);"
+        "print(' '.join(x['NodeID'] for x in ray.nodes() if x['Alive']))"
+    )
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        out = subprocess.run([sys.executable, "-c", code, address], env=env, text=True,
+                             capture_output=True, timeout=60)  # fmt: skip
+        nodes = out.stdout.split()
+        if len(nodes) >= n:
+            return set(nodes)
+        time.sleep(1)
+    raise AssertionError(f"fewer than {n} nodes joined {address}: {out.stderr[-2000:]}")
+
+
+def _suite(out, *flags):
+    cmd = [sys.executable, "-m", "smembed.benchmarks", "suite", "run", *SUITE, "-o", str(out),
+           "--no-progress", *flags]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    with open(out / "scores.csv", newline="") as f:
+        scores = sorted(csv.DictReader(f), key=lambda r: (r["algo"], r["seed"]))
+    return scores, read_trials(out)
+
+
+def test_the_suite_on_two_nodes_uses_both_and_scores_as_a_local_run(cluster, tmp_path):
+    address, nodes = cluster
+    on_cluster, trials = _suite(tmp_path / "cluster", "--address", address)
+    assert len(trials) == 6 and {t["status"] for t in trials.values()} == {"done"}
+    assert {t["node"] for t in trials.values()} == nodes  # every trial on one of them; both used
+    local, local_trials = _suite(tmp_path / "local")
+    assert {t["node"] for t in local_trials.values()}.isdisjoint(nodes)
+    assert len(on_cluster) == 6 and on_cluster == local
