@@ -11,6 +11,7 @@ test:
 lint:
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
+	$(PY) scripts/lint_imports.py
 
 format:
 	$(PY) -m ruff check --fix .

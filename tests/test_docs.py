@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from smembed.benchmarks.reproduce import update_readme
+from smembed.benchmarks.cli.readme import update_readme
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"

@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``list``, ``run`` or ``report``; bad input exits with one line."""
-    from smembed.benchmarks.cli import UsageError
+    from smembed.benchmarks.common.errors import UsageError
     from smembed.benchmarks.suite.definition import SuiteError, describe, load_suite
 
     try:

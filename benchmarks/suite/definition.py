@@ -291,7 +291,7 @@ def scaled(suite: Suite, **changes: Any) -> Suite:
 
 def describe(suite: Suite) -> str:
     """Return the text ``smembed suite list`` prints."""
-    from smembed.benchmarks.reproduce import markdown_table
+    from smembed.benchmarks.common.tables import markdown_table
 
     rows = []
     for e in suite.experiments.values():

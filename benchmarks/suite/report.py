@@ -120,13 +120,13 @@ def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
 
 
 def _write_scores(folder: Path, scores: list[dict[str, Any]]) -> Path:
-    from smembed.benchmarks.reproduce import write_csv
+    from smembed.benchmarks.common.tables import write_csv
 
     return write_csv(folder / "scores.csv", scores)
 
 
 def _leaderboard(agg: dict[str, Any], learners: list[str], status: Any) -> str:
-    from smembed.benchmarks.reproduce import markdown_table
+    from smembed.benchmarks.common.tables import markdown_table
 
     def row(a: str, label: str) -> list[Any]:
         g, q = agg[a]["geometry"], agg[a]["quality"]
@@ -158,7 +158,7 @@ def _leaderboard(agg: dict[str, Any], learners: list[str], status: Any) -> str:
 def _experiment_tables(
     scores: list[dict[str, Any]], suite: Suite, experiments: list[str], learners: list[str]
 ) -> str:
-    from smembed.benchmarks.reproduce import markdown_table
+    from smembed.benchmarks.common.tables import markdown_table
 
     m = suite.measures
     parts = []
@@ -210,7 +210,7 @@ def _improvement(
 
 
 def _write_poi(folder: Path, poi: list[dict[str, Any]]) -> Path:
-    from smembed.benchmarks.reproduce import write_csv
+    from smembed.benchmarks.common.tables import write_csv
 
     return write_csv(folder / "improvement.csv", poi or [{"x": "", "y": "", "p_x_better": None}])
 
@@ -316,7 +316,8 @@ def _summary(
     board: str,
     status: Any,
 ) -> Path:
-    from smembed.benchmarks.reproduce import _machine, markdown_table, versions
+    from smembed.benchmarks.common.machine import machine, versions
+    from smembed.benchmarks.common.tables import markdown_table
 
     rel = folder.as_posix() if not folder.is_absolute() else folder.name
     seeds = sorted({int(t["seed"]) for t in read_trials(folder).values()})
@@ -343,7 +344,11 @@ def _summary(
         lines += [f"![suite]({rel}/{fig})", ""]
     v = ", ".join(f"{k} {val}" for k, val in versions().items())
     wall = info.get("wall_time")
-    took = f" ({wall / 60:.0f} min on {_machine()})" if wall else f" (on {_machine()})"
+    took = (
+        f" ({wall / 60:.0f} min on {machine(model=False)})"
+        if wall
+        else f" (on {machine(model=False)})"
+    )
     finished = sum(1 for t in read_trials(folder).values() if t["status"] != "failed")
     planned = int(info.get("planned") or 0)
     if planned > finished:

@@ -2,7 +2,7 @@ import sys
 
 import pytest
 
-from smembed.benchmarks import bench_dtw
+from smembed.benchmarks.bench import dtw as bench_dtw
 from smembed.benchmarks.cli import main
 
 

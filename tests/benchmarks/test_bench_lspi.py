@@ -2,7 +2,7 @@ import importlib.util
 
 import pytest
 
-from smembed.benchmarks import bench_lspi
+from smembed.benchmarks.bench import lspi as bench_lspi
 from smembed.benchmarks.cli import main
 
 HAS_PEER = importlib.util.find_spec("mushroom_rl") is not None

@@ -1,7 +1,8 @@
 import pytest
 
-from smembed.benchmarks import bench_cold, bench_scale
-from smembed.benchmarks.reproduce import performance_block
+from smembed.benchmarks.bench import cold as bench_cold
+from smembed.benchmarks.bench import scale as bench_scale
+from smembed.benchmarks.cli.readme import performance_block
 
 
 def test_tiny_scale_bench_runs_every_case_and_prints_the_tables(capsys):

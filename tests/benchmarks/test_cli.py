@@ -4,7 +4,7 @@ import sys
 
 import pytest
 
-from smembed.benchmarks import bench_env
+from smembed.benchmarks.bench import env as bench_env
 from smembed.benchmarks.cli import main
 
 

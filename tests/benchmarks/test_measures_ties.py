@@ -10,8 +10,8 @@ import pytest
 
 from smembed import envs  # noqa: F401  (registers GridWorld-v0)
 from smembed.benchmarks.cli import main as cli
-from smembed.benchmarks.experiments import measures
-from smembed.benchmarks.experiments._grid import TieBreakPolicy, resolve_layout
+from smembed.benchmarks.reproduce import measures
+from smembed.benchmarks.reproduce._grid import TieBreakPolicy, resolve_layout
 from smembed.embedding import evaluate, rollout
 from smembed.embedding.distances import DISTANCES
 

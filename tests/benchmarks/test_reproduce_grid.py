@@ -14,13 +14,10 @@ import pytest
 from scipy.stats import spearmanr
 
 from smembed.benchmarks.cli import main as cli
-from smembed.benchmarks.experiments._grid import LAYOUTS_COMPARED, carry_forward, layout_rows
-from smembed.benchmarks.reproduce import (
-    ReproduceConfig,
-    run_experiment,
-    update_readme,
-    versions,
-)
+from smembed.benchmarks.cli.readme import update_readme
+from smembed.benchmarks.common.machine import versions
+from smembed.benchmarks.reproduce import ReproduceConfig, run_experiment
+from smembed.benchmarks.reproduce._grid import LAYOUTS_COMPARED, carry_forward, layout_rows
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -251,14 +248,14 @@ def test_every_compared_layout_is_a_valid_gridworld():
     for name, layout in LAYOUTS_COMPARED.items():
         env = GridWorldEnv(layout=list(layout_rows(layout)))
         assert env.n_states > 50, name
-    moved = importlib.import_module("smembed.benchmarks.experiments._grid")._move_goal(
+    moved = importlib.import_module("smembed.benchmarks.reproduce._grid")._move_goal(
         "barrier", (9, 0)
     )
     assert moved[9][0] == "G" and "G" not in "".join(moved[:9]) and moved[4] == "########.."
 
 
 def test_dimension_is_the_first_k_after_which_the_gain_is_small():
-    from smembed.benchmarks.experiments.figure2 import dimension
+    from smembed.benchmarks.reproduce.figure2 import dimension
 
     assert dimension([0.5, 0.3, 0.05, 0.04, 0.04, 0.04]) == 3
     assert dimension([0.2, 0.19, 0.0, 0.0, 0.0, 0.0]) == 1  # declared rule: the first flat step

@@ -3,7 +3,7 @@ import sys
 
 import cv2
 
-from smembed.benchmarks import bench_env
+from smembed.benchmarks.bench import env as bench_env
 from smembed.benchmarks.cli import main
 
 

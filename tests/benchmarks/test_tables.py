@@ -1,6 +1,6 @@
 """The experiments' shared helpers: the table writer and the rank correlation."""
 
-from smembed.benchmarks.reproduce import markdown_table
+from smembed.benchmarks.common.tables import markdown_table
 
 
 def test_markdown_table_formats_cells():
@@ -18,7 +18,7 @@ def test_aligned_markdown_table_pads_every_column_to_its_widest_cell():
 
 
 def test_spearman_skips_unknown_pairs_and_is_none_when_undefined():
-    from smembed.benchmarks.reproduce import spearman
+    from smembed.benchmarks.common.tables import spearman
 
     assert spearman([1, 2, None, 3, 4], [9, 7, 1, 5, 1]) == (-1.0, 4)
     assert spearman([1, 2, 3], [5, 5, 5]) == (None, 3)  # a constant side has no ranks

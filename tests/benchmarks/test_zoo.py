@@ -7,8 +7,8 @@ import textwrap
 import pytest
 import yaml
 
-from smembed.benchmarks import zoo
 from smembed.benchmarks.cli import main as cli
+from smembed.benchmarks.cli import zoo
 from smembed.benchmarks.train import TrainConfig, prepare, resolve
 
 # A world made up for these tests, not a default layout.

@@ -222,7 +222,7 @@ def test_performance_profile_weighs_tasks_equally():
 
 
 def test_readme_leaderboard_section_is_generated(tmp_path):
-    from smembed.benchmarks.reproduce import leaderboard_block
+    from smembed.benchmarks.cli.readme import leaderboard_block
 
     folder = tmp_path / "suite"
     folder.mkdir()

@@ -171,7 +171,7 @@ def test_resume_after_killing_the_driver_runs_only_the_missing_trials(local_ray,
 def test_bench_suite_measures_both_passes(local_ray):
     import argparse
 
-    from smembed.benchmarks import bench_suite
+    from smembed.benchmarks.bench import suite as bench_suite
 
     args = argparse.Namespace(suite=str(TINY), experiments=["grid/l-room"], algos=["lspi"],
                               seeds=1, scale=0.5)  # fmt: skip

@@ -1,0 +1,102 @@
+"""The ``smembed`` command line: the one part of ``benchmarks/`` that imports all the others.
+
+Each subcommand (and each ``bench`` target) is a module that exposes ``add_arguments(parser)``
+and ``run(args) -> int``, imported here by name, so this file lists everything the CLI can run.
+Building the parser imports every one of these modules (for its ``add_arguments``), so each
+keeps its heavy imports (torch, SB3, gymnasium, scipy, scikit-learn, OpenCV, numba, matplotlib)
+inside ``run`` or the functions it calls: that is what keeps ``smembed --help`` fast; that is the
+only reason for a local import in ``benchmarks/`` (numpy and the standard library are imported at
+the top).
+
+Errors: a subcommand raises :class:`~smembed.benchmarks.common.errors.UsageError` for a user's
+mistake; ``main`` prints ``smembed: error: <one line>`` and returns 2 (``--debug`` shows the
+traceback instead). Any other exception is a bug of ours and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from types import ModuleType
+
+from smembed.benchmarks import reproduce, train
+from smembed.benchmarks.bench import cold, dtw, env, lspi, mds, scale
+from smembed.benchmarks.bench import suite as bench_suite
+from smembed.benchmarks.cli import demo, readme, zoo
+from smembed.benchmarks.common.errors import UsageError
+from smembed.benchmarks.suite import cli as suite_cli
+
+__all__ = ["BENCHES", "COMMANDS", "UsageError", "build_parser", "main"]
+
+#: subcommand -> (module, one-line help)
+COMMANDS: dict[str, tuple[ModuleType, str]] = {
+    "train": (train, "train an agent and log its sensorimotor embedding per checkpoint"),
+    "reproduce": (reproduce, "regenerate the paper's figures and table"),
+    "suite": (
+        suite_cli,
+        "the geometry suite: experiments x algorithms x seeds on Ray, and its leaderboard",
+    ),
+    "demo": (demo, "render a GridWorld layout and a random rollout"),
+    "zoo": (zoo, "rl-baselines3-zoo's train or enjoy, with LSPI registered"),
+}
+
+#: ``smembed bench <target>`` -> (module, one-line help)
+BENCHES: dict[str, tuple[ModuleType, str]] = {
+    "env": (env, "environment steps/s against FrozenLake-v1"),
+    "dtw": (dtw, "all-pairs DTW against dtaidistance"),
+    "mds": (mds, "classical MDS against sklearn's ClassicalMDS"),
+    "lspi": (lspi, "LSPI per-iteration time against MushroomRL"),
+    "suite": (bench_suite, "suite trials on 1 and 2 Ray workers: speedup"),
+    "cold": (cold, "first-checkpoint cost of a fresh install (numba)"),
+    "scale": (scale, "landmark MDS at 100,000 starts beside the full method"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the parser with every subcommand and bench target."""
+    parser = argparse.ArgumentParser(
+        prog="smembed",
+        description="Sensorimotor embedding benchmark suite: how much geometry does a policy know?",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (module, help_) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        module.add_arguments(p)
+        _add_debug(p)
+        p.set_defaults(_module=module)
+    bench = sub.add_parser("bench", help="performance benchmarks against peer libraries")
+    targets = bench.add_subparsers(dest="target", metavar="TARGET")
+    targets.required = True
+    for name, (module, help_) in BENCHES.items():
+        p = targets.add_parser(name, help=help_, description=help_)
+        module.add_arguments(p)
+        _add_debug(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def _add_debug(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error, not one line"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``smembed`` console script."""
+    args = build_parser().parse_args(argv)
+    module = args._module
+    if module is reproduce and list(args.name) == ["readme"]:
+        module = readme  # the README reads every part's results, so it lives with the CLI
+    try:
+        return int(module.run(args) or 0)
+    except UsageError as e:
+        if args.debug:
+            raise
+        print(f"smembed: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

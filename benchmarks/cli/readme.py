@@ -1,0 +1,229 @@
+"""``smembed reproduce readme``: the README's generated blocks and ``docs/results.md``.
+
+Built from the files under ``results/`` (no hand-typed numbers): the main job's output, one line
+per claim of each reproduction's ``summary.md``, the suite's leaderboard and the performance
+tables of ``results/bench/``. It reads what ``reproduce``, ``suite`` and ``bench`` wrote, so it
+lives with the CLI, the one part that may import them all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+from pathlib import Path
+
+from smembed.benchmarks.common.errors import UsageError
+from smembed.benchmarks.reproduce import EXPERIMENTS
+
+#: What the README shows as the main job's output (written by :data:`MAIN_JOB_COMMAND`).
+MAIN_JOB_FILE = "main-job.txt"
+
+
+MAIN_JOB_COMMAND = "smembed train > results/main-job.txt"
+
+
+def _block(text: str, name: str, body: str, path: Path) -> str:
+    """Replace what lies between the ``<!-- name:start ... -->`` and ``<!-- name:end -->`` lines."""
+    start = re.search(rf"<!-- {re.escape(name)}:start[^>]*-->", text)
+    end = text.find(f"<!-- {name}:end -->")
+    if start is None or end < start.end():
+        raise ValueError(
+            f"{path} has no {name} markers ('<!-- {name}:start ... -->' ... '<!-- {name}:end -->')."
+        )
+    inner = f"\n\n{body}\n\n" if body else "\n"
+    return text[: start.end()] + inner + text[end:]
+
+
+def _summaries(results: Path) -> dict[str, str]:
+    """Return ``folder -> summary.md text`` of the experiments that have one, in order."""
+    out = {}
+    for name in EXPERIMENTS:
+        # ``<name>--<layout>``, ``<name>-<image>``: the same experiment on another world, after it.
+        others = [f for f in sorted(results.glob(f"{name}-*")) if f.name not in EXPERIMENTS]
+        for folder in [results / name, *others]:
+            path = folder / "summary.md"
+            if path.exists():
+                out[folder.name] = path.read_text().strip()
+    return out
+
+
+def verdict_lead(summary: str) -> str:
+    """Return the first sentence of a summary's verdict (the README gives one line per claim).
+
+    The whole sentence, not a cut of it: a verdict's qualifications ("held ..., but not steadily";
+    "held for one variant; not for the other") follow its first word. The rest of the verdict, with
+    its tables, is in the summary.
+    """
+    match = re.search(r"^\*\*Here:\*\* (.+)$", summary, re.M)
+    if match is None:
+        return "no verdict in the summary"
+    sentence = re.split(r"\.\s+(?=[A-Z])", match.group(1).strip(), maxsplit=1)[0]
+    return sentence.strip().rstrip(".")
+
+
+def results_lines(results: Path, relative_to: Path) -> str:
+    """One markdown line per reproduced claim (title, verdict lead, link to its summary).
+
+    The same experiments on held-out worlds (``<name>--<layout>``, ``<name>-<image>``) share
+    one line of links after them: their verdicts are on the Results page, in full.
+    """
+    lines, others = [], []
+    for name, text in _summaries(results).items():
+        link = Path(os.path.relpath(results / name / "summary.md", relative_to)).as_posix()
+        if name not in EXPERIMENTS:
+            base = max((e for e in EXPERIMENTS if name.startswith(e)), key=len)
+            others.append(f"[{base} on {name[len(base) :].lstrip('-')}]({link})")
+            continue
+        title = re.search(r"^### (.+)$", text, re.M)
+        lines.append(
+            f"- **{title.group(1) if title else name}**: {verdict_lead(text)} ([summary]({link}))"
+        )
+    if others:
+        lines.append(f"- **The same on held-out worlds**: {', '.join(others)}")
+    return "\n".join(lines) if lines else "_No results yet: run `smembed reproduce all`._"
+
+
+def main_job_block(results: Path) -> str:
+    """Return what the main job printed (``results/main-job.txt``) as a text block."""
+    path = results / MAIN_JOB_FILE
+    if not path.exists():
+        return f"_Not recorded: run `{MAIN_JOB_COMMAND}`._"
+    return f"```text\n{path.read_text().rstrip()}\n```"
+
+
+def leaderboard_block(results: Path, relative_to: Path | None = None) -> str:
+    """Return the README's leaderboard summary: ``results/suite/leaderboard.md``, once written.
+
+    Hook for the suite's report: whatever it writes to that file (a short table) is copied into
+    the README between the ``leaderboard`` markers, with a link to the folder; nothing before.
+    """
+    path = results / "suite" / "leaderboard.md"
+    if not path.exists():
+        return ""
+    from smembed.benchmarks.suite.report import readme_section
+
+    folder = results / "suite"
+    link = Path(os.path.relpath(folder, relative_to)) if relative_to is not None else folder
+    return readme_section(folder, link)
+
+
+#: The benchmark outputs the README's performance block is cut from (``results/bench/``).
+PERFORMANCE_FILES = {"scale": "scale.txt", "cold": "cold.txt"}
+
+
+def _table_rows(text: str) -> list[dict[str, str]]:
+    """Every row of every markdown table in ``text``, as ``header -> cell``."""
+    rows: list[dict[str, str]] = []
+    header: list[str] | None = None
+    for line in text.splitlines():
+        if not line.startswith("|"):
+            header = None
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if header is None:
+            header = cells
+        elif not set("".join(cells)) <= set("-: "):
+            rows.append(dict(zip(header, cells, strict=False)))
+    return rows
+
+
+def performance_block(results: Path) -> str:
+    """Return the README's performance lines, cut from what ``smembed bench scale|cold`` printed.
+
+    Every figure is copied from ``results/bench/scale.txt`` and ``cold.txt`` (their first line
+    is the command, their second the machine); nothing is measured or rounded here.
+    """
+    bench = results / "bench"
+    paths = {k: bench / f for k, f in PERFORMANCE_FILES.items()}
+    if not all(p.exists() for p in paths.values()):
+        return "_Not recorded: run `smembed bench scale` and `smembed bench cold` (docs/scale.md)._"
+    scale, cold = paths["scale"].read_text(), paths["cold"].read_text()
+    machine = re.search(r"^machine: ([^;]+)", scale, re.M)
+    lines = [
+        f"`smembed bench scale` and `smembed bench cold` on {machine.group(1) if machine else '?'}"
+        " ([the full tables](docs/scale.md#benchmarks)):",
+        "",
+        "| case | starts | end to end s | peak GiB | under target |",
+        "|------|--------|--------------|----------|--------------|",
+    ]
+    for row in _table_rows(scale):
+        if "total" in row and "case" in row:
+            lines.append(
+                f"| {row['case']}, L = {row['L']} | {row['n']} | {row['total']} | "
+                f"{row['peak GiB']} | {row['under target']} |"
+            )
+    targets = re.search(r"^targets: (.+)$", scale, re.M)
+    if targets:
+        lines += ["", f"Targets: {targets.group(1)}."]
+    full = re.search(r"full method \(all pairs \+ classical MDS\): error ([0-9.]+)", scale)
+    default = next((r for r in _table_rows(scale) if "(default)" in r.get("L", "")), None)
+    if full and default:
+        lines += [
+            "",
+            f"Accuracy at 2,000 starts: landmark error {default['landmark error']} at the default "
+            f"L ({default['L'].split()[0]}), full method {full.group(1)}; within 0.02: "
+            f"{default['within 0.02']}.",
+        ]
+    extra = re.search(r"^first checkpoint's extra cost.*$", cold, re.M)
+    if extra:
+        lines += ["", f"Cold start (fresh install, empty numba cache): {extra.group(0)}."]
+    return "\n".join(lines)
+
+
+def results_page(results: Path, page: Path) -> str:
+    """Return the documentation's Results page: every ``summary.md`` in full."""
+    parts = [
+        "# Reproduction results",
+        "",
+        "<!-- generated by `smembed reproduce readme` from results/*/summary.md; do not edit -->",
+        "",
+        "Each section is `results/<name>/summary.md`, written by `smembed reproduce <name>`: the "
+        "paper's claim, whether it held here (computed from the run), the tables and figures, "
+        "the exact command, seeds and package versions.",
+    ]
+    prefix = Path(os.path.relpath(results, page.parent)).as_posix()
+    for name, text in _summaries(results).items():
+        text = re.sub(r"^### ", "## ", text, flags=re.M)
+        text = text.replace(f"]({results.name}/{name}/", f"]({prefix}/{name}/")
+        parts += ["", text]
+    if len(parts) == 5:
+        parts += ["", "_No results yet: run `smembed reproduce all`._"]
+    return "\n".join(parts) + "\n"
+
+
+def update_readme(results: Path, readme: Path, page: Path | None = None) -> int:
+    """Rebuild the README's generated blocks and the Results page; return the number of summaries.
+
+    Blocks (between ``<!-- name:start ... -->`` and ``<!-- name:end -->``): ``main-job`` from
+    ``results/main-job.txt``, ``results`` (one line per claim), ``leaderboard`` (empty until
+    ``results/suite/leaderboard.md`` exists), ``performance`` (:func:`performance_block`).
+    ``page`` (default ``docs/results.md`` beside the README) gets every summary in full.
+    Nothing is written if a marker is missing.
+    """
+    text = readme.read_text()
+    text = _block(text, "main-job", main_job_block(results), readme)
+    text = _block(text, "results", results_lines(results, readme.parent), readme)
+    text = _block(text, "leaderboard", leaderboard_block(results, readme.parent), readme)
+    text = _block(text, "performance", performance_block(results), readme)
+    page = readme.parent / "docs" / "results.md" if page is None else page
+    readme.write_text(text)
+    page.parent.mkdir(parents=True, exist_ok=True)
+    page.write_text(results_page(results, page))
+    return len(_summaries(results))
+
+
+def run(args: argparse.Namespace) -> int:
+    """``smembed reproduce readme``: rebuild the README's blocks and its Results page."""
+    if not Path(args.readme).is_file():
+        raise UsageError(
+            f"--readme must be the project's README.md (run in a checkout or pass --readme); "
+            f"got {args.readme!r}, which is not a file."
+        )
+    page = None if args.page is None else Path(args.page)
+    try:
+        n = update_readme(Path(args.output), Path(args.readme), page)
+    except ValueError as e:
+        raise UsageError(str(e)) from e
+    print(f"{args.readme} and its Results page rebuilt from {n} summaries in {args.output}/")
+    return 0

@@ -1,0 +1,5 @@
+"""The bottom of ``benchmarks/``: what every part shares, importing nothing above it.
+
+``errors`` (:class:`UsageError`), ``tables`` (markdown tables, CSV, mean ± sd, Spearman),
+``machine`` (the machine and package versions a result ran on), ``timing`` (the benches' median).
+"""

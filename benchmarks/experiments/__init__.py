@@ -1,1 +1,0 @@
-"""One module per ``smembed reproduce`` experiment: ``run(config, out) -> Summary``."""

@@ -1,0 +1,208 @@
+"""``smembed reproduce <name>``: regenerate the paper's figures and table, with seeds and spread.
+
+Each experiment is a folder ``benchmarks/reproduce/<name>/`` (``-`` in a name is ``_`` in the
+folder's) whose module has a function ``run(config: ReproduceConfig, out: Path) -> Summary``
+(:mod:`.config`); it writes its PNG figures and CSVs into ``out`` (``results/<name>/``) and returns
+what the summary says, its run, summary and figure code side by side. This module adds what every
+experiment shares: the ``summary.md`` (tables, figures, the claim and whether it held, the exact
+command, seeds, package versions), progress and timing. ``smembed reproduce readme`` (the README's
+generated blocks) lives in :mod:`smembed.benchmarks.cli.readme`, since it also reads the suite's
+and the benches' results.
+
+An experiment's module is imported when it runs, not when the parser is built: most of them
+import matplotlib at the top, which would cost ``smembed --help`` a second. :data:`EXPERIMENTS`
+names every one of them, so nothing the CLI can run is hidden.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import shlex
+import time
+from pathlib import Path
+from typing import Any
+
+from smembed.benchmarks.common.errors import UsageError
+from smembed.benchmarks.common.machine import machine, versions
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, check_image
+
+__all__ = ["EXPERIMENTS", "ReproduceConfig", "Summary", "check_image", "run_experiment"]
+
+#: name -> one-line description; ``all`` runs them in this order.
+EXPERIMENTS: dict[str, str] = {
+    "figure1": "LSPI on GridWorld-v0: Procrustes error against policy iteration",
+    "figure2": "the barrier situation: embodied Isomap 2-D/3-D against sensorimotor embedding",
+    "table1": "RovingEye-v0: score and Procrustes error per method",
+    "scree": "RovingEye-v0: normalised weight of the first ten components",
+    "figure6": "RovingEye-v0: ground truth, gradient and ballistic embeddings",
+    "beyond-grid": "beyond the paper: DQN and PPO on GridWorld-v0, trajectory-distance variants",
+    "beyond-eye": "beyond the paper: SB3 agents on RovingEye-v0, trajectory-distance variants",
+    "measures": "a graded measure chosen by a declared criterion over LSPI/DQN/PPO/A2C checkpoints",
+    "ties": "the error over many optimal policies with random tie-breaks, per layout",
+}
+#: The experiments on GridWorld, which take ``--layout``.
+GRID_EXPERIMENTS = ("figure1", "figure2", "beyond-grid", "measures", "ties")
+
+
+def command_line(name: str, config: ReproduceConfig) -> str:
+    """Return the exact command that regenerates ``results/<name>``."""
+    parts = ["smembed", "reproduce", name, "--seeds", str(config.seeds)]
+    if config.image is not None:
+        parts += ["--image", config.image]
+    if config.eval_starts != "region":
+        parts += ["--eval-starts", config.eval_starts]
+    if config.quick:
+        parts.append("--quick")
+    if config.output != Path("results"):
+        parts += ["--output", str(config.output)]
+    if config.layout is not None:
+        parts += ["--layout", config.layout]
+    return shlex.join(parts)
+
+
+def experiment_module(name: str) -> Any:
+    """Import experiment ``name``'s module (``-`` in the name is ``_`` in the module's)."""
+    if name not in EXPERIMENTS:
+        raise ValueError(f"name must be one of {[*EXPERIMENTS, 'all', 'readme']}; got {name!r}.")
+    return importlib.import_module(f"{__name__}.{name.replace('-', '_')}")
+
+
+def takes_image(name: str) -> bool:
+    """Whether experiment ``name`` runs on a RovingEye image (``--image``)."""
+    return bool(getattr(experiment_module(name), "TAKES_IMAGE", False))
+
+
+def run_experiment(
+    name: str, config: ReproduceConfig, shared: dict[Any, Any] | None = None
+) -> Summary:
+    """Run one experiment into :meth:`ReproduceConfig.folder` and write its ``summary.md``.
+
+    An experiment module that names ``SHARED_WORK`` (a class taking the config) gets an
+    instance as ``run``'s third argument: the one in ``shared`` for that class (made there if
+    missing), so experiments run together compute what they share once; without ``shared``, a
+    fresh one.
+    """
+    module = experiment_module(name)
+    off_default = config.image is not None or config.eval_starts != "region"
+    if off_default and not getattr(module, "TAKES_IMAGE", False):
+        raise ValueError(
+            f"--image and --eval-starts apply to the RovingEye experiments; {name} takes neither."
+        )
+    out = config.folder(name)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    work_cls = getattr(module, "SHARED_WORK", None)
+    if work_cls is None:
+        summary: Summary = module.run(config, out)
+    else:
+        shared = {} if shared is None else shared
+        if work_cls not in shared:
+            shared[work_cls] = work_cls(config)
+        summary = module.run(config, out, shared[work_cls])
+    elapsed = time.perf_counter() - t0
+    lines = [f"### {summary.title}", "", f"*Claim (paper):* {summary.claim}", ""]
+    lines += [f"**Here:** {summary.verdict}", ""]
+    for table in summary.tables:
+        lines += [table, ""]
+    for fig in summary.figures:
+        lines += [f"![{name}]({config.output.name}/{out.name}/{fig})", ""]
+    lines += [f"- {note}" for note in summary.notes]
+    v = ", ".join(f"{k} {val}" for k, val in versions().items())
+    lines += [
+        f"- Command: `{command_line(name, config)}` ({elapsed:.0f} s on {machine(model=False)}); "
+        f"seeds 0..{config.seeds - 1}.",
+        f"- Versions: {v}.",
+        "",
+    ]
+    (out / "summary.md").write_text("\n".join(lines))
+    (out / "command.txt").write_text(command_line(name, config) + "\n")
+    return summary
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the flags of ``smembed reproduce``."""
+    parser.add_argument(
+        "name", nargs="+", choices=[*EXPERIMENTS, "all", "readme"],
+        help="experiments (run in the order given, sharing their common work), 'all' of them, "
+        "or 'readme' (rebuild README blocks, docs/results.md)",
+    )  # fmt: skip
+    parser.add_argument("--seeds", type=int, default=5, help="seeds per configuration (default 5)")
+    parser.add_argument(
+        "--jobs", type=int, default=1,
+        help="trainings at once in separate processes (measures; default 1)",
+    )  # fmt: skip
+    parser.add_argument("--quick", action="store_true", help="tiny budgets (for tests)")
+    parser.add_argument("--output", default="results", help="results folder (default results/)")
+    parser.add_argument("--readme", default="README.md", help="README to update (name 'readme')")
+    parser.add_argument(
+        "--page", default=None,
+        help="Results page to write (name 'readme'; default docs/results.md beside the README)",
+    )  # fmt: skip
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.add_argument(
+        "--layout",
+        default=None,
+        help="grid experiments: a layout name or a file of rows instead of their default world",
+    )
+    parser.add_argument(
+        "--image", default=None,
+        help="RovingEye experiments: an image file or a scikit-learn sample name (flower.jpg); "
+        "results go to <output>/<name>-<image stem>/ (default: the env's photograph)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--eval-starts", default="region",
+        help="RovingEye experiments: 'region' (uniform over the region of attraction, default) "
+        "or 'gradient-reachable' (only starts the gradient policy finishes from)",
+    )  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the named experiment(s); a bad flag or a missing README is a one-line error."""
+    from smembed.benchmarks.train import check_writable
+
+    names_given: list[str] = list(args.name)
+    if len(names_given) > 1 and {"all", "readme"} & set(names_given):
+        raise UsageError(f"name: 'all' and 'readme' stand alone; got {' '.join(names_given)}.")
+    run_all = names_given == ["all"]
+    try:
+        check_writable("--output", args.output)
+        config = ReproduceConfig(
+            seeds=args.seeds, quick=args.quick, output=Path(args.output),
+            progress=not args.no_progress, image=args.image, eval_starts=args.eval_starts,
+            layout=args.layout, jobs=args.jobs,
+        )  # fmt: skip
+        names = list(EXPERIMENTS) if run_all else list(dict.fromkeys(names_given))
+        if config.image is not None or config.eval_starts != "region":
+            wrong = [n for n in names if not takes_image(n)]
+            if run_all:  # a RovingEye world: the experiments that run on it
+                names = [n for n in names if takes_image(n)]
+            elif wrong:
+                raise ValueError(
+                    f"--image and --eval-starts apply to the RovingEye experiments "
+                    f"({', '.join(n for n in EXPERIMENTS if takes_image(n))}); got "
+                    f"{', '.join(wrong)}."
+                )
+        if config.layout is not None:
+            from smembed.benchmarks.reproduce._grid import resolve_layout
+
+            resolve_layout(config.layout)  # a bad --layout fails before anything trains
+            wrong = [n for n in names if n not in GRID_EXPERIMENTS]
+            if run_all:
+                names = [n for n in names if n in GRID_EXPERIMENTS]
+            elif wrong:
+                raise ValueError(
+                    f"--layout applies to the grid experiments {list(GRID_EXPERIMENTS)}; "
+                    f"got {' '.join(repr(n) for n in wrong)}."
+                )
+    except ValueError as e:
+        raise UsageError(str(e)) from e
+    t0 = time.perf_counter()
+    shared: dict[Any, Any] = {}  # work the experiments share (``SHARED_WORK``)
+    for name in names:
+        t = time.perf_counter()
+        summary = run_experiment(name, config, shared)
+        seconds = time.perf_counter() - t
+        print(f"{name}: {summary.verdict} ({seconds:.0f} s) -> {config.folder(name)}")
+    print(f"done in {time.perf_counter() - t0:.0f} s; `smembed reproduce readme` updates the docs")
+    return 0

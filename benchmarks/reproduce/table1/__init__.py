@@ -1,0 +1,308 @@
+"""``table1``: RovingEye-v0, mean score and Procrustes error per method (the paper's Table I).
+
+Per seed, 100 evaluation starts drawn uniformly in the largest region of attraction (the same
+for every method; ``--eval-starts gradient-reachable`` keeps only those the gradient policy
+finishes from): MDS on sensor (pixel) distances, the gradient policy, epsilon-gradient (best of
+10 samples per start), the hand-coded oracle, the ballistic policy learned by stochastic
+estimation (fit on as many other starts of the region, then interpolated; and fit on the
+evaluation starts, a row that is true by construction and counts in no verdict), and SB3 agents
+trained by ``smembed train``'s code: PPO with the 16 moves and PPO with one continuous jump.
+``--image`` runs it on another image.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from smembed.benchmarks.common.tables import markdown_table, mean_sd, spearman, write_csv
+from smembed.benchmarks.reproduce import _eye
+from smembed.benchmarks.reproduce._eye import EyeWork
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+
+CLAIM = (
+    "As the mean trajectory score rises, the Procrustes error falls; MDS on sensor distances has "
+    "the highest error and the ballistic embedding the lowest."
+)
+TAKES_IMAGE = True
+SHARED_WORK = EyeWork
+
+
+def _group(name: str) -> str:
+    if name in _eye.BY_CONSTRUCTION:
+        return "by construction"
+    return "paper" if name in _eye.PAPER_METHODS else "extra"
+
+
+def _rows(config: ReproduceConfig, work: EyeWork) -> list[dict[str, Any]]:
+    rows: list[dict[str, Any]] = []
+    labels = list(_eye.AGENTS)
+    steps: list[tuple[int, str | None]] = [(seed, None) for seed in range(config.seeds)]
+    steps += [(seed, label) for seed in range(config.seeds) for label in labels]
+    for seed, label in config.progress_bar(steps, desc="table1"):
+        if label is None:
+            for name, report in work.method_reports(seed).items():
+                rows.append(_row(name, _group(name), seed, report, report.timings["total"]))
+        else:
+            run = work.agent_run(label, seed)
+            rows.append(_row(label, "SB3", seed, run.report, run.wall_time, run.n_timesteps))
+    return rows
+
+
+def _row(
+    method: str,
+    group: str,
+    seed: int,
+    report: Any,
+    seconds: float,
+    timesteps: int | None = None,
+) -> dict[str, Any]:
+    ballistic = report.method == "ballistic" or (
+        report.trajectories is not None and int(report.trajectories.lengths.max()) <= 1
+    )
+    return {
+        "method": method,
+        "group": group,
+        "env": "RovingEyeBallistic-v0" if ballistic else "RovingEye-v0",
+        "seed": seed,
+        "n_starts": report.n_points,
+        "mean_score": report.mean_score,
+        "procrustes_error": report.procrustes_error,
+        "error_reached": None if ballistic else _eye.reached_error(report),
+        "success_rate": report.success_rate,
+        "mean_length": report.mean_length,
+        "timesteps": timesteps,
+        "seconds": seconds,
+    }
+
+
+def _aggregate(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    out = []
+    for method in dict.fromkeys(r["method"] for r in rows):
+        mine = [r for r in rows if r["method"] == method]
+        agg: dict[str, Any] = {k: mine[0][k] for k in ("method", "group", "env")}
+        agg["n_seeds"] = len(mine)
+        for key in (
+            "mean_score",
+            "procrustes_error",
+            "error_reached",
+            "success_rate",
+            "mean_length",
+            "seconds",
+        ):
+            v = [r[key] for r in mine if r[key] is not None]
+            agg[f"{key}_mean"] = float(np.mean(v)) if v else None
+            agg[f"{key}_sd"] = float(np.std(v, ddof=1)) if len(v) > 1 else None
+        out.append(agg)
+    return out
+
+
+def _figure(agg: list[dict[str, Any]], out: Path, world: str) -> str:
+    from matplotlib.figure import Figure
+
+    from smembed.embedding.figures import DPI, save_figure
+
+    fig = Figure(figsize=(7.5, 4.8), dpi=DPI)
+    fig.subplots_adjust(left=0.1, right=0.66, bottom=0.12, top=0.92)
+    ax = fig.add_subplot()
+    markers = {"paper": "o", "extra": "D", "SB3": "s", "by construction": "x"}
+    colors = iter(f"C{i}" for i in range(10))
+    for a in agg:
+        color = next(colors)
+        err, err_sd = a["procrustes_error_mean"], a["procrustes_error_sd"] or 0.0
+        if a["mean_score_mean"] is None:  # sensor MDS: no policy, no score
+            ax.axhline(err, color=color, ls="--", lw=1.2, label=f"{a['method']} (no score)")
+            continue
+        ax.errorbar(
+            a["mean_score_mean"],
+            err,
+            xerr=a["mean_score_sd"] or 0.0,
+            yerr=err_sd,
+            fmt=markers[a["group"]],
+            color=color,
+            ms=7,
+            capsize=3,
+            label=a["method"] + (" (by construction)" if a["group"] == "by construction" else ""),
+        )
+    ax.set_xlabel("mean trajectory score (0.9^(moves - 1) x final reward)")
+    ax.set_ylabel("Procrustes error")
+    ax.set_ylim(bottom=-0.02)
+    ax.set_xlim(right=max(1.03, ax.get_xlim()[1]))
+    ax.set_title(f"RovingEye-v0 on {world}, mean ± sd over seeds", fontsize="medium")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+    name = "table1.png"
+    save_figure(fig, out / name, palette=True)
+    return name
+
+
+def _verdict(agg: list[dict[str, Any]], rows: list[dict[str, Any]], n_seeds: int) -> str:
+    """Judge the claim's three parts over the rows that count (never ``BY_CONSTRUCTION``)."""
+    by = {a["method"]: a for a in agg}
+    paper = [by[m] for m in _eye.PAPER_METHODS]
+    scored = [a for a in paper if a["mean_score_mean"] is not None]
+    rho, _ = spearman(
+        [a["mean_score_mean"] for a in scored], [a["procrustes_error_mean"] for a in scored]
+    )
+    errors = {a["method"]: a["procrustes_error_mean"] for a in paper}
+    worst, best = max(errors, key=errors.__getitem__), min(errors, key=errors.__getitem__)
+    if rho is None:
+        order = "undefined (constant scores or errors)"
+    else:
+        over = (
+            f"Spearman {rho:.2f} between score and error over the paper's {len(scored)} "
+            "scored methods"
+        )
+        if rho == -1.0:
+            order = f"held: error falls as score rises ({over})"
+        elif rho < 0:
+            order = f"held only partly ({over})"
+        else:
+            order = f"did not hold ({over})"
+    ball = _eye.BALLISTIC_OTHER
+    parts = [
+        f"Ordering {order}",
+        f"sensor MDS {'has' if worst == _eye.SENSOR_MDS else 'does not have'} the highest mean "
+        f"error ({errors[_eye.SENSOR_MDS]:.3f}; highest in "
+        f"{_per_seed_extreme(rows, _eye.SENSOR_MDS, max)}/{n_seeds} seeds)",
+        f"the ballistic policy fit on other starts {'has' if best == ball else 'does not have'} "
+        f"the lowest ({errors[ball]:.3f}; lowest in {_per_seed_extreme(rows, ball, min)}/"
+        f"{n_seeds} seeds; lowest: {best})",
+    ]
+    extra = "; ".join(
+        f"{w['set']}: Spearman "
+        + ("undefined" if w["spearman"] is None else f"{w['spearman']:.2f}")
+        + f" over {w['n_methods']} methods"
+        for w in _within_action_type(agg)[1:3]
+    )
+    return (
+        "; ".join(parts)
+        + f". With the extra methods, per action type: {extra}. Left out as true by "
+        f"construction: {', '.join(_eye.BY_CONSTRUCTION)}."
+    )
+
+
+def _within_action_type(agg: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Rank correlations between mean score and mean error over sets of methods.
+
+    Scores of one-jump and multi-step methods are on different scales (one jump pays the final
+    reward undiscounted), so the extra methods are ranked within their action type.
+    """
+    scored = [
+        a
+        for a in agg
+        if a["mean_score_mean"] is not None and a["method"] not in _eye.BY_CONSTRUCTION
+    ]
+    sets = {
+        "the paper's methods": [a for a in scored if a["method"] in _eye.PAPER_METHODS],
+        "multi-step (16 moves)": [a for a in scored if a["env"] == "RovingEye-v0"],
+        "one jump": [a for a in scored if a["env"] == "RovingEyeBallistic-v0"],
+        "all scored methods": scored,
+    }
+    out = []
+    for name, members in sets.items():
+        rho, n = spearman(
+            [a["mean_score_mean"] for a in members], [a["procrustes_error_mean"] for a in members]
+        )
+        out.append(
+            {
+                "set": name,
+                "n_methods": n,
+                "spearman": rho,
+                "methods": "; ".join(a["method"] for a in members),
+            }
+        )
+    return out
+
+
+def _per_seed_extreme(rows: list[dict[str, Any]], method: str, pick: Any) -> int:
+    count = 0
+    for seed in sorted({r["seed"] for r in rows}):
+        mine = {
+            r["method"]: r["procrustes_error"]
+            for r in rows
+            if r["seed"] == seed and r["method"] in _eye.PAPER_METHODS
+        }
+        if pick(mine, key=mine.__getitem__) == method:
+            count += 1
+    return count
+
+
+def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
+    """Measure every method on every seed; write the CSVs, the figure and the table."""
+    work = EyeWork(config) if work is None else work
+    rows = _rows(config, work)
+    agg = _aggregate(rows)
+    write_csv(out / "table1.csv", agg)
+    write_csv(out / "table1_seeds.csv", rows)
+    write_csv(out / "table1_spearman.csv", _within_action_type(agg))
+    figure = _figure(agg, out, work.world)
+
+    def ms(method: str, key: str) -> str:
+        return mean_sd([r[key] for r in rows if r["method"] == method])
+
+    table = markdown_table(
+        [
+            "method",
+            "env",
+            "mean score",
+            "Procrustes error",
+            "error, starts that reached the goal",
+            "reached the goal",
+        ],
+        [
+            [
+                a["method"] + (" — *by construction*" if a["group"] == "by construction" else ""),
+                a["env"],
+                ms(a["method"], "mean_score"),
+                ms(a["method"], "procrustes_error"),
+                ms(a["method"], "error_reached"),
+                ms(a["method"], "success_rate"),
+            ]
+            for a in agg
+        ],
+    )
+    b = work.budget
+    budgets = {r["method"]: r["timesteps"] for r in rows if r["group"] == "SB3"}
+    trained = ", ".join(f"{m}: {t:,} timesteps" for m, t in budgets.items())
+    notes = [
+        f"Image: {work.world}. {b.n_starts} evaluation starts per seed, drawn with the seed "
+        + (
+            "uniformly in the largest region of attraction"
+            if work.eval_starts == "region"
+            else "among the largest region's pixels from which the gradient policy reaches the "
+            "goal (`--eval-starts gradient-reachable`, a selection that favours it)"
+        )
+        + " (`evaluation_starts(n, rng)`), the same for every method; mean ± sd over seeds; "
+        "'reached the goal' is each method's success over them.",
+        f"*By construction* ({', '.join(_eye.BY_CONSTRUCTION)}): the jump learned on a start is "
+        "goal - start, whose Procrustes error against the starts is 0 whatever the policy knows; "
+        "the row is shown and left out of every ordering, rank correlation and verdict. The "
+        "ballistic rows that count must generalise: fit on other starts, and PPO (ballistic).",
+        f"Epsilon-gradient: epsilon 0.15, the best of {b.epsilon_samples} samples per start. "
+        "Ballistic: `BallisticPolicy` (cross-entropy search over jumps, rewards only); "
+        "'fit on these starts' learns a jump for each evaluation start (presumably the paper's "
+        "protocol), 'fit on other starts' learns on as many other starts of the region and "
+        "interpolates the jumps of the 5 nearest training eyes (pixel space).",
+        f"SB3 agents: `smembed train` with `benchmarks/hyperparams/ppo.yml` ({trained}), "
+        "measured at the end of training, deterministic actions; training took "
+        f"{sum(r['seconds'] for r in rows if r['group'] == 'SB3'):.0f} s of this run.",
+        "'error, starts that reached the goal' re-embeds the same DTW distances without the "
+        "starts whose trajectory did not reach the goal (a diagnostic, not the paper's measure): "
+        "a single failed 100-step trajectory among 100 starts can dominate classical MDS.",
+        "Scores of one-jump methods are the final reward (one action); success there means "
+        "landing within goal_radius (5 px).",
+        "Rank correlations are over the methods' mean score and mean error (`table1_spearman.csv`"
+        ", with the one over all scored methods, which mixes the two score scales).",
+        "`table1.csv`: one row per method (mean and sd over seeds); `table1_seeds.csv`: one row "
+        "per method and seed.",
+    ]
+    return Summary(
+        title=f"Table I: RovingEye-v0 on {work.world}, score and Procrustes error per method",
+        claim=CLAIM,
+        verdict=_verdict(agg, rows, config.seeds),
+        tables=[table],
+        figures=[figure],
+        notes=notes,
+    )
