@@ -47,7 +47,7 @@ def test_a_forbidden_import_breaks_its_contract(tmp_path, where, line, contract)
     ("old", "new"),
     [
         ("smembed.benchmarks.bench_dtw", "smembed.benchmarks.bench.dtw"),
-        ("smembed.benchmarks.experiments.figure1", "smembed.benchmarks.reproduce.figure1"),
+        ("smembed.benchmarks.experiments", "smembed.benchmarks.reproduce"),
         ("smembed.benchmarks.zoo", "smembed.benchmarks.cli.zoo"),
     ],
 )
@@ -56,4 +56,6 @@ def test_a_module_of_the_flat_layout_names_its_new_place(old, new):
 
     with pytest.raises(ModuleNotFoundError, match=f"{old} moved to {new} "):
         importlib.import_module(old)
+    with pytest.raises(ModuleNotFoundError, match=f"{old} moved to {new} "):
+        importlib.import_module(f"{old}.anything")  # a module below a moved package: the same
     importlib.import_module(new)
