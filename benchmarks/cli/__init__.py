@@ -19,6 +19,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from types import ModuleType
+from typing import Any
 
 from smembed.benchmarks import reproduce, train
 from smembed.benchmarks.bench import cold, dtw, env, lspi, mds, scale
@@ -59,28 +60,26 @@ def build_parser() -> argparse.ArgumentParser:
         prog="smembed",
         description="Sensorimotor embedding benchmark suite: how much geometry does a policy know?",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
-    for name, (module, help_) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_, description=help_)
-        module.add_arguments(p)
-        _add_debug(p)
-        p.set_defaults(_module=module)
+    sub = _add_modules(parser, "command", "COMMAND", COMMANDS)
     bench = sub.add_parser("bench", help="performance benchmarks against peer libraries")
-    targets = bench.add_subparsers(dest="target", metavar="TARGET")
-    targets.required = True
-    for name, (module, help_) in BENCHES.items():
-        p = targets.add_parser(name, help=help_, description=help_)
-        module.add_arguments(p)
-        _add_debug(p)
-        p.set_defaults(_module=module)
+    _add_modules(bench, "target", "TARGET", BENCHES)
     return parser
 
 
-def _add_debug(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--debug", action="store_true", help="show the traceback of an error, not one line"
-    )
+def _add_modules(
+    parser: argparse.ArgumentParser, dest: str, metavar: str, table: dict[str, tuple[Any, str]]
+) -> Any:
+    """Add one sub-parser per module of ``table`` (its flags, ``--debug``); return the group."""
+    sub = parser.add_subparsers(dest=dest, metavar=metavar)
+    sub.required = True
+    for name, (module, help_) in table.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        module.add_arguments(p)
+        p.add_argument(
+            "--debug", action="store_true", help="show the traceback of an error, not one line"
+        )
+        p.set_defaults(_module=module)
+    return sub
 
 
 def main(argv: Sequence[str] | None = None) -> int:
