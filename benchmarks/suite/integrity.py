@@ -153,9 +153,9 @@ def verify(results: Table, trials: Table) -> Verdict:
         if trial is not None:
             verdict.damaged.setdefault(trial, []).append(line)
 
-    for t in (trials.unreadable, results.unreadable):
-        if t:
-            damage(None, t)
+    for whole in (trials.unreadable, results.unreadable):
+        if whole:
+            damage(None, whole)
     for bad in trials.bad:
         damage(None, bad.text())  # its trial is unknown, so not finished: resume reruns it
     finished = {r["trial"]: r for r in trials.rows if r.get("status") in FINISHED}

@@ -457,17 +457,24 @@ def _execute(
     """Run ``todo`` on Ray; on SIGINT/SIGTERM, fill ``stopped`` (``signal``, ``dropped``)."""
     from smembed.benchmarks.train import StopOnSignal
 
-    ray, started = _init_ray(config)
-    try:
-        # installed once Ray is up: Ray's core worker puts its own (aborting) SIGTERM handler
-        with StopOnSignal(
-            doing="no new trial starts; the trials in flight are dropped, the tables written",
-            again="already stopping; the tables are being written",
-        ) as stop:
-            ran = _loop(ray, config, todo, table, trials, stop, stopped)
-    finally:
-        if started:
-            ray.shutdown()
+    ray: Any = None
+    started = False
+    with StopOnSignal(
+        doing="no new trial starts; the trials in flight are dropped, the tables written",
+        again="already stopping; the tables are being written",
+    ) as stop:
+        try:
+            ray, started = _init_ray(config)
+            stop.install()  # again: Ray's core worker puts its own (aborting) SIGTERM handler
+            ran: list[str] = []
+            if stop.signum is None:  # a signal during ray.init: no trial starts
+                ran = _loop(ray, config, todo, table, trials, stop, stopped)
+        finally:
+            if started:
+                ray.shutdown()
+        if stop.signum is not None:
+            stopped.setdefault("dropped", [])
+            stopped["signal"] = stop.signum
     return ran
 
 

@@ -797,12 +797,21 @@ class StopOnSignal:
         self.request(signum)
 
     def __enter__(self) -> StopOnSignal:
+        self.install()
+        return self
+
+    def install(self) -> None:
+        """Put the handlers (back) in place.
+
+        Call it again after a library that installs its own (Ray's core worker does, for
+        SIGTERM); the handlers restored on exit stay those found first.
+        """
         import threading
 
         if threading.current_thread() is threading.main_thread():
             for signum in self.SIGNALS:
-                self._previous[signum] = signal.signal(signum, self._handle)
-        return self
+                previous = signal.signal(signum, self._handle)
+                self._previous.setdefault(signum, previous)
 
     def __exit__(self, *exc: object) -> None:
         for signum, previous in self._previous.items():

@@ -77,6 +77,9 @@ def test_tiny_suite_table_report_and_leaderboard(local_ray, tmp_path):
         assert (mirror / name).read_bytes() == (out / name).read_bytes()
     assert {t["status"] for t in trials.values()} == {"done"}
     rows = check_complete(out, trials)
+    # every trial records its rows' checksum and the Ray node it ran on; the tables verify
+    assert all(len(t["checksum"]) == 16 and t["node"] for t in trials.values())
+    assert check_tables(out)[0].ok
     learner_rows = [r for r in rows if r["algo"] == "lspi"]
     assert all(r["procrustes_error"] != "" for r in rows)
     # a learner has several checkpoints; a reference one
