@@ -186,7 +186,7 @@ def test_damaged_tables_are_refused_by_report_and_repaired_by_resume(
             assert measured(of_new) == measured(of_old), tid
         else:
             assert of_new == of_old, tid
-    assert main(["suite", "report", str(folder)]) == 0
+    assert main(["suite", "report", str(folder), "--reps", "50"]) == 0
 
 
 def test_a_folder_made_before_checksums_is_checked_by_row_count(complete, tmp_path):
