@@ -368,7 +368,9 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
     -------
     dict
         ``output``, ``trials`` (id -> trials.csv row), ``ran`` (ids run now), ``wall_time``,
-        ``failed`` (ids).
+        ``failed`` (ids), ``planned`` (how many trials the run has), ``repaired`` (finished
+        trials whose rows were not intact, run again), ``signal`` (SIGINT or SIGTERM when one
+        stopped the run, else None) and ``dropped`` (ids of the trials it cut off).
     """
     specs = plan(config)
     if config.address:
@@ -439,9 +441,8 @@ def _keep_damaged(out: Path, verdict: integrity.Verdict) -> None:
     for line in verdict.problems:
         print(f"resume: {line}", file=sys.stderr)
     print(
-        f"resume: {len(verdict.damaged)} finished trials run again (their rows are not intact); "
-        f"the tables as found are kept as {out / RESULTS}.damaged-{stamp} and "
-        f"{TRIALS}.damaged-{stamp}",
+        "resume: the trials named run again (their rows are not intact); the tables as found "
+        f"are kept as {out / RESULTS}.damaged-{stamp} and {TRIALS}.damaged-{stamp}",
         file=sys.stderr,
         flush=True,
     )
