@@ -7,46 +7,41 @@ training env), a user's own algorithm built on ``BaseAlgorithm``.
 
 from __future__ import annotations
 
-import csv
 import time
-import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import CallbackList, EventCallback
 
 from smembed._checks import Int, OneOf, ParameterError, check
 from smembed.embedding.landmark import LANDMARK_METHODS
 from smembed.embedding.mds import N_SPECTRUM
-from smembed.embedding.pipeline import MEASURES, METHODS, EmbeddingReport, _check_distance, evaluate
-
-#: Columns of ``embedding.csv``, in order (``weight_1`` .. ``weight_<N_SPECTRUM>`` follow): the
-#: paper's error, then every :data:`embedding.pipeline.MEASURES` entry (coverage,
-#: error_reached, aliased_share, graded_error), then policy quality.
-CSV_COLUMNS = (
-    "checkpoint",
-    "timesteps",
-    "procrustes_error",
-    *(m.name for m in MEASURES),
-    "success_rate",
-    "mean_length",
-    "mean_score",
-    "optimality",
-    "negative_share",
-    "n_points",
-    "eval_time",
-    "warnings",
+from smembed.embedding.pipeline import METHODS, EmbeddingReport, _check_distance, evaluate
+from smembed.embedding.writers import (
+    CSV_COLUMNS,
+    Checkpoint,
+    CheckpointWriter,
+    CsvWriter,
+    FigureWriter,
+    default_writers,
+    summary_line,
 )
 
+__all__ = ["CSV_COLUMNS", "N_CHECKPOINTS", "SensorimotorEmbeddingCallback"]
 
-class SensorimotorEmbeddingCallback(BaseCallback):
+#: Checkpoints over a run when ``eval_freq`` is None (besides the one at start and the final).
+N_CHECKPOINTS = 10
+
+
+class SensorimotorEmbeddingCallback(EventCallback):
     """Run :func:`embedding.evaluate` at checkpoints and log what it finds.
 
     At each checkpoint (training start, every ``eval_freq`` calls, training end) it rolls the
-    current policy out on ``eval_env`` from the same start poses, embeds the trajectories and
-    records, then dumps at ``num_timesteps``:
+    current policy out on ``eval_env`` from the same start poses and embeds the trajectories;
+    its writers (:mod:`embedding.writers`, SB3 callbacks it calls as ``EventCallback`` calls its
+    child) record, at ``num_timesteps``:
 
     - scalars ``embedding/procrustes_error``, ``embedding/negative_share``,
       ``embedding/weight_1..k`` (scree), ``policy/success_rate``, ``policy/mean_length``,
@@ -58,15 +53,22 @@ class SensorimotorEmbeddingCallback(BaseCallback):
       embedding aligned on the ground truth with a segment to each true pose (the paper's Fig. 6),
       the scree plot, and Procrustes error against policy quality over all checkpoints so far;
     - one row per checkpoint in ``<log_path>/embedding.csv`` (flushed at once, so results
-      survive an interrupted run and need no TensorBoard).
+      survive an interrupted run and need no TensorBoard); a timestep has one row: the
+      checkpoint due at the last call of training is taken after the algorithm's last update;
+    - with ``verbose=1``, a console row per checkpoint with the paper's error, the graded
+      error and coverage, and a summary line at the end (:meth:`summary`).
 
     A poor policy never stops training: what went wrong (no start reached the goal, identical
-    trajectories, a degenerate distance matrix) is printed, counted in ``embedding/n_warnings``
-    and written to the CSV's ``warnings`` column; a measurement that raised ``ValueError`` or
-    ``LinAlgError`` is such a flagged row (counted in :attr:`n_failed`). A broken measurement is
-    not: a bad setting (unknown ``distance``, fewer than ``n_components + 1`` starts) is an error
-    at construction, a :class:`smembed._checks.ParameterError` at a checkpoint is raised, and so
-    is any other exception.
+    trajectories, a degenerate distance matrix) is counted in ``embedding/n_warnings`` and
+    written to the CSV's ``warnings`` column; what makes the number meaningless (identical
+    trajectories, a failed measurement) is also warned about on the console
+    (:class:`embedding.writers.MeaninglessMeasurementWarning`) and written to TensorBoard as
+    text (``embedding/warnings``, and ``embedding/meaningless`` = 1); a measurement that raised
+    ``ValueError`` or ``LinAlgError`` is such a flagged row (counted in :attr:`n_failed`). A
+    broken measurement is not: a bad setting (unknown ``distance``, fewer than
+    ``n_components + 1`` starts) is an error at construction, a
+    :class:`smembed._checks.ParameterError` at a checkpoint is raised, and so is any other
+    exception.
 
     It measures the policy that was trained, as it was trained: the evaluation env repeats the
     training env's ``VecEnv`` wrappers (``VecNormalize``, ``VecFrameStack``,
@@ -85,9 +87,13 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         ``callback:`` YAML key needs (the zoo's ``--env-kwargs`` reach it).
     eval_env_kwargs : dict, optional
         Keyword arguments of ``gym.make`` when ``eval_env`` is an id.
-    eval_freq : int, default=1
+    eval_freq : int, optional
         Checkpoint every ``eval_freq`` callback calls (LSPI: policy iterations; SB3: steps of the
-        vectorised env, so ``eval_freq * n_envs`` timesteps).
+        vectorised env, so ``eval_freq * n_envs`` timesteps). None (the default): every call of
+        a batch algorithm (``batch_learning``, as LSPI), else :data:`N_CHECKPOINTS` (10)
+        checkpoints over the run, ``total_timesteps // (10 * n_envs)`` (as ``smembed train``):
+        the curve a user reads, at about 5% of a 20k-step PPO run (``smembed bench
+        checkpoint``). It was 1 before, a checkpoint per env step.
     starts : array-like of shape (n, d_pose), optional
         Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
         with ``seed`` so every checkpoint uses the same starts.
@@ -118,8 +124,11 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         Make the figures (TensorBoard and PNG).
     figure_freq : int, default=5
         Draw them at every ``figure_freq``-th checkpoint (the first is checkpoint 0) and always at
-        the end of training. Drawing costs more than measuring (about 0.3 s against 0.1 s per
-        checkpoint on GridWorld), so 1 may take a short run's share of time well past 10%.
+        the end of training.
+    background_figures : bool, default=True
+        Draw in a second process (:mod:`embedding.figure_worker`): training does not wait for
+        the drawing, and every figure is written before training end returns (also after a
+        Ctrl-C that stops training). False: draw in line.
     eval_at_start : bool, default=True
         Also measure the untrained policy when training starts.
     seed : int, optional
@@ -130,13 +139,17 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         policy quality as the hparams metrics (:mod:`embedding.tensorboard`; a custom-scalars
         layout puts error and quality on one chart). None: :meth:`run_config`.
     verbose : int, default=0
-        1 prints a row per checkpoint.
+        1 prints a row per checkpoint and the summary line.
+    writers : list of CheckpointWriter, optional
+        The outputs (:mod:`embedding.writers`); default: CSV, TensorBoard, the figures (with
+        ``log_figures``) and the console, with the settings above. Given writers are used as
+        they are (``log_path`` no longer sets their paths).
     """
 
     def __init__(
         self,
         eval_env: Any = None,
-        eval_freq: int = 1,
+        eval_freq: int | None = None,
         *,
         eval_env_kwargs: dict[str, Any] | None = None,
         starts: npt.ArrayLike | None = None,
@@ -153,75 +166,56 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
+        background_figures: bool = True,
         eval_at_start: bool = True,
         seed: int | None = None,
         verbose: int = 0,
         hparams: dict[str, Any] | None = None,
+        writers: list[CheckpointWriter] | None = None,
     ) -> None:
-        super().__init__(verbose=verbose)
-        from smembed.embedding.protocol import check_sensorimotor_env
-
-        check("eval_freq", eval_freq, Int(low=1))
-        if isinstance(eval_env, str):
-            import gymnasium as gym
-
-            eval_env = gym.make(eval_env, **(eval_env_kwargs or {}))
-        elif eval_env_kwargs:
-            raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
-        if eval_env is not None:
-            check_sensorimotor_env(eval_env)
-        _check_distance(distance)
-        #: The env as given (or rebuilt from the training env); ``eval_env`` is it wrapped as the
-        #: training env is, once :meth:`setup` has seen the model.
-        self.given_env = eval_env
-        self.eval_env = eval_env
-        self._setup_for: int | None = None
-        self.eval_freq = int(eval_freq)
+        check("eval_freq", eval_freq, Int(low=1, none=True))
+        check("figure_freq", figure_freq, Int(low=1))
+        self.eval_kwargs = _eval_kwargs(
+            distance, n_components, n_samples, aggregate, deterministic, max_steps, seed,
+            method, n_landmarks, landmark_method,
+        )  # fmt: skip
         if starts is None:
             check("n_eval_starts", n_eval_starts, Int(low=n_components + 1, none=True))
-        self._starts_arg = starts
-        self._n_eval_starts = n_eval_starts
-        self._seed = seed
-        self._n_components = n_components
+        self.given_env = self.eval_env = _given_env(eval_env, eval_env_kwargs)
+        """The env as given (or rebuilt from the training env); ``eval_env`` is it wrapped as
+        the training env is, once :meth:`setup` has seen the model."""
+        self._setup_for: int | None = None
+        self.eval_freq, self._eval_freq_given = eval_freq, eval_freq is not None
+        self._starts_arg, self._n_eval_starts = starts, n_eval_starts
+        self._seed, self._n_components = seed, n_components
         self.starts = np.zeros((0, 0))
-        if eval_env is not None:
+        if self.given_env is not None:
             self._draw_starts()
-        check("method", method, OneOf(METHODS))
-        check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
-        if max_steps is not None and (
-            isinstance(max_steps, bool)
-            or not isinstance(max_steps, (int, np.integer))
-            or max_steps < 1
-        ):
-            raise ValueError(f"max_steps must be an int >= 1 or None; got {max_steps!r}.")
-        self.eval_kwargs: dict[str, Any] = {
-            "max_steps": max_steps,
-            "distance": distance,
-            "n_components": n_components,
-            "n_samples": n_samples,
-            "aggregate": aggregate,
-            "deterministic": deterministic,
-            "seed": seed,
-            "method": method,
-            "n_landmarks": n_landmarks,
-            "landmark_method": landmark_method,
-        }
-        check("figure_freq", figure_freq, Int(low=1))
-        self.log_figures = log_figures
-        self.figure_freq = int(figure_freq)
-        self._training_ended = False
-        self.eval_at_start = eval_at_start
+        self.log_figures, self.figure_freq = log_figures, int(figure_freq)
+        self.eval_at_start, self.hparams = eval_at_start, hparams
+        self._reset_record()
+        self._custom_writers = writers is not None
+        self.writers = list(writers) if writers is not None else default_writers(
+            None, None, log_figures=log_figures, figure_freq=figure_freq,
+            background=background_figures, verbose=verbose, config=self.run_config,
+        )  # fmt: skip
+        super().__init__(CallbackList(self.writers), verbose=verbose)
+        for w in self.writers:
+            w.source = self
+        self.log_path: Path | None
+        self.csv_path: Path | None
+        self.set_log_path(log_path)
+
+    def _reset_record(self) -> None:
+        """Start with no checkpoint: the history, the last report, the counters."""
         self.history: list[dict[str, Any]] = []
         self.last_report: EmbeddingReport | None = None
-        self.hparams = hparams
+        self.last_checkpoint: Checkpoint | None = None
         self.total_time = 0.0
         self.n_failed = 0
         """Checkpoints whose measurement failed (a flagged row with no report)."""
         self._last_step: int | None = None
         self._measured_fingerprint: str | None = None
-        self.log_path: Path | None
-        self.csv_path: Path | None
-        self.set_log_path(log_path)
 
     def _draw_starts(self) -> None:
         from smembed.embedding.protocol import check_sensorimotor_env
@@ -293,44 +287,66 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         """Change the run folder (before training starts)."""
         self.log_path = None if log_path is None else Path(log_path)
         self.csv_path = None if self.log_path is None else _free_csv_path(self.log_path)
+        if self._custom_writers:
+            return
+        for w in self.writers:
+            if isinstance(w, CsvWriter):
+                w.path = self.csv_path
+            elif isinstance(w, FigureWriter):
+                w.folder = None if self.log_path is None else self.log_path / "figures"
 
     # -- SB3 hooks -----------------------------------------------------------------------------
-    def _init_callback(self) -> None:
-        self.setup(self.model)
+    def init_callback(self, model: Any) -> None:
+        """Check the evaluation env against ``model`` (:meth:`setup`), then initialise."""
+        self.setup(model)
+        super().init_callback(model)
 
     def _on_training_start(self) -> None:
-        from smembed.embedding.tensorboard import log_config
-
         if self.log_path is None and self.logger is not None and self.logger.get_dir():
             self.set_log_path(self.logger.get_dir())
-        log_config(self.logger, self.run_config(), int(self.num_timesteps))
+        self._resolve_eval_freq()
+        super()._on_training_start()  # the writers' (TensorBoard's config)
         if self.eval_at_start:
             self.checkpoint()
 
+    def _resolve_eval_freq(self) -> None:
+        """``eval_freq=None``: every call of a batch algorithm, else :data:`N_CHECKPOINTS`."""
+        if self._eval_freq_given:
+            return
+        model = self.model
+        if getattr(model, "batch_learning", False):
+            self.eval_freq = 1
+            return
+        n_envs = int(getattr(model, "n_envs", 1) or 1)
+        left = int(getattr(model, "_total_timesteps", 0)) - int(self.num_timesteps)
+        self.eval_freq = max(1, left // (N_CHECKPOINTS * n_envs))
+
     def _on_step(self) -> bool:
-        if self.n_calls % self.eval_freq == 0:
+        if self.n_calls % (self.eval_freq or 1) == 0:
+            if self._training_ends_now():
+                return True  # measured once, at training end, after the last update
             self.checkpoint()
         return True
 
-    def _on_training_end(self) -> None:
-        from smembed.embedding.tensorboard import log_hparams
+    def _training_ends_now(self) -> bool:
+        """Whether this call is the last of training (its checkpoint is taken at the end)."""
+        total = getattr(self.model, "_total_timesteps", None)
+        return isinstance(total, (int, np.integer)) and self.num_timesteps >= total
 
+    def _on_training_end(self) -> None:
         self._measure_final()
-        log_hparams(self.logger, self.run_config(), self.history, int(self.num_timesteps))
+        self.callback.on_training_end()  # the writers finish: figures written, hparams
 
     def _measure_final(self) -> None:
-        # The final policy is always measured and drawn. SB3 algorithms update after the last
-        # callback call of a rollout (PPO's epochs, DQN's gradient steps), so "this step was
-        # just measured" is not enough: the parameters must be the ones that were measured.
-        self._training_ended = True
-        same = self._last_step == int(self.num_timesteps) and self.last_report is not None
-        if same and self._fingerprint() == self._measured_fingerprint:
-            if self.log_figures and (len(self.history) - 1) % self.figure_freq != 0:
-                assert self.last_report is not None
-                self._figures(self.last_report, int(self.num_timesteps))
-                self.logger.dump(int(self.num_timesteps))
-            return
-        self.checkpoint(force=True)
+        # The final policy is always measured, once. SB3 algorithms update after the last
+        # callback call of a rollout (PPO's epochs, DQN's gradient steps), so the checkpoint due
+        # at the last call is taken here; a step measured before its policy changed is
+        # measured again and its row replaced (one row per timestep).
+        step = int(self.num_timesteps)
+        if self._last_step != step:
+            self.checkpoint(final=True)
+        elif self._fingerprint() != self._measured_fingerprint:
+            self.checkpoint(force=True, final=True)
 
     def _fingerprint(self) -> str | None:
         """Digest of the policy's parameters (None when the model has no torch policy)."""
@@ -347,159 +363,121 @@ class SensorimotorEmbeddingCallback(BaseCallback):
         return digest.hexdigest()
 
     # -- the measurement -----------------------------------------------------------------------
-    def checkpoint(self, force: bool = False) -> EmbeddingReport | None:
-        """Measure the current policy now and log it.
+    def checkpoint(self, force: bool = False, final: bool = False) -> EmbeddingReport | None:
+        """Measure the current policy now and hand it to the writers.
 
         Skipped when this step was measured already, unless ``force`` (the policy changed
-        without the step count moving: the final gradient step of off-policy algorithms).
+        without the step count moving): then the new measurement replaces that step's row.
         """
         step = int(self.num_timesteps)
         if step == self._last_step and not force:
             return self.last_report
+        replaces = step == self._last_step and bool(self.history)
         self._last_step = step
         self._measured_fingerprint = self._fingerprint()
         t0 = time.perf_counter()
-        report: EmbeddingReport | None
+        report, notes = self._measure()
+        if replaces:
+            self.history.pop()
+        row = _row(report, len(self.history), step, time.perf_counter() - t0, notes)
+        self.history.append(row)
+        self.last_report = report
+        self.last_checkpoint = Checkpoint(row, report, notes, self.history, final, replaces)
+        self._on_event()  # the writers
+        self.total_time += time.perf_counter() - t0
+        return report
+
+    def _measure(self) -> tuple[EmbeddingReport | None, list[str]]:
+        from smembed.embedding.eval_env import sync_normalization
+
         get_env = getattr(self.model, "get_env", None)
         training_env = get_env() if callable(get_env) else None
         if training_env is not None:
-            from smembed.embedding.eval_env import sync_normalization
-
             sync_normalization(self.eval_env, training_env)
         try:
             report = evaluate(self.model, self.eval_env, self.starts, **self.eval_kwargs)
-            notes = list(report.warnings)
         except ParameterError:  # a configuration error: the measurement itself is broken
             raise
         except (ValueError, np.linalg.LinAlgError) as e:  # a degenerate policy, not a bug of ours
-            report, notes = None, [f"embedding failed: {e}"]
             self.n_failed += 1
-        elapsed = time.perf_counter() - t0
-        row = self._row(report, step, elapsed, notes)
-        self.history.append(row)
-        self._record(report, row, notes)
-        draw = self._training_ended or (len(self.history) - 1) % self.figure_freq == 0
-        if report is not None and self.log_figures and draw:
-            self._figures(report, step)
-        self.logger.dump(step)
-        self._write_csv(row)
-        self.total_time += time.perf_counter() - t0
-        self.last_report = report
-        if self.verbose:
-            self._print(row, notes)
-        return report
+            return None, [f"embedding failed: {e}"]
+        return report, list(report.warnings)
 
-    def _row(
-        self, report: EmbeddingReport | None, step: int, elapsed: float, notes: list[str]
-    ) -> dict[str, Any]:
-        row: dict[str, Any] = {"checkpoint": len(self.history), "timesteps": step}
-        if report is None:
-            row.update({c: None for c in CSV_COLUMNS[2:-2]})
-            row["procrustes_error"] = 1.0  # nothing of the geometry was recovered
-        else:
-            row.update(report.measures)
-            row.update(
-                procrustes_error=report.procrustes_error,
-                success_rate=report.success_rate,
-                mean_length=report.mean_length,
-                mean_score=report.mean_score,
-                optimality=report.optimality,
-                negative_share=report.negative_share,
-                n_points=report.n_points,
-            )
-            for i, w in enumerate(report.weights[:N_SPECTRUM], start=1):
-                row[f"weight_{i}"] = float(w)
-        row["eval_time"] = elapsed
-        row["warnings"] = " | ".join(notes)
-        return row
+    def summary(self) -> str:
+        """One line: the first and the last checkpoint's errors, coverage beside each."""
+        return summary_line(self.history) if self.history else "embedding: no checkpoint"
 
-    def _record(
-        self, report: EmbeddingReport | None, row: dict[str, Any], notes: list[str]
-    ) -> None:
-        if report is not None:
-            for key, value in report.to_dict().items():
-                if not key.startswith("time/"):
-                    self.logger.record(key, value)
-        else:
-            self.logger.record("embedding/procrustes_error", row["procrustes_error"])
-            self.logger.record("embedding/failed", 1.0)
-        self.logger.record("embedding/eval_time", row["eval_time"])
-        self.logger.record("embedding/n_warnings", float(len(notes)))
 
-    def _quality(self) -> tuple[str, list[float]]:
-        for key in ("optimality", "mean_score", "success_rate"):
-            values = [r.get(key) for r in self.history]
-            if all(v is not None for v in values):
-                return key, [float(v) for v in values if v is not None]
-        return "success_rate", [float(r.get("success_rate") or 0.0) for r in self.history]
+def _given_env(eval_env: Any, eval_env_kwargs: dict[str, Any] | None) -> Any:
+    """Return the evaluation env of ``eval_env`` (an env, an id made with the kwargs, or None)."""
+    from smembed.embedding.protocol import check_sensorimotor_env
 
-    def _figures(self, report: EmbeddingReport, step: int) -> None:
-        from stable_baselines3.common.logger import Image
+    if isinstance(eval_env, str):
+        import gymnasium as gym
 
-        from smembed.embedding.figures import (
-            embedding_figure,
-            error_quality_figure,
-            render_rgb,
-            save_figure,
-            scree_figure,
+        eval_env = gym.make(eval_env, **(eval_env_kwargs or {}))
+    elif eval_env_kwargs:
+        raise ValueError("eval_env_kwargs only applies when eval_env is an env id.")
+    if eval_env is not None:
+        check_sensorimotor_env(eval_env)
+    return eval_env
+
+
+def _eval_kwargs(
+    distance: Any,
+    n_components: int,
+    n_samples: int,
+    aggregate: str,
+    deterministic: bool,
+    max_steps: int | None,
+    seed: int | None,
+    method: str,
+    n_landmarks: int | None,
+    landmark_method: str,
+) -> dict[str, Any]:
+    """Check and return the keyword arguments of every checkpoint's :func:`evaluate`."""
+    _check_distance(distance)
+    check("method", method, OneOf(METHODS))
+    check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
+    check("max_steps", max_steps, Int(low=1, none=True))
+    return {
+        "max_steps": max_steps,
+        "distance": distance,
+        "n_components": n_components,
+        "n_samples": n_samples,
+        "aggregate": aggregate,
+        "deterministic": deterministic,
+        "seed": seed,
+        "method": method,
+        "n_landmarks": n_landmarks,
+        "landmark_method": landmark_method,
+    }
+
+
+def _row(
+    report: EmbeddingReport | None, index: int, step: int, elapsed: float, notes: list[str]
+) -> dict[str, Any]:
+    """Return the CSV row of one checkpoint (:data:`CSV_COLUMNS` and the scree weights)."""
+    row: dict[str, Any] = {"checkpoint": index, "timesteps": step}
+    if report is None:
+        row.update({c: None for c in CSV_COLUMNS[2:-2]})
+        row["procrustes_error"] = 1.0  # nothing of the geometry was recovered
+    else:
+        row.update(report.measures)
+        row.update(
+            procrustes_error=report.procrustes_error,
+            success_rate=report.success_rate,
+            mean_length=report.mean_length,
+            mean_score=report.mean_score,
+            optimality=report.optimality,
+            negative_share=report.negative_share,
+            n_points=report.n_points,
         )
-
-        name, quality = self._quality()
-        figs = {
-            "embedding": embedding_figure(
-                report.poses,
-                report.aligned_points,
-                title=f"step {step}: Procrustes error {report.procrustes_error:.3f}",
-            ),
-            "scree": scree_figure({report.method: report.weights}, title=f"step {step}"),
-            "error_vs_quality": error_quality_figure(
-                [r["timesteps"] for r in self.history],
-                [r["procrustes_error"] for r in self.history],
-                quality,
-                quality_name=name.replace("_", " "),
-            ),
-        }
-        for key, fig in figs.items():
-            rgb = render_rgb(fig)  # drawn once, for TensorBoard and the PNG files
-            self.logger.record(
-                f"figures/{key}", Image(rgb, "HWC"), exclude=("stdout", "log", "json", "csv")
-            )
-            if self.log_path is not None:
-                folder = self.log_path / "figures"
-                save_figure(rgb, folder / f"{key}.png")
-                if key == "embedding":
-                    save_figure(rgb, folder / f"embedding_{step:09d}.png")
-
-    def _write_csv(self, row: dict[str, Any]) -> None:
-        if self.csv_path is None:
-            return
-        columns = [*CSV_COLUMNS[:-1], *(f"weight_{i}" for i in range(1, 11)), CSV_COLUMNS[-1]]
-        new = not self.csv_path.exists()
-        self.csv_path.parent.mkdir(parents=True, exist_ok=True)
-        with open(self.csv_path, "a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-            if new:
-                writer.writeheader()
-            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
-
-    def _print(self, row: dict[str, Any], notes: list[str]) -> None:
-        if len(self.history) == 1:
-            print(
-                f"{'checkpoint':>10} {'timesteps':>10} {'error':>7} {'success':>7} "
-                f"{'optimal':>7} {'score':>7} {'eval s':>6}"
-            )
-
-        def fmt(v: Any) -> str:
-            return "     -" if v is None else f"{v:7.3f}"
-
-        print(
-            f"{row['checkpoint']:>10} {row['timesteps']:>10} {fmt(row['procrustes_error'])} "
-            f"{fmt(row['success_rate'])} {fmt(row['optimality'])} {fmt(row['mean_score'])} "
-            f"{row['eval_time']:6.2f}"
-        )
-        for note in notes:
-            if note.startswith("embedding failed"):
-                warnings.warn(note, stacklevel=2)
+        for i, w in enumerate(report.weights[:N_SPECTRUM], start=1):
+            row[f"weight_{i}"] = float(w)
+    row["eval_time"] = elapsed
+    row["warnings"] = " | ".join(notes)
+    return row
 
 
 def _free_csv_path(folder: Path) -> Path:

@@ -79,9 +79,12 @@ def test_ppo_with_subproc_training_env(tmp_path):
     finally:
         train_env.close()
     steps = [r["timesteps"] for r in cb.history]
-    # PPO updates after its last rollout, so the saved model is measured once more at the end
-    assert steps == [0, 64, 128, 192, 256, 256]
-    assert len(_csv_rows(tmp_path / "embedding.csv")) == 6
+    # PPO updates after its last rollout: the checkpoint due at 256 is taken after that update,
+    # once (one row per timestep), and it measures the saved model on the same starts
+    assert steps == [0, 64, 128, 192, 256]
+    assert len(_csv_rows(tmp_path / "embedding.csv")) == 5
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    assert cb.history[-1]["procrustes_error"] == final.procrustes_error
     assert all(r["n_points"] == 20 for r in cb.history)
 
 
@@ -136,8 +139,8 @@ def test_existing_csv_is_never_overwritten(tmp_path):
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1; got 0"),
-        ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1; got True"),
+        ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1 or None; got 0"),
+        ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1 or None; got True"),
         (
             {"starts": [[0, 1]]},
             ValueError,
@@ -202,7 +205,7 @@ def test_final_model_of_off_policy_agent_is_measured(tmp_path):
     )
     model.learn(200, callback=cb)
     steps = [r["timesteps"] for r in cb.history]
-    assert steps == [0, 100, 200, 200]  # the last row: after DQN's final gradient step
+    assert steps == [0, 100, 200]  # the last row: after DQN's final gradient step, once
     final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
     last = cb.history[-1]
     assert (last["procrustes_error"], last["mean_length"]) == (

@@ -51,4 +51,10 @@ def test_config_as_text_and_hparams_with_the_embedding_as_metrics(tmp_path, give
         assert session.hparams["algo"].string_value == "PPO"
     layout = layout_pb2.Layout.FromString(found["custom_scalars"][0].tensor.string_val[0])
     chart = layout.category[0].chart[0]
-    assert list(chart.multiline.tag)[:2] == ["embedding/procrustes_error", "policy/success_rate"]
+    # TensorBoard colours a chart's lines by run: each line is a run of its own, named by it
+    assert list(chart.multiline.tag) == ["^chart$"]
+    runs = {p.parent.name for p in tmp_path.rglob("events.out.tfevents.*")}
+    lines = {"chart_paper_error", "chart_graded_error", "chart_coverage", "chart_quality"}
+    assert lines <= runs
+    errors = layout.category[0].chart[1]
+    assert list(errors.multiline.tag) == ["embedding/procrustes_error", "embedding/graded_error"]
