@@ -148,12 +148,15 @@ def cut_capped(fn: DistanceFn) -> Callable[..., npt.NDArray[np.float64]]:
     def distances(
         sequences: list[npt.NDArray[np.float64]], reached: npt.NDArray[np.bool_]
     ) -> npt.NDArray[np.float64]:
-        from smembed.embedding.edit_distances import cut_cycles
+        from smembed.embedding.edit_distances import cycle_cut_lengths
 
-        cut = [
-            s if ok or s.shape[0] < 3 else np.vstack([cut_cycles(s[:-1]), s[-1:]])
-            for s, ok in zip(sequences, reached, strict=True)
-        ]
+        ok = np.asarray(reached, dtype=bool)
+        cut = list(sequences)
+        todo = [i for i, s in enumerate(sequences) if not ok[i] and s.shape[0] >= 3]
+        if todo:  # cut them all at once (the terminal zero vector stays after the cut)
+            kept = cycle_cut_lengths([sequences[i][:-1] for i in todo])
+            for i, k in zip(todo, kept.tolist(), strict=True):
+                cut[i] = np.vstack([sequences[i][:k], sequences[i][-1:]])
         return fn(cut)
 
     distances.__name__ = f"{fn.__name__}_cut"

@@ -211,12 +211,42 @@ def cut_cycles(sequence: npt.ArrayLike, min_repeats: int = 2) -> npt.NDArray[np.
     [[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]]
     """
     (x,) = as_sequences([sequence])
-    n = x.shape[0]
-    best = n
-    for p in range(1, n // min_repeats + 1):
-        same = np.all(x[p:] == x[:-p], axis=1)  # same[t]: x[t] == x[t + p]
-        bad = np.flatnonzero(~same)
-        t0 = int(bad[-1]) + 1 if bad.size else 0
-        if n - t0 >= min_repeats * p and t0 + p < best:
-            best = t0 + p
-    return x[:best].copy()
+    return x[: int(cycle_cut_lengths([x], min_repeats)[0])].copy()
+
+
+def cycle_cut_lengths(
+    sequences: Sequence[npt.ArrayLike], min_repeats: int = 2
+) -> npt.NDArray[np.int64]:
+    """How many steps :func:`cut_cycles` keeps of each sequence.
+
+    For each period ``p`` the periodic tail is found by comparing steps from the end backwards,
+    which stops at the first mismatch: for every period but the true one that is the first
+    comparison, so a sequence costs about one pass, not one pass per period (the array form
+    compared every step for every period and was most of the graded distance's time).
+    Periods at or above the best cut so far cannot improve it and are not tried.
+
+    Parameters
+    ----------
+    sequences : sequence of array-like, each of shape (length_i, d) or (length_i,)
+    min_repeats : int, default=2
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+    """
+    out = []
+    for x in as_sequences(sequences):
+        rows = list(map(tuple, x.tolist()))
+        n = len(rows)
+        best = n
+        for p in range(1, n // min_repeats + 1):
+            if p >= best:
+                break
+            t = n - p - 1
+            while t >= 0 and rows[t] == rows[t + p]:
+                t -= 1
+            t0 = t + 1
+            if n - t0 >= min_repeats * p and t0 + p < best:
+                best = t0 + p
+        out.append(best)
+    return np.array(out, dtype=np.int64)

@@ -120,3 +120,34 @@ def test_numpy_path_sweeps_in_chunks_with_the_same_result(monkeypatch):
     np.testing.assert_array_equal(_diagonal.pairwise(seqs, "erp"), whole)
     with pytest.raises(ValueError, match="kind must be one of"):
         _diagonal.pairwise(seqs, "twed")
+
+
+def _cut_by_definition(x, min_repeats):
+    """The kept length straight from cut_cycles' definition: every (period, start) tried."""
+    n = len(x)
+    best = n
+    for p in range(1, n // min_repeats + 1):
+        for t0 in range(n):
+            tail = x[t0:]
+            if len(tail) >= min_repeats * p and all(
+                tail[i] == tail[i + p] for i in range(len(tail) - p)
+            ):
+                best = min(best, t0 + p)
+                break  # the longest periodic tail of period p starts at the first such t0
+    return best
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.lists(st.integers(0, 2), min_size=1, max_size=40), min_size=1, max_size=6),
+    st.integers(2, 3),
+)
+def test_cycle_cut_lengths_follow_the_definition_for_every_sequence(codes, min_repeats):
+    from smembed.embedding.edit_distances import cycle_cut_lengths
+
+    moves = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0)]
+    seqs = [np.array([moves[c] for c in cs]) for cs in codes]
+    expected = [_cut_by_definition([moves[c] for c in cs], min_repeats) for cs in codes]
+    assert cycle_cut_lengths(seqs, min_repeats).tolist() == expected
+    for s, k in zip(seqs, expected, strict=True):
+        np.testing.assert_array_equal(cut_cycles(s, min_repeats), s[:k])

@@ -250,3 +250,24 @@ def test_random_policy():
         RandomPolicy("Discrete(3)")
     with pytest.raises(ValueError, match="bounded"):
         RandomPolicy(gym.spaces.Box(-np.inf, np.inf, (2,)))
+
+
+def test_policy_runs_on_one_torch_thread_and_the_setting_is_restored():
+    import gymnasium as gym
+    import torch
+
+    seen = []
+
+    class Recorder:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            seen.append(torch.get_num_threads())
+            return np.zeros(len(obs), dtype=np.int64), None
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        rollout(Recorder(), gym.make("GridWorld-v0"), [[0, 0], [1, 1]], max_steps=3)
+        assert seen and set(seen) == {1}
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
