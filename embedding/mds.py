@@ -45,6 +45,8 @@ import scipy.linalg.blas
 import scipy.sparse.linalg
 from scipy.spatial.distance import pdist
 
+from smembed.embedding._threads import one_blas_thread
+
 __all__ = ["N_SPECTRUM", "ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
 
 SOLVERS = ("auto", "eigh", "eigsh")
@@ -280,7 +282,8 @@ class ClassicalMDS:
         if self.solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}; got {self.solver!r}.")
         m = min(max(int(k) if s is None else int(s), int(k)), n)
-        top, vectors, bottom = _extremes(np.square(d), m, self.solver, s is not None)
+        with one_blas_thread(d.shape[0]):  # small matrices: embedding._threads says why
+            top, vectors, bottom = _extremes(np.square(d), m, self.solver, s is not None)
         vectors = _flip_signs(np.ascontiguousarray(vectors[:, :k]))
         self.eigenvalues_ = top[:k].copy()
         self.embedding_ = vectors * np.sqrt(np.maximum(self.eigenvalues_, 0.0))

@@ -26,9 +26,7 @@ sequence is empty. Every distance of :mod:`embedding.distances` receives sequenc
 from __future__ import annotations
 
 import copy
-import sys
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed._checks import Int, check
+from smembed.embedding._threads import torch_threads
 from smembed.embedding.protocol import Policy, check_sensorimotor_env, motor_of
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
@@ -394,29 +393,9 @@ class _Batched:
         pass
 
 
-#: Threads torch may use for the policy's forward passes during a rollout (restored after).
+#: Threads torch may use for the policy's forward passes during a rollout (restored after;
+#: :mod:`embedding._threads` says why one).
 ROLLOUT_TORCH_THREADS = 1
-
-
-@contextmanager
-def _torch_threads(n: int) -> Iterator[None]:
-    """Let torch (if the policy's process has loaded it) use ``n`` intra-op threads, then restore.
-
-    A rollout asks the policy about at most a few hundred observations per call; for networks
-    of RL's size, splitting such a small product over threads costs more than it saves, and on
-    a machine whose cores are busy (training beside it, other jobs) torch's spinning threads
-    made SB3's ``predict`` 4-5x slower than with one (``smembed bench checkpoint`` prints the
-    rollout beside its limit). torch is not imported here: a policy without it is untouched.
-    """
-    torch = sys.modules.get("torch")
-    before = torch.get_num_threads() if torch is not None else None
-    if torch is not None and before is not None and before > n:
-        torch.set_num_threads(n)
-    try:
-        yield
-    finally:
-        if torch is not None and before is not None and torch.get_num_threads() != before:
-            torch.set_num_threads(before)
 
 
 @dataclass
@@ -628,6 +607,6 @@ def rollout(
         envs = _Batched(base, every)
     else:
         envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
-    with _torch_threads(ROLLOUT_TORCH_THREADS):
+    with torch_threads(ROLLOUT_TORCH_THREADS):
         steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
     return _assemble(steps, envs, env, base, shape, sums, gamma)
