@@ -148,13 +148,13 @@ def cut_capped(fn: DistanceFn) -> Callable[..., npt.NDArray[np.float64]]:
     def distances(
         sequences: list[npt.NDArray[np.float64]], reached: npt.NDArray[np.bool_]
     ) -> npt.NDArray[np.float64]:
-        from smembed.embedding.edit_distances import cycle_cut_lengths
+        from smembed.embedding.edit_distances import _cut_lengths
 
         ok = np.asarray(reached, dtype=bool)
         cut = list(sequences)
         todo = [i for i, s in enumerate(sequences) if not ok[i] and s.shape[0] >= 3]
         if todo:  # cut them all at once (the terminal zero vector stays after the cut)
-            kept = cycle_cut_lengths([sequences[i][:-1] for i in todo])
+            kept = _cut_lengths([sequences[i][:-1] for i in todo], 2)
             for i, k in zip(todo, kept.tolist(), strict=True):
                 cut[i] = np.vstack([sequences[i][:k], sequences[i][-1:]])
         return fn(cut)

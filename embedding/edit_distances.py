@@ -217,13 +217,14 @@ def cut_cycles(sequence: npt.ArrayLike, min_repeats: int = 2) -> npt.NDArray[np.
 def cycle_cut_lengths(
     sequences: Sequence[npt.ArrayLike], min_repeats: int = 2
 ) -> npt.NDArray[np.int64]:
-    """How many steps :func:`cut_cycles` keeps of each sequence.
+    """How many steps :func:`cut_cycles` keeps of each sequence, in linear time.
 
-    For each period ``p`` the periodic tail is found by comparing steps from the end backwards,
-    which stops at the first mismatch: for every period but the true one that is the first
-    comparison, so a sequence costs about one pass, not one pass per period (the array form
-    compared every step for every period and was most of the graded distance's time).
-    Periods at or above the best cut so far cannot improve it and are not tried.
+    Reversed, the sequence ``r`` has a ``p``-periodic tail of ``x`` as a ``p``-periodic prefix,
+    of length ``p + Z[p]``, where ``Z[p]`` is the Z-function of ``r`` (the longest common
+    prefix of ``r`` and ``r[p:]``). So the tail starts at ``t0 = n - p - Z[p]``, the cut keeps
+    ``t0 + p = n - Z[p]`` steps, and it repeats ``min_repeats`` times when
+    ``Z[p] >= (min_repeats - 1) * p``. The Z-function takes one pass (Gusfield's algorithm),
+    where trying every period was quadratic and most of the graded distance's time.
 
     Parameters
     ----------
@@ -234,19 +235,26 @@ def cycle_cut_lengths(
     -------
     ndarray of int, shape (n,)
     """
+    return _cut_lengths(as_sequences(sequences), min_repeats)
+
+
+def _cut_lengths(seqs: list[npt.NDArray[np.float64]], min_repeats: int) -> npt.NDArray[np.int64]:
+    """:func:`cycle_cut_lengths` of validated sequences."""
     out = []
-    for x in as_sequences(sequences):
-        rows = list(map(tuple, x.tolist()))
-        n = len(rows)
+    for x in seqs:
+        r = list(map(tuple, x[::-1].tolist()))
+        n = len(r)
+        z = [0] * n
+        left = right = 0
         best = n
-        for p in range(1, n // min_repeats + 1):
-            if p >= best:
-                break
-            t = n - p - 1
-            while t >= 0 and rows[t] == rows[t + p]:
-                t -= 1
-            t0 = t + 1
-            if n - t0 >= min_repeats * p and t0 + p < best:
-                best = t0 + p
+        for i in range(1, n):
+            k = min(right - i, z[i - left]) if i < right else 0
+            while i + k < n and r[k] == r[i + k]:
+                k += 1
+            z[i] = k
+            if i + k > right:
+                left, right = i, i + k
+            if k >= (min_repeats - 1) * i and n - k < best:
+                best = n - k
         out.append(best)
     return np.array(out, dtype=np.int64)
