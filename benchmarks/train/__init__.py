@@ -483,10 +483,46 @@ def make_envs(s: Settings) -> tuple[Any, Any]:
             wrapper_class=s.zoo.wrap if s.zoo.env_wrappers else None,
         )
     if s.zoo.normalize is not None:
+        _check_normalizable(train_env, s)
         train_env = VecNormalize(train_env, **s.zoo.normalize)
     if s.zoo.frame_stack:
         train_env = VecFrameStack(train_env, s.zoo.frame_stack)
     return train_env, eval_env
+
+
+def _check_normalizable(train_env: Any, s: Settings) -> None:
+    """Refuse ``normalize`` on an observation ``VecNormalize`` cannot scale, saying what to set."""
+    from gymnasium import spaces
+
+    space = train_env.observation_space
+    subspaces = space.spaces.values() if isinstance(space, spaces.Dict) else [space]
+    if all(isinstance(sub, spaces.Box) for sub in subspaces):
+        return
+    train_env.close()
+    fix = (
+        "set env_kwargs obs_type: onehot (--env-kwargs obs_type:onehot)"
+        if "obs_type" in _env_parameters(s.config.env)
+        else "give the env a Box observation (an env_wrapper) or drop normalize"
+    )
+    raise ParameterError(
+        "normalize",
+        f"used with a Box observation space (VecNormalize scales real vectors); {fix}",
+        f"{s.config.env}'s {space}",
+    )
+
+
+def _env_parameters(env_id: str) -> set[str]:
+    """Keyword arguments the env's entry point takes (empty when unknown)."""
+    import inspect
+
+    import gymnasium as gym
+
+    try:
+        entry = gym.spec(env_id).entry_point
+        fn = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+        return set(inspect.signature(fn).parameters)
+    except (gym.error.Error, ValueError, TypeError, ImportError, AttributeError):
+        return set()
 
 
 @contextlib.contextmanager

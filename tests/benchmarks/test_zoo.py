@@ -180,3 +180,49 @@ def test_the_readme_plugin_command_works_from_any_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # no examples/ here: the example ships inside the package
     logs = _train(tmp_path, "--algo", "smembed.examples.tabular_q:TabularQLearning", "-n", "2000")
     assert (logs / "tabularqlearning" / "GridWorld-v0_1" / "GridWorld-v0.zip").is_file()
+
+
+def _doc_blocks(lang):
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "zoo.md").read_text()
+    return re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
+
+
+def test_the_documented_normalize_example_runs_with_one_row_per_timestep(tmp_path):
+    import shlex
+
+    entry = yaml.safe_load(_doc_blocks("yaml")[0])["GridWorld-v0"]
+    assert entry["normalize"] is True
+    entry["callback"][0]["smembed.embedding.callback.SensorimotorEmbeddingCallback"].update(
+        log_figures=False, log_path=str(tmp_path / "embedding")
+    )
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(yaml.safe_dump({"GridWorld-v0": entry}))
+    command = next(b for b in _doc_blocks("bash") if "rl_zoo3.train" in b)
+    args = shlex.split(command.replace("\\\n", " "))[3:]  # after python -m rl_zoo3.train
+    args[args.index("-conf") + 1] = str(conf)
+    args[args.index("-tb") + 1] = str(tmp_path / "runs")
+    args[args.index("--gym-packages") : args.index("--gym-packages") + 2] = []  # zoo.main's own
+    zoo.main(["train", *args, "-n", "2048", "-f", str(tmp_path / "logs"), "--seed", "0"])
+    steps = [int(r["timesteps"]) for r in _rows(tmp_path / "embedding" / "embedding.csv")]
+    assert steps == sorted(set(steps)) and steps[-1] == 2048  # PPO's one rollout, measured once
+
+
+@pytest.mark.parametrize(
+    ("env_kwargs", "fix"),
+    [((), "set env_kwargs obs_type: onehot"), (("obs_type:onehot",), None)],
+    ids=["discrete", "onehot"],
+)
+def test_normalize_on_a_discrete_observation_says_what_to_set(tmp_path, capsys, env_kwargs, fix):
+    args = ["train", "--algo", "ppo", "-n", "64", "-params", "normalize:True", "n_steps:64"]
+    args += ["batch_size:64", "n_epochs:1", "--env-kwargs", f"layout:{LAYOUT!r}", *env_kwargs]
+    args += ["-f", str(tmp_path / "logs"), "-tb", "", "--no-figures", "--verbose", "0"]
+    code = cli(args)
+    if fix is None:
+        assert code == 0
+        return
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and fix in err[0] and "Discrete" in err[0]
+    assert not (tmp_path / "logs").exists()  # refused before anything is written
