@@ -255,3 +255,54 @@ def test_landmark_checkpoints_above_the_threshold(tmp_path, monkeypatch):
     report = cb.checkpoint()
     assert report.mds == "landmark"
     assert "landmark MDS (method='auto' above 40 starts)" in cb.history[-1]["warnings"]
+
+
+@pytest.mark.parametrize(
+    ("algo", "kwargs", "total", "eval_freq"),
+    [
+        ("A2C", {}, 200, 10),  # issue 20: two rows at the final timestep
+        ("PPO", {"n_steps": 64, "batch_size": 64, "n_epochs": 1}, 128, 32),
+        ("DQN", {"learning_starts": 20, "train_freq": 4}, 120, 40),
+        ("PPO", {"n_steps": 64, "batch_size": 64, "n_epochs": 1}, 100, 7),  # not a multiple
+    ],
+    ids=["a2c", "ppo", "dqn", "ppo-uneven"],
+)
+def test_one_row_per_timestep_and_the_last_is_the_final_policy(algo, kwargs, total, eval_freq):
+    import stable_baselines3
+
+    cls = getattr(stable_baselines3, algo)
+    model = cls("MlpPolicy", gym.make("GridWorld-v0"), seed=0, device="cpu", **kwargs)
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), eval_freq, n_eval_starts=10, log_figures=False, seed=0
+    )
+    model.learn(total, callback=cb)
+    steps = [r["timesteps"] for r in cb.history]
+    assert len(steps) == len(set(steps)) and steps == sorted(steps)
+    assert steps[-1] == model.num_timesteps
+    assert [r["checkpoint"] for r in cb.history] == list(range(len(steps)))
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    assert cb.history[-1]["procrustes_error"] == final.procrustes_error
+    assert cb.history[-1]["mean_length"] == final.mean_length
+
+
+def test_a_step_measured_before_its_policy_changed_is_replaced_not_repeated(tmp_path):
+    """A checkpoint taken, then the parameters change at the same step: one row, the new one."""
+    import torch
+
+    model = PPO("MlpPolicy", gym.make("GridWorld-v0"), n_steps=64, seed=0, device="cpu")
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), n_eval_starts=10, log_path=tmp_path, log_figures=False, seed=0
+    )
+    model.set_logger(configure(str(tmp_path / "log"), ["csv"]))
+    cb.init_callback(model)
+    cb.checkpoint()
+    with torch.no_grad():
+        for p in model.policy.parameters():
+            p.add_(1.0)
+    cb._measure_final()
+    assert [r["timesteps"] for r in cb.history] == [0]
+    rows = _csv_rows(cb.csv_path)
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    assert len(rows) == 1 and float(rows[0]["procrustes_error"]) == pytest.approx(
+        final.procrustes_error
+    )
