@@ -11,7 +11,9 @@ Importing this module registers
   layout (``layout_seed``; the same walls, doors and goal for every reset, so all copies of a
   measurement see one world); pose ``(x, y, direction)``, motor vectors from the pose change
   (the actions are egocentric: turn left, turn right, forward), starts on every free cell
-  facing right, episodes as long as MiniGrid's own ``max_steps``. The observation is the
+  facing right (on a layout with fewer than :data:`MIN_EVALUATION_STARTS` free cells, every
+  free cell in all four headings; fewer starts than that is an error), episodes as long as
+  MiniGrid's own ``max_steps``. The observation is the
   whole grid as an image (``fully_observed=True``, MiniGrid's ``FullyObsWrapper`` and
   ``ImgObsWrapper``) or the agent's 7x7 view.
 
@@ -35,7 +37,13 @@ import scipy.sparse.csgraph
 
 from smembed.embedding.adapter import SensorimotorAdapter, pose_change
 
-__all__ = ["RECIPE_IDS", "FixedLayout", "frozen_lake", "minigrid"]
+__all__ = ["MIN_EVALUATION_STARTS", "RECIPE_IDS", "FixedLayout", "frozen_lake", "minigrid"]
+
+#: Fewest evaluation starts a MiniGrid recipe accepts. Below it the Procrustes error cannot tell
+#: a policy from chance: a random 2-D embedding of n random poses scores 0.55 on average at
+#: n = 4 (5th percentile 0.15), 0.80 at n = 8 and 0.84 at n = 10 (2,000 draws of standard
+#: normal poses and points; ``tests/embedding/test_recipes.py`` recomputes these).
+MIN_EVALUATION_STARTS = 10
 
 #: FrozenLake's actions: left, down, right, up, as (d_row, d_col).
 LAKE_MOVES = np.array([(0, -1), (1, 0), (0, 1), (-1, 0)], dtype=np.float64)
@@ -184,6 +192,7 @@ def minigrid(
     layout_seed: int = 0,
     fully_observed: bool = True,
     random_start: bool = True,
+    headings: tuple[int, ...] | None = None,
     **kwargs: Any,
 ) -> SensorimotorAdapter:
     """Make a MiniGrid navigation env with the sensorimotor protocol (see the module docstring).
@@ -199,12 +208,22 @@ def minigrid(
         Observe the whole grid as an image (else the agent's 7x7 view).
     random_start : bool, default=True
         Training episodes start at a random free pose (else MiniGrid's start).
+    headings : tuple of int, optional
+        Headings of the evaluation starts (0 right, 1 down, 2 left, 3 up), on every free cell.
+        None: facing right, or all four when the layout has fewer than
+        :data:`MIN_EVALUATION_STARTS` free cells (DoorKey-5x5 has 4).
     **kwargs
         Passed to ``gym.make(env_id, ...)``.
 
     Returns
     -------
     SensorimotorAdapter
+
+    Raises
+    ------
+    ValueError
+        Fewer than :data:`MIN_EVALUATION_STARTS` evaluation starts (cells x headings), or no
+        goal square.
     """
     try:
         from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
@@ -224,7 +243,7 @@ def minigrid(
     ]
     if not goals:
         raise ValueError(f"env_id must be a MiniGrid env with a goal square; {env_id} has none.")
-    starts = np.column_stack([fixed.free_cells(), np.zeros(len(fixed.free_cells()))])
+    starts = _minigrid_starts(env_id, fixed.free_cells(), headings)
 
     def on_goal(e: Any, obs: Any, reward: Any, terminated: bool, info: Any) -> bool:
         return bool(terminated) and tuple(int(v) for v in e.unwrapped.agent_pos) in goals
@@ -240,6 +259,27 @@ def minigrid(
         evaluation_starts=lambda n, rng: starts,
         is_success=on_goal,
     )
+
+
+def _minigrid_starts(
+    env_id: str, cells: npt.NDArray[np.int64], headings: tuple[int, ...] | None
+) -> npt.NDArray[np.float64]:
+    """Return the starts ``(x, y, heading)``: every free cell in each heading (see minigrid)."""
+    if headings is None:
+        headings = (0,) if len(cells) >= MIN_EVALUATION_STARTS else (0, 1, 2, 3)
+    if not headings or any(h not in (0, 1, 2, 3) for h in headings):
+        raise ValueError(f"headings must be a tuple of 0, 1, 2, 3; got {headings!r}.")
+    starts = np.array(
+        [(x, y, h) for h in headings for x, y in cells.tolist()], dtype=np.float64
+    ).reshape(-1, 3)
+    if len(starts) < MIN_EVALUATION_STARTS:
+        raise ValueError(
+            f"env_id {env_id} must offer at least {MIN_EVALUATION_STARTS} evaluation starts "
+            f"(free cells x headings; below that a random embedding scores well); got "
+            f"{len(cells)} free cells x {len(headings)} headings = {len(starts)} (give more "
+            "headings, up to (0, 1, 2, 3), or a larger layout)."
+        )
+    return starts
 
 
 def _register() -> None:

@@ -88,3 +88,86 @@ def test_the_dozen_line_how_to_runs_as_written():
         assert not env.unwrapped.guesses_success
     finally:
         gym.registry.pop("MyCliffWalking-v0", None)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "n_starts", "headings"),
+    [
+        ("MiniGrid-DoorKey-5x5-v0", {}, 16, {0, 1, 2, 3}),  # 4 free cells: all four headings
+        ("MiniGrid-Empty-5x5-v0", {}, 32, {0, 1, 2, 3}),
+        ("MiniGrid-Empty-8x8-v0", {}, 35, {0}),  # enough cells: facing right, as before
+        ("MiniGrid-Empty-8x8-v0", {"headings": (0, 2)}, 70, {0, 2}),
+    ],
+    ids=["doorkey-5x5", "empty-5x5", "empty-8x8", "empty-8x8-two-headings"],
+)
+def test_minigrid_starts_are_cells_times_headings(env_id, kwargs, n_starts, headings):
+    from smembed.embedding.recipes import minigrid
+
+    starts = minigrid(env_id, **kwargs).unwrapped.evaluation_starts(None, None)
+    assert len(starts) == n_starts == len({tuple(s) for s in starts})
+    assert set(starts[:, 2].astype(int)) == headings
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"headings": (0,)}, r"at least 10 evaluation starts .* got 4 free cells x 1 headings"),
+        ({"headings": (5,)}, r"headings must be a tuple of 0, 1, 2, 3; got \(5,\)"),
+    ],
+)
+def test_minigrid_refuses_fewer_starts_than_the_embedding_needs(kwargs, match):
+    from smembed.embedding.recipes import minigrid
+
+    with pytest.raises(ValueError, match=match):
+        minigrid("MiniGrid-DoorKey-5x5-v0", **kwargs)
+
+
+def test_the_minimum_of_starts_is_where_a_random_embedding_stops_scoring_well():
+    """Recompute the numbers MIN_EVALUATION_STARTS's comment gives."""
+    from scipy.spatial import procrustes
+
+    from smembed.embedding.recipes import MIN_EVALUATION_STARTS
+
+    rng = np.random.default_rng(0)
+    mean = {}
+    for n in (3, 4, 5, 6, 8, 10):
+        draws = [procrustes(rng.standard_normal((n, 2)), rng.standard_normal((n, 2)))[2]]
+        draws += [
+            procrustes(rng.standard_normal((n, 2)), rng.standard_normal((n, 2)))[2]
+            for _ in range(1999)
+        ]
+        mean[n] = np.mean(draws)
+    assert (round(mean[4], 2), round(mean[8], 2), round(mean[10], 2)) == (0.55, 0.8, 0.84)
+    assert mean[MIN_EVALUATION_STARTS] > 0.8 > mean[MIN_EVALUATION_STARTS - 4]
+
+
+def test_doorkey_through_the_callback_warns_on_the_console_when_meaningless(tmp_path):
+    from stable_baselines3.common.logger import configure
+
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback
+    from smembed.embedding.recipes import minigrid
+    from smembed.embedding.writers import MeaninglessMeasurementWarning
+
+    class Turning:  # turns left forever: every trajectory the same
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.zeros(len(obs), dtype=np.int64), None
+
+    class Model:
+        num_timesteps = 0
+        policy = None
+
+        def __init__(self):
+            self.logger = configure(str(tmp_path), ["csv"])
+
+        def predict(self, *a, **k):
+            return Turning().predict(*a, **k)
+
+        def get_env(self):
+            return None
+
+    env = minigrid("MiniGrid-DoorKey-5x5-v0")
+    cb = SensorimotorEmbeddingCallback(env, log_path=tmp_path, log_figures=False, max_steps=8)
+    cb.init_callback(Model())
+    with pytest.warns(MeaninglessMeasurementWarning, match="all trajectories identical"):
+        cb.checkpoint()
+    assert cb.history[-1]["n_points"] == 16
