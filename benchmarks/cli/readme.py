@@ -168,7 +168,38 @@ def performance_block(results: Path) -> str:
     extra = re.search(r"^first checkpoint's extra cost.*$", cold, re.M)
     if extra:
         lines += ["", f"Cold start (fresh install, empty numba cache): {extra.group(0)}."]
+    checkpoint = bench / "checkpoint.txt"
+    if checkpoint.exists():
+        lines += ["", *checkpoint_lines(checkpoint.read_text())]
     return "\n".join(lines)
+
+
+def checkpoint_lines(text: str) -> list[str]:
+    """Return the README's lines on ``smembed bench checkpoint``'s output, cell for cell."""
+    out = [
+        "`smembed bench checkpoint` ([the tables](results/bench/checkpoint.txt)): one checkpoint "
+        "of an untrained PPO policy, figures excluded, beside its limit (every stage's work at "
+        "its own kernel's measured speed):",
+        "",
+        "| env | checkpoint ms | limit ms | ratio |",
+        "|-----|---------------|----------|-------|",
+    ]
+    env = None
+    for line in text.splitlines():
+        heading = re.match(r"^(\S+): one checkpoint of", line)
+        if heading:
+            env = heading.group(1)
+        if env and line.startswith("| **whole checkpoint, no figures**"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            out.append(f"| {env} | {cells[1]} | {cells[2]} | {cells[3]} |")
+    training = [r for r in _table_rows(text) if "overhead" in r]
+    if training:
+        share = ", ".join(f"{r['env']} {r['overhead']}" for r in training)
+        out += ["", f"The callback's share of a PPO run at its defaults: {share}."]
+    figures = re.search(r"^smembed train .*$", text, re.M)
+    if figures:
+        out += ["", f"Figures off the training path: {figures.group(0)}."]
+    return out
 
 
 def results_page(results: Path, page: Path) -> str:

@@ -52,3 +52,32 @@ def test_readme_performance_block_copies_what_the_benches_printed(tmp_path, caps
 def test_bad_sizes_are_named():
     with pytest.raises(ValueError, match="eye_n and accuracy_n must be >= 10"):
         bench_scale.main(bench_scale.Config(eye_n=3))
+
+
+def test_readme_carries_the_checkpoint_bench_cell_for_cell(tmp_path, capsys):
+    from smembed.benchmarks.bench import checkpoint
+    from smembed.benchmarks.cli.readme import checkpoint_lines
+
+    stage = {"rollout": 0.03, "DTW (paper's)": 0.004}
+    made_up = {
+        "speeds": {"dtw": 2e9, "erp": 1e9},
+        "breakdown": [
+            {
+                "env": env, "n_starts": 9, "mean_length": 3.0, "ours": stage,
+                "limit": {k: v / 2 for k, v in stage.items()}, "whole": whole,
+                "whole_limit": 0.02, "figures_inline": 0.3, "figures_handover": 0.001,
+                "rollout_limit": {"env_steps": 27, "steps_per_s": 1e6, "env_s": 1e-5,
+                                  "policy_s": 0.01, "predict_calls": 3},
+            }
+            for env, whole in (("MadeUpGrid-v0", 0.031), ("MadeUpEye-v0", 0.052))
+        ],
+        "training": {"MadeUpGrid-v0": {"without": 10.0, "with": 10.7, "checkpoints": 12,
+                                       "embedding_s": 0.5, "overhead": 0.07}},
+        "figures": {"figures": 3.3, "no figures": 3.0, "ratio": 1.1, "complete": True},
+    }  # fmt: skip
+    checkpoint.print_result(checkpoint.Config(timesteps=100), made_up)
+    lines = checkpoint_lines(capsys.readouterr().out)
+    assert "| MadeUpGrid-v0 | 31.0 | 20.0 | 1.55 |" in lines
+    assert "| MadeUpEye-v0 | 52.0 | 20.0 | 2.60 |" in lines
+    assert any("MadeUpGrid-v0 7.0%" in line for line in lines)
+    assert any("ratio 1.10" in line and "every figure written: yes" in line for line in lines)
