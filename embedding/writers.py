@@ -68,9 +68,9 @@ MEANINGLESS = ("all trajectories identical", "embedding failed", "all ballistic 
 
 #: The console's line saying which error is which.
 LEGEND = (
-    "error: the paper's Procrustes error (its distance); graded: the same trajectories under "
-    "the graded distance (erp-cut), which also tells failed starts apart; coverage: share of "
-    "starts that reached the goal (read each error beside it)"
+    "error = the paper's Procrustes error (its distance, DTW by default); graded = the same "
+    "trajectories under the graded distance (erp-cut); coverage = share of starts that reached "
+    "the goal: read each error beside it"
 )
 
 
