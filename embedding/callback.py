@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from stable_baselines3.common.callbacks import CallbackList, EventCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EventCallback
 
 from smembed._checks import Int, OneOf, ParameterError, check
 from smembed.embedding.landmark import LANDMARK_METHODS
@@ -199,7 +199,7 @@ class SensorimotorEmbeddingCallback(EventCallback):
             None, None, log_figures=log_figures, figure_freq=figure_freq,
             background=background_figures, verbose=verbose, config=self.run_config,
         )  # fmt: skip
-        super().__init__(CallbackList(self.writers), verbose=verbose)
+        super().__init__(CallbackList(list[BaseCallback](self.writers)), verbose=verbose)
         for w in self.writers:
             w.source = self
         self.log_path: Path | None
@@ -331,11 +331,12 @@ class SensorimotorEmbeddingCallback(EventCallback):
     def _training_ends_now(self) -> bool:
         """Whether this call is the last of training (its checkpoint is taken at the end)."""
         total = getattr(self.model, "_total_timesteps", None)
-        return isinstance(total, (int, np.integer)) and self.num_timesteps >= total
+        return isinstance(total, (int, np.integer)) and bool(self.num_timesteps >= total)
 
     def _on_training_end(self) -> None:
         self._measure_final()
-        self.callback.on_training_end()  # the writers finish: figures written, hparams
+        if self.callback is not None:
+            self.callback.on_training_end()  # the writers finish: figures written, hparams
 
     def _measure_final(self) -> None:
         # The final policy is always measured, once. SB3 algorithms update after the last

@@ -520,7 +520,7 @@ def _env_parameters(env_id: str) -> set[str]:
     try:
         entry = gym.spec(env_id).entry_point
         fn = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
-        return set(inspect.signature(fn).parameters)
+        return set(inspect.signature(fn).parameters) if callable(fn) else set()
     except (gym.error.Error, ValueError, TypeError, ImportError, AttributeError):
         return set()
 
