@@ -284,3 +284,32 @@ def test_parse_value_returns_a_value_or_raises_value_error_naming_the_key(text):
         parse_value(text, key="k")
     except ValueError as e:
         assert str(e).startswith("k: ")
+
+
+@pytest.mark.slow
+def test_ctrl_c_to_the_process_group_loses_no_figure(tmp_path):
+    """Ctrl-C reaches every process of the terminal's group: the figures are still all written."""
+    import os
+
+    script = SCRIPT.replace("figures=False", "figures=True").replace(
+        "eval_freq=10_000_000", "eval_freq=64"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own group, as a terminal gives it
+    )
+    _wait_for(proc, "READY")
+    time.sleep(3.0)  # a few checkpoints, their figures queued in the worker
+    os.killpg(proc.pid, signal.SIGINT)
+    assert proc.wait(timeout=300) == 130
+    (run,) = (tmp_path / "ppo").iterdir()
+    steps = [
+        int(line.split(",")[1]) for line in (run / "embedding.csv").read_text().splitlines()[1:]
+    ]
+    drawn = sorted(int(p.stem.split("_")[1]) for p in (run / "figures").glob("embedding_*.png"))
+    assert drawn == sorted({*steps[::5], steps[-1]})  # every 5th checkpoint and the last
+    names = {p.name for p in (run / "figures").iterdir()}
+    assert {"embedding.png", "scree.png", "error_vs_quality.png"} <= names
