@@ -181,34 +181,44 @@ def _mds_limit(d: Any, repeats: int) -> float:
 
 def breakdown(env_id: str, config: Config, speeds: dict[str, float]) -> dict[str, Any]:
     """Ours and the limit per stage of one checkpoint on ``env_id`` (module docstring, table 1)."""
-    from scipy.spatial import procrustes as scipy_procrustes
-    from stable_baselines3.common.logger import configure
+    from smembed.embedding.rollouts import rollout
 
-    from smembed.embedding.callback import SensorimotorEmbeddingCallback
-    from smembed.embedding.distances import trajectory_distances
-    from smembed.embedding.figure_worker import FigureJob, draw_checkpoint
+    model, env, starts = _policy_and_env(env_id, config.seed)
+    trajs = rollout(model, env, starts, seed=config.seed)
+    ours, limit, rl = _stages(model, env, starts, trajs, speeds, config)
+    whole, inline, handover = _outputs(model, env, starts, config, ours, limit)
+    return {
+        "env": env_id,
+        "n_starts": len(starts),
+        "mean_length": float(trajs.lengths.mean()),
+        "ours": ours,
+        "limit": limit,
+        "rollout_limit": rl,
+        "whole": whole,
+        "whole_limit": sum(limit.values()),
+        "figures_inline": inline,
+        "figures_handover": handover,
+    }
+
+
+def _stages(
+    model: Any, env: Any, starts: Any, trajs: Any, speeds: dict[str, float], config: Config
+) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
+    """Each stage of :func:`embedding.evaluate` timed alone, and its limit."""
+    from scipy.spatial import procrustes as scipy_procrustes
+
+    from smembed.embedding.distances import DISTANCES, trajectory_distances
     from smembed.embedding.mds import ClassicalMDS
     from smembed.embedding.pipeline import evaluate
     from smembed.embedding.procrustes import procrustes
     from smembed.embedding.rollouts import rollout
-    from smembed.embedding.writers import (
-        Checkpoint,
-        CsvWriter,
-        FigureWriter,
-        TensorBoardWriter,
-    )
 
     r = config.repeats
-    model, env, starts = _policy_and_env(env_id, config.seed)
-    trajs = rollout(model, env, starts, seed=config.seed)
     seqs = trajs.sequences(0)
     reached = np.asarray(trajs.reached[:, 0], dtype=bool)
     d = trajectory_distances(seqs, "dtw")
     n_mds = 2 + int(0 < reached.sum() < len(reached))  # paper's, graded, reached subset
     emb = ClassicalMDS(2).fit(d).embedding_
-    from smembed.embedding.distances import DISTANCES
-
-    cut_lengths = _cut_sequences(seqs, reached)
     ours = {
         "rollout": _median(lambda: rollout(model, env, starts, seed=config.seed), r),
         "DTW (paper's)": _median(lambda: trajectory_distances(seqs, "dtw"), r),
@@ -220,19 +230,36 @@ def breakdown(env_id: str, config: Config, speeds: dict[str, float]) -> dict[str
     limit = {
         "rollout": rl["env_s"] + rl["policy_s"],
         "DTW (paper's)": _cells(seqs) / speeds["dtw"],
-        "ERP-cut (graded)": _cells(cut_lengths) / speeds["erp"],
+        "ERP-cut (graded)": _cells(_cut_sequences(seqs, reached)) / speeds["erp"],
         "MDS": n_mds * _mds_limit(d, r),
         "Procrustes": n_mds * _median(lambda: scipy_procrustes(starts, emb), r),
     }
     full = _median(lambda: evaluate(model, env, starts, seed=config.seed), r)
     ours["report (the rest of evaluate)"] = max(0.0, full - sum(ours.values()))
     limit["report (the rest of evaluate)"] = 0.0
+    return ours, limit, rl
+
+
+def _outputs(
+    model: Any,
+    env: Any,
+    starts: Any,
+    config: Config,
+    ours: dict[str, float],
+    limit: dict[str, float],
+) -> tuple[float, float, float]:
+    """Time the writers (into ``ours``), the whole checkpoint and the figures both ways."""
+    from stable_baselines3.common.logger import configure
+
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback, _row
+    from smembed.embedding.figure_worker import FigureJob, draw_checkpoint
+    from smembed.embedding.pipeline import evaluate
+    from smembed.embedding.writers import Checkpoint, CsvWriter, FigureWriter, TensorBoardWriter
+
+    r = config.repeats
     with tempfile.TemporaryDirectory() as folder:
         logger = configure(folder, ["tensorboard", "csv"])
         report = evaluate(model, env, starts, seed=config.seed)
-        cb = SensorimotorEmbeddingCallback(env, log_figures=False, seed=config.seed)
-        from smembed.embedding.callback import _row
-
         row = _row(report, 0, 0, 0.1, list(report.warnings))
         cp = Checkpoint(row, report, list(report.warnings), [row])
         csv_writer = CsvWriter(Path(folder) / "embedding.csv")
@@ -240,29 +267,19 @@ def breakdown(env_id: str, config: Config, speeds: dict[str, float]) -> dict[str
         ours["CSV row"] = _median(lambda: csv_writer.write(cp), r)
         ours["TensorBoard"] = _median(lambda: tb.write(cp), r)
         limit["CSV row"] = limit["TensorBoard"] = 0.0
+        cb = SensorimotorEmbeddingCallback(env, log_figures=False, seed=config.seed)
         cb.init_callback(_Model(model, logger))
         whole = _median(lambda: _fresh_checkpoint(cb), r)
         job = FigureJob(
             0, report.poses, report.aligned_points, report.weights, report.method,
             report.procrustes_error, [0], [report.procrustes_error], [0.0], "quality", folder,
         )  # fmt: skip
-        figures_inline = _median(lambda: draw_checkpoint(job), r)
+        inline = _median(lambda: draw_checkpoint(job), r)
         writer = FigureWriter(folder, 1, background=True, logger=logger)
         writer._draw(cp)  # starts the worker (not timed: once per run)
         handover = _median(lambda: writer._draw(cp), r)
         writer.close()
-    return {
-        "env": env_id,
-        "n_starts": len(starts),
-        "mean_length": float(trajs.lengths.mean()),
-        "ours": ours,
-        "limit": limit,
-        "rollout_limit": rl,
-        "whole": whole,
-        "whole_limit": sum(limit.values()),
-        "figures_inline": figures_inline,
-        "figures_handover": handover,
-    }
+    return whole, inline, handover
 
 
 def _cut_sequences(seqs: list[Any], reached: Any) -> list[Any]:
