@@ -1,6 +1,5 @@
 """``smembed bench checkpoint`` on a tiny budget: what it counts, not how fast it ran."""
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -14,7 +13,7 @@ def test_the_breakdown_counts_the_checkpoints_own_work_and_prints_every_stage(ca
     result = checkpoint.main(config)
     (b,) = result["breakdown"]
     model, env, starts = checkpoint._policy_and_env("GridWorld-v0", 0)
-    lengths = rollout(model, gym.make("GridWorld-v0"), starts, seed=0).lengths[:, 0]
+    lengths = rollout(model, env, starts, seed=0).lengths[:, 0]
     rl = b["rollout_limit"]
     # The limit is made of this checkpoint's own work: its env steps and its predict calls.
     assert rl["env_steps"] == int(lengths.sum()) and rl["predict_calls"] == int(lengths.max())
