@@ -6,15 +6,18 @@ files itself and sends the pixels back for TensorBoard; :meth:`FigureWorker.clos
 every figure asked for is written. Training never waits for matplotlib, and the drawing runs on
 another core.
 
-Why a process of our own (``python -m smembed.embedding.figure_worker``, pickled frames over its
-stdin and stdout) and not :mod:`concurrent.futures`: a ``ProcessPoolExecutor`` with ``spawn`` or
+Why a process of our own (this file run as a script, pickled frames over its stdin and stdout)
+and not :mod:`concurrent.futures`: a ``ProcessPoolExecutor`` with ``spawn`` or
 ``forkserver`` re-imports the user's ``__main__``, which re-runs a training script written
 without an ``if __name__ == "__main__"`` guard (most SB3 snippets), and ``fork`` copies a
 process that holds torch's and numba's thread pools, which may deadlock the child. A thread
 would hold the GIL while Agg rasterises, so drawing would still slow a Python-bound training
 loop down. The worker starts in its own session, so the Ctrl-C that stops training does not kill
 it: the figures asked for before the signal are still written; it exits when its stdin closes
-(also when the training process dies).
+(also when the training process dies). It runs this file by its path, not ``-m``, and gets
+each job as a dict of arrays, so it imports numpy, matplotlib and ``figures.py`` beside it
+(which imports nothing of ours) and not the ``smembed.embedding`` package with scipy and
+scikit-learn behind it: that import took 0.6 s, most of a short run's drawing budget.
 
 :func:`draw_checkpoint` is also what the callback calls directly with ``background=False``, so
 both ways draw the same pixels.
@@ -28,7 +31,7 @@ import struct
 import subprocess
 import sys
 import threading
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
 
@@ -59,19 +62,36 @@ class FigureJob:
     """Where the PNG files go (None: TensorBoard only)."""
 
 
-def draw_checkpoint(job: FigureJob) -> dict[str, npt.NDArray[np.uint8]]:
+def _figures() -> Any:
+    """Return the figures module: ours in the package, or ``figures.py`` beside this file."""
+    if __package__:
+        from smembed.embedding import figures
+
+        return figures
+    if "_smembed_figures" not in sys.modules:  # the worker: figures.py beside this file, alone
+        import importlib.util
+
+        spec = importlib.util.spec_from_file_location(
+            "_smembed_figures", Path(__file__).with_name("figures.py")
+        )
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["_smembed_figures"] = module
+        spec.loader.exec_module(module)
+    return sys.modules["_smembed_figures"]
+
+
+def draw_checkpoint(job: FigureJob | dict[str, Any]) -> dict[str, npt.NDArray[np.uint8]]:
     """Draw the three figures of ``job``, write their PNG files, return their pixels.
 
     Files under ``job.folder``: ``embedding.png``, ``scree.png``, ``error_vs_quality.png`` (the
     latest) and ``embedding_<step>.png`` (one per drawn checkpoint).
     """
-    from smembed.embedding.figures import (
-        embedding_figure,
-        error_quality_figure,
-        render_rgb,
-        save_figure,
-        scree_figure,
-    )
+    f = _figures()
+    embedding_figure, error_quality_figure = f.embedding_figure, f.error_quality_figure
+    render_rgb, save_figure, scree_figure = f.render_rgb, f.save_figure, f.scree_figure
+    if isinstance(job, dict):
+        job = FigureJob(**job)
 
     figs = {
         "embedding": embedding_figure(
@@ -126,7 +146,7 @@ class FigureWorker:
     def __init__(self) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "smembed.embedding.figure_worker"],
+            [sys.executable, str(Path(__file__).resolve())],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,
@@ -162,7 +182,7 @@ class FigureWorker:
         with self._idle:
             self._pending += 1
         try:
-            _send(self._proc.stdin, job)
+            _send(self._proc.stdin, asdict(job))  # a dict: the worker needs no smembed import
         except (BrokenPipeError, OSError) as e:
             with self._idle:
                 self._pending -= 1
@@ -195,6 +215,10 @@ def _main() -> None:
     """Run the worker: draw every job read from stdin, answer on stdout, until stdin closes."""
     stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
     sys.stdout = sys.stderr  # nothing else may write into the frames
+    f = _figures()  # warm up while training starts: matplotlib, OpenCV, the font cache
+    f.render_rgb(f.scree_figure({"": [1.0, 0.0]}, title="warm-up"))
+    import cv2  # noqa: F401  (save_figure's)
+
     while True:
         try:
             job = _receive(stdin)
@@ -203,8 +227,8 @@ def _main() -> None:
         try:
             result: Any = draw_checkpoint(job)
         except Exception as e:  # reported to the training process, which warns
-            result = e
-        _send(stdout, (job.step, result))
+            result = RuntimeError(f"{type(e).__name__}: {e}")
+        _send(stdout, (job["step"], result))
 
 
 if __name__ == "__main__":

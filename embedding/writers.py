@@ -278,6 +278,14 @@ class FigureWriter(CheckpointWriter):
     def _logger(self) -> Any:
         return self._given_logger if self._given_logger is not None else super()._logger()
 
+    def _init_callback(self) -> None:
+        # Start the worker when training is set up: it imports matplotlib while the first
+        # checkpoint is measured, so it is ready when that checkpoint's figures come.
+        if self.background and self._worker is None:
+            from smembed.embedding.figure_worker import FigureWorker
+
+            self._worker = FigureWorker()
+
     def write(self, checkpoint: Checkpoint) -> None:
         """Draw this checkpoint if it is due (every ``freq``-th, or ``final``)."""
         self._publish()
