@@ -188,16 +188,38 @@ class HandCodedOraclePolicy:
     ``predict`` as every other policy. Its embeddings show what the geometry of an optimal
     policy gives, not what an agent can learn from perception.
 
+    With ``jitter > 0`` the policy aims at a point drawn once (from ``seed``) uniformly in the
+    disc of radius ``jitter * goal_radius`` around the goal instead of at the goal itself: every
+    draw still ends inside the goal region from every start the plain oracle finishes from
+    (greedy moves of ``step_size`` come within ``step_size / 2`` of their target, and the goal
+    radius defaults to the step size), but draws approach it differently wherever two of the 16
+    moves are nearly equally good. Its tie-breaks are those of a continuous world: the geometry
+    suite's optimal-policy band on RovingEye is made of such draws (exact ties between moves
+    almost never occur there, so random tie-breaks alone would give one policy).
+
     Parameters
     ----------
     env : gymnasium.Env
         A RovingEye environment (wrapped or not); its goal, moves and pose domain are read.
+    jitter : float
+        Radius of the aim point's disc as a share of ``goal_radius``, in [0, 1) (default 0:
+        aim at the goal).
+    seed : int or numpy.random.Generator, optional
+        Where the aim point is drawn from (only used when ``jitter > 0``).
     """
 
-    def __init__(self, env: Any) -> None:
+    def __init__(
+        self, env: Any, jitter: float = 0.0, seed: int | np.random.Generator | None = None
+    ) -> None:
         base = _roving_eye(env, type(self).__name__)
+        self.jitter = float(check("jitter", jitter, Real(0, 1, high_open=True)))
         self.action_type = base.action_type
         self.goal = base.goal.copy()
+        if self.jitter > 0:
+            rng = np.random.default_rng(seed)
+            radius = self.jitter * base.goal_radius * math.sqrt(rng.random())
+            angle = rng.uniform(0.0, 2.0 * math.pi)
+            self.goal = self.goal + radius * np.array([math.cos(angle), math.sin(angle)])
         self.moves = base.motor_table
         self.max_displacement = base.max_displacement
         self.low, self.high = base.scene.pose_low, base.scene.pose_high
@@ -236,19 +258,23 @@ class HandCodedOraclePolicy:
 class ShortestPathOraclePolicy:
     """A shortest path to the goal from every GridWorld cell. An ORACLE: it reads the true pose.
 
-    From each cell it takes the first action (in :class:`envs.Action` order) whose target cell is
-    one step closer to the goal by breadth-first search (``env.distance_to_goal``), so every start
-    reaches the goal in ``shortest_path_lengths`` steps (SPL 1). Like
-    :class:`HandCodedOraclePolicy` it observes ``(row, col)`` poses: wrap the env with
-    :class:`envs.PoseObservation`. It is the ceiling of the geometry suite on GridWorld.
+    From each cell it takes an action whose target cell is one step closer to the goal by
+    breadth-first search (``env.distance_to_goal``), so every start reaches the goal in
+    ``shortest_path_lengths`` steps (SPL 1). Where several moves are equally short it takes the
+    first (in :class:`envs.Action` order) or, with a ``seed``, one drawn at random once per cell:
+    each seed is another deterministic optimal policy, differing only in its tie-breaks (the
+    geometry suite's optimal-policy band). Like :class:`HandCodedOraclePolicy` it observes
+    ``(row, col)`` poses: wrap the env with :class:`envs.PoseObservation`.
 
     Parameters
     ----------
     env : gymnasium.Env
         A GridWorld environment (wrapped or not); its transition and distance tables are read.
+    seed : int or numpy.random.Generator, optional
+        None: the first shortest move (the v0 suite's oracle); otherwise random tie-breaks.
     """
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: Any, seed: int | np.random.Generator | None = None) -> None:
         base = getattr(env, "unwrapped", env)
         if not isinstance(base, GridWorldEnv):
             raise TypeError(
@@ -256,7 +282,13 @@ class ShortestPathOraclePolicy:
             )
         self.env = base
         after = base.distance_to_goal[base.next_state]  # (n_states, n_actions)
-        self.actions: npt.NDArray[np.int64] = np.argmin(after, axis=1)
+        if seed is None:
+            self.actions: npt.NDArray[np.int64] = np.argmin(after, axis=1)
+        else:
+            # a random score per (cell, move); the best-scoring of the shortest moves wins
+            best = after == after.min(axis=1, keepdims=True)
+            score = np.where(best, np.random.default_rng(seed).random(after.shape), -1.0)
+            self.actions = np.argmax(score, axis=1)
 
     def predict(
         self,

@@ -190,3 +190,47 @@ def test_shortest_path_oracle_reaches_every_start_on_a_shortest_path():
         ShortestPathOraclePolicy(gym.make("CartPole-v1"))
     with pytest.raises(ValueError, match="wrap the env with"):
         ShortestPathOraclePolicy(env).predict(np.zeros((3, 5)))
+
+
+def test_shortest_path_oracle_with_random_tie_breaks_stays_optimal_and_differs_by_seed():
+    from smembed.agents import ShortestPathOraclePolicy
+    from smembed.embedding import evaluate
+
+    env = gym.make("GridWorld-v0", layout=["......", "..##..", "......", ".....G"])
+    base = env.unwrapped
+    first = ShortestPathOraclePolicy(env)
+    tables = [ShortestPathOraclePolicy(env, seed=k).actions for k in range(6)]
+    # every chosen move is one step closer (optimal), whatever the seed
+    d = base.distance_to_goal
+    cells = np.flatnonzero(np.isfinite(d) & (d > 0))
+    for t in tables:
+        np.testing.assert_array_equal(d[base.next_state[cells, t[cells]]], d[cells] - 1)
+    # cells with a tie get different moves under different seeds; the same seed repeats
+    ties = (d[base.next_state[cells]] == d[cells, None] - 1).sum(axis=1) > 1
+    assert ties.any()
+    assert len({tuple(t[cells[ties]]) for t in tables}) > 1
+    np.testing.assert_array_equal(ShortestPathOraclePolicy(env, seed=3).actions, tables[3])
+    np.testing.assert_array_equal(first.actions[cells[~ties]], tables[0][cells[~ties]])
+    report = evaluate(ShortestPathOraclePolicy(env, seed=1), PoseObservation(env))
+    assert report.success_rate == 1.0 and report.optimality == 1.0
+
+
+def test_hand_coded_oracle_with_jitter_still_reaches_the_goal_and_differs_by_seed(env, starts):
+    oracle_env = PoseObservation(gym.make("RovingEye-v0"))
+    few = starts[::3]
+    plain = rollout(oracle_env, HandCodedOraclePolicy(env), few)
+    assert plain[2].all()
+    actions = []
+    for seed in range(4):
+        policy = HandCodedOraclePolicy(env, jitter=0.5, seed=seed)
+        assert np.hypot(*(policy.goal - env.unwrapped.goal)) <= 0.5 * env.unwrapped.goal_radius
+        score, steps, success = rollout(oracle_env, policy, few)
+        assert success.all()
+        assert np.abs(steps - plain[1]).max() <= 1  # near-optimal: at most one move more or less
+        actions.append(policy.predict(few)[0])
+    assert len({tuple(a) for a in actions}) > 1  # the draws break near-ties differently
+    np.testing.assert_array_equal(
+        HandCodedOraclePolicy(env, jitter=0.5, seed=2).predict(few)[0], actions[2]
+    )
+    with pytest.raises(ValueError, match=r"jitter must be a number in \[0, 1\)"):
+        HandCodedOraclePolicy(env, jitter=1.0)
