@@ -224,7 +224,7 @@ def test_hand_coded_oracle_with_jitter_still_reaches_the_goal_and_differs_by_see
     for seed in range(4):
         policy = HandCodedOraclePolicy(env, jitter=0.5, seed=seed)
         assert np.hypot(*(policy.goal - env.unwrapped.goal)) <= 0.5 * env.unwrapped.goal_radius
-        score, steps, success = rollout(oracle_env, policy, few)
+        _, steps, success = rollout(oracle_env, policy, few)
         assert success.all()
         assert np.abs(steps - plain[1]).max() <= 1  # near-optimal: at most one move more or less
         actions.append(policy.predict(few)[0])
