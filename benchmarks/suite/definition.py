@@ -1,15 +1,17 @@
 """The suite definition: experiments as data, read from a versioned YAML file.
 
 A suite file (``geometry-v0.yml`` ships with the package; ``--suite FILE`` reads a user's own)
-names the experiments (env id and keyword arguments, evaluation starts, quality measure,
-training budget per algorithm family, declared skips), the learners, the checkpoint schedule and
-the measures that are scored. Every key is checked here, before anything runs: an unknown key is
-rejected by its name with the valid ones listed. The format is documented in ``docs/suite.md``.
+names the experiments (env id and keyword arguments, evaluation starts, quality measure and
+competence threshold, training budget per algorithm or family, declared skips), the learners,
+the checkpoint schedule, the measures that are scored and the optimal-policy band. Every key is
+checked here, before anything runs: an unknown key is rejected by its name with the valid ones
+listed. The format is documented in ``docs/suite.md``.
 """
 
 from __future__ import annotations
 
 import difflib
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -17,11 +19,14 @@ from typing import Any
 #: The suite that ships with the package.
 DEFAULT_SUITE = Path(__file__).parent / "geometry-v0.yml"
 
-#: Reference policies measured on every experiment: floor and ceiling of the geometry score.
-RANDOM, ORACLE = "random", "oracle"
-REFERENCES = (RANDOM, ORACLE)
-#: Quality columns an experiment may score policies by.
-QUALITIES = ("optimality", "mean_score", "success_rate")
+#: Reference policies measured on every experiment: the random walk (the scale's 0), the
+#: oracle, and (suites with a ``band``) the optimal policies with random tie-breaks.
+RANDOM, ORACLE, BAND = "random", "oracle", "optimal"
+REFERENCES = (RANDOM, ORACLE, BAND)
+#: Quality columns an experiment may score policies by. ``normalized_score`` is computed at
+#: report time: ``(mean_score - random) / (oracle - random)`` on the same experiment and seed.
+QUALITIES = ("optimality", "mean_score", "success_rate", "normalized_score")
+NORMALIZED = "normalized_score"
 
 _TOP_KEYS = {
     "name",
@@ -32,16 +37,19 @@ _TOP_KEYS = {
     "families",
     "checkpoints",
     "measures",
+    "band",
     "quick",
     "experiments",
 }
 _QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
+_BAND_KEYS = {"policies"}
 _EXPERIMENT_KEYS = {
     "description",
     "env",
     "env_kwargs",
     "starts",
     "quality",
+    "competence",
     "budget",
     "hyperparams",
     "skip",
@@ -67,12 +75,16 @@ class Experiment:
     quality: str
     """The policy-quality column this experiment reports (:data:`QUALITIES`)."""
     budget: dict[str, int]
-    """Training budget per algorithm family (timesteps; LSPI: samples)."""
+    """Training budget per algorithm or family (timesteps; LSPI: samples); an algorithm's own
+    key wins over its family's."""
     hyperparams: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per-algorithm overrides of ``benchmarks/hyperparams/<algo>.yml``."""
     skip: dict[str, str] = field(default_factory=dict)
     """Algorithms not run here, with the reason."""
     description: str = ""
+    competence: float | None = None
+    """Threshold on ``quality``: a trial is competent from its first checkpoint at or above it
+    (None in suites of the first format, which score the final checkpoint)."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +106,21 @@ class Suite:
     quick_budget_scale: float
     path: str
     description: str = ""
+    band: int = 0
+    """Optimal policies with random tie-breaks per experiment and seed (0: no band)."""
+
+    @property
+    def competence(self) -> bool:
+        """Whether the suite declares competence thresholds (the geometry-v1 format).
+
+        Its report reads geometry at competence on the 1 - E / E_random scale.
+        """
+        return any(e.competence is not None for e in self.experiments.values())
+
+    @property
+    def references(self) -> tuple[str, ...]:
+        """The reference policies a run measures on every experiment and seed."""
+        return (RANDOM, ORACLE, BAND) if self.band else (RANDOM, ORACLE)
 
     @property
     def tag(self) -> str:
@@ -105,10 +132,15 @@ class Suite:
         return self.families.get(algo.lower(), DEFAULT_FAMILY)
 
     def budget(self, experiment: str, algo: str, scale: float = 1.0) -> int:
-        """Training budget of ``algo`` on ``experiment``, times ``scale`` (at least 1)."""
+        """Training budget of ``algo`` on ``experiment``, times ``scale`` (at least 1).
+
+        The algorithm's own key first, then its family's, then ``default``.
+        """
         exp = self.experiments[experiment]
         fam = self.family(algo)
-        base = exp.budget.get(fam, exp.budget.get(DEFAULT_FAMILY, _DEFAULT_BUDGET))
+        base = exp.budget.get(algo.lower())
+        if base is None:
+            base = exp.budget.get(fam, exp.budget.get(DEFAULT_FAMILY, _DEFAULT_BUDGET))
         return max(1, round(base * scale))
 
     def select(
@@ -169,7 +201,19 @@ def _names(value: Any, where: str) -> tuple[str, ...]:
     return tuple(value)
 
 
-def _experiment(eid: str, raw: Any, families: set[str], where: str) -> Experiment:
+def _competence(t: dict[str, Any], quality: str, where: str) -> float | None:
+    value = t.get("competence")
+    if value is None:
+        return None
+    bounded = quality != "mean_score"  # SPL, success rate and the normalised score: (0, 1]
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or (bounded and not 0 < value <= 1):
+        want = "a number in (0, 1]" if bounded else "a finite number"
+        raise SuiteError(f"{where}.competence must be {want} (on {quality}); got {value!r}.")
+    return float(value)
+
+
+def _experiment(eid: str, raw: Any, budget_keys: set[str], where: str) -> Experiment:
     t = _check_keys(raw, _EXPERIMENT_KEYS, where)
     for key in ("env", "budget"):
         if key not in t:
@@ -185,8 +229,8 @@ def _experiment(eid: str, raw: Any, families: set[str], where: str) -> Experimen
     quality = t.get("quality", "success_rate")
     if quality not in QUALITIES:
         raise SuiteError(f"{where}.quality must be one of {QUALITIES}; got {quality!r}.")
-    budget = _check_keys(t["budget"], families | {DEFAULT_FAMILY}, f"{where}.budget")
-    budget = {k: _int(v, f"{where}.budget.{k}", 1) for k, v in budget.items()}
+    budget = _check_keys(t["budget"], budget_keys | {DEFAULT_FAMILY}, f"{where}.budget")
+    budget = {k.lower(): _int(v, f"{where}.budget.{k}", 1) for k, v in budget.items()}
     hyper = t.get("hyperparams") or {}
     if not isinstance(hyper, dict) or not all(isinstance(v, dict) for v in hyper.values()):
         raise SuiteError(f"{where}.hyperparams must map algorithms to mappings; got {hyper!r}.")
@@ -203,6 +247,7 @@ def _experiment(eid: str, raw: Any, families: set[str], where: str) -> Experimen
         hyperparams={k.lower(): dict(v) for k, v in hyper.items()},
         skip={k.lower(): v for k, v in skip.items()},
         description=str(t.get("description", "")),
+        competence=_competence(t, quality, where),
     )
 
 
@@ -230,12 +275,32 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
     exps_raw = t["experiments"]
     if not isinstance(exps_raw, dict) or not exps_raw:
         raise SuiteError(f"{where}: experiments must be a non-empty mapping of id -> experiment.")
-    experiments = {
-        str(eid): _experiment(str(eid), e, set(fam_raw), f"{where}: experiments[{eid!r}]")
-        for eid, e in exps_raw.items()
-    }
     quick = _check_keys(t.get("quick") or {}, _QUICK_KEYS, f"{where}: quick")
     algorithms = _names(t.get("algorithms", ["lspi", "ppo"]), f"{where}: algorithms")
+    # budget keys: a family, or an algorithm the file names (its own key wins)
+    named = {*families, *(a.lower() for a in algorithms)}
+    if isinstance(quick.get("algorithms"), list):
+        named |= {str(a).lower() for a in quick["algorithms"]}
+    experiments = {
+        str(eid): _experiment(str(eid), e, set(fam_raw) | named, f"{where}: experiments[{eid!r}]")
+        for eid, e in exps_raw.items()
+    }
+    declared = [e.id for e in experiments.values() if e.competence is not None]
+    if declared and len(declared) < len(experiments):
+        missing = next(e for e in experiments if e not in declared)
+        raise SuiteError(
+            f"{where}: experiments[{missing!r}] needs the key 'competence' (a threshold on its "
+            f"quality), as {declared[0]!r} has one: declare it for every experiment or for none."
+        )
+    band = _check_keys(t.get("band") or {}, _BAND_KEYS, f"{where}: band")
+    n_band = _int(band.get("policies", 0), f"{where}: band.policies", 0) if band else 0
+    if band and n_band < 2:
+        raise SuiteError(f"{where}: band.policies must be an int >= 2; got {n_band!r}.")
+    if n_band and not declared:
+        raise SuiteError(
+            f"{where}: band needs competence thresholds (the key 'competence' in every "
+            "experiment): the band is read on the 1 - E / E_random scale of that format."
+        )
     q_exps = _names(quick.get("experiments", list(experiments)[:2]), f"{where}: quick.experiments")
     for e in q_exps:
         if e not in experiments:
@@ -261,6 +326,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         quick_budget_scale=float(scale),
         path=path,
         description=str(t.get("description", "")),
+        band=n_band,
     )
 
 
@@ -299,16 +365,20 @@ def describe(suite: Suite) -> str:
         budget = ", ".join(f"{k} {v:,}" for k, v in e.budget.items())
         skip = ", ".join(e.skip) or "-"
         starts = "all" if e.starts is None else str(e.starts)
-        rows.append([e.id, e.env, kw, starts, e.quality, budget, skip])
+        quality = e.quality if e.competence is None else f"{e.quality} >= {e.competence:g}"
+        rows.append([e.id, e.env, kw, starts, quality, budget, skip])
     head = (
         f"{suite.tag} ({suite.path})\n"
-        f"learners: {', '.join(suite.algorithms)}; references: {', '.join(REFERENCES)}\n"
+        f"learners: {', '.join(suite.algorithms)}; references: {', '.join(suite.references)}"
+        + (f" ({suite.band} optimal policies per experiment and seed)" if suite.band else "")
+        + "\n"
         f"seeds: {suite.seeds}; checkpoints: {suite.checkpoints} + start + end; "
         f"measures: {', '.join(suite.measures)}\n"
         f"--quick: {', '.join(suite.quick_experiments)} x {', '.join(suite.quick_algorithms)}, "
         f"{suite.quick_seeds} seeds, budgets x {suite.quick_budget_scale:g}\n\n"
     )
     table = markdown_table(
-        ["experiment", "env", "env kwargs", "starts", "quality", "budget", "skipped"], rows
+        ["experiment", "env", "env kwargs", "starts", "quality (competence)", "budget", "skipped"],
+        rows,
     )
     return head + table

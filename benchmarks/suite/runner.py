@@ -14,8 +14,9 @@ The output folder holds:
 
 - ``results.csv``: one row per checkpoint of every trial (``trial``, ``attempt``,
   ``experiment``, ``algo``, ``seed``, ``budget`` and every column of the embedding
-  callback's row). Appended and flushed row by row, so a crash loses at most the checkpoint in
-  flight; a new column widens the file.
+  callback's row; the optimal-policy band's rows are its draws, numbered by ``draw``: a row's
+  key is :func:`trial.row_key`). Appended and flushed row by row, so a crash loses at most the
+  checkpoint in flight; a new column widens the file.
 - ``trials.csv``: one row per finished trial: ``done``, ``skipped`` (with the reason) or
   ``failed`` (with the error, after Ray's retries).
 - ``suite.yml`` (the suite it was made with) and ``run.json`` (its version, the command).
@@ -39,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError
+from smembed.benchmarks.suite.definition import BAND, REFERENCES, Suite, SuiteError
 from smembed.benchmarks.suite.trial import TrialSpec, run_trial
 
 RESULTS, TRIALS, SUITE_COPY, RUN_INFO = "results.csv", "trials.csv", "suite.yml", "run.json"
@@ -187,9 +188,12 @@ def plan(config: RunConfig) -> list[TrialSpec]:
     # seed by seed: a run stopped half way has every experiment with its first seeds
     for seed in range(seeds):
         for exp in exps:
-            for a in [*REFERENCES, *algos]:
+            for a in [*suite.references, *algos]:
                 budget = 1 if a in REFERENCES else suite.budget(exp, a, scale)
-                specs.append(TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints))
+                n = suite.band if a == BAND else 0
+                specs.append(
+                    TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints, n)
+                )
     return specs
 
 

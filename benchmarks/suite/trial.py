@@ -6,7 +6,15 @@ the suite's budget and checkpoint schedule, no TensorBoard and no figures. The r
 through the same callback, so their rows have the same columns: the random walk
 (:class:`embedding.RandomPolicy`, the floor) and the oracle (the ceiling; it reads the true
 pose through :class:`envs.PoseObservation`: :class:`agents.ShortestPathOraclePolicy` on
-GridWorld, :class:`agents.HandCodedOraclePolicy` on RovingEye).
+GridWorld, :class:`agents.HandCodedOraclePolicy` on RovingEye), and in suites with a ``band``
+the optimal-policy band (``optimal``): ``spec.policies`` optimal policies with random
+tie-breaks (GridWorld: a random shortest move per cell; RovingEye: the oracle aiming at a point
+drawn in the inner half of the goal disc), each measured on the same starts.
+
+The band is one trial per (experiment, seed) whose rows are its draws: every row has
+``checkpoint`` 0 and ``timesteps`` 0 (nothing is trained) and a ``draw`` column (0, 1, ...)
+that no other trial's rows have, so the key of a row is (``trial``, ``checkpoint``, ``draw``)
+(:func:`row_key`) and no curve or score takes a draw for a checkpoint.
 
 Every row the callback makes is handed to ``emit`` at once, whatever its columns: a measure
 added to the callback's row is a new column of the suite's results table with nothing changed
@@ -25,9 +33,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from smembed.benchmarks.suite.definition import ORACLE, RANDOM, Experiment
+from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, Experiment
 
 Emit = Callable[[dict[str, Any]], None]
+
+#: The column that numbers the optimal-policy band's draws (empty in every other row).
+DRAW = "draw"
+#: How far the RovingEye band's aim point may be from the goal, as a share of the goal radius.
+BAND_JITTER = 0.5
 
 
 @dataclass(frozen=True)
@@ -39,6 +52,8 @@ class TrialSpec:
     seed: int
     budget: int
     checkpoints: int
+    policies: int = 0
+    """Draws of the optimal-policy band (the ``optimal`` reference only)."""
 
     @property
     def trial_id(self) -> str:
@@ -49,6 +64,15 @@ class TrialSpec:
 def trial_id(experiment: str, algo: str, seed: int) -> str:
     """Return the key of a trial in ``results.csv`` and ``trials.csv``."""
     return f"{experiment}|{algo}|{seed}"
+
+
+def row_key(row: dict[str, Any]) -> tuple[str, str, str]:
+    """Return the unique key of a ``results.csv`` row: (trial, checkpoint, draw).
+
+    ``draw`` is empty except in the band's rows (module docstring).
+    """
+    draw = row.get(DRAW)
+    return (str(row["trial"]), str(row["checkpoint"]), "" if draw is None else str(draw))
 
 
 class TrialSkipped(Exception):
@@ -104,7 +128,9 @@ def run_trial(spec: TrialSpec, emit: Emit) -> dict[str, Any]:
     try:
         if reason:
             raise TrialSkipped(reason)
-        if spec.algo in (RANDOM, ORACLE):
+        if spec.algo == BAND:
+            eval_time = _band(spec, tagged)
+        elif spec.algo in (RANDOM, ORACLE):
             eval_time = _reference(spec, tagged)
         else:
             eval_time = _learner(spec, tagged)
@@ -162,6 +188,42 @@ def _reference(spec: TrialSpec, emit: Emit) -> float:
     emit(cb.history[-1])
     env.close()
     return float(cb.total_time)
+
+
+def _band_policy(env: Any, seed: int, draw: int) -> tuple[Any, Any]:
+    """Draw ``draw`` of the optimal-policy band on this env's kind, and the env it acts in."""
+    from smembed import envs
+    from smembed.agents.scripted import HandCodedOraclePolicy, ShortestPathOraclePolicy
+
+    rng = np.random.default_rng([seed, draw])  # the same draws for every run of this seed
+    if isinstance(env.unwrapped, envs.GridWorldEnv):
+        return ShortestPathOraclePolicy(env, seed=rng), envs.PoseObservation(env)
+    if isinstance(env.unwrapped, envs.RovingEyeEnv):
+        policy = HandCodedOraclePolicy(env, jitter=BAND_JITTER, seed=rng)
+        return policy, envs.PoseObservation(env)
+    raise TrialSkipped(f"no optimal-policy band is known for {type(env.unwrapped).__name__}")
+
+
+def _band(spec: TrialSpec, emit: Emit) -> float:
+    """Measure ``spec.policies`` optimal policies with random tie-breaks on the same starts."""
+    import gymnasium as gym
+    from stable_baselines3.common.logger import Logger
+
+    import smembed.envs  # noqa: F401  (registers the envs)
+
+    exp = spec.experiment
+    env = gym.make(exp.env, **exp.env_kwargs)
+    starts = evaluation_starts(env, exp.starts, spec.seed)
+    total = 0.0
+    for k in range(spec.policies):
+        policy, measured_env = _band_policy(env, spec.seed, k)
+        cb = _callback(measured_env, spec, starts)
+        cb.init_callback(_Measured(policy, Logger(None, [])))
+        cb.checkpoint()
+        emit({**cb.history[-1], DRAW: k})
+        total += float(cb.total_time)
+    env.close()
+    return total
 
 
 class _Measured:

@@ -257,3 +257,91 @@ def test_a_learner_that_cannot_act_in_the_env_is_skipped_with_the_reason(algo):
     result = run_trial(TrialSpec(exp, algo, 0, budget=64, checkpoints=1), rows.append)
     assert result["status"] == "skipped" and rows == []
     assert "action space" in result["reason"] and "Box" in result["reason"]
+
+
+# -- the geometry-v1 format ----------------------------------------------------------------------
+TINY_V1 = Path(__file__).with_name("tiny-v1.yml")
+
+
+def _v1(**experiment):
+    base = {"env": "GridWorld-v0", "budget": {"default": 10}, "quality": "optimality"}
+    return {
+        "name": "t",
+        "version": 1,
+        "algorithms": ["ppo", "dqn"],
+        "families": {"policy": ["ppo", "a2c"]},
+        "experiments": {"a": {**base, "competence": 0.9}, "b": {**base, **experiment}},
+    }
+
+
+def test_v1_keys_competence_band_and_budget_by_algorithm():
+    suite = load_suite(TINY_V1)
+    assert suite.competence and suite.band == 3
+    assert suite.references == ("random", "oracle", "optimal")
+    assert suite.experiments["grid/zigzag"].competence == 0.9
+    # the algorithm's own key wins over its family's; the family's serves the others
+    assert suite.budget("grid/zigzag", "a2c") == 300
+    assert suite.budget("grid/zigzag", "ppo") == 800
+    assert suite.budget("grid/zigzag", "lspi") == 600
+    # the first format has neither: no band, no competence, the references of v0
+    v0 = load_suite(TINY)
+    assert not v0.competence and v0.band == 0 and v0.references == ("random", "oracle")
+    assert parse_suite(_v1(competence=1, quality="normalized_score")).experiments["b"].competence
+
+
+@pytest.mark.parametrize(
+    ("patch", "top", "match"),
+    [
+        ({}, {}, r"experiments\['b'\] needs the key 'competence'.*every experiment or for none"),
+        ({"competence": 1.5}, {}, r"b'\]\.competence must be a number in \(0, 1\] \(on optim"),
+        ({"competence": "high"}, {}, r"competence must be a number in \(0, 1\] .*got 'high'"),
+        ({"competence": 0.9}, {"band": {"policies": 1}}, r"band\.policies must be an int >= 2"),
+        ({"competence": 0.9}, {"band": {"polices": 3}}, r"band has an unknown key 'polices'"),
+        ({"competence": 0.9, "budget": {"dqm": 5}}, {}, r"unknown key 'dqm'.*Did you mean 'dqn'"),
+    ],
+    ids=["missing", "range", "type", "band-size", "band-key", "budget-key"],
+)
+def test_bad_v1_keys_are_rejected_by_name(patch, top, match):
+    raw = _v1(**patch)
+    raw.update(top)
+    with pytest.raises(SuiteError, match=match):
+        parse_suite(raw, "t.yml")
+
+
+def test_band_needs_competence_thresholds():
+    raw = {
+        "name": "t",
+        "version": 0,
+        "band": {"policies": 4},
+        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"default": 10}}},
+    }
+    with pytest.raises(SuiteError, match=r"band needs competence thresholds"):
+        parse_suite(raw, "t.yml")
+
+
+def test_band_trial_rows_are_optimal_draws_keyed_apart_from_checkpoints():
+    from smembed.benchmarks.suite.trial import DRAW, TrialSpec, row_key, run_trial
+
+    suite = load_suite(TINY_V1)
+    exp = suite.experiments["grid/zigzag"]
+    rows = []
+    result = run_trial(TrialSpec(exp, "optimal", 1, 1, suite.checkpoints, 4), rows.append)
+    assert result["status"] == "done" and result["n_rows"] == len(rows) == 4
+    assert [r[DRAW] for r in rows] == [0, 1, 2, 3]
+    assert {(r["checkpoint"], r["timesteps"]) for r in rows} == {(0, 0)}  # nothing trained
+    assert len({row_key(r) for r in rows}) == 4
+    assert all(r["optimality"] == 1.0 and r["success_rate"] == 1.0 for r in rows)
+    # the draws break ties differently: their errors differ (this layout has ties)
+    assert len({round(r["graded_error"], 9) for r in rows}) > 1
+    # the same seed gives the same draws
+    again = []
+    run_trial(TrialSpec(exp, "optimal", 1, 1, suite.checkpoints, 2), again.append)
+    assert [r["graded_error"] for r in again] == [r["graded_error"] for r in rows[:2]]
+    # the plan holds one band trial per (experiment, seed), after the two references
+    from smembed.benchmarks.suite.runner import RunConfig, plan
+
+    specs = plan(RunConfig(suite=suite, seeds=1))
+    assert [(s.algo, s.policies) for s in specs] == [
+        ("random", 0), ("oracle", 0), ("optimal", 3), ("lspi", 0), ("a2c", 0)
+    ]  # fmt: skip
+    assert [s.budget for s in specs][3:] == [600, 300]

@@ -14,12 +14,14 @@ import pytest
 from smembed.benchmarks.suite.definition import load_suite
 from smembed.benchmarks.suite.report import write_report
 from smembed.benchmarks.suite.runner import RESULTS, RunConfig, read_trials, run_suite
+from smembed.benchmarks.suite.trial import row_key
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[3]
 TINY = Path(__file__).with_name("tiny.yml")
+TINY_V1 = Path(__file__).with_name("tiny-v1.yml")
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +51,7 @@ def rows_of(folder):
 
 def check_complete(folder, trials):
     rows = rows_of(folder)
-    keys = Counter((r["trial"], r["checkpoint"]) for r in rows)
+    keys = Counter(row_key(r) for r in rows)
     assert max(keys.values()) == 1, "a checkpoint row is duplicated"
     per_trial = Counter(r["trial"] for r in rows)
     for tid, t in trials.items():
@@ -182,3 +184,20 @@ def test_bench_suite_measures_both_passes(local_ray):
     assert 0 <= r["overhead_share"] < 1
     text = bench_suite.format_result(r, args)
     assert f"{r['speedup']:.2f}x (target >= 1.6x)" in text and "% of a trial's time" in text
+
+
+def test_v1_suite_on_a_made_up_world_runs_with_its_band(local_ray, tmp_path):
+    out = tmp_path / "run"
+    suite = load_suite(TINY_V1)
+    run_suite(RunConfig(suite=suite, output=out, progress=False))
+    trials = read_trials(out)
+    # 1 experiment x (3 references + 2 learners) x 5 seeds
+    assert len(trials) == 25 and {t["status"] for t in trials.values()} == {"done"}
+    rows = check_complete(out, trials)
+    band = [r for r in rows if r["algo"] == "optimal"]
+    assert len(band) == 5 * suite.band
+    assert {r["draw"] for r in band} == {"0", "1", "2"} and {r["checkpoint"] for r in band} == {"0"}
+    assert all(r["draw"] == "" for r in rows if r["algo"] != "optimal")
+    assert all(float(r["optimality"]) == 1.0 for r in band)
+    budgets = {r["algo"]: r["budget"] for r in rows}
+    assert budgets["a2c"] == "300" and budgets["lspi"] == "600"  # a2c's own key wins
