@@ -33,14 +33,21 @@ def test_readme_has_exactly_the_two_setup_commands_and_ci_runs_the_test_one():
 
 
 def test_generated_text_is_up_to_date(tmp_path):
-    """README blocks and docs/results.md: what `smembed reproduce readme` writes from results/."""
+    """README blocks, docs/results.md and docs/suite.md's worked example: what
+    `smembed reproduce readme` writes from results/."""
     (tmp_path / "results").symlink_to(ROOT / "results", target_is_directory=True)
     shutil.copy(README, tmp_path / "README.md")
+    (tmp_path / "docs").mkdir()
+    suite_page = (ROOT / "docs" / "suite.md").read_text()
+    # the block starts stale: the test sees that it is rewritten from results/
+    stale = suite_page.replace("<!-- suite-example:end -->", "stale\n<!-- suite-example:end -->")
+    (tmp_path / "docs" / "suite.md").write_text(stale)
     update_readme(tmp_path / "results", tmp_path / "README.md")
     hint = "run `smembed reproduce readme` and commit the result"
     assert (tmp_path / "README.md").read_text() == README.read_text(), hint
     page = (tmp_path / "docs" / "results.md").read_text()
     assert page == (ROOT / "docs" / "results.md").read_text(), hint
+    assert (tmp_path / "docs" / "suite.md").read_text() == suite_page, hint
 
 
 def test_every_page_in_the_nav_exists_with_content():

@@ -25,7 +25,7 @@ from pathlib import Path
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add this benchmark's flags."""
     a = parser.add_argument
-    a("--suite", default=None, help="suite file (default: the shipped geometry-v0.yml)")
+    a("--suite", default=None, help="suite file (default: the newest shipped geometry-v*.yml)")
     a("--experiments", nargs="+", default=["grid/open"], help="experiments (default grid/open)")
     a("--algos", nargs="+", default=["lspi", "a2c"], help="learners (default lspi a2c)")
     a("--seeds", type=int, default=2, help="seeds (default 2)")

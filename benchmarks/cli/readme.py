@@ -92,18 +92,25 @@ def main_job_block(results: Path) -> str:
     return f"```text\n{path.read_text().rstrip()}\n```"
 
 
+#: Suite run folders the README's Leaderboard is cut from, the newest suite first.
+SUITE_FOLDERS = ("suite-v1", "suite")
+#: The suite run whose ``example.md`` is the worked example of ``docs/suite.md``.
+EXAMPLE_FOLDER = "suite-v1"
+
+
 def leaderboard_block(results: Path, relative_to: Path | None = None) -> str:
-    """Return the README's leaderboard summary: ``results/suite/leaderboard.md``, once written.
+    """Return the README's leaderboard summary: the newest suite run's ``leaderboard.md``.
 
     Hook for the suite's report: whatever it writes to that file (a short table) is copied into
     the README between the ``leaderboard`` markers, with a link to the folder; nothing before.
+    The folder is the first of :data:`SUITE_FOLDERS` under ``results`` that has one.
     """
-    path = results / "suite" / "leaderboard.md"
-    if not path.exists():
+    folder = next((results / n for n in SUITE_FOLDERS if (results / n / "leaderboard.md").exists()),
+                  None)  # fmt: skip
+    if folder is None:
         return ""
     from smembed.benchmarks.suite.report import readme_section
 
-    folder = results / "suite"
     link = Path(os.path.relpath(folder, relative_to)) if relative_to is not None else folder
     return readme_section(folder, link)
 
@@ -192,12 +199,25 @@ def results_page(results: Path, page: Path) -> str:
     return "\n".join(parts) + "\n"
 
 
+def suite_example_block(results: Path) -> str:
+    """Return ``docs/suite.md``'s worked example: ``results/suite-v1/example.md``, once written."""
+    path = results / EXAMPLE_FOLDER / "example.md"
+    if not path.exists():
+        return (
+            f"_The worked example is cut from `results/{EXAMPLE_FOLDER}/example.md` (written by "
+            f"`smembed suite report results/{EXAMPLE_FOLDER}`) by `smembed reproduce readme` "
+            "once that run is committed._"
+        )
+    return path.read_text().strip()
+
+
 def update_readme(results: Path, readme: Path, page: Path | None = None) -> int:
     """Rebuild the README's generated blocks and the Results page; return the number of summaries.
 
     Blocks (between ``<!-- name:start ... -->`` and ``<!-- name:end -->``): ``main-job`` from
     ``results/main-job.txt``, ``results`` (one line per claim), ``leaderboard`` (empty until
-    ``results/suite/leaderboard.md`` exists), ``performance`` (:func:`performance_block`).
+    a suite run's ``leaderboard.md`` exists), ``performance`` (:func:`performance_block`), and
+    ``suite-example`` in ``suite.md`` beside the page (:func:`suite_example_block`).
     ``page`` (default ``docs/results.md`` beside the README) gets every summary in full.
     Nothing is written if a marker is missing.
     """
@@ -207,6 +227,11 @@ def update_readme(results: Path, readme: Path, page: Path | None = None) -> int:
     text = _block(text, "leaderboard", leaderboard_block(results, readme.parent), readme)
     text = _block(text, "performance", performance_block(results), readme)
     page = readme.parent / "docs" / "results.md" if page is None else page
+    suite_page = page.parent / "suite.md"
+    if suite_page.exists():  # the worked example of the suite's page
+        doc = _block(suite_page.read_text(), "suite-example", suite_example_block(results),
+                     suite_page)  # fmt: skip
+        suite_page.write_text(doc)
     readme.write_text(text)
     page.parent.mkdir(parents=True, exist_ok=True)
     page.write_text(results_page(results, page))

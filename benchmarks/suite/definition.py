@@ -1,6 +1,6 @@
 """The suite definition: experiments as data, read from a versioned YAML file.
 
-A suite file (``geometry-v0.yml`` ships with the package; ``--suite FILE`` reads a user's own)
+A suite file (``geometry-v<N>.yml`` ship with the package; ``--suite FILE`` reads a user's own)
 names the experiments (env id and keyword arguments, evaluation starts, quality measure and
 competence threshold, training budget per algorithm or family, declared skips), the learners,
 the checkpoint schedule, the measures that are scored and the optimal-policy band. Every key is
@@ -16,8 +16,16 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-#: The suite that ships with the package.
-DEFAULT_SUITE = Path(__file__).parent / "geometry-v0.yml"
+
+def _newest_shipped() -> Path:
+    """Return the shipped ``geometry-v<N>.yml`` with the highest N (the default suite)."""
+    files = Path(__file__).parent.glob("geometry-v*.yml")
+    return max(files, key=lambda p: int(p.stem.rsplit("-v", 1)[1]))
+
+
+#: The suite ``smembed suite`` runs by default: the newest that ships with the package (older
+#: versions ship beside it and stay loadable and reportable by path).
+DEFAULT_SUITE = _newest_shipped()
 
 #: Reference policies measured on every experiment: the random walk (the scale's 0), the
 #: oracle, and (suites with a ``band``) the optimal policies with random tie-breaks.
@@ -331,7 +339,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
 
 
 def load_suite(path: str | Path | None = None) -> Suite:
-    """Read and validate a suite file (default: the shipped ``geometry-v0.yml``).
+    """Read and validate a suite file (default: :data:`DEFAULT_SUITE`, the newest shipped).
 
     Raises
     ------

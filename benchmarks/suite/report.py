@@ -93,6 +93,10 @@ def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
     """Write the report files into ``folder``; return their paths."""
     folder = Path(folder)
     suite, rows, trials, info = _load(folder)
+    if suite.competence:  # the geometry-v1 format: geometry at matched competence
+        from smembed.benchmarks.suite.leaderboard import write_competence_report
+
+        return write_competence_report(folder, suite, rows, trials, info, reps)
     scores = score_table(rows, trials, suite)
     if not scores:
         raise SuiteError(f"folder {folder} has no finished trial to report.")
@@ -223,6 +227,7 @@ def _figures(
     scores: list[dict[str, Any]],
 ) -> list[Path]:
     from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
 
     from smembed.benchmarks.suite.stats import performance_profile
     from smembed.embedding.figures import DPI, save_figure
@@ -234,15 +239,21 @@ def _figures(
     for ax, key, title in zip(
         axes, ("geometry", "quality"), ("geometry score", "quality"), strict=True
     ):
+        ends = [v for a in names for v in agg[a][key] if math.isfinite(v)]
+        lo_x, hi_x = min([0.0, *ends]), max([1.0, *ends])
+        pad = 0.06 * (hi_x - lo_x)
+        ax.set_xlim(lo_x - pad, hi_x + pad)  # every bar inside the axes
         for y, a in enumerate(names):
             p, lo, hi = agg[a][key]
             if math.isfinite(p):
                 color = "0.6" if a in REFERENCES else "tab:blue"
-                ax.barh(y, hi - lo, left=lo, height=0.6, color=color, alpha=0.5)
+                ax.barh(y, max(hi - lo, 1e-3), left=lo, height=0.6, color=color, alpha=0.5)
                 ax.plot([p, p], [y - 0.3, y + 0.3], color="k")
         ax.set_yticks(range(len(names)), names)
         ax.set_xlabel(f"IQM {title} (95% CI)")
     axes[0].invert_yaxis()  # shared: the first learner on top
+    fig.suptitle("IQM over experiments x seeds, 95 % CI (0 = random walk, 1 = oracle)",
+                 fontsize="medium")  # fmt: skip
     fig.tight_layout()
     paths.append(save_figure(fig, folder / "iqm.png", palette=True))
 
@@ -266,10 +277,13 @@ def _figures(
             grid[i, j] = np.mean(v) if v else np.nan
     fig = Figure(figsize=(1.0 * len(experiments) + 3, 0.5 * len(learners) + 2), dpi=DPI)
     ax = fig.subplots()
-    im = ax.imshow(grid, cmap="viridis", vmin=0, vmax=1, aspect="auto")
+    im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1, aspect="auto")
     for i in range(grid.shape[0]):
         for j in range(grid.shape[1]):
-            text = "skip" if not math.isfinite(grid[i, j]) else f"{grid[i, j]:.2f}"
+            text = "skipped" if not math.isfinite(grid[i, j]) else f"{grid[i, j]:.2f}"
+            if not math.isfinite(grid[i, j]):  # skipped: grey, hatched, labelled
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor="0.85", hatch="//",
+                                       edgecolor="0.6", lw=0))  # fmt: skip
             ax.text(
                 j,
                 i,
@@ -277,11 +291,13 @@ def _figures(
                 ha="center",
                 va="center",
                 fontsize="x-small",
-                color="w" if not math.isfinite(grid[i, j]) or grid[i, j] < 0.5 else "k",
+                color="k" if not math.isfinite(grid[i, j]) or grid[i, j] >= 0.5 else "w",
             )
     ax.set_xticks(range(len(experiments)), experiments, rotation=35, ha="right")
     ax.set_yticks(range(len(learners)), learners)
     fig.colorbar(im, ax=ax, label="mean geometry score")
+    ax.set_title("Mean geometry score per learner and experiment (grey: skipped)",
+                 fontsize="medium")  # fmt: skip
     fig.tight_layout()
     paths.append(save_figure(fig, folder / "heatmap.png", palette=True))
     return paths
@@ -319,7 +335,6 @@ def _summary(
     from smembed.benchmarks.common.machine import machine, versions
     from smembed.benchmarks.common.tables import markdown_table
 
-    rel = folder.as_posix() if not folder.is_absolute() else folder.name
     seeds = sorted({int(t["seed"]) for t in read_trials(folder).values()})
     poi_rows = [
         [p["x"], p["y"], _ci(p["p_x_better"], p["low"], p["high"]), p["experiments"]] for p in poi
@@ -341,7 +356,7 @@ def _summary(
         "",
     ]
     for fig in ("iqm.png", "profiles.png", "heatmap.png"):
-        lines += [f"![suite]({rel}/{fig})", ""]
+        lines += [f"![suite]({fig})", ""]  # relative to summary.md's own folder
     v = ", ".join(f"{k} {val}" for k, val in versions().items())
     wall = info.get("wall_time")
     took = (
@@ -364,7 +379,8 @@ def _summary(
         "image features, DQN and QR-DQN no continuous actions) is aggregated over the "
         "experiments it ran (the `experiments` column), so two rows are comparable only on "
         "those they share: P(X > Y) uses the shared experiments alone.",
-        f"- Per-experiment tables: `{rel}/experiments.md`; per-trial scores: `{rel}/scores.csv`.",
+        "- Per-experiment tables: `experiments.md`; per-trial scores: `scores.csv` (beside this "
+        "file).",
         f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
         f"{', '.join(map(str, seeds))}.",
         f"- Versions: {v}.",
@@ -394,9 +410,15 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     partial = (
         f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
     )
+    scale = "0 = random walk, 1 = oracle"
+    if (folder / SUITE_COPY).exists() and load_suite(folder / SUITE_COPY).competence:
+        scale = (
+            "geometry at competence over competent runs, 0 = random walk, 1 = perfect recovery; "
+            "the optimal-policy band as a reference row"
+        )
     return (
         "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM over "
-        f"experiments x seeds, 0 = random walk, 1 = oracle.{partial}\n\n"
+        f"experiments x seeds, {scale}.{partial}\n\n"
         f"{board}\n\nSuite `{info.get('suite', '?')}`{seeds_s}{took}: "
         f"`{info.get('command') or 'smembed suite run'}`. Details: "
         f"[`{where}/summary.md`]({where}/summary.md)."

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from smembed.benchmarks.suite.definition import ORACLE, RANDOM, REFERENCES, Suite
+from smembed.benchmarks.suite.definition import NORMALIZED, ORACLE, RANDOM, REFERENCES, Suite
 
 
 def _float(v: Any) -> float:
@@ -131,3 +131,121 @@ def _reference(by_seed: dict[int, float] | None, seed: int) -> float:
         return by_seed[seed]
     v = [x for x in by_seed.values() if math.isfinite(x)]
     return float(np.mean(v)) if v else math.nan
+
+
+# -- the competence format (geometry-v1) ---------------------------------------------------------
+#: Competent runs a (learner, experiment) cell needs before it is ranked or given a verdict.
+#: Declared with the format, before any v1 result was seen (issue 19, item 6).
+MIN_RUNS = 5
+
+
+def _by_run(
+    results: Sequence[dict[str, Any]], trials: dict[str, dict[str, Any]]
+) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    """Rows of every done trial, one run per trial (the band: one run per draw)."""
+    from smembed.benchmarks.suite.trial import DRAW
+
+    runs: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in results:
+        if trials.get(r["trial"], {}).get("status") == "done":
+            draw = r.get(DRAW)
+            runs[(r["trial"], "" if draw is None or draw == "" else str(draw))].append(r)
+    return runs
+
+
+def _quality(row: dict[str, Any], kind: str, ref: dict[str, float]) -> float:
+    """Return the row's quality (``normalized_score``: against the random walk and the oracle)."""
+    if kind != NORMALIZED:
+        return _float(row.get(kind))
+    lo, hi = ref.get("random_score", math.nan), ref.get("oracle_score", math.nan)
+    span = hi - lo
+    if not (math.isfinite(span) and abs(span) > 1e-12):
+        return math.nan
+    return (_float(row.get("mean_score")) - lo) / span
+
+
+def _competent_run(
+    rows: list[dict[str, Any]],
+    kind: str,
+    threshold: float,
+    ref: dict[str, float],
+    measures: Sequence[str],
+    reference: bool,
+) -> dict[str, Any]:
+    """Score one run at competence and at its final checkpoint (:func:`competence_table`)."""
+    rows = sorted(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
+    out = trial_scores(rows, kind if kind != NORMALIZED else "mean_score", measures)
+    q = np.array([_quality(r, kind, ref) for r in rows])
+    steps = np.array([_float(r.get("timesteps")) for r in rows])
+    out["quality"] = float(q[-1])
+    out[f"final_{NORMALIZED}"] = _quality(rows[-1], NORMALIZED, ref)
+    hit = np.flatnonzero(np.isfinite(q) & (q >= threshold))
+    out["competent"] = bool(hit.size)
+    out["competence_checkpoint"] = int(hit[0]) if hit.size else math.nan
+    out["steps_to_competence"] = float(steps[hit[0]]) if hit.size else math.nan
+    out["censored_at"] = math.nan if hit.size else float(steps[-1])
+    for m in measures:
+        e_random = ref.get(f"random_{m}", math.nan)
+        e = np.array([_float(r.get(m)) for r in rows])
+        ok = math.isfinite(e_random) and e_random > 1e-12
+        score = 1.0 - e / e_random if ok else np.full(len(rows), np.nan)
+        out[f"random_{m}"] = e_random
+        at: int | None = len(rows) - 1
+        if not reference:  # references: their own (single) checkpoint, competent or not
+            later = [i for i in (range(hit[0], len(rows)) if hit.size else []) if np.isfinite(e[i])]
+            at = later[0] if later else None
+        out[f"score_{m}"] = float(score[at]) if at is not None else math.nan
+        final_ok = reference or (hit.size and np.isfinite(e[-1]))
+        out[f"final_score_{m}"] = float(score[-1]) if final_ok else math.nan
+    m0 = measures[0]
+    out["geometry_score"] = out[f"score_{m0}"]
+    out["final_geometry_score"] = out[f"final_score_{m0}"]
+    return out
+
+
+def competence_table(
+    results: Sequence[dict[str, Any]],
+    trials: dict[str, dict[str, Any]],
+    suite: Suite,
+) -> list[dict[str, Any]]:
+    """One row of scores per finished run of a competence-format suite (geometry-v1).
+
+    A run is a trial; the optimal-policy band's trial gives one run per draw (``draw``).
+    Per run, besides :func:`trial_scores`' columns:
+
+    - ``quality``: the experiment's quality at the last checkpoint; ``normalized_score`` is
+      ``(mean_score - S_random) / (S_oracle - S_random)`` with the references' mean scores on the
+      same experiment and seed (0 = random walk, 1 = oracle);
+    - ``competent``, ``competence_checkpoint``, ``steps_to_competence``: the first checkpoint
+      whose quality is at or above the experiment's ``competence`` and its timesteps (empty, and
+      ``censored_at`` the final timesteps, when it never got there);
+    - per measure ``m``: ``score_m = 1 - E / E_random`` read at the first checkpoint at or after
+      competence with a finite error, ``final_score_m`` at the last checkpoint; both empty for a
+      run that never became competent. ``E_random`` (``random_m``) is the random walk's error on
+      the same experiment and seed, so on the same starts: 0 = the random walk, 1 = perfect
+      recovery (error 0). References are scored at their single checkpoint whatever their
+      quality (the random walk's 0 is true by construction);
+    - ``geometry_score`` / ``final_geometry_score``: the first measure's.
+    """
+    runs = _by_run(results, trials)
+    refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    for (_, draw), rows in runs.items():
+        last = max(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
+        if last["algo"] in (RANDOM, ORACLE) and not draw:
+            key = (last["experiment"], int(_float(last["seed"])))
+            refs[key][f"{last['algo']}_score"] = _float(last.get("mean_score"))
+            for m in suite.measures:
+                refs[key][f"{last['algo']}_{m}"] = _float(last.get(m))
+    scored = []
+    for (_, draw), rows in runs.items():
+        exp = suite.experiments.get(rows[0]["experiment"])
+        if exp is None:
+            continue
+        algo = rows[0]["algo"]
+        ref = refs.get((exp.id, int(_float(rows[0]["seed"]))), {})
+        threshold = exp.competence if exp.competence is not None else math.inf
+        s = _competent_run(rows, exp.quality, threshold, ref, suite.measures, algo in REFERENCES)
+        s["draw"] = int(draw) if draw else ""
+        s["budget"] = int(_float(rows[0].get("budget")) or 0)
+        scored.append(s)
+    return scored

@@ -180,3 +180,30 @@ def performance_profile(
         return np.moveaxis(np.mean(shares, axis=0), -1, 0)
 
     return _bootstrap([t], stat, reps, seed, confidence)
+
+
+def band_spread(
+    strata: Sequence[npt.ArrayLike],
+    reps: int = 2000,
+    seed: int = 0,
+    percentiles: tuple[float, float] = (5.0, 95.0),
+) -> tuple[float, float, float]:
+    """Spread of the IQM a learner made of reference draws would get: median, low, high.
+
+    Each resample picks one draw at random per stratum (an experiment and seed: the draws are
+    the optimal policies with random tie-breaks measured there) and takes the IQM over the
+    strata, as a learner's IQM is taken over its runs; the percentiles of those IQMs are the
+    band. With one stratum it is the percentiles of the draws themselves.
+
+    Parameters
+    ----------
+    strata : one 1-d array of draws per stratum (non-finite draws are dropped; empty strata too)
+    """
+    t = _clean(strata)
+    if not t:
+        return (float("nan"),) * 3
+    rng = np.random.default_rng(seed)
+    picked = np.stack([x[rng.integers(x.size, size=reps)] for x in t], axis=1)
+    values = stats.trim_mean(picked, 0.25, axis=1) if len(t) > 1 else picked[:, 0]
+    lo, hi = np.percentile(values, percentiles)
+    return float(np.median(values)), float(lo), float(hi)

@@ -72,3 +72,16 @@ def test_probability_of_improvement_is_near_one_for_clearly_separated_distributi
     y = [rng.normal(m, SD, 400) for m in MEANS]
     p = stats.probability_of_improvement(x, y, reps=0)[0]
     assert p == pytest.approx(sps.norm.cdf(d / np.sqrt(2)), abs=0.02)
+
+
+def test_band_spread_is_the_draws_percentiles_for_one_stratum_and_narrows_with_more():
+    rng = np.random.default_rng(3)
+    draws = rng.uniform(0, 1, 400)
+    med, lo, hi = stats.band_spread([draws], reps=20_000)
+    assert lo == pytest.approx(0.05, abs=0.03) and hi == pytest.approx(0.95, abs=0.03)
+    assert med == pytest.approx(0.5, abs=0.03)
+    # an IQM over 20 strata of such draws varies much less than one draw
+    med20, lo20, hi20 = stats.band_spread([rng.uniform(0, 1, 20) for _ in range(20)], reps=4000)
+    assert 0.1 < hi20 - lo20 < 0.5 * (hi - lo) and med20 == pytest.approx(0.5, abs=0.06)
+    # identical draws: no spread
+    assert stats.band_spread([np.full(5, 0.3), np.full(3, 0.7)], reps=100) == (0.5, 0.5, 0.5)

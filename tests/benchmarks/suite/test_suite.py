@@ -16,8 +16,19 @@ from smembed.benchmarks.suite.scores import score_table, trial_scores
 TINY = Path(__file__).with_name("tiny.yml")
 
 
+V0 = Path(__file__).parents[3] / "benchmarks" / "suite" / "geometry-v0.yml"
+
+
+def test_the_default_suite_is_the_newest_shipped():
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
+
+    shipped = sorted(DEFAULT_SUITE.parent.glob("geometry-v*.yml"))
+    assert V0 in shipped
+    assert load_suite().version == max(load_suite(p).version for p in shipped)
+
+
 def test_shipped_suite_covers_both_envs_and_both_action_kinds():
-    suite = load_suite()
+    suite = load_suite(V0)
     assert suite.tag == "geometry-v0"
     ids = set(suite.experiments)
     assert {"grid/open", "grid/four-rooms", "grid/barrier", "grid/u-maze", "grid/open-8"} <= ids
@@ -36,7 +47,8 @@ def test_shipped_suite_covers_both_envs_and_both_action_kinds():
 def test_suite_list_prints_every_experiment(capsys):
     assert main(["suite", "list"]) == 0
     out = capsys.readouterr().out
-    assert "geometry-v0" in out and all(e in out for e in load_suite().experiments)
+    suite = load_suite()
+    assert suite.tag in out and all(e in out for e in suite.experiments)
 
 
 @pytest.mark.parametrize(
@@ -252,7 +264,7 @@ def test_a_learner_that_cannot_act_in_the_env_is_skipped_with_the_reason(algo):
     """LSPI (a TypeError) and DQN (SB3's check) on the ballistic eye's Box actions: skipped."""
     from smembed.benchmarks.suite.trial import TrialSpec, run_trial
 
-    exp = load_suite().experiments["eye/ballistic"]
+    exp = load_suite(V0).experiments["eye/ballistic"]
     rows = []
     result = run_trial(TrialSpec(exp, algo, 0, budget=64, checkpoints=1), rows.append)
     assert result["status"] == "skipped" and rows == []

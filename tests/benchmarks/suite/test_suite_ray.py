@@ -201,3 +201,18 @@ def test_v1_suite_on_a_made_up_world_runs_with_its_band(local_ray, tmp_path):
     assert all(float(r["optimality"]) == 1.0 for r in band)
     budgets = {r["algo"]: r["budget"] for r in rows}
     assert budgets["a2c"] == "300" and budgets["lspi"] == "600"  # a2c's own key wins
+    # and it reports the v1 way: every learner listed, the band as a reference row
+    paths = {p.name for p in write_report(out, reps=100)}
+    assert {"leaderboard.md", "summary.md", "steps.png", "example.md"} <= paths
+    board = (out / "leaderboard.md").read_text()
+    names = [ln.split("|")[1].strip() for ln in board.splitlines()[2:] if ln.startswith("| ")]
+    assert any(n.startswith("lspi") for n in names) and any(n.startswith("a2c") for n in names)
+    assert any(n.startswith("optimal-policy band") for n in names)
+    with open(out / "scores.csv", newline="") as f:
+        scores = list(csv.DictReader(f))
+    assert len(scores) == 5 * (2 + suite.band + 2)  # one per run; the band: one per draw
+    for s in scores:  # a run has a geometry score exactly when it became competent
+        learner = s["algo"] in ("lspi", "a2c")
+        if learner:
+            scored = s["geometry_score"] not in ("", "nan")
+            assert scored == (s["competent"] == "True"), s

@@ -1,0 +1,199 @@
+"""The geometry-v1 report on synthetic rows whose scores are known by hand."""
+
+import csv
+import json
+import math
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smembed.benchmarks.suite.definition import load_suite
+from smembed.benchmarks.suite.report import write_report
+from smembed.benchmarks.suite.scores import MIN_RUNS, competence_table
+
+TINY_V1 = Path(__file__).with_name("tiny-v1.yml")
+ROOT = Path(__file__).resolve().parents[3]
+E = "grid/zigzag"
+#: the random walk's errors on every seed: the scale's zero
+E_RANDOM = {"graded_error": 0.8, "procrustes_error": 0.9}
+
+
+def _row(algo, seed, ckpt, steps, quality, graded, procrustes, draw=None, score=None):
+    row = {
+        "trial": f"{E}|{algo}|{seed}",
+        "attempt": "x",
+        "experiment": E,
+        "algo": algo,
+        "seed": str(seed),
+        "budget": "600",
+        "checkpoint": str(ckpt),
+        "timesteps": str(steps),
+        "optimality": str(quality),
+        "success_rate": str(quality),
+        "mean_score": "" if score is None else str(score),
+        "graded_error": str(graded),
+        "procrustes_error": str(procrustes),
+        "draw": "" if draw is None else str(draw),
+    }
+    return row
+
+
+def _learner(algo, seed, quality, graded):
+    """A learner's rows: checkpoints every 100 steps; procrustes = graded + 0.05."""
+    return [
+        _row(algo, seed, i, 100 * i, q, g, g + 0.05)
+        for i, (q, g) in enumerate(zip(quality, graded, strict=True))
+    ]
+
+
+def synthetic(band_errors=(0.10, 0.14, 0.18), fast_graded=0.2, slow_graded=0.16):
+    """Rows and trials of a run on 5 seeds with known answers.
+
+    - ``fast``: competent at checkpoint 1 (100 steps) on every seed, graded error there
+      ``fast_graded`` (score 1 - fast_graded / 0.8), final 0.12;
+    - ``slow``: competent at checkpoint 3 (300 steps) on every seed, error ``slow_graded``;
+    - ``never``: quality stays at 0.5: never competent, censored at 300;
+    - ``some``: competent on seeds 0-2 only (3 of 5: too few runs for a verdict).
+    """
+    rows = []
+    for seed in range(5):
+        rows.append(_row("random", seed, 0, 0, 0.05, *E_RANDOM.values()))
+        rows.append(_row("oracle", seed, 0, 0, 1.0, 0.1, 0.2))
+        for k, err in enumerate(band_errors):
+            rows.append(_row("optimal", seed, 0, 0, 1.0, err, err + 0.05, draw=k))
+        rows += _learner("fast", seed, [0.2, 0.95, 0.97, 1.0], [0.7, fast_graded, 0.15, 0.12])
+        rows += _learner("slow", seed, [0.1, 0.3, 0.6, 0.92], [0.8, 0.6, 0.3, slow_graded])
+        rows += _learner("never", seed, [0.1, 0.3, 0.5, 0.5], [0.8, 0.6, 0.5, 0.4])
+        q = [0.1, 0.9, 0.9, 0.9] if seed < 3 else [0.1, 0.2, 0.2, 0.2]
+        rows += _learner("some", seed, q, [0.8, 0.1, 0.1, 0.1])
+    trials = {
+        r["trial"]: {"trial": r["trial"], "experiment": E, "algo": r["algo"], "seed": r["seed"],
+                     "status": "done"}
+        for r in rows
+    }  # fmt: skip
+    return rows, trials
+
+
+def write_folder(folder, rows, trials, suite_file=TINY_V1):
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(suite_file, folder / "suite.yml")
+    columns = list(rows[0])
+    with open(folder / "results.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        w.writerows(rows)
+    from smembed.benchmarks.suite.runner import write_trials
+
+    write_trials(folder, trials)
+    (folder / "run.json").write_text(json.dumps({"suite": "tiny-comp-v1", "planned": len(trials)}))
+    return folder
+
+
+def by(scores, algo, seed=0, draw=""):
+    return next(s for s in scores if s["algo"] == algo and s["seed"] == seed and s["draw"] == draw)
+
+
+def test_competence_steps_and_geometry_at_competence_are_read_from_the_rows():
+    rows, trials = synthetic()
+    scores = competence_table(rows, trials, load_suite(TINY_V1))
+    fast = by(scores, "fast")
+    assert fast["competent"] and fast["competence_checkpoint"] == 1
+    assert fast["steps_to_competence"] == 100
+    assert fast["geometry_score"] == pytest.approx(1 - 0.2 / 0.8)  # at competence, not final
+    assert fast["final_geometry_score"] == pytest.approx(1 - 0.12 / 0.8)
+    assert fast["score_procrustes_error"] == pytest.approx(1 - 0.25 / 0.9)
+    never = by(scores, "never")
+    assert not never["competent"] and never["censored_at"] == 300
+    assert math.isnan(never["steps_to_competence"]) and math.isnan(never["geometry_score"])
+    assert math.isnan(never["final_geometry_score"])
+    assert never["final_graded_error"] == pytest.approx(0.4)  # final error stays a column
+    # the band: one run per draw, scored like the others; the random walk is 0 by construction
+    draws = [s for s in scores if s["algo"] == "optimal" and s["seed"] == 2]
+    assert sorted(s["draw"] for s in draws) == [0, 1, 2]
+    assert sorted(s["geometry_score"] for s in draws) == pytest.approx([0.775, 0.825, 0.875])
+    assert by(scores, "random")["geometry_score"] == 0.0
+
+
+def test_normalized_score_is_between_the_random_walk_and_the_oracle_of_the_same_seed():
+    suite = load_suite(TINY_V1)
+    exp = suite.experiments[E]
+    from dataclasses import replace
+
+    suite = replace(suite, experiments={E: replace(exp, quality="normalized_score",
+                                                   competence=0.9)})  # fmt: skip
+    rows = [
+        _row("random", 0, 0, 0, 0, 0.8, 0.9, score=0.1),
+        _row("oracle", 0, 0, 0, 1, 0.1, 0.2, score=0.6),
+        _row("random", 1, 0, 0, 0, 0.8, 0.9, score=0.2),
+        _row("oracle", 1, 0, 0, 1, 0.1, 0.2, score=0.4),
+        *[_row("l", 0, i, 100 * i, 0, 0.5, 0.5, score=s) for i, s in enumerate([0.1, 0.5, 0.6])],
+        *[_row("l", 1, i, 100 * i, 0, 0.5, 0.5, score=s) for i, s in enumerate([0.1, 0.5, 0.6])],
+    ]
+    trials = {r["trial"]: {"status": "done"} for r in rows}
+    scores = competence_table(rows, trials, suite)
+    s0, s1 = by(scores, "l", 0), by(scores, "l", 1)
+    # seed 0: (0.5 - 0.1) / 0.5 = 0.8 < 0.9, then 1.0; seed 1: (0.5 - 0.2) / 0.2 = 1.5
+    assert s0["quality"] == pytest.approx(1.0) and s0["competence_checkpoint"] == 2
+    assert s1["competence_checkpoint"] == 1 and s1["final_normalized_score"] == pytest.approx(2.0)
+    assert by(scores, "oracle", 1)["quality"] == pytest.approx(1.0)
+
+
+def read_table(path):
+    """Markdown table rows of a file, as lists of cells (header first)."""
+    lines = [ln for ln in path.read_text().splitlines() if ln.startswith("| ")]
+    return [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
+
+
+def test_v1_report_ranks_competent_runs_and_marks_the_band(tmp_path):
+    rows, trials = synthetic()
+    folder = write_folder(tmp_path / "run", rows, trials)
+    paths = write_report(folder, reps=200)
+    names = {p.name for p in paths}
+    assert names >= {"leaderboard.md", "experiments.md", "summary.md", "example.md", "iqm.png",
+                     "heatmap.png", "profiles.png", "steps.png", "competence.csv"}  # fmt: skip
+    board = read_table(folder / "leaderboard.md")
+    learners = [r[0] for r in board[1:]]
+    # fast and slow are ranked (5 of 5 competent); never and some are listed, not ranked
+    assert learners[:2] == ["slow", "fast"]  # slow knows more: 1 - 0.16/0.8 > 1 - 0.2/0.8
+    assert "never (not ranked: too few runs)" in learners
+    assert "some (not ranked: too few runs)" in learners
+    assert any(n.startswith("optimal-policy band") for n in learners)
+    rates = read_table(folder / "experiments.md")
+    some = next(r for r in rates if r[0] == "some")
+    assert some[1] == "3/5 (too few runs)" and MIN_RUNS == 5
+    summary = (folder / "summary.md").read_text()
+    # 0.8 - 0.75 = 0.05 < the band's width (draws 0.775..0.875): within the spread
+    assert re.search(r"\| slow \| fast \| .* \| within the optimal-policy spread \|", summary)
+    # the image links resolve from the summary's own folder
+    for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", summary):
+        assert (folder / link).is_file(), link
+    example = (folder / "example.md").read_text()
+    assert "**<- competent**" in example and "E_random = 0.800" in example
+
+
+def test_a_difference_beyond_the_band_is_a_verdict(tmp_path):
+    # identical band draws (no spread) and a clear gap: slow knows more than fast
+    rows, trials = synthetic(band_errors=(0.1, 0.1, 0.1), fast_graded=0.4, slow_graded=0.1)
+    folder = write_folder(tmp_path / "run", rows, trials)
+    write_report(folder, reps=200)
+    summary = (folder / "summary.md").read_text()
+    assert re.search(r"\| slow \| fast \| 1\.000 \[1\.000, 1\.000\] \| \+0\.375 \| 0\.000 \| "
+                     r"X knows more \|", summary)  # fmt: skip
+    assert "slow knows more geometry than fast" in summary
+    # slow needed 300 steps, fast 100: slow and still knows more
+    world = next(r for r in read_table(folder / "summary.md") if r[0] == E)
+    assert world[-1] == "yes" and "fastest fast" in world[-2]
+
+
+def test_geometry_v0_results_still_report(tmp_path):
+    folder = tmp_path / "suite"
+    shutil.copytree(ROOT / "results" / "suite", folder)
+    write_report(folder, reps=100)
+    board = read_table(folder / "leaderboard.md")
+    assert board[0][1] == "IQM geometry score [95% CI]"  # the v0 leaderboard
+    assert board[1][0] == "lspi"
+    assert "![suite](iqm.png)" in (folder / "summary.md").read_text()
+    assert np.isfinite(float(board[1][1].split()[0]))
