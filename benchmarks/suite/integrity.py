@@ -3,7 +3,8 @@
 Every finished trial records in ``trials.csv`` how many rows it wrote (``n_rows``) and a
 checksum of them (``checksum``: SHA-256 over the rows' text, see :func:`checksum`). Reading a
 folder back, a finished trial is *intact* when its rows in ``results.csv`` decode, number
-``n_rows``, repeat no checkpoint and give the same checksum. ``smembed suite report`` refuses a
+``n_rows``, repeat no row key (checkpoint, and draw for the band's rows) and give the same
+checksum. ``smembed suite report`` refuses a
 folder with a damaged trial (exit 2, one line naming the trial and the file); ``smembed suite
 run --resume`` re-runs exactly the damaged trials, after keeping a copy of the damaged file.
 
@@ -173,7 +174,9 @@ def verify(results: Table, trials: Table) -> Verdict:
             count = t.get("n_rows")
             damage(tid, f"{trials.path.name}: trial {tid} records no row count ({count!r})")
             continue
-        twice = [c for c, n in Counter(r.get("checkpoint", "") for r in rows).items() if n > 1]
+        # (checkpoint, draw): the band's draws share a checkpoint (trial.row_key)
+        keys = Counter((r.get("checkpoint", ""), r.get("draw", "")) for r in rows)
+        twice = [k[0] + (f" (draw {k[1]})" if k[1] else "") for k, n in keys.items() if n > 1]
         if len(rows) != expected:
             damage(tid, f"{name}: trial {tid} has {len(rows)} rows; trials.csv records {expected}")
         elif twice:
