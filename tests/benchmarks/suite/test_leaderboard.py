@@ -85,9 +85,15 @@ def write_folder(folder, rows, trials, suite_file=TINY_V1):
         w = csv.DictWriter(f, fieldnames=columns)
         w.writeheader()
         w.writerows(rows)
+    from smembed.benchmarks.suite.integrity import checksum
     from smembed.benchmarks.suite.runner import write_trials
 
-    write_trials(folder, trials)
+    # each trial records its rows' count and checksum, as a real run's trials.csv does
+    recorded = {}
+    for tid, t in trials.items():
+        mine = [r for r in rows if r["trial"] == tid]
+        recorded[tid] = {"n_rows": len(mine), "checksum": checksum(mine), **t}
+    write_trials(folder, recorded)
     (folder / "run.json").write_text(json.dumps({"suite": "tiny-comp-v1", "planned": len(trials)}))
     return folder
 
