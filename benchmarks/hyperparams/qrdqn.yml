@@ -4,9 +4,9 @@ GridWorld-v0:
   n_timesteps: 20000
   policy: MlpPolicy
   learning_starts: 1000
-  exploration_fraction: 0.5
-  train_freq: 1
-  target_update_interval: 500
+  exploration_fraction: 0.3
+  train_freq: 4
+  target_update_interval: 100
   learning_rate: 0.001
   gamma: 0.95
   policy_kwargs: "dict(n_quantiles=25)"

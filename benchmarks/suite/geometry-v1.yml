@@ -1,0 +1,97 @@
+# The geometry suite, version 1: at matched competence, whose policies know more geometry, on
+# which worlds? Format: docs/suite.md. A changed experiment, budget or measure is a new version.
+# Budgets are the smallest that made every learner competent (quality >= competence at the final
+# checkpoint) in at least 4 of 5 seeds in tuning (/work/wt/tune-findings.md has the numbers);
+# hyperparameters are benchmarks/hyperparams/<algo>.yml's GridWorld-v0 / RovingEye entries.
+name: geometry
+version: 1
+seeds: 5
+# Learners; `smembed suite run --algos` may name any other registry name or package.module:Class.
+algorithms: [lspi, dqn, qrdqn, ppo, a2c, trpo]
+# Algorithm families share a training budget unless the algorithm has its own key (LSPI's budget
+# is its number of samples).
+families:
+  lspi: [lspi]
+  value: [dqn, qrdqn]
+  policy: [ppo, a2c, trpo]
+# Embedding checkpoints per learner, evenly spaced, besides the untrained and the final policy
+# (LSPI: one per policy iteration).
+checkpoints: 10
+# Error columns of the embedding report that are scored; the first is the geometry score's.
+measures: [graded_error, procrustes_error]
+# The optimal-policy band: optimal policies with random tie-breaks, on the same starts.
+band: {policies: 20}
+# What --quick runs: fewer experiments and seeds, budgets scaled down (at 0.5 the grid learners
+# below are mostly not yet competent: --quick checks that the machinery runs, not the verdict).
+quick:
+  experiments: [grid/open, eye/ballistic]
+  algorithms: [lspi, ppo, a2c]
+  seeds: 2
+  budget_scale: 0.5
+experiments:
+  grid/open:
+    description: 10 x 10, no walls, goal in a corner
+    env: GridWorld-v0
+    env_kwargs: {layout: open}
+    starts: all
+    quality: optimality
+    competence: 0.9
+    budget: {lspi: 4000, value: 15000, ppo: 12000, a2c: 12000, trpo: 14000}
+  grid/four-rooms:
+    description: Sutton, Precup & Singh's four rooms (11 x 11)
+    env: GridWorld-v0
+    env_kwargs: {layout: four-rooms}
+    starts: all
+    quality: optimality
+    competence: 0.9
+    budget: {lspi: 6000, value: 15000, ppo: 16000, a2c: 15000, trpo: 20000}
+  grid/barrier:
+    description: a wall between cells adjacent in the world (the paper's Figure 2)
+    env: GridWorld-v0
+    env_kwargs: {layout: barrier}
+    starts: all
+    quality: optimality
+    competence: 0.9
+    budget: {lspi: 4000, value: 15000, ppo: 20000, a2c: 15000, trpo: 24000}
+  grid/u-maze:
+    description: a U-shaped corridor
+    env: GridWorld-v0
+    env_kwargs: {layout: u-maze}
+    starts: all
+    quality: optimality
+    competence: 0.9
+    budget: {lspi: 4000, value: 15000, ppo: 20000, a2c: 15000, trpo: 24000}
+  grid/open-8:
+    description: the open grid with 8 moves (diagonals)
+    env: GridWorld-v0
+    env_kwargs: {layout: open, n_actions: 8}
+    starts: all
+    quality: optimality
+    competence: 0.9
+    budget: {lspi: 8000, value: 15000, ppo: 12000, a2c: 12000, trpo: 20000}
+  eye/china-16:
+    description: RovingEye on china.jpg, 16 discrete moves
+    env: RovingEye-v0
+    env_kwargs: {action_type: discrete16}
+    starts: 48
+    quality: normalized_score
+    competence: 0.9
+    budget: {value: 16000, policy: 16000}
+    skip:
+      lspi: LSPI's tabular and RBF features do not scale to 784-pixel eye observations
+  eye/china-continuous:
+    description: RovingEye on china.jpg, continuous moves of up to 5 px per coordinate
+    env: RovingEye-v0
+    env_kwargs: {action_type: continuous}
+    starts: 48
+    quality: normalized_score
+    competence: 0.9
+    budget: {policy: 16000}
+  eye/ballistic:
+    description: RovingEye on china.jpg, one jump per episode
+    env: RovingEyeBallistic-v0
+    env_kwargs: {}
+    starts: 48
+    quality: normalized_score
+    competence: 0.9
+    budget: {policy: 10000}
