@@ -21,13 +21,14 @@ checkpoints: 10
 measures: [graded_error, procrustes_error]
 # The optimal-policy band: optimal policies with random tie-breaks, on the same starts.
 band: {policies: 20}
-# What --quick runs: fewer experiments and seeds, budgets scaled down (at 0.5 the grid learners
-# below are mostly not yet competent: --quick checks that the machinery runs, not the verdict).
+# What --quick runs: fewer experiments, learners and seeds at the full budgets (scaled down, the
+# learners are not yet competent and the quick run would show no geometry at competence; these
+# three are the cheapest: about 2-3 CPU-minutes in all).
 quick:
-  experiments: [grid/open, eye/ballistic]
+  experiments: [grid/open, grid/four-rooms, eye/ballistic]
   algorithms: [lspi, ppo, a2c]
   seeds: 2
-  budget_scale: 0.5
+  budget_scale: 1.0
 experiments:
   grid/open:
     description: 10 x 10, no walls, goal in a corner
@@ -44,7 +45,7 @@ experiments:
     starts: all
     quality: optimality
     competence: 0.9
-    budget: {lspi: 6000, value: 15000, ppo: 16000, a2c: 15000, trpo: 20000}
+    budget: {lspi: 6000, dqn: 15000, qrdqn: 25000, ppo: 16000, a2c: 15000, trpo: 20000}
   grid/barrier:
     description: a wall between cells adjacent in the world (the paper's Figure 2)
     env: GridWorld-v0
@@ -60,7 +61,11 @@ experiments:
     starts: all
     quality: optimality
     competence: 0.9
-    budget: {lspi: 4000, value: 15000, ppo: 20000, a2c: 15000, trpo: 24000}
+    budget: {lspi: 4000, dqn: 20000, qrdqn: 15000, ppo: 20000, a2c: 15000, trpo: 24000}
+    # DQN stalled at SPL 0.55 in 1 of 3 seeds with 15k steps and 30 % exploration; with 20k,
+    # 50 % exploration and batch 64 it reached 1.0 in 3 of 3.
+    hyperparams:
+      dqn: {exploration_fraction: 0.5, batch_size: 64}
   grid/open-8:
     description: the open grid with 8 moves (diagonals)
     env: GridWorld-v0
