@@ -6,6 +6,16 @@ GridWorld-v0:
   learning_rate: 0.002
   ent_coef: 0.01
   gamma: 0.95
+# RovingEye-v0 (16 moves): PPO's 16 envs and pooled eye (ppo.yml); gamma 0.9 is the env's
+# score_discount. Without it A2C ran 1 env x 5 steps: ~74 s a trial at 16k steps in the v0 suite.
+RovingEye-v0:
+  n_timesteps: 16000
+  policy: MlpPolicy
+  n_envs: 16
+  n_steps: 8
+  gamma: 0.9
+  ent_coef: 0.01
+  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=PooledEyeExtractor)"
 default:
   n_timesteps: 50000
   policy: MlpPolicy

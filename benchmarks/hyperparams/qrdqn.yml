@@ -10,6 +10,15 @@ GridWorld-v0:
   learning_rate: 0.001
   gamma: 0.95
   policy_kwargs: "dict(n_quantiles=25)"
+# RovingEye-v0 (16 moves): 25 quantiles and PPO's pooled eye (ppo.yml); without this entry SB3's
+# 200 quantiles on the 784 raw pixels cost ~310 s a trial at 16k steps in the v0 suite.
+RovingEye-v0:
+  n_timesteps: 16000
+  policy: MlpPolicy
+  learning_starts: 1000
+  train_freq: 4
+  gamma: 0.9
+  policy_kwargs: "dict(n_quantiles=25, net_arch=[128, 128], features_extractor_class=PooledEyeExtractor)"
 default:
   n_timesteps: 50000
   policy: MlpPolicy
