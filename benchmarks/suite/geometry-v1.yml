@@ -1,8 +1,9 @@
 # The geometry suite, version 1: at matched competence, whose policies know more geometry, on
 # which worlds? Format: docs/suite.md. A changed experiment, budget or measure is a new version.
-# Budgets are the smallest that made every learner competent (quality >= competence at the final
-# checkpoint) in at least 4 of 5 seeds in tuning (/work/wt/tune-findings.md has the numbers);
-# hyperparameters are benchmarks/hyperparams/<algo>.yml's GridWorld-v0 / RovingEye entries.
+# GridWorld budgets: about the smallest with which every learner ended competent (SPL >= 0.9 at
+# the final checkpoint) in tuning runs of 5 seeds (PPO, A2C, TRPO, LSPI) or 3 (DQN, QR-DQN),
+# with the hyperparameters of benchmarks/hyperparams/<algo>.yml. RovingEye budgets are v0's:
+# there most learners do not reach 0.9 of the oracle's margin (reported as "competent k of n").
 name: geometry
 version: 1
 seeds: 5
