@@ -3,7 +3,7 @@
 # A feature extractor for SB3 policies on RovingEye's eye images (agents/extractors.py).
 from smembed.agents.extractors import PooledEyeExtractor
 
-# LSPI and its basis functions (agents/lspi.py, agents/features.py).
+# LSPI and its basis functions (agents/lspi/, agents/features.py).
 from smembed.agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
 from smembed.agents.lspi import LSPI, LinearQPolicy, Samples
 

@@ -193,7 +193,8 @@ def test_do_one_update_is_one_policy_iteration():
     actions = model._next_actions(design, w)
     steps, updates = model.num_timesteps, model._n_updates
     new_actions, seconds = model._do_one_update(actions, 0.0, 0.0)
-    assert (model.num_timesteps, model._n_updates) == (steps + 1, updates + 1) and seconds >= 0
+    assert (model.num_timesteps, model._n_updates) == (steps + 1, updates + 1)
+    assert model.logger.name_to_value["time/lstdq_s"] == seconds > 0  # the time it recorded
     np.testing.assert_allclose(model.policy.w, model._lstdq(design, actions), rtol=1e-12)
     np.testing.assert_array_equal(new_actions, model._next_actions(design, model.policy.w))
     assert model.converged == bool(np.all(new_actions == actions))  # tol=0: only a fixed point
@@ -471,3 +472,15 @@ def test_policy_is_a_sb3_policy():
     with pytest.raises(ValueError, match="weights must have shape"):
         model.policy.set_weights(np.zeros(3))
     assert sp.issparse(model.basis.features(np.array([0]), [0]))
+
+
+def test_the_names_of_the_single_module_still_import():
+    """``agents/lspi.py`` became a package (issue 24); its former names and paths still resolve."""
+    import smembed.agents.lspi as package
+    from smembed.agents.lspi import buffers, lspi, lstdq, policies
+    from smembed.agents.registry import algorithm_name, resolve_algorithm
+
+    assert package.LSPI is lspi.LSPI is LSPI and package.LinearQPolicy is policies.LinearQPolicy
+    assert package.Samples is buffers.Samples and package.DENSE_FRACTION is lstdq.DENSE_FRACTION
+    assert {"greedy_actions", "tie_atol", "ENCODE_CHUNK", "SAMPLING_MODES"} <= set(package.__all__)
+    assert resolve_algorithm("smembed.agents.lspi:LSPI") is LSPI and algorithm_name(LSPI) == "lspi"

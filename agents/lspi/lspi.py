@@ -5,22 +5,22 @@ Lagoudakis & Parr, "Least-Squares Policy Iteration", JMLR 4:1107-1149, 2003
 Miikkulainen & Kuipers, ICDL 2011) improves its GridWorld policy with LSPI and plots the
 embedding error against policy iteration; here every policy iteration is one SB3 callback step,
 so checkpoints, TensorBoard curves and the embedding callback see each one.
+
+The algorithm (sampling, the policy-iteration loop, SB3's plumbing) is here; its policy is in
+:mod:`~smembed.agents.lspi.policies`, its samples in :mod:`~smembed.agents.lspi.buffers` and the
+LSTDQ system in :mod:`~smembed.agents.lspi.lstdq`, as SB3 keeps ``dqn/dqn.py`` and
+``dqn/policies.py`` apart.
 """
 
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
@@ -28,272 +28,20 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
-from stable_baselines3.common.utils import is_vectorized_observation
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from smembed._checks import Int, OneOf, Real, check
 from smembed._timing import timed
 from smembed.agents.features import BasisFunction, make_features
+from smembed.agents.lspi.buffers import SampleBuffer, Samples
+from smembed.agents.lspi.lstdq import Design, lstdq, next_actions, prepare
+from smembed.agents.lspi.policies import LinearQPolicy, greedy_actions, tie_atol
 
-__all__ = ["LSPI", "LinearQPolicy", "Samples"]
+__all__ = ["LSPI", "SAMPLING_MODES"]
 
 SelfLSPI = TypeVar("SelfLSPI", bound="LSPI")
 
-#: Above this fraction of non-zeros the LSTDQ matrix is solved densely (LAPACK), below it
-#: with a sparse LU (SuperLU).
-DENSE_FRACTION = 0.05
-#: Observations buffered before :meth:`BasisFunction.encode` compacts them (bounds the memory
-#: of large observations such as GridWorld's one-hot variant).
-ENCODE_CHUNK = 4096
 SAMPLING_MODES = ("auto", "uniform", "random-walk")
-
-
-def greedy_actions(
-    q: npt.NDArray[np.float64],
-    priority: npt.NDArray[np.float64],
-    tie_tol: float,
-    atol: float = 0.0,
-) -> npt.NDArray[np.int64]:
-    """Greedy action indices with deterministic tie-breaking.
-
-    Actions whose value is within ``tie_tol * |max| + atol`` of a row's maximum are tied; among
-    them the one with the highest ``priority`` wins.
-
-    Parameters
-    ----------
-    q : ndarray of shape (n, n_actions)
-        Action values.
-    priority : ndarray of shape (n, n_actions)
-        Tie-breaking scores.
-    tie_tol : float
-        Relative tolerance.
-    atol : float, default=0.0
-        Absolute tolerance.
-
-    Returns
-    -------
-    ndarray of int, shape (n,)
-    """
-    best = q.max(axis=1, keepdims=True)
-    tied = q >= best - (tie_tol * np.abs(best) + atol)
-    out: npt.NDArray[np.int64] = np.where(tied, priority, -np.inf).argmax(axis=1)
-    return out
-
-
-def tie_atol(weights: npt.NDArray[np.float64]) -> float:
-    """Absolute tie tolerance for :func:`greedy_actions`: ``1e-12 * max |w|`` (0 without weights).
-
-    Near a value of 0 the relative ``tie_tol`` vanishes; this keeps rounding noise there tied.
-    """
-    return 1e-12 * float(np.abs(weights).max()) if weights.size else 0.0
-
-
-class LinearQPolicy(BasePolicy):
-    """Greedy policy of a linear Q-function ``Q(s, a) = phi(s, a) . w``.
-
-    The weights ``w`` and the tie-breaking scores ``u`` are buffers of this module, so SB3's
-    ``save``/``load`` store them in the zip file's ``policy.pth``.
-
-    Tie-breaking: actions within ``tie_tol * |max Q|`` of the best are tied, and the tied action
-    with the largest ``phi(s, a) . u`` is taken, where ``u`` is a fixed standard-normal vector
-    drawn from the algorithm's seed. With tabular features this is a uniformly random choice
-    among the (near-)best actions, drawn once per state: deterministic, reproducible from the
-    seed, and biased toward no direction. Breaking ties by the lowest action index instead
-    would make every GridWorld path "all norths, then all wests", sequences that DTW cannot
-    tell apart. Without a tolerance, equally good actions are ranked by estimation artefacts
-    (the ridge term shrinks each value by ``n / (n + ridge)`` per step, ``n`` the sample count)
-    and by rounding, not by a draw the seed controls.
-
-    Parameters
-    ----------
-    observation_space : gymnasium.spaces.Space
-    action_space : gymnasium.spaces.Discrete
-    basis : BasisFunction
-        The features ``phi``.
-    tie_tol : float, default=1e-3
-        Relative tolerance under which action values count as tied.
-    **kwargs
-        Passed to :class:`stable_baselines3.common.policies.BasePolicy`.
-    """
-
-    weights: th.Tensor
-    tie_scores: th.Tensor
-
-    def __init__(
-        self,
-        observation_space: spaces.Space[Any],
-        action_space: spaces.Space[Any],
-        basis: BasisFunction,
-        tie_tol: float = 1e-3,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(observation_space, action_space, **kwargs)
-        self.basis = basis
-        self.tie_tol = float(tie_tol)
-        self.register_buffer("weights", th.zeros(basis.n_features, dtype=th.float64))
-        self.register_buffer("tie_scores", th.zeros(basis.n_features, dtype=th.float64))
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(basis=self.basis, tie_tol=self.tie_tol)
-        return data
-
-    @property
-    def w(self) -> npt.NDArray[np.float64]:
-        """The weights as a numpy array of shape (n_features,) (a copy when not on the CPU)."""
-        out: npt.NDArray[np.float64] = self.weights.detach().cpu().numpy()
-        return out
-
-    def set_weights(self, weights: npt.ArrayLike) -> None:
-        """Replace the weights; ``weights`` has shape (n_features,)."""
-        w = th.as_tensor(np.asarray(weights, dtype=np.float64), device=self.weights.device)
-        if w.shape != self.weights.shape:
-            raise ValueError(
-                f"weights must have shape {tuple(self.weights.shape)}; got {tuple(w.shape)}."
-            )
-        self.weights.copy_(w)
-
-    def greedy(
-        self, encoded: npt.NDArray[Any], weights: npt.NDArray[np.float64] | None = None
-    ) -> npt.NDArray[np.int64]:
-        """Greedy action indices (``0..n - 1``) of encoded observations, shape (n,)."""
-        w = self.w if weights is None else weights
-        q = self.basis.q_values(encoded, w)
-        priority = self.basis.q_values(encoded, self.tie_scores.detach().cpu().numpy())
-        atol = tie_atol(w)
-        return greedy_actions(q, priority, self.tie_tol, atol)
-
-    def _encode_batch(self, observation: Any) -> tuple[npt.NDArray[Any], bool]:
-        if isinstance(observation, dict):
-            raise TypeError("LinearQPolicy takes array observations, not dicts.")
-        obs = np.asarray(observation)
-        vectorized = is_vectorized_observation(obs, self.observation_space)
-        return self.basis.encode(obs if vectorized else obs[None]), vectorized
-
-    def q_values(self, observation: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """Return the action values of a batch of observations, shape (n, n_actions)."""
-        encoded, _ = self._encode_batch(observation)
-        return self.basis.q_values(encoded, self.w)
-
-    def predict(
-        self,
-        observation: Any,
-        state: tuple[npt.NDArray[Any], ...] | None = None,
-        episode_start: npt.NDArray[Any] | None = None,
-        deterministic: bool = False,
-    ) -> tuple[npt.NDArray[Any], tuple[npt.NDArray[Any], ...] | None]:
-        """Greedy actions for an observation or a batch (SB3's signature).
-
-        The policy is greedy either way: ``deterministic`` is accepted for compatibility.
-        Returns actions of shape (n,) for a batch, a 0-d array for a single observation.
-        """
-        encoded, vectorized = self._encode_batch(observation)
-        actions = self.greedy(encoded) + self.basis._action_start
-        return (actions if vectorized else actions[0]), state
-
-    def _predict(self, observation: Any, deterministic: bool = False) -> th.Tensor:
-        obs = observation.cpu().numpy() if isinstance(observation, th.Tensor) else observation
-        actions = self.greedy(self.basis.encode(obs)) + self.basis._action_start
-        return th.as_tensor(actions, device=self.weights.device)
-
-    def forward(self, observation: Any, deterministic: bool = True) -> th.Tensor:
-        """Greedy actions of a batch of observations as a tensor."""
-        return self._predict(observation, deterministic)
-
-
-@dataclass
-class Samples:
-    """A batch of transitions, with observations as the basis encodes them.
-
-    Attributes
-    ----------
-    observations : ndarray of shape (n, ...)
-        ``basis.encode`` of the observations before each action.
-    actions : ndarray of int, shape (n,)
-        Action indices ``0..n_actions - 1``.
-    rewards : ndarray of float, shape (n,)
-    next_observations : ndarray of shape (n, ...)
-        ``basis.encode`` of the observations after each action.
-    terminated : ndarray of bool, shape (n,)
-        True where the episode terminated (not where it was truncated): LSTDQ takes
-        ``phi(s', a') = 0`` there.
-    """
-
-    observations: npt.NDArray[Any]
-    actions: npt.NDArray[np.int64]
-    rewards: npt.NDArray[np.float64]
-    next_observations: npt.NDArray[Any]
-    terminated: npt.NDArray[np.bool_]
-
-    def __len__(self) -> int:
-        return len(self.actions)
-
-
-@dataclass
-class _Design:
-    """What LSTDQ needs from a batch of samples, computed once per batch.
-
-    Identical transitions are merged and weighted by their counts (A and b are sums over
-    samples, so this is exact), and each distinct non-terminal next observation appears once.
-    """
-
-    base: sp.csr_matrix  # ridge I + Phi^T C Phi, shape (k, k)
-    b: npt.NDArray[np.float64]  # Phi^T C r, shape (k,)
-    coupling: sp.csr_matrix  # Phi^T C G, shape (k, n_next): G maps merged rows to next states
-    next_observations: npt.NDArray[Any]  # distinct non-terminal next observations (n_next, ...)
-    next_priority: npt.NDArray[np.float64]  # tie scores there, shape (n_next, n_actions)
-    n_distinct: int
-    # diag(base) when base is diagonal (features never share a sample, as tabular ones), else None
-    diagonal: npt.NDArray[np.float64] | None
-
-
-def _merge_rows(*columns: npt.NDArray[Any]) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-    """Return the first index of each distinct row of the stacked columns, and the inverse."""
-    table = np.ascontiguousarray(
-        np.column_stack([np.asarray(c).reshape(len(c), -1).astype(np.float64) for c in columns])
-    )
-    keys = table.view(np.dtype((np.void, table.dtype.itemsize * table.shape[1]))).reshape(-1)
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    return first.astype(np.int64), inverse.reshape(-1).astype(np.int64)
-
-
-class _SampleBuffer:
-    """Transitions as they are collected; observations encoded every :data:`ENCODE_CHUNK`."""
-
-    def __init__(self, n: int, encode: Callable[[npt.NDArray[Any]], npt.NDArray[Any]]):
-        self.encode = encode
-        self.actions = np.empty(n, dtype=np.int64)
-        self.rewards = np.empty(n, dtype=np.float64)
-        self.terminated = np.empty(n, dtype=bool)
-        self.raw: tuple[list[Any], list[Any]] = ([], [])
-        self.encoded: tuple[list[npt.NDArray[Any]], list[npt.NDArray[Any]]] = ([], [])
-
-    def add(self, i: int, obs: Any, action: int, reward: Any, next_obs: Any, term: Any) -> None:
-        """Store transition ``i``."""
-        self.raw[0].append(obs)
-        self.raw[1].append(next_obs)
-        self.actions[i] = action
-        self.rewards[i] = float(reward)
-        self.terminated[i] = bool(term)
-        if len(self.raw[0]) == ENCODE_CHUNK:
-            self._flush()
-
-    def _flush(self) -> None:
-        for raw, encoded in zip(self.raw, self.encoded, strict=True):
-            if raw:
-                encoded.append(self.encode(np.asarray(raw)))
-                raw.clear()
-
-    def samples(self) -> Samples:
-        """Return the batch (after the last :meth:`add`)."""
-        self._flush()
-        return Samples(
-            observations=np.concatenate(self.encoded[0]),
-            actions=self.actions,
-            rewards=self.rewards,
-            next_observations=np.concatenate(self.encoded[1]),
-            terminated=self.terminated,
-        )
 
 
 class LSPI(BaseAlgorithm):
@@ -467,7 +215,7 @@ class LSPI(BaseAlgorithm):
         self.converged = False
         self._rng = np.random.default_rng(seed)
         self._tie_seed = int(self._rng.integers(2**63 - 1))
-        self._design: _Design | None = None
+        self._design: Design | None = None
         if seed is not None and self.env is not None:
             self.action_space.seed(seed)
             self.env.seed(seed)
@@ -571,7 +319,7 @@ class LSPI(BaseAlgorithm):
         explore = (rng.random(n_samples) < epsilon).tolist() if epsilon < 1 else None
         reset_seed = int(rng.integers(2**31 - 1))
         act = self._actor(random_actions, explore)
-        out = _SampleBuffer(n_samples, self.basis.encode)
+        out = SampleBuffer(n_samples, self.basis.encode)
         if mode == "uniform":
             poses = np.asarray(env.unwrapped.evaluation_starts())  # type: ignore[attr-defined]
             starts = [poses[i] for i in rng.integers(len(poses), size=n_samples)]
@@ -603,7 +351,7 @@ class LSPI(BaseAlgorithm):
         starts: list[npt.NDArray[Any]],
         reset_seed: int,
         act: Callable[[int, Any], int],
-        out: _SampleBuffer,
+        out: SampleBuffer,
     ) -> None:
         """``sampling="uniform"``: one transition from each start pose (``reset(options=...)``)."""
         assert self.basis is not None
@@ -620,7 +368,7 @@ class LSPI(BaseAlgorithm):
         n_samples: int,
         reset_seed: int,
         act: Callable[[int, Any], int],
-        out: _SampleBuffer,
+        out: SampleBuffer,
     ) -> None:
         """``sampling="random-walk"``: consecutive transitions of episodes, reset at their end."""
         assert self.basis is not None
@@ -632,70 +380,22 @@ class LSPI(BaseAlgorithm):
             out.add(i, obs, a, reward, next_obs, term)
             obs = reset()[0] if (term or trunc) else next_obs
 
-    # -- LSTDQ ---------------------------------------------------------------------------------
-    def _prepare(self, samples: Samples) -> _Design:
+    # -- LSTDQ (agents/lspi/lstdq.py) ---------------------------------------------------------
+    def _prepare(self, samples: Samples) -> Design:
         """Merge identical transitions and build the iteration-independent parts of A and b."""
         assert self.basis is not None
-        first, inverse = _merge_rows(
-            samples.observations,
-            samples.actions,
-            samples.rewards,
-            samples.next_observations,
-            samples.terminated,
-        )
-        counts = np.bincount(inverse, minlength=len(first)).astype(np.float64)
-        x, a = samples.observations[first], samples.actions[first]
-        r, term = samples.rewards[first], samples.terminated[first]
-        phi = self.basis.features(x, a + self.basis._action_start)
-        weighted = sp.csr_matrix(phi.T.multiply(counts[None, :]))  # Phi^T C, shape (k, m)
-        k = self.basis.n_features
-        base = sp.csr_matrix(self.ridge * sp.identity(k, format="csr") + weighted @ phi)
-        b = np.asarray(weighted @ r).reshape(-1)
-        live = np.flatnonzero(~term)
-        nxt = samples.next_observations[first][live]
-        if len(live):
-            rep, which = _merge_rows(nxt)
-            next_obs = nxt[rep]
-        else:
-            which = np.zeros(0, dtype=np.int64)
-            next_obs = nxt
-        g = sp.csr_matrix((np.ones(len(live)), (live, which)), shape=(len(first), len(next_obs)))
-        coupling = sp.csr_matrix(weighted @ g)
-        priority = self.basis.q_values(next_obs, self.policy.tie_scores.cpu().numpy())
-        diag = base.diagonal()
-        is_diagonal = base.nnz == np.count_nonzero(diag)
-        return _Design(
-            base, b, coupling, next_obs, priority, len(first), diag if is_diagonal else None
-        )
+        return prepare(samples, self.basis, self.ridge, self.policy.tie_scores.cpu().numpy())
 
-    def _next_actions(self, design: _Design, w: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+    def _next_actions(self, design: Design, w: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
         assert self.basis is not None
-        q = self.basis.q_values(design.next_observations, w)
-        atol = tie_atol(w)
-        return greedy_actions(q, design.next_priority, self.tie_tol, atol)
+        return next_actions(design, self.basis, w, self.tie_tol)
 
     def _lstdq(
-        self, design: _Design, next_actions: npt.NDArray[np.int64]
+        self, design: Design, next_actions: npt.NDArray[np.int64]
     ) -> npt.NDArray[np.float64]:
         """Weights of the Q-function of the policy that takes ``next_actions`` at next states."""
         assert self.basis is not None
-        phi_next = self.basis.features(
-            design.next_observations, next_actions + self.basis._action_start
-        )
-        a = sp.csr_matrix(design.base - self.gamma * (design.coupling @ phi_next))
-        if design.diagonal is None:
-            return _solve(a, design.b)
-        # base is diagonal, so a feature j that no phi(s', pi(s')) uses couples to nothing but
-        # the used ones J: solve the J block, then each other weight by one division (exact).
-        used = np.unique(phi_next.indices)
-        w = np.zeros(len(design.b))
-        w[used] = _solve(sp.csr_matrix(a[used][:, used]), design.b[used])
-        rest = np.ones(len(w), dtype=bool)
-        rest[used] = False
-        diag = design.diagonal[rest]
-        rhs = design.b[rest] - a[rest][:, used] @ w[used]
-        w[rest] = np.divide(rhs, diag, out=np.zeros_like(rhs), where=diag != 0)
-        return w
+        return lstdq(design, self.basis, self.gamma, next_actions)
 
     # -- learning ------------------------------------------------------------------------------
     def learn(
@@ -782,7 +482,7 @@ class LSPI(BaseAlgorithm):
         self._record(weight_change, relative_change, policy_changes, collect_s, prepare_s, lstdq_s)
         return new_actions, lstdq_s
 
-    def _current_design(self) -> _Design:
+    def _current_design(self) -> Design:
         assert self._design is not None, "collect a batch first (_collect)"
         return self._design
 
@@ -819,27 +519,6 @@ class LSPI(BaseAlgorithm):
         log("time/lstdq_s", lstdq_s)
         log("time/time_elapsed", (time.time_ns() - self.start_time) / 1e9)
         log("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-
-
-def _solve(a: sp.csr_matrix, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """Solve ``a x = b``: sparse LU, or LAPACK when ``a`` is dense; least squares if singular."""
-    k = a.shape[0]
-    if a.nnz > DENSE_FRACTION * k * k:
-        dense = a.toarray()
-        try:
-            out: npt.NDArray[np.float64] = scipy.linalg.solve(dense, b, check_finite=False)
-        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
-            warnings.warn("LSTDQ matrix is singular; using least squares.", stacklevel=3)
-            out = np.linalg.lstsq(dense, b, rcond=None)[0]
-        return out
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", spla.MatrixRankWarning)
-            out = spla.splu(a.tocsc()).solve(b)
-    except (RuntimeError, spla.MatrixRankWarning):
-        warnings.warn("LSTDQ matrix is singular; using least squares (LSQR).", stacklevel=3)
-        out = spla.lsqr(a, b, atol=1e-14, btol=1e-14)[0]
-    return out
 
 
 def _check_hyperparameters(**p: Any) -> None:
