@@ -77,8 +77,10 @@ def test_every_measure_is_logged_under_its_tag(open_env):
     logged = report.to_dict()
     for m in MEASURES:
         assert m.tag.split("/")[0] in ("embedding", "policy")
-        assert logged[m.tag] == report.measures[m.name]
-    assert 0 < report.coverage < 1 and report.error_reached is not None
+        assert logged[m.tag] == report.measures[m.name]  # a KeyError if a measure were None
+    # Every start in the left half (columns 0..4) reaches the goal, none in the right half.
+    assert report.coverage == pytest.approx(np.mean(report.poses[:, 1] < 5))
+    assert report.coverage == pytest.approx(49 / 99)
 
 
 def test_graded_none_and_bad_graded_name(open_env):

@@ -1,6 +1,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from scipy.spatial import procrustes as scipy_procrustes
 
 from smembed import envs  # noqa: F401  (registers GridWorld-v0)
 from smembed.embedding import (
@@ -57,7 +58,14 @@ def test_report_contents_and_logging_dict(optimal_report):
     assert r.points.shape == (99, 2) and r.aligned_points.shape == (99, 2)
     assert r.poses.shape == (99, 2) and r.distances.shape == (99, 99)
     assert r.eigenvalues.shape == (10,) and r.weights.sum() == pytest.approx(1.0)
-    assert 0 <= r.negative_share <= 1 and 0 <= r.procrustes_error <= 1
+    # The spectrum, the negative share and the error are those of the report's own matrix and
+    # points: recomputed here with a full eigh and scipy's Procrustes.
+    centring = np.eye(99) - 1 / 99
+    spectrum = np.linalg.eigvalsh(-0.5 * centring @ r.distances**2 @ centring)
+    np.testing.assert_allclose(r.eigenvalues, spectrum[::-1][:10], atol=1e-8 * spectrum.max())
+    ends = np.concatenate([spectrum[-10:], spectrum[:10]])
+    assert r.negative_share == pytest.approx(-ends[ends < 0].sum() / np.abs(ends).sum())
+    assert r.procrustes_error == pytest.approx(scipy_procrustes(r.poses, r.points)[2])
     assert r.mean_length == pytest.approx(np.mean(r.poses.sum(axis=1)))  # Manhattan to (0, 0)
     assert r.mean_score == pytest.approx(np.mean(0.9 ** (r.poses.sum(axis=1) - 1)))
     assert set(r.timings) == {"rollout", "distances", "mds", "procrustes", "measures", "total"}

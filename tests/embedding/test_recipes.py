@@ -5,6 +5,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+from scipy.spatial import procrustes as scipy_procrustes
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from smembed.embedding import RandomPolicy, evaluate
@@ -82,7 +83,10 @@ def test_the_dozen_line_how_to_runs_as_written():
         exec(recipe, namespace)
         exec(next(b for b in blocks if "evaluate(" in b), namespace)
         report = namespace["report"]
-        assert report.n_points == 36 and 0.0 <= report.procrustes_error <= 1.0
+        starts = [(r, c) for r in range(3) for c in range(12)]  # the adapter's evaluation_starts
+        np.testing.assert_array_equal(report.poses, starts)
+        disparity = scipy_procrustes(report.poses, report.points)[2]
+        assert report.procrustes_error == pytest.approx(disparity)
         env = gym.make("MyCliffWalking-v0")
         sb3_check_env(env)
         assert not env.unwrapped.guesses_success
