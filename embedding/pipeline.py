@@ -368,41 +368,59 @@ def embed_distances(
     """
     timings = {} if timings is None else timings
     warnings = [] if warnings is None else warnings
-    if mds not in MDS_METHODS:
-        raise ValueError(f"mds must be one of {MDS_METHODS}; got {mds!r}.")
     d = check_distance_matrix(distances)
     p = _check_poses(poses, d.shape[0])
-    t0 = time.perf_counter()
-    fitted: ClassicalMDS | LandmarkMDS
+    with timed(timings, "mds"):
+        fitted = _fit_mds(
+            d, mds, n_components, n_spectrum, solver, n_landmarks, landmark_method, seed
+        )
+    warnings.extend(_distance_warnings(d))
+    report = _report(fitted, p, method, n_components, timings, warnings)
+    report.distances = d
+    report.measures["aliased_share"] = aliased_share(d, p)
+    return report
+
+
+def _fit_mds(
+    d: npt.NDArray[np.float64],
+    mds: str,
+    n_components: int,
+    n_spectrum: int,
+    solver: str,
+    n_landmarks: int | None,
+    landmark_method: str,
+    seed: int | None,
+) -> ClassicalMDS | LandmarkMDS:
+    """Fit :func:`embed_distances`'s ``mds`` to the distance matrix ``d``."""
+    if mds not in MDS_METHODS:
+        raise ValueError(f"mds must be one of {MDS_METHODS}; got {mds!r}.")
     if mds == "landmark":
-        fitted = LandmarkMDS(
+        return LandmarkMDS(
             n_components,
             n_landmarks=n_landmarks,
             landmark_method=landmark_method,
             n_spectrum=n_spectrum,
             seed=seed,
         ).fit_distances(d)
-    else:
-        fitted = ClassicalMDS(n_components, n_spectrum=n_spectrum, solver=solver).fit(d)
-    timings["mds"] = time.perf_counter() - t0
+    return ClassicalMDS(n_components, n_spectrum=n_spectrum, solver=solver).fit(d)
+
+
+def _distance_warnings(d: npt.NDArray[np.float64]) -> list[str]:
+    """Say when every distance is 0, or how many pairs of starts are at distance 0."""
     n = d.shape[0]
     off = ~np.eye(n, dtype=bool)
     if not np.any(d[off] > 0):
-        warnings.append(
+        return [
             "all trajectories identical: every distance is 0, the embedding has no spread and "
             "procrustes_error is 1.0 by definition."
-        )
-    else:
-        zero_pairs = int(np.sum(d[off] == 0)) // 2
-        if zero_pairs:
-            warnings.append(
-                f"{zero_pairs} of {n * (n - 1) // 2} pairs of starts are at distance 0 "
-                "(aliased: the distance cannot tell them apart)."
-            )
-    report = _report(fitted, p, method, n_components, timings, warnings)
-    report.distances = d
-    report.measures["aliased_share"] = aliased_share(d, p)
-    return report
+        ]
+    zero_pairs = int(np.sum(d[off] == 0)) // 2
+    if zero_pairs:
+        return [
+            f"{zero_pairs} of {n * (n - 1) // 2} pairs of starts are at distance 0 "
+            "(aliased: the distance cannot tell them apart)."
+        ]
+    return []
 
 
 def _check_poses(poses: npt.ArrayLike, n: int) -> npt.NDArray[np.float64]:
@@ -601,46 +619,30 @@ def evaluate(
         Anything with SB3's batched ``predict`` (:mod:`embedding.protocol`).
     env : gymnasium.Env
         Offers the sensorimotor protocol; copied, not stepped (:func:`embedding.rollouts.rollout`).
-    starts : array-like of shape (n, d_pose), optional
-        Start poses; default ``env.unwrapped.evaluation_starts(n=n_starts, ...)``.
+    starts, n_samples, deterministic, max_steps, seed, n_starts
+        How trajectories are rolled out, as in :func:`embedding.rollouts.rollout` (default: the
+        starts ``env.unwrapped.evaluation_starts(n=n_starts)``, one sample, deterministic, the
+        env's step cap). ``seed`` also seeds the choice of landmarks.
     distance : str or callable, default="dtw"
         A name in :data:`embedding.distances.DISTANCES` (``"dtw"``, the paper's;
-        ``"dtw-remaining"``; ``"goal-aligned"``) or a function from the list of sequences to an
-        ``(n, n)`` matrix (:func:`embedding.distances.trajectory_distances`). Sequences end
-        with one zero motor vector (:mod:`embedding.rollouts`).
+        ``"dtw-remaining"``; ``"goal-aligned"``) or a function from the sequences (each ending
+        with a zero motor vector) to an ``(n, n)`` matrix
+        (:func:`embedding.distances.trajectory_distances`).
     n_components : int, default=2
         Embedding dimension.
-    n_samples : int, default=1
-        Trajectories per start.
     aggregate : {"best", "mean"}, default="best"
         With ``n_samples > 1``: ``"best"`` embeds the highest-scoring sample of each start (the
         paper's epsilon-gradient), ``"mean"`` the average of the per-sample distance matrices.
-    deterministic : bool, default=True
-        Passed to ``predict``.
-    max_steps : int, optional
-        Step cap (default: the env's ``max_episode_steps``, else ``env.unwrapped.max_steps``,
-        else 100; :func:`embedding.rollouts.resolve_max_steps`).
-    seed : int, optional
-        Seeds the rollouts (and the sample of default starts).
-    n_starts : int, optional
-        How many default starts to sample (``evaluation_starts(n=...)``).
-    n_spectrum : int, default=10
-        Eigenvalues kept for the scree weights and the negative share.
-    solver : {"auto", "eigh", "eigsh"}, default="auto"
-        Eigen-solver of classical MDS.
+    n_spectrum, solver
+        Eigenvalues kept (10) and eigen-solver (``"auto"``) of MDS, as in :func:`embed_distances`.
     method : {"auto", "full", "landmark"}, default="auto"
         ``"full"``: the paper's all-pairs distances and classical MDS. ``"landmark"``: distances
-        from every start to ``n_landmarks`` landmarks only and landmark MDS
-        (:mod:`embedding.landmark`; ``distance`` ``"dtw"`` or ``"dtw-remaining"``,
-        ``aggregate="best"`` or one sample); the report's ``landmark_mds`` then embeds new
-        trajectories out of sample. ``"auto"``: ``"landmark"`` for more than
-        :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts when it applies, else
-        ``"full"``; the report's ``mds`` and a line of its ``warnings`` say which ran.
-    n_landmarks : int, optional
-        Landmarks ``L``, in ``[n_components + 1, n]``; default
-        ``min(DEFAULT_N_LANDMARKS, n)`` (200).
-    landmark_method : {"maxmin", "random"}, default="maxmin"
-        How landmarks are chosen (seeded by ``seed``).
+        to landmarks only and landmark MDS (:class:`embedding.landmark.LandmarkMDS`; ``distance``
+        ``"dtw"`` or ``"dtw-remaining"``, one sample or ``aggregate="best"``). ``"auto"``:
+        ``"landmark"`` above :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts where it
+        applies, else ``"full"``; the report's ``mds`` and a line of its ``warnings`` say which.
+    n_landmarks, landmark_method : optional
+        Of the landmark MDS (default ``min(200, n)`` landmarks, chosen by ``"maxmin"``).
     graded : str or callable or None, default=embedding.distances.GRADED
         Distance of the ``graded_error`` measure (None: not computed; landmark MDS has none).
 
@@ -652,23 +654,11 @@ def evaluate(
     Raises
     ------
     ValueError
-        An env without the protocol (naming the missing part), no or one start,
-        ``n_components >= n``, an unknown ``distance`` or ``aggregate``.
-
-    Examples
-    --------
-    >>> import gymnasium as gym, envs                        # doctest: +SKIP
-    >>> env = gym.make("GridWorld-v0", layout="open")        # doctest: +SKIP
-    >>> report = evaluate(model, env)                        # doctest: +SKIP
-    >>> report.procrustes_error, report.to_dict()            # doctest: +SKIP
+        An env without the protocol, fewer than two starts, ``n_components >= n``, a bad option.
     """
     t_start = time.perf_counter()
-    check_sensorimotor_env(env)
-    label = _check_distance(distance)
-    if graded is not None:
-        _check_distance(graded, "graded")
-    check("aggregate", aggregate, OneOf(AGGREGATES))
-    landmark_ok = _check_method(method, landmark_method, distance, aggregate, n_samples)
+    spec = _Spec(distance, n_components, n_spectrum, solver, graded)
+    landmark_ok = _check_evaluate(env, spec, aggregate, method, landmark_method, n_samples)
     timings: dict[str, float] = {}
     trajs = _rollout_head(
         policy, env, starts, timings, n_components, n_samples=n_samples,
@@ -676,27 +666,82 @@ def evaluate(
     )  # fmt: skip
     auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
     if method == "landmark" or auto:
-        used = trajs.best()
-        success, length, score, optimality, warnings = policy_quality(used, env)
-        report = embed_sequences(
-            used.sequences(0),
-            trajs.starts,
-            method=f"sensorimotor:{label}",
-            distance=str(distance),
-            n_components=n_components,
-            n_spectrum=n_spectrum,
-            n_landmarks=n_landmarks,
-            landmark_method=landmark_method,
-            seed=seed,
-            timings=timings,
-            warnings=warnings,
-        )
-        _say_landmarks(report, auto, landmark_method)
-        lm_reached = np.asarray(used.reached.all(axis=1), dtype=bool)
-        report.measures = compute_measures(
-            MeasureInput(report, lm_reached, None, distance, n_components, solver, None)
-        )
-        return _finish(report, success, length, score, optimality, trajs, t_start)
+        landmarks = (n_landmarks, landmark_method, seed, auto)
+        report, used = _embed_by_landmarks(trajs, spec, landmarks, timings)
+    else:
+        report, used = _embed_all_pairs(trajs, spec, aggregate, timings)
+    return _finish(report, policy_quality(used, env), trajs, t_start)
+
+
+def _check_evaluate(
+    env: Any, spec: _Spec, aggregate: str, method: str, landmark_method: str, n_samples: int
+) -> bool:
+    """Validate :func:`evaluate`'s arguments; return whether landmark MDS applies."""
+    check_sensorimotor_env(env)
+    _check_distance(spec.distance)
+    if spec.graded is not None:
+        _check_distance(spec.graded, "graded")
+    check("aggregate", aggregate, OneOf(AGGREGATES))
+    return _check_method(method, landmark_method, spec.distance, aggregate, n_samples)
+
+
+@dataclass(frozen=True)
+class _Spec:
+    """What :func:`evaluate` measures with: the distance, the MDS, the graded distance."""
+
+    distance: str | DistanceFn
+    n_components: int
+    n_spectrum: int
+    solver: str
+    graded: str | DistanceFn | None
+
+    def measure_options(self) -> tuple[str | DistanceFn, int, str, str | DistanceFn | None]:
+        """Return the last four fields of :class:`MeasureInput`."""
+        return self.distance, self.n_components, self.solver, self.graded
+
+    @property
+    def label(self) -> str:
+        """The distance's name (a callable's ``__name__``), as the report's ``method`` says it."""
+        return _check_distance(self.distance)
+
+
+def _embed_by_landmarks(
+    trajs: Trajectories,
+    spec: _Spec,
+    landmarks: tuple[int | None, str, int | None, bool],
+    timings: dict[str, float],
+) -> tuple[EmbeddingReport, Trajectories]:
+    """``method="landmark"``: landmark MDS of the best samples; the report and what it embeds.
+
+    ``landmarks`` is ``(n_landmarks, landmark_method, seed, auto)``.
+    """
+    n_landmarks, landmark_method, seed, auto = landmarks
+    used = trajs.best()
+    report = embed_sequences(
+        used.sequences(0),
+        trajs.starts,
+        method=f"sensorimotor:{spec.label}",
+        distance=str(spec.distance),
+        n_components=spec.n_components,
+        n_spectrum=spec.n_spectrum,
+        n_landmarks=n_landmarks,
+        landmark_method=landmark_method,
+        seed=seed,
+        timings=timings,
+    )
+    _say_landmarks(report, auto, landmark_method)
+    reached = np.asarray(used.reached.all(axis=1), dtype=bool)
+    _, n_components, solver, _ = spec.measure_options()
+    report.measures = compute_measures(
+        MeasureInput(report, reached, None, spec.distance, n_components, solver, None)
+    )
+    return report, used
+
+
+def _embed_all_pairs(
+    trajs: Trajectories, spec: _Spec, aggregate: str, timings: dict[str, float]
+) -> tuple[EmbeddingReport, Trajectories]:
+    """``method="full"``: all-pairs distances and classical MDS; the report and what it embeds."""
     t0 = time.perf_counter()
     used = trajs.best() if aggregate == "best" else trajs
     # A start counts as reached when its embedded trajectory did: the best sample, or every
@@ -704,27 +749,24 @@ def evaluate(
     reached: npt.NDArray[np.bool_] = np.asarray(used.reached.all(axis=1), dtype=bool)
     sequences = [used.sequences(s) for s in range(used.n_samples)]
     d = np.mean(
-        [trajectory_distances(seqs, distance=distance, reached=reached) for seqs in sequences],
+        [trajectory_distances(seqs, distance=spec.distance, reached=reached) for seqs in sequences],
         axis=0,
     )
     timings["distances"] = time.perf_counter() - t0
-    success, length, score, optimality, warnings = policy_quality(used, env)
     report = embed_distances(
         d,
         trajs.starts,
-        method=f"sensorimotor:{label}",
-        n_components=n_components,
-        n_spectrum=n_spectrum,
-        solver=solver,
+        method=f"sensorimotor:{spec.label}",
+        n_components=spec.n_components,
+        n_spectrum=spec.n_spectrum,
+        solver=spec.solver,
         timings=timings,
-        warnings=warnings,
     )
-    t0 = time.perf_counter()
-    report.measures = compute_measures(
-        MeasureInput(report, reached, sequences, distance, n_components, solver, graded)
-    )
-    timings["measures"] = time.perf_counter() - t0
-    return _finish(report, success, length, score, optimality, trajs, t_start)
+    with timed(timings, "measures"):
+        report.measures = compute_measures(
+            MeasureInput(report, reached, sequences, *spec.measure_options())
+        )
+    return report, used
 
 
 def _check_method(
@@ -758,15 +800,18 @@ def _say_landmarks(report: EmbeddingReport, auto: bool, landmark_method: str) ->
 
 def _finish(
     report: EmbeddingReport,
-    success: float,
-    length: float,
-    score: float,
-    optimality: float | None,
+    quality: tuple[float, float, float, float | None, list[str]],
     trajs: Trajectories,
     t_start: float,
 ) -> EmbeddingReport:
+    """Put the policy's quality (:func:`policy_quality`) and the trajectories into the report.
+
+    The quality's warnings come first, as they were measured first.
+    """
+    success, length, score, optimality, warnings = quality
     report.success_rate, report.mean_length, report.mean_score = success, length, score
     report.optimality = optimality
+    report.warnings[:0] = warnings
     report.trajectories = trajs
     report.timings["total"] = time.perf_counter() - t_start
     return report
@@ -848,43 +893,35 @@ def evaluate_ballistic(
     points = np.array(
         [np.mean([m.sum(axis=0) for m in per_start], axis=0) for per_start in used.motor]
     ).reshape(trajs.n_starts, trajs.d_motor)
-    success, length, score, optimality, warnings = policy_quality(used, env)
-    centred = points - points.mean(axis=0)
-    sv = np.linalg.svd(centred, compute_uv=False) ** 2
-    m = min(n_spectrum, trajs.n_starts)
+    eig = _jump_spectrum(points, n_spectrum)
+    same = "all ballistic actions identical: procrustes_error is 1.0 by definition."
+    with timed(timings, "procrustes"):
+        fit = procrustes(trajs.starts, points)
+    report = EmbeddingReport(
+        method="ballistic", points=points, aligned_points=fit.aligned, poses=trajs.starts,
+        eigenvalues=eig, weights=eig / eig.sum() if eig.sum() > 0 else np.zeros_like(eig),
+        negative_share=0.0, procrustes_error=fit.error, timings=timings,
+        warnings=[] if eig.sum() > 0 else [same],
+    )  # fmt: skip
+    _ballistic_measures(report, np.asarray(used.reached.all(axis=1), dtype=bool))
+    return _finish(report, policy_quality(used, env), trajs, t_start)
+
+
+def _jump_spectrum(points: npt.NDArray[np.float64], n_spectrum: int) -> npt.NDArray[np.float64]:
+    """Return the ``n_spectrum`` top eigenvalues of the centred points' Gram matrix (padded)."""
+    sv = np.linalg.svd(points - points.mean(axis=0), compute_uv=False) ** 2
+    m = min(n_spectrum, len(points))
     eig = np.zeros(m)
     eig[: min(m, sv.size)] = sv[:m]
-    total = eig.sum()
-    if total == 0:
-        warnings.append("all ballistic actions identical: procrustes_error is 1.0 by definition.")
-    t0 = time.perf_counter()
-    fit = procrustes(trajs.starts, points)
-    timings["procrustes"] = time.perf_counter() - t0
-    timings["total"] = time.perf_counter() - t_start
-    report = EmbeddingReport(
-        method="ballistic",
-        points=points,
-        aligned_points=fit.aligned,
-        poses=trajs.starts,
-        eigenvalues=eig,
-        weights=eig / total if total > 0 else np.zeros_like(eig),
-        negative_share=0.0,
-        procrustes_error=fit.error,
-        success_rate=success,
-        mean_length=length,
-        mean_score=score,
-        optimality=optimality,
-        timings=timings,
-        warnings=warnings,
-        trajectories=trajs,
-    )
-    # No distances: coverage only (the error over the reached starts is their Procrustes fit).
-    reached: npt.NDArray[np.bool_] = np.asarray(used.reached.all(axis=1), dtype=bool)
+    return eig
+
+
+def _ballistic_measures(report: EmbeddingReport, reached: npt.NDArray[np.bool_]) -> None:
+    """Set coverage, and the error over the reached starts as their own Procrustes fit."""
     report.measures = compute_measures(
         MeasureInput(report, reached, None, "ballistic", 1, "auto", None)
     )
     if reached.sum() >= 3:
         report.measures["error_reached"] = float(
-            procrustes(trajs.starts[reached], points[reached]).error
+            procrustes(report.poses[reached], report.points[reached]).error
         )
-    return report
