@@ -323,13 +323,7 @@ def compute_scene(
     """
     img = np.ascontiguousarray(image)
     h_img, w_img = img.shape
-    g, d = gaussian_kernels(sigma)
-    f = img.astype(np.float32)
-    border = cv2.BORDER_REFLECT
-    s = cv2.sepFilter2D(f, cv2.CV_32F, g, g, borderType=border)
-    gx = cv2.sepFilter2D(f, cv2.CV_32F, d, g, borderType=border)
-    gy = cv2.sepFilter2D(f, cv2.CV_32F, g, d, borderType=border)
-
+    s, gx, gy = _filter_responses(img, sigma)
     lo = eye_size // 2
     hi_x, hi_y = w_img - eye_size + lo, h_img - eye_size + lo
     dom = (slice(lo, hi_y + 1), slice(lo, hi_x + 1))
@@ -339,41 +333,9 @@ def compute_scene(
     end = _jump_to_fixed_point(nxt)
     fixed = np.flatnonzero(end == np.arange(h * w))  # sorted flat indices of the maxima
     fx, fy = fixed % w, fixed // w
-    on_border = (fx == 0) | (fx == w - 1) | (fy == 0) | (fy == h - 1)
-
-    # Cluster the interior maxima: connected components of their discs of diameter merge_radius.
-    mask = np.zeros((h, w), np.uint8)
-    mask[fy[~on_border], fx[~on_border]] = 1
-    size = 2 * math.floor(merge_radius / 2.0) + 1
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-    n_comp, comp = cv2.connectedComponents(cv2.dilate(mask, disc), connectivity=8)
-    cluster = np.where(on_border, -1, comp[fy, fx].astype(np.int64) - 1)  # components 1.. -> 0..
-    n_clusters = n_comp - 1
-
-    # Region of each cluster, then goals ordered by region size (largest first).
-    max_of = np.full(h * w, -1, dtype=np.int64)
-    max_of[fixed] = np.arange(len(fixed))
-    region_c = cluster[max_of[end]]
-    sizes_c = np.bincount(region_c[region_c >= 0], minlength=n_clusters)
-    s_dom = s[dom].reshape(-1)
-    inner = np.flatnonzero(cluster >= 0)
-    by_height = inner[np.lexsort((-s_dom[fixed[inner]], cluster[inner]))]
-    _, first = np.unique(cluster[by_height], return_index=True)
-    top = fixed[by_height[first]]  # the highest maximum of each cluster (clusters 0..n-1)
-    order = np.lexsort((np.arange(n_clusters), -sizes_c))
-    rank = np.empty(n_clusters + 1, dtype=np.int64)
-    rank[order] = np.arange(n_clusters)
-    rank[-1] = -1  # cluster -1: no goal
-    maxima_goal = rank[cluster]
+    cluster = _cluster_maxima(fx, fy, (h, w), merge_radius)
+    rank, order, region_c, sizes_c, top = _rank_goals(s[dom].reshape(-1), fixed, end, cluster)
     goals = np.stack([top[order] % w + lo, top[order] // w + lo], axis=1).astype(np.float64)
-
-    # Back to full-image maps.
-    def to_image(flat_dom: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
-        fx_, fy_ = flat_dom % w + lo, flat_dom // w + lo
-        out = np.full((h_img, w_img), -1, dtype=np.int64)
-        out[dom] = (fy_ * w_img + fx_).reshape(h, w)
-        return out
-
     region = np.full((h_img, w_img), -1, dtype=np.int64)
     region[dom] = rank[region_c].reshape(h, w)
     maxima = np.stack([fx + lo, fy + lo], axis=1).astype(np.float64)
@@ -388,10 +350,10 @@ def compute_scene(
         grad_y=_readonly(gy),
         pose_low=_readonly(np.array([lo, lo], dtype=np.float64)),
         pose_high=_readonly(np.array([hi_x, hi_y], dtype=np.float64)),
-        next_pixel=_readonly(to_image(nxt)),
-        ascent_end=_readonly(to_image(end)),
+        next_pixel=_readonly(_to_image(nxt, lo, (h, w), img.shape)),
+        ascent_end=_readonly(_to_image(end, lo, (h, w), img.shape)),
         maxima=_readonly(maxima),
-        maxima_goal=_readonly(maxima_goal),
+        maxima_goal=_readonly(rank[cluster]),
         goals=_readonly(goals),
         region_map=_readonly(region),
         region_sizes=_readonly(sizes_c[order].astype(np.int64)),
@@ -421,3 +383,81 @@ def get_scene(
     else:
         _CACHE.move_to_end(key)
     return scene
+
+
+def _to_image(
+    flat_dom: npt.NDArray[np.int64], lo: int, dom_shape: tuple[int, int], shape: tuple[int, ...]
+) -> npt.NDArray[np.int64]:
+    """Turn a map of the pose domain's flat indices into one of the whole image's (-1 outside).
+
+    The domain is the ``dom_shape`` block whose top-left pixel is ``(lo, lo)``.
+    """
+    h, w = dom_shape
+    out = np.full(shape, -1, dtype=np.int64)
+    out[lo : lo + h, lo : lo + w] = ((flat_dom // w + lo) * shape[1] + flat_dom % w + lo).reshape(
+        h, w
+    )
+    return out
+
+
+def _filter_responses(
+    img: npt.NDArray[np.uint8], sigma: float
+) -> tuple[npt.NDArray[Any], npt.NDArray[Any], npt.NDArray[Any]]:
+    """Return the smoothed image and its x and y derivatives (Gaussian of ``sigma``, reflected)."""
+    g, d = gaussian_kernels(sigma)
+    f = img.astype(np.float32)
+    border = cv2.BORDER_REFLECT
+    s = cv2.sepFilter2D(f, cv2.CV_32F, g, g, borderType=border)
+    gx = cv2.sepFilter2D(f, cv2.CV_32F, d, g, borderType=border)
+    gy = cv2.sepFilter2D(f, cv2.CV_32F, g, d, borderType=border)
+    return s, gx, gy
+
+
+def _cluster_maxima(
+    fx: npt.NDArray[np.int64],
+    fy: npt.NDArray[np.int64],
+    shape: tuple[int, int],
+    merge_radius: float,
+) -> npt.NDArray[np.int64]:
+    """Cluster of each maximum (-1 on the domain's border), clusters numbered 0.. .
+
+    The clusters are the connected components of the interior maxima's discs of diameter
+    ``merge_radius``.
+    """
+    h, w = shape
+    on_border = (fx == 0) | (fx == w - 1) | (fy == 0) | (fy == h - 1)
+    mask = np.zeros((h, w), np.uint8)
+    mask[fy[~on_border], fx[~on_border]] = 1
+    size = 2 * math.floor(merge_radius / 2.0) + 1
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    _, comp = cv2.connectedComponents(cv2.dilate(mask, disc), connectivity=8)
+    out: npt.NDArray[np.int64] = np.where(on_border, -1, comp[fy, fx].astype(np.int64) - 1)
+    return out  # components 1.. -> 0..
+
+
+def _rank_goals(
+    s_dom: npt.NDArray[np.float32],
+    fixed: npt.NDArray[np.int64],
+    end: npt.NDArray[np.int64],
+    cluster: npt.NDArray[np.int64],
+) -> tuple[npt.NDArray[np.int64], ...]:
+    """Find the region of each cluster, and order the goals by region size (largest first).
+
+    Returns ``rank`` (goal of each cluster, ``rank[-1] = -1`` for no cluster), ``order``
+    (clusters by rank), ``region_c`` (cluster of each domain pixel's region), ``sizes_c``
+    (region size of each cluster) and ``top`` (the highest maximum of each cluster).
+    """
+    n_clusters = int(cluster.max(initial=-1)) + 1
+    max_of = np.full(len(s_dom), -1, dtype=np.int64)
+    max_of[fixed] = np.arange(len(fixed))
+    region_c = cluster[max_of[end]]
+    sizes_c = np.bincount(region_c[region_c >= 0], minlength=n_clusters)
+    inner = np.flatnonzero(cluster >= 0)
+    by_height = inner[np.lexsort((-s_dom[fixed[inner]], cluster[inner]))]
+    _, first = np.unique(cluster[by_height], return_index=True)
+    top = fixed[by_height[first]]  # the highest maximum of each cluster (clusters 0..n-1)
+    order = np.lexsort((np.arange(n_clusters), -sizes_c))
+    rank = np.empty(n_clusters + 1, dtype=np.int64)
+    rank[order] = np.arange(n_clusters)
+    rank[-1] = -1  # cluster -1: no goal
+    return rank, order, region_c, sizes_c, top
