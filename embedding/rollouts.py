@@ -572,20 +572,7 @@ def rollout(
         ``max_steps``, or a missing ``info["pose"]``.
     """
     base = check_sensorimotor_env(env)
-    if not callable(getattr(policy, "predict", None)):
-        raise TypeError(
-            f"policy must have a predict(observation, state, episode_start, deterministic) "
-            f"method (SB3's interface); got {type(policy).__name__}."
-        )
-    if not isinstance(n_samples, (int, np.integer)) or isinstance(n_samples, bool) or n_samples < 1:
-        raise ValueError(f"n_samples must be an int >= 1; got {n_samples!r}.")
-    use_batch = _batch_capable(env, base)
-    if batch is True and not use_batch:
-        raise ValueError(
-            "batch=True needs an env whose unwrapped env has reset_batch and step_batch and whose "
-            f"wrappers are only {BOOKKEEPING_WRAPPERS}; {type(env).__name__} is not."
-        )
-    use_batch = use_batch and batch is not False
+    use_batch = _check_rollout(policy, env, base, n_samples, batch)
     cap = resolve_max_steps(env, max_steps)
     rng = np.random.default_rng(seed)
     if starts is None:
@@ -603,3 +590,21 @@ def rollout(
         envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
     steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
     return _assemble(steps, envs, env, base, shape, sums, gamma)
+
+
+def _check_rollout(policy: Policy, env: Any, base: Any, n_samples: Any, batch: bool | None) -> bool:
+    """Validate :func:`rollout`'s policy, ``n_samples`` and ``batch``; return whether to batch."""
+    if not callable(getattr(policy, "predict", None)):
+        raise TypeError(
+            f"policy must have a predict(observation, state, episode_start, deterministic) "
+            f"method (SB3's interface); got {type(policy).__name__}."
+        )
+    if not isinstance(n_samples, (int, np.integer)) or isinstance(n_samples, bool) or n_samples < 1:
+        raise ValueError(f"n_samples must be an int >= 1; got {n_samples!r}.")
+    capable = _batch_capable(env, base)
+    if batch is True and not capable:
+        raise ValueError(
+            "batch=True needs an env whose unwrapped env has reset_batch and step_batch and whose "
+            f"wrappers are only {BOOKKEEPING_WRAPPERS}; {type(env).__name__} is not."
+        )
+    return capable and batch is not False
