@@ -81,8 +81,7 @@ def _sweep(
     ``(m + 1, P)`` indexed by ``i`` (cell ``(i, s - i)``); cells past a pair's own lengths only
     feed cells past them, so the padding never reaches ``D(la, lb)``.
     """
-    m, d = a.shape[1], a.shape[2]
-    pairs = a.shape[0]
+    pairs, m = a.shape[0], a.shape[1]
     a_t = np.ascontiguousarray(a.transpose(1, 2, 0))  # (m, d, P): a_t[i - 1] is a[i - 1]
     b_r = np.ascontiguousarray(b.transpose(1, 2, 0)[::-1])  # reversed: b_r[m - j] is b[j - 1]
     na_t, nb_r = np.ascontiguousarray(na.T), np.ascontiguousarray(nb.T[::-1])
@@ -101,31 +100,14 @@ def _sweep(
         ai = a_t[lo - 1 : hi]  # a[i - 1] for i = lo..hi
         bj = b_r[m - s + lo : m - s + hi + 1]  # b[j - 1] for j = s - lo..s - hi
         c, t = cost[:w], tmp[:w]
-        np.subtract(ai[:, 0], bj[:, 0], out=c)
-        np.multiply(c, c, out=c)  # 0 + t * t is t * t: the kernels' sum from 0, in order
-        for k in range(1, d):
-            np.subtract(ai[:, k], bj[:, k], out=t)
-            np.multiply(t, t, out=t)
-            np.add(c, t, out=c)
-        np.sqrt(c, out=c)
+        _local_cost(ai, bj, c, t)
         diag, up, left = before[lo - 1 : hi], last[lo - 1 : hi], last[lo : hi + 1]
         out = cur[lo : hi + 1]
-        if kind == "dtw":
-            np.minimum(diag, up, out=t)
-            np.minimum(t, left, out=t)
-            np.add(c, t, out=out)
-        elif kind == "dtw-penalty":
-            np.add(up, penalty, out=t)
-            np.minimum(diag, t, out=t)
-            np.add(left, penalty, out=out)
-            np.minimum(t, out, out=t)
-            np.add(c, t, out=out)
+        if kind == "erp":
+            deletions = (na_t[lo - 1 : hi], nb_r[m - s + lo : m - s + hi + 1])
+            _erp_step(diag, up, left, deletions, c, t, out)
         else:
-            np.add(diag, c, out=t)
-            np.add(up, na_t[lo - 1 : hi], out=c)
-            np.minimum(t, c, out=t)
-            np.add(left, nb_r[m - s + lo : m - s + hi + 1], out=c)
-            np.minimum(t, c, out=out)
+            _dtw_step(diag, up, left, c, t, out, penalty if kind == "dtw-penalty" else None)
         # The boundary cells (0, s) and (s, 0), read by the next two diagonals.
         if s <= m:
             if kind == "erp":
@@ -136,3 +118,62 @@ def _sweep(
         result[done] = cur[la[done], done]
         before, last, cur = last, cur, before
     return result
+
+
+def _local_cost(
+    ai: npt.NDArray[np.float64],
+    bj: npt.NDArray[np.float64],
+    c: npt.NDArray[np.float64],
+    t: npt.NDArray[np.float64],
+) -> None:
+    """Write the Euclidean distances of the rows of ``ai`` and ``bj`` (w, d) into ``c`` (w,).
+
+    ``t`` is scratch of the same shape. The squares are summed from the first coordinate on, in
+    order, as the compiled kernels sum them, so the bits agree.
+    """
+    np.subtract(ai[:, 0], bj[:, 0], out=c)
+    np.multiply(c, c, out=c)  # 0 + t * t is t * t: the kernels' sum from 0, in order
+    for k in range(1, ai.shape[1]):
+        np.subtract(ai[:, k], bj[:, k], out=t)
+        np.multiply(t, t, out=t)
+        np.add(c, t, out=c)
+    np.sqrt(c, out=c)
+
+
+def _dtw_step(
+    diag: npt.NDArray[np.float64],
+    up: npt.NDArray[np.float64],
+    left: npt.NDArray[np.float64],
+    c: npt.NDArray[np.float64],
+    t: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+    penalty: float | None,
+) -> None:
+    """``out = c + min(diag, up [+ penalty], left [+ penalty])`` (``t``: scratch)."""
+    if penalty is None:
+        np.minimum(diag, up, out=t)
+        np.minimum(t, left, out=t)
+        np.add(c, t, out=out)
+        return
+    np.add(up, penalty, out=t)
+    np.minimum(diag, t, out=t)
+    np.add(left, penalty, out=out)
+    np.minimum(t, out, out=t)
+    np.add(c, t, out=out)
+
+
+def _erp_step(
+    diag: npt.NDArray[np.float64],
+    up: npt.NDArray[np.float64],
+    left: npt.NDArray[np.float64],
+    deletions: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]],
+    c: npt.NDArray[np.float64],
+    t: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+) -> None:
+    """``out = min(diag + c, up + |a_i|, left + |b_j|)`` (ERP; ``c`` and ``t``: scratch after)."""
+    np.add(diag, c, out=t)
+    np.add(up, deletions[0], out=c)
+    np.minimum(t, c, out=t)
+    np.add(left, deletions[1], out=c)
+    np.minimum(t, c, out=out)
