@@ -125,25 +125,7 @@ def exploration_graph(
     """
     base = check_sensorimotor_env(env)
     check("n_steps", n_steps, Int(low=1))
-    rng = np.random.default_rng(seed)
-    e = copy.deepcopy(env)
-    space = copy.deepcopy(env.action_space)
-    space.seed(int(rng.integers(2**63 - 1)))
-    _, info = e.reset(seed=int(rng.integers(2**63 - 1)))
-    pose = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
-    before, after, acts = [], [], []
-    for _ in range(int(n_steps)):
-        a = space.sample()
-        _, _, terminated, truncated, info = e.step(a)
-        nxt = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
-        before.append(pose)
-        after.append(nxt)
-        acts.append(np.asarray(a))
-        pose = nxt
-        if terminated or truncated:
-            _, info = e.reset()
-            pose = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
-    e.close()
+    before, after, acts = _random_walk(env, int(n_steps), np.random.default_rng(seed))
     weights = np.linalg.norm(motor_of(base, np.stack(acts), before, after), axis=1)
     nodes, inverse = np.unique(np.vstack([before, after]), axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
@@ -158,6 +140,31 @@ def exploration_graph(
     idx = order[first]
     graph = scipy.sparse.csr_matrix((weights[idx], (src[idx], dst[idx])), shape=(m, m))
     return nodes, graph
+
+
+def _random_walk(
+    env: Any, n_steps: int, rng: np.random.Generator
+) -> tuple[list[npt.NDArray[np.float64]], list[npt.NDArray[np.float64]], list[npt.NDArray[Any]]]:
+    """Poses before and after, and actions, of ``n_steps`` random steps of a copy of ``env``."""
+    e = copy.deepcopy(env)
+    space = copy.deepcopy(env.action_space)
+    space.seed(int(rng.integers(2**63 - 1)))
+    _, info = e.reset(seed=int(rng.integers(2**63 - 1)))
+    pose = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
+    before, after, acts = [], [], []
+    for _ in range(n_steps):
+        a = space.sample()
+        _, _, terminated, truncated, info = e.step(a)
+        nxt = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
+        before.append(pose)
+        after.append(nxt)
+        acts.append(np.asarray(a))
+        pose = nxt
+        if terminated or truncated:
+            _, info = e.reset()
+            pose = np.asarray(info["pose"], dtype=np.float64).reshape(-1)
+    e.close()
+    return before, after, acts
 
 
 def evaluate_isomap(
@@ -396,20 +403,9 @@ def are_gram(
     pairs = np.array(sorted({(min(i, j), max(i, j)) for i in range(n) for j in order[i]}))
     pi, pj = pairs[:, 0], pairs[:, 1]
     constraints = [cp.sum(k) == 0, squared[pi * n + pj] <= geodesic[pi, pj] ** 2]
-    before, after = [], []
-    for table in moves.values():
-        to = np.full(n, -1)
-        to[list(table)] = list(table.values())
-        both = (to[pi] >= 0) & (to[pj] >= 0) & (to[pi] != to[pj])
-        before.append(pi[both] * n + pj[both])
-        after.append(to[pi[both]] * n + to[pj[both]])
-    if before:
-        a0, a1 = np.concatenate(after), np.concatenate(before)
-        a0 = np.minimum(a0 // n, a0 % n) * n + np.maximum(a0 // n, a0 % n)  # i < j
-        same = np.unique(np.stack([a0, a1], axis=1), axis=0)
-        same = same[same[:, 0] != same[:, 1]]
-        if same.size:
-            constraints.append(squared[same[:, 0]] == squared[same[:, 1]])
+    same = _respected_pairs(moves, pi, pj, n)
+    if same.size:
+        constraints.append(squared[same[:, 0]] == squared[same[:, 1]])
     problem = cp.Problem(cp.Maximize(cp.trace(k)), constraints)
     options = dict(SCS_OPTIONS) if solver == "SCS" else {}
     options.update(solver_options)
@@ -418,6 +414,30 @@ def are_gram(
         raise RuntimeError(f"ARE's semidefinite program did not solve: status {problem.status}.")
     gram = np.asarray(k.value, dtype=np.float64)
     return (gram + gram.T) / 2
+
+
+def _respected_pairs(
+    moves: dict[Any, dict[int, int]], pi: npt.NDArray[np.int64], pj: npt.NDArray[np.int64], n: int
+) -> npt.NDArray[np.int64]:
+    """Pairs of flat pair indices ``(i' * n + j', i * n + j)`` whose distances must be equal.
+
+    An action that takes neighbours ``i`` and ``j`` to ``i'`` and ``j'`` (distinct) respects
+    their distance; rows are distinct and never pair an index with itself.
+    """
+    before, after = [], []
+    for table in moves.values():
+        to = np.full(n, -1)
+        to[list(table)] = list(table.values())
+        both = (to[pi] >= 0) & (to[pj] >= 0) & (to[pi] != to[pj])
+        before.append(pi[both] * n + pj[both])
+        after.append(to[pi[both]] * n + to[pj[both]])
+    if not before:
+        return np.zeros((0, 2), dtype=np.int64)
+    a0, a1 = np.concatenate(after), np.concatenate(before)
+    a0 = np.minimum(a0 // n, a0 % n) * n + np.maximum(a0 // n, a0 % n)  # i < j
+    same = np.unique(np.stack([a0, a1], axis=1), axis=0)
+    out: npt.NDArray[np.int64] = same[same[:, 0] != same[:, 1]]
+    return out
 
 
 #: More poses than this make ARE's SDP run for more than about a minute with SCS on 2 cores
@@ -466,29 +486,13 @@ def evaluate_are(
     t_start = time.perf_counter()
     starts = _default_starts(env, starts, n_starts, seed)
     nodes, graph, start_nodes, poses, warnings = _graph_starts(env, starts, n_steps, seed)
-    _, labels = scipy.sparse.csgraph.connected_components(graph, directed=False)
-    keep = np.flatnonzero(labels == labels[start_nodes[0]])
-    if keep.size > max_nodes:
-        raise ValueError(
-            f"max_nodes: ARE's SDP over the {keep.size} poses the exploration reached would run "
-            f"for more than about a minute; max_nodes is {max_nodes}. Use a smaller world or "
-            "fewer exploration steps (n_steps), or raise max_nodes."
-        )
+    keep = _component_of(graph, start_nodes[0], max_nodes)
     t0 = time.perf_counter()
     index = {int(v): i for i, v in enumerate(keep)}
-    geodesic = scipy.sparse.csgraph.shortest_path(graph, method="D", directed=False, indices=keep)[
-        :, keep
-    ]
-    moves = {
-        a: {index[i]: index[j] for i, j in table.items() if i in index and j in index}
-        for a, table in _transitions(env, nodes, n_steps, seed).items()
-    }
+    geodesic, moves = _sdp_inputs(env, (nodes, graph), index, n_steps, seed)
     gram = are_gram(geodesic, moves, n_neighbors=int(n_neighbors), solver=solver)
     rows = np.array([index[int(v)] for v in start_nodes])
-    g = gram[np.ix_(rows, rows)]
-    diag = np.diag(g)
-    d = np.sqrt(np.maximum(diag[:, None] + diag[None, :] - 2 * g, 0.0))
-    np.fill_diagonal(d, 0.0)
+    d = _gram_distances(gram[np.ix_(rows, rows)])
     timings = {"distances": time.perf_counter() - t0}
     report = embed_distances(
         d,
@@ -501,6 +505,47 @@ def evaluate_are(
     )
     timings["total"] = time.perf_counter() - t_start
     return report
+
+
+def _component_of(
+    graph: scipy.sparse.csr_matrix, node: int, max_nodes: int
+) -> npt.NDArray[np.int64]:
+    """Nodes of ``node``'s connected component; ``ValueError`` if more than ``max_nodes``."""
+    _, labels = scipy.sparse.csgraph.connected_components(graph, directed=False)
+    keep: npt.NDArray[np.int64] = np.flatnonzero(labels == labels[node])
+    if keep.size > max_nodes:
+        raise ValueError(
+            f"max_nodes: ARE's SDP over the {keep.size} poses the exploration reached would run "
+            f"for more than about a minute; max_nodes is {max_nodes}. Use a smaller world or "
+            "fewer exploration steps (n_steps), or raise max_nodes."
+        )
+    return keep
+
+
+def _sdp_inputs(
+    env: Any,
+    explored: tuple[npt.NDArray[np.float64], scipy.sparse.csr_matrix],
+    index: dict[int, int],
+    n_steps: int,
+    seed: int | None,
+) -> tuple[npt.NDArray[np.float64], dict[Any, dict[int, int]]]:
+    """Geodesic distances and observed moves among the nodes of ``index`` (node -> row)."""
+    nodes, graph = explored
+    keep = np.fromiter(index, dtype=np.int64, count=len(index))
+    geodesic = scipy.sparse.csgraph.shortest_path(graph, method="D", directed=False, indices=keep)
+    moves = {
+        a: {index[i]: index[j] for i, j in table.items() if i in index and j in index}
+        for a, table in _transitions(env, nodes, n_steps, seed).items()
+    }
+    return geodesic[:, keep], moves
+
+
+def _gram_distances(g: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """Euclidean distances of the points whose Gram matrix is ``g`` (clipped at 0)."""
+    diag = np.diag(g)
+    d = np.sqrt(np.maximum(diag[:, None] + diag[None, :] - 2 * g, 0.0))
+    np.fill_diagonal(d, 0.0)
+    return d
 
 
 #: Baseline name -> function ``(env, starts=None, **kwargs) -> EmbeddingReport``.
