@@ -131,6 +131,34 @@ def parse_layout(
         Unknown name (lists the known ones), empty or ragged rows, an unknown character, no goal
         or more than one, or free cells that cannot reach the goal (names them).
     """
+    grid = _layout_grid(layout)
+    goals = np.argwhere(grid == GOAL)
+    if len(goals) != 1:
+        where = ", ".join(f"(row {r}, column {c})" for r, c in goals)
+        raise ValueError(
+            f"layout must have exactly one goal {GOAL!r}; found {len(goals)}"
+            + (f" at {where}." if len(goals) else ".")
+        )
+    free = grid != WALL
+    goal = (int(goals[0, 0]), int(goals[0, 1]))
+    if free.sum() < 2:
+        rows = ["".join(r) for r in grid]
+        raise ValueError(f"layout must have a free cell besides the goal (a start); got {rows!r}.")
+    cells, next_state = transitions(free, moves)
+    goal_state = int(np.flatnonzero((cells == goal).all(axis=1))[0])
+    unreachable = cells[bfs_distances(next_state, goal_state) < 0]
+    if len(unreachable):
+        where = ", ".join(f"(row {r}, column {c})" for r, c in unreachable[:5])
+        more = f" and {len(unreachable) - 5} more" if len(unreachable) > 5 else ""
+        raise ValueError(
+            f"every free cell must be able to reach the goal; {len(unreachable)} cannot: "
+            f"{where}{more}."
+        )
+    return free, goal
+
+
+def _layout_grid(layout: str | Sequence[str]) -> npt.NDArray[np.str_]:
+    """Return the layout's characters, shape (n_rows, n_cols), checked cell by cell."""
     if isinstance(layout, str):
         if layout not in LAYOUTS:
             raise ValueError(
@@ -158,29 +186,7 @@ def parse_layout(
                     f"layout has unknown character {ch!r} at row {i}, column {j}; "
                     f"use {WALL!r} (wall), {FREE!r} (free) or {GOAL!r} (goal)."
                 )
-    grid = np.array([list(r) for r in rows])
-    goals = np.argwhere(grid == GOAL)
-    if len(goals) != 1:
-        where = ", ".join(f"(row {r}, column {c})" for r, c in goals)
-        raise ValueError(
-            f"layout must have exactly one goal {GOAL!r}; found {len(goals)}"
-            + (f" at {where}." if len(goals) else ".")
-        )
-    free = grid != WALL
-    goal = (int(goals[0, 0]), int(goals[0, 1]))
-    if free.sum() < 2:
-        raise ValueError(f"layout must have a free cell besides the goal (a start); got {rows!r}.")
-    cells, next_state = transitions(free, moves)
-    goal_state = int(np.flatnonzero((cells == goal).all(axis=1))[0])
-    unreachable = cells[bfs_distances(next_state, goal_state) < 0]
-    if len(unreachable):
-        where = ", ".join(f"(row {r}, column {c})" for r, c in unreachable[:5])
-        more = f" and {len(unreachable) - 5} more" if len(unreachable) > 5 else ""
-        raise ValueError(
-            f"every free cell must be able to reach the goal; {len(unreachable)} cannot: "
-            f"{where}{more}."
-        )
-    return free, goal
+    return np.array([list(r) for r in rows])
 
 
 def transitions(
