@@ -214,20 +214,7 @@ def trajectory_distances(
     TypeError
         If ``distance`` is neither a string nor a callable.
     """
-    fn: Callable[..., Any]
-    if isinstance(distance, str):
-        if distance not in DISTANCES:
-            raise ValueError(
-                f"distance must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
-            )
-        fn = DISTANCES[distance]
-    elif callable(distance):
-        fn = distance
-    else:
-        raise TypeError(
-            f"distance must be a name in {sorted(DISTANCES)} or a callable; "
-            f"got {type(distance).__name__}."
-        )
+    fn = _distance_function(distance)
     seqs = as_sequences(sequences)
     n = len(seqs)
     if getattr(fn, "needs_reached", False):
@@ -249,3 +236,19 @@ def trajectory_distances(
             f"got shape {out.shape}."
         )
     return out
+
+
+def _distance_function(distance: str | DistanceFn) -> Callable[..., Any]:
+    """Return the function of a name in :data:`DISTANCES`, or the callable itself."""
+    if isinstance(distance, str):
+        if distance not in DISTANCES:
+            raise ValueError(
+                f"distance must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
+            )
+        return DISTANCES[distance]
+    if callable(distance):
+        return distance
+    raise TypeError(
+        f"distance must be a name in {sorted(DISTANCES)} or a callable; "
+        f"got {type(distance).__name__}."
+    )
