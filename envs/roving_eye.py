@@ -202,30 +202,35 @@ def gradient_rollout(
     gx, gy = (float(v) for v in np.asarray(goal, dtype=np.float64))
     lo, hi = scene.pose_low, scene.pose_high
     moves = step_size * DIRECTIONS
-    e = scene.eye_size
-    off = (e - 1) / 2 - e // 2
-    image = scene.image
-
-    def dist(p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-        dx, dy = p[:, 0] - gx, p[:, 1] - gy
-        return np.sqrt(dx * dx + dy * dy)
-
-    steps = np.where(dist(pos) <= goal_radius, 0, -1)
+    steps = np.where(_distance(pos, gx, gy) <= goal_radius, 0, -1)
     active = np.flatnonzero(steps < 0)
     for t in range(1, max_steps + 1):
         if active.size == 0:
             break
         p = pos[active]
-        eyes = np.stack([cv2.getRectSubPix(image, (e, e), (x + off, y + off)) for x, y in p])
-        k = scene.gradient_directions(eyes)
+        k = scene.gradient_directions(_eyes_at(scene, p))
         q = np.minimum(np.maximum(p + moves[k], lo), hi)
         pos[active] = q
-        reached = dist(q) <= goal_radius
+        reached = _distance(q, gx, gy) <= goal_radius
         steps[active[reached]] = t
         bouncing = np.all(np.abs(q - before[active]) < 1e-9, axis=1)
         before[active] = p
         active = active[~(reached | bouncing)]
     return steps
+
+
+def _distance(p: npt.NDArray[np.float64], gx: float, gy: float) -> npt.NDArray[np.float64]:
+    """Euclidean distance of each pose ``(x, y)`` to ``(gx, gy)``, shape (n,)."""
+    dx, dy = p[:, 0] - gx, p[:, 1] - gy
+    out: npt.NDArray[np.float64] = np.sqrt(dx * dx + dy * dy)
+    return out
+
+
+def _eyes_at(scene: Scene, poses: npt.NDArray[np.float64]) -> npt.NDArray[np.uint8]:
+    """Sample the eye images at the poses as :meth:`RovingEyeEnv.step` does (getRectSubPix)."""
+    e = scene.eye_size
+    off = (e - 1) / 2 - e // 2
+    return np.stack([cv2.getRectSubPix(scene.image, (e, e), (x + off, y + off)) for x, y in poses])
 
 
 def _check_options(
@@ -430,16 +435,26 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
             max_displacement = float(span.max()) if ballistic else self.step_size
         self.max_displacement = _positive("max_displacement", max_displacement)
 
+        self._build_spaces()
+        self._cache_hot_path()
+        self._candidates = self._start_pixels()  # shared by copies, like the scene
+        self.pose = self._candidates.poses[0]
+        self.elapsed_steps = 0
+
+    def _build_spaces(self) -> None:
+        """Set the observation and action spaces and the table of motor vectors."""
         self.observation_space = spaces.Box(0, 255, (self.eye_size, self.eye_size, 1), np.uint8)
         self.action_space: spaces.Space[Any]
-        if action_type == "discrete16":
+        if self.action_type == "discrete16":
             self.action_space = spaces.Discrete(N_DIRECTIONS)
         else:
             self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.motor_table: npt.NDArray[np.float64] = self.step_size * DIRECTIONS
         self.motor_table.flags.writeable = False
 
-        # Hot-path values as Python objects: a step is a few float operations and one window.
+    def _cache_hot_path(self) -> None:
+        """Keep hot-path values as Python objects: a step is a few float operations and a window."""
+        sc = self.scene
         self._moves: list[tuple[float, float]] = [(float(a), float(b)) for a, b in self.motor_table]
         self._lo = (float(sc.pose_low[0]), float(sc.pose_low[1]))
         self._hi = (float(sc.pose_high[0]), float(sc.pose_high[1]))
@@ -447,9 +462,6 @@ class RovingEyeEnv(gym.Env[npt.NDArray[np.uint8], Any]):
         self._off = (self.eye_size - 1) / 2 - self.eye_size // 2
         self._patch = (self.eye_size, self.eye_size)
         self._shape = (self.eye_size, self.eye_size, 1)
-        self._candidates = self._start_pixels()  # shared by copies, like the scene
-        self.pose = self._candidates.poses[0]
-        self.elapsed_steps = 0
 
     # -- derived, cached in the shared scene ---------------------------------------------------
     def _start_pixels(self) -> _Starts:
