@@ -214,14 +214,7 @@ def minigrid(
         ) from e
     fixed = FixedLayout(gym.make(env_id, **kwargs), layout_seed, random_start)
     inner: gym.Env[Any, Any] = ImgObsWrapper(FullyObsWrapper(fixed) if fully_observed else fixed)
-    base = fixed.unwrapped
-    fixed.reset()
-    goals = [
-        (x, y)
-        for y in range(base.grid.height)  # type: ignore[attr-defined]
-        for x in range(base.grid.width)  # type: ignore[attr-defined]
-        if getattr(base.grid.get(x, y), "type", None) == "goal"  # type: ignore[attr-defined]
-    ]
+    goals = _goal_squares(fixed)
     if not goals:
         raise ValueError(f"env_id must be a MiniGrid env with a goal square; {env_id} has none.")
     starts = np.column_stack([fixed.free_cells(), np.zeros(len(fixed.free_cells()))])
@@ -240,6 +233,18 @@ def minigrid(
         evaluation_starts=lambda n, rng: starts,
         is_success=on_goal,
     )
+
+
+def _goal_squares(fixed: Any) -> list[tuple[int, int]]:
+    """Reset the (fixed) MiniGrid layout and return the ``(x, y)`` of its goal squares."""
+    fixed.reset()
+    grid = fixed.unwrapped.grid
+    return [
+        (x, y)
+        for y in range(grid.height)
+        for x in range(grid.width)
+        if getattr(grid.get(x, y), "type", None) == "goal"
+    ]
 
 
 def _register() -> None:
