@@ -294,18 +294,9 @@ class RBFFeatures(BasisFunction):
                     "low and high must be finite with high > low to place the RBF grid (the "
                     f"space is {observation_space}); pass low= and high=, or centers= and width=."
                 )
+        spacing: Any  # None when width is given
         if centers is None:
-            counts = np.broadcast_to(np.asarray(n_centers), (d,))
-            if not np.issubdtype(counts.dtype, np.integer) or np.any(counts < 1):
-                raise ValueError(f"n_centers must be positive ints; got {n_centers!r}.")
-            if np.prod(counts.astype(np.float64)) > 10_000:
-                raise ValueError(
-                    f"n_centers gives {int(np.prod(counts.astype(np.float64)))} centres in {d} "
-                    "dimensions (more than 10,000); pass fewer, or centers= explicitly."
-                )
-            axes = [np.linspace(lo[i], hi[i], int(counts[i])) for i in range(d)]
-            c = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, d)
-            spacing = (hi - lo) / np.maximum(counts - 1, 1)
+            c, spacing = _grid_centers(n_centers, lo, hi)
         else:
             c = np.asarray(centers, dtype=np.float64)
             if c.ndim != 2 or c.shape[1] != d or len(c) == 0 or not np.all(np.isfinite(c)):
@@ -375,3 +366,21 @@ def make_features(
             f"features must be one of {sorted(FEATURES)} or a BasisFunction; got {name!r}."
         )
     return FEATURES[name](observation_space, action_space, **kwargs)
+
+
+def _grid_centers(
+    n_centers: int | Sequence[int], lo: npt.NDArray[np.float64], hi: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """RBF centres on a regular grid over ``[lo, hi]`` (``n_centers`` per axis), and its spacing."""
+    d = len(lo)
+    counts = np.broadcast_to(np.asarray(n_centers), (d,))
+    if not np.issubdtype(counts.dtype, np.integer) or np.any(counts < 1):
+        raise ValueError(f"n_centers must be positive ints; got {n_centers!r}.")
+    if np.prod(counts.astype(np.float64)) > 10_000:
+        raise ValueError(
+            f"n_centers gives {int(np.prod(counts.astype(np.float64)))} centres in {d} "
+            "dimensions (more than 10,000); pass fewer, or centers= explicitly."
+        )
+    axes = [np.linspace(lo[i], hi[i], int(counts[i])) for i in range(d)]
+    c = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, d)
+    return c, (hi - lo) / np.maximum(counts - 1, 1)
