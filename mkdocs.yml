@@ -20,7 +20,7 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.snippets:
-      base_path: ["."]
+      base_path: ["."]  # the folder of this file: docs/hooks.py anchors it (not the current folder)
       check_paths: true
 plugins:
   - search

@@ -45,8 +45,14 @@ LATER_PAGES = {
 
 @event_priority(100)  # before mkdocstrings reads anything
 def on_config(config: Any) -> Any:
-    """Lay out ``build/docs-src/smembed/`` (links to the repository's package folders)."""
+    """Lay out ``build/docs-src/smembed/`` (links to the repository's package folders).
+
+    Also anchor ``pymdownx.snippets``' ``base_path`` at the folder of ``mkdocs.yml``: the
+    extension resolves it against the current folder, so ``mkdocs build -f path/mkdocs.yml``
+    from elsewhere would not find ``results/...`` (:func:`_anchor_snippets`).
+    """
     root = Path(config["config_file_path"]).parent
+    _anchor_snippets(config, root)
     view = root / SOURCE_VIEW / "smembed"
     view.mkdir(parents=True, exist_ok=True)
     for source in sorted((root / "smembed").glob("*.py")):  # __init__.py and its helpers
@@ -60,6 +66,13 @@ def on_config(config: Any) -> Any:
             link.symlink_to(root / folder, target_is_directory=True)
     _add_later_pages(config["nav"], Path(config["docs_dir"]))
     return config
+
+
+def _anchor_snippets(config: Any, root: Path) -> None:
+    """Make every relative ``base_path`` of ``pymdownx.snippets`` relative to ``root``."""
+    snippets = config["mdx_configs"].get("pymdownx.snippets")
+    if snippets is not None:
+        snippets["base_path"] = [str(root / p) for p in snippets.get("base_path", ["."])]
 
 
 def _add_later_pages(nav: list[Any], docs: Path) -> None:

@@ -69,12 +69,17 @@ def test_extending_examples_run(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_mkdocs_build_strict(tmp_path):
-    """`mkdocs build --strict`: a broken link, snippet, figure or API reference fails the build."""
+    """`mkdocs build --strict`: a broken link, snippet, figure or API reference fails the build.
+
+    Run from another folder (``-f .../mkdocs.yml``): every path the build reads must resolve
+    against the repository, not the current folder.
+    """
     site = tmp_path / "site"
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
+    build = ["build", "--strict", "-f", str(ROOT / "mkdocs.yml"), "--site-dir", str(site)]
     done = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site)],
-        cwd=ROOT, capture_output=True, text=True, env=env, timeout=600,
+        [sys.executable, "-m", "mkdocs", *build],
+        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-3000:]
     api = (site / "api" / "embedding" / "index.html").read_text()
@@ -82,6 +87,25 @@ def test_mkdocs_build_strict(tmp_path):
     assert "smembed.agents.lspi" in (site / "api" / "agents" / "index.html").read_text()
     assert (site / "results" / "figure1" / "figure1.png").exists()
     assert "checkpoint  timesteps" in (site / "getting-started" / "index.html").read_text()
+
+
+def test_snippets_resolve_against_the_config_folder_not_the_current_one(tmp_path, monkeypatch):
+    hooks = _hooks()
+    monkeypatch.chdir(tmp_path)
+    config = {"mdx_configs": {"pymdownx.snippets": {"base_path": ["."], "check_paths": True}}}
+    hooks._anchor_snippets(config, ROOT)
+    (base,) = config["mdx_configs"]["pymdownx.snippets"]["base_path"]
+    assert Path(base).resolve() == ROOT.resolve() and (Path(base) / "results").is_dir()
+    hooks._anchor_snippets({"mdx_configs": {}}, ROOT)  # without the extension: nothing to do
+
+
+def _hooks():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "docs" / "hooks.py")
+    hooks = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    spec.loader.exec_module(hooks)  # type: ignore[union-attr]
+    return hooks
 
 
 def test_pages_of_other_parts_join_the_nav_when_they_exist(tmp_path):
