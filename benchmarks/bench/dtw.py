@@ -101,34 +101,10 @@ def main(config: Config) -> dict[str, Any]:
     hits = dtw_module._kernels()._run_tasks_parallel.stats.cache_hits
     cache = "hit" if sum(hits.values()) > 0 else "miss"
     peer = _peer()
-    rows = []
-    for n in config.n:
-        seqs = make_sequences(n, config.min_len, config.max_len, rng)
-        lengths = np.array([len(s) for s in seqs], dtype=np.float64)
-        cells = float((lengths.sum() ** 2 - (lengths**2).sum()) / 2)
-        ours = dtw_module.pairwise_dtw(seqs)  # warm-up
-        theirs = None if peer is None else peer.distance_matrix_fast(seqs, inner_dist="euclidean")
-        t_ours, t_peer, cpu_ours, cpu_peer = [], [], [], []
-        for _ in range(config.repeats):
-            t, c = time.perf_counter(), time.process_time()
-            dtw_module.pairwise_dtw(seqs)
-            t_ours.append(time.perf_counter() - t)
-            cpu_ours.append(time.process_time() - c)
-            if peer is not None:
-                t, c = time.perf_counter(), time.process_time()
-                peer.distance_matrix_fast(seqs, inner_dist="euclidean")
-                t_peer.append(time.perf_counter() - t)
-                cpu_peer.append(time.process_time() - c)
-        row: dict[str, Any] = {"n": n, "cells": cells, "ours_s": statistics.median(t_ours)}
-        if theirs is not None:
-            row["peer_s"] = statistics.median(t_peer)
-            row["ratio"] = row["peer_s"] / row["ours_s"]
-            row["cpu_ratio"] = statistics.median(cpu_peer) / statistics.median(cpu_ours)
-            scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
-            row["max_rel_diff"] = float(np.max(np.abs(ours - theirs) / scale))
-        else:
-            row.update(peer_s=None, ratio=None, cpu_ratio=None, max_rel_diff=None)
-        rows.append(row)
+    rows = [
+        _time_size(dtw_module, peer, make_sequences(n, config.min_len, config.max_len, rng), config)
+        for n in config.n
+    ]
     return {
         "first_call_s": first_call,
         "second_call_s": second_call,
@@ -136,6 +112,38 @@ def main(config: Config) -> dict[str, Any]:
         "peer": peer is not None,
         "rows": rows,
     }
+
+
+def _time_size(
+    dtw_module: Any, peer: Any, seqs: list[np.ndarray], config: Config
+) -> dict[str, Any]:
+    """Time ours and the peer on ``seqs`` (medians of ``config.repeats``, after a warm-up)."""
+    n = len(seqs)
+    lengths = np.array([len(s) for s in seqs], dtype=np.float64)
+    cells = float((lengths.sum() ** 2 - (lengths**2).sum()) / 2)
+    ours = dtw_module.pairwise_dtw(seqs)  # warm-up
+    theirs = None if peer is None else peer.distance_matrix_fast(seqs, inner_dist="euclidean")
+    t_ours, t_peer, cpu_ours, cpu_peer = [], [], [], []
+    for _ in range(config.repeats):
+        t, c = time.perf_counter(), time.process_time()
+        dtw_module.pairwise_dtw(seqs)
+        t_ours.append(time.perf_counter() - t)
+        cpu_ours.append(time.process_time() - c)
+        if peer is not None:
+            t, c = time.perf_counter(), time.process_time()
+            peer.distance_matrix_fast(seqs, inner_dist="euclidean")
+            t_peer.append(time.perf_counter() - t)
+            cpu_peer.append(time.process_time() - c)
+    row: dict[str, Any] = {"n": n, "cells": cells, "ours_s": statistics.median(t_ours)}
+    if theirs is not None:
+        row["peer_s"] = statistics.median(t_peer)
+        row["ratio"] = row["peer_s"] / row["ours_s"]
+        row["cpu_ratio"] = statistics.median(cpu_peer) / statistics.median(cpu_ours)
+        scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
+        row["max_rel_diff"] = float(np.max(np.abs(ours - theirs) / scale))
+    else:
+        row.update(peer_s=None, ratio=None, cpu_ratio=None, max_rel_diff=None)
+    return row
 
 
 def run(args: argparse.Namespace) -> int:

@@ -198,17 +198,7 @@ def mushroom(result: dict[str, Any], repeats: int = 3, gamma: float = 0.9) -> di
         },
         features=phi,
     )
-    dataset = [
-        (np.array([s]), np.array([a]), float(r), np.array([s2]), bool(t), bool(t))
-        for s, a, r, s2, t in zip(
-            smp.observations.tolist(),
-            smp.actions.tolist(),
-            smp.rewards.tolist(),
-            smp.next_observations.tolist(),
-            smp.terminated.tolist(),
-            strict=True,
-        )
-    ]
+    dataset = _mushroom_dataset(smp)
     stamps: list[float] = []
     set_weights = agent.approximator.set_weights
 
@@ -236,6 +226,21 @@ def mushroom(result: dict[str, Any], repeats: int = 3, gamma: float = 0.9) -> di
         "iterations": len(stamps),
         "optimal": bool(ok.all()),
     }
+
+
+def _mushroom_dataset(smp: Any) -> list[tuple[Any, ...]]:
+    """Our samples as MushroomRL's dataset: ``(s, a, r, s', absorbing, last)`` per transition."""
+    return [
+        (np.array([s]), np.array([a]), float(r), np.array([s2]), bool(t), bool(t))
+        for s, a, r, s2, t in zip(
+            smp.observations.tolist(),
+            smp.actions.tolist(),
+            smp.rewards.tolist(),
+            smp.next_observations.tolist(),
+            smp.terminated.tolist(),
+            strict=True,
+        )
+    ]
 
 
 def main(config: Config) -> dict[str, Any]:

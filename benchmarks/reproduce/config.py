@@ -1,4 +1,10 @@
-"""What every reproduction takes and returns: :class:`ReproduceConfig` and :class:`Summary`."""
+"""What every reproduction takes and returns: :class:`ReproduceConfig` and :class:`Summary`.
+
+Every experiment states its result the same way: a :class:`Summary` whose ``claim`` is the
+paper's sentence and whose ``verdict`` starts with :func:`held_phrase` (how many of the cases the
+claim covers it held for), then the numbers it rests on (``mean_sd`` of
+:mod:`smembed.benchmarks.common.tables`). The README's one-line results quote that first sentence.
+"""
 
 from __future__ import annotations
 
@@ -96,3 +102,27 @@ def check_image(image: str) -> None:
         load_image(image)
     except ValueError as e:
         raise ValueError(f"--image: {e}") from e
+
+
+def held_phrase(
+    k: int,
+    n: int,
+    *,
+    every: str = "held",
+    some: str = "partly held",
+    none: str = "did not hold",
+) -> str:
+    """Return the first words of a verdict: whether the claim held in ``k`` of its ``n`` cases.
+
+    ``every`` when it held in all of them (also when ``n`` is 0), ``none`` when it held in none,
+    else ``some``. A phrase may say ``{k}`` and ``{n}``, which are replaced by the counts.
+
+    Examples
+    --------
+    >>> held_phrase(3, 5)
+    'partly held'
+    >>> held_phrase(2, 2, every="held on all {n} layouts")
+    'held on all 2 layouts'
+    """
+    phrase = every if k == n else (none if k == 0 else some)
+    return phrase.replace("{k}", str(k)).replace("{n}", str(n))

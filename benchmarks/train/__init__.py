@@ -705,11 +705,7 @@ class TrainingRun:
                 write_status(self.run_dir, "failed", reason=f"{type(e).__name__}: {e}")
                 raise
             wall = time.perf_counter() - t0
-            save_atomic(self.model, self.model_path)
-            get_normalizer = getattr(self.model, "get_vec_normalize_env", None)
-            normalizer = get_normalizer() if callable(get_normalizer) else None
-            if normalizer is not None:  # where the zoo looks for the statistics
-                normalizer.save(str(zoo_params_dir(self.run_dir, cfg.env) / "vecnormalize.pkl"))
+            self._save()
             self._close()
             status, exit_code, reason = self._outcome(stop.signum)
             write_status(self.run_dir, status, reason=reason, model=self.model_path.name)
@@ -730,6 +726,14 @@ class TrainingRun:
             "wall_time": wall,
             "embedding_time": cb.total_time,
         }
+
+    def _save(self) -> None:
+        """Save the model atomically, and a VecNormalize's statistics where the zoo looks."""
+        save_atomic(self.model, self.model_path)
+        get_normalizer = getattr(self.model, "get_vec_normalize_env", None)
+        normalizer = get_normalizer() if callable(get_normalizer) else None
+        if normalizer is not None:
+            normalizer.save(str(zoo_params_dir(self.run_dir, self.config.env) / "vecnormalize.pkl"))
 
     def _close(self) -> None:
         self.train_env.close()

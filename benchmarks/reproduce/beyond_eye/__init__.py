@@ -203,7 +203,6 @@ def _distances_figure(rows: list[dict[str, Any]], out: Path) -> str:
 def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
     """Train (or reuse) the agents, compare the distances; write CSVs, figures and tables."""
     work = EyeWork(config) if work is None else work
-    b = work.budget
     jobs = [(label, seed) for seed in range(config.seeds) for label in _eye.AGENTS]
     reused = all(work.is_trained(label, seed) for label, seed in jobs)
     runs = [
@@ -217,8 +216,21 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
     write_csv(out / "beyond-eye_spearman.csv", spear)
     write_csv(out / "beyond-eye_distances.csv", dist)
     figures = [_curves_figure(rows, spear, out), _distances_figure(dist, out)]
-
     agents = list(_eye.AGENTS)
+    return Summary(
+        title=f"Beyond the paper: SB3 agents on RovingEye ({work.world}), and trajectory distances",
+        claim=CLAIM,
+        verdict=_verdict(spear, dist, agents),
+        tables=[_agents_table(rows, spear, agents), _distances_table(dist)],
+        figures=figures,
+        notes=_notes(runs, reused, work.budget.n_starts),
+    )
+
+
+def _agents_table(
+    rows: list[dict[str, Any]], spear: list[dict[str, Any]], agents: list[str]
+) -> str:
+    """Tabulate each agent's first and last checkpoint and its rank correlations."""
     first_last = []
     for agent in agents:
         mine = [r for r in rows if r["agent"] == agent]
@@ -240,7 +252,7 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
                 pooled,
             ]
         )
-    table_agents = markdown_table(
+    return markdown_table(
         [
             "agent",
             "timesteps",
@@ -254,7 +266,11 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
         ],
         first_last,
     )
-    table_dist = markdown_table(
+
+
+def _distances_table(dist: list[dict[str, Any]]) -> str:
+    """Tabulate each policy's error per trajectory distance (all starts, and reached ones)."""
+    return markdown_table(
         [
             "policy",
             *(f"{d} error" for d in DISTANCES),
@@ -287,34 +303,31 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
             for p in POLICIES
         ],
     )
-    return Summary(
-        title=f"Beyond the paper: SB3 agents on RovingEye ({work.world}), and trajectory distances",
-        claim=CLAIM,
-        verdict=_verdict(spear, dist, agents),
-        tables=[table_agents, table_dist],
-        figures=figures,
-        notes=[
-            f"Training: {sum(r.wall_time for r in runs):.0f} s for the {len(runs)} agents"
-            + (
-                " (trained by `table1` earlier in this process, as in `smembed reproduce all`; "
-                "run alone, this command trains them itself)."
-                if reused
-                else "."
-            ),
-            "Agents as in `table1` (`benchmarks/hyperparams/ppo.yml`, budgets there); the "
-            "embedding callback measures the deterministic policy on the seed's "
-            f"{b.n_starts} evaluation starts at the start, 10 times during training and at the "
-            "end.",
-            "Spearman: rank correlation between mean score and Procrustes error across one "
-            "agent's checkpoints (negative: the error falls as the score rises); 'pooled' ranks "
-            "all seeds' checkpoints together.",
-            "'starts that reached the goal': the same distances re-embedded without the starts "
-            "whose trajectory did not reach the goal (ballistic agents: not applicable).",
-            "`dtw-remaining`: DTW over the displacement still to go at each step; "
-            "`goal-aligned`: sequences aligned at the goal, per-step Euclidean distances summed "
-            "(`embedding.distances`).",
-        ],
-    )
+
+
+def _notes(runs: list[Any], reused: bool, n_starts: int) -> list[str]:
+    """Say the training time, the agents and how the columns are computed."""
+    return [
+        f"Training: {sum(r.wall_time for r in runs):.0f} s for the {len(runs)} agents"
+        + (
+            " (trained by `table1` earlier in this process, as in `smembed reproduce all`; "
+            "run alone, this command trains them itself)."
+            if reused
+            else "."
+        ),
+        "Agents as in `table1` (`benchmarks/hyperparams/ppo.yml`, budgets there); the "
+        "embedding callback measures the deterministic policy on the seed's "
+        f"{n_starts} evaluation starts at the start, 10 times during training and at the "
+        "end.",
+        "Spearman: rank correlation between mean score and Procrustes error across one "
+        "agent's checkpoints (negative: the error falls as the score rises); 'pooled' ranks "
+        "all seeds' checkpoints together.",
+        "'starts that reached the goal': the same distances re-embedded without the starts "
+        "whose trajectory did not reach the goal (ballistic agents: not applicable).",
+        "`dtw-remaining`: DTW over the displacement still to go at each step; "
+        "`goal-aligned`: sequences aligned at the goal, per-step Euclidean distances summed "
+        "(`embedding.distances`).",
+    ]
 
 
 def _verdict(spear: list[dict[str, Any]], dist: list[dict[str, Any]], agents: list[str]) -> str:

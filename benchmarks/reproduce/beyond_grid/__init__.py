@@ -33,7 +33,7 @@ from smembed.benchmarks.reproduce._grid import (
     resolve_layout,
     train_lspi,
 )
-from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
@@ -273,7 +273,33 @@ def _summary(
     n_timesteps: int,
     n_starts: int | None,
 ) -> Summary:
-    n = config.seeds
+    train_table, parts, held = _training_table(checkpoints, spearman, config.seeds)
+    dist_table, ranking, n_policies = _distances_table(distances)
+    word = held_phrase(
+        len(held), len(ALGOS), every=f"held for {' and '.join(held)}",
+        some=f"held for {', '.join(held)} only",
+    )  # fmt: skip
+    verdict = (
+        f"{word} (final error below the first for every seed and a negative mean rank "
+        f"correlation): {'; '.join(parts)}. Trajectory distances, lowest mean error per policy "
+        f"({n_policies} policies): {ranking}."
+    )
+    return Summary(
+        title="Beyond the paper: DQN and PPO checkpoints, trajectory distances (GridWorld-v0"
+        + ("" if config.layout is None else f", {_world(config)[0]}")
+        + ")",
+        claim=CLAIM,
+        verdict=verdict,
+        tables=[train_table, dist_table],
+        figures=["beyond-grid.png", "beyond-grid_distances.png"],
+        notes=_notes(checkpoints, n_timesteps, n_starts),
+    )
+
+
+def _training_table(
+    checkpoints: list[dict[str, Any]], spearman: list[dict[str, Any]], n: int
+) -> tuple[str, list[str], list[str]]:
+    """Tabulate each agent's errors; return the table, a clause per agent, where it held."""
     algo_rows, parts, held = [], [], []
     for algo in ALGOS:
         mine = [r for r in spearman if r["algo"] == algo]
@@ -311,6 +337,11 @@ def _summary(
          "error, some start fails (checkpoints)", "error, all reach the goal (checkpoints)"],
         algo_rows,
     )  # fmt: skip
+    return train_table, parts, held
+
+
+def _distances_table(distances: list[dict[str, Any]]) -> tuple[str, str, int]:
+    """Tabulate each policy's error per distance; return it, the ranking and the policy count."""
     table = _distance_table(distances)
     dist_rows, best_count = [], dict.fromkeys(DISTANCE_NAMES, 0)
     for policy, by_distance in table.items():
@@ -325,17 +356,11 @@ def _summary(
         )
     dist_table = markdown_table(["policy", "optimality", *DISTANCE_NAMES, "lowest"], dist_rows)
     ranking = ", ".join(f"{d} on {c}" for d, c in best_count.items())
-    if len(held) == len(ALGOS):
-        word = f"held for {' and '.join(held)}"
-    elif held:
-        word = f"held for {', '.join(held)} only"
-    else:
-        word = "did not hold"
-    verdict = (
-        f"{word} (final error below the first for every seed and a negative mean rank "
-        f"correlation): {'; '.join(parts)}. Trajectory distances, lowest mean error per policy "
-        f"({len(table)} policies): {ranking}."
-    )
+    return dist_table, ranking, len(table)
+
+
+def _notes(checkpoints: list[dict[str, Any]], n_timesteps: int, n_starts: int | None) -> list[str]:
+    """Say the budgets, how rho is computed and pooled, and what the distances are."""
     starts = "all free non-goal cells" if n_starts is None else f"{n_starts} random cells"
     notes = [_failing_note(checkpoints)] if _failing_note(checkpoints) else []
     notes += [
@@ -354,16 +379,7 @@ def _summary(
         "go at each step); `goal-aligned` sums per-step distances with the sequences aligned "
         "at the goal (`embedding/distances.py`). The random walk is one sample per start.",
     ]
-    return Summary(
-        title="Beyond the paper: DQN and PPO checkpoints, trajectory distances (GridWorld-v0"
-        + ("" if config.layout is None else f", {_world(config)[0]}")
-        + ")",
-        claim=CLAIM,
-        verdict=verdict,
-        tables=[train_table, dist_table],
-        figures=["beyond-grid.png", "beyond-grid_distances.png"],
-        notes=notes,
-    )
+    return notes
 
 
 def _failing_note(checkpoints: list[dict[str, Any]]) -> str:

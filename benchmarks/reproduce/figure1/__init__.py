@@ -29,7 +29,7 @@ from smembed.benchmarks.reproduce._grid import (
     resolve_layout,
     tie_distribution,
 )
-from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
@@ -47,7 +47,6 @@ N_TIE_POLICIES = 10
 def run(config: ReproduceConfig, out: Path) -> Summary:
     """Train LSPI per seed, measure every iteration, draw and summarise (module docstring)."""
     from smembed.benchmarks.train import TrainConfig, prepare
-    from smembed.embedding import evaluate_isomap, evaluate_random_walk
 
     n_samples = 4000 if config.quick else None  # None: lspi.yml's 20000
     n_starts = 30 if config.quick else None  # None: every free non-goal cell
@@ -70,21 +69,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             history = result["history"]
             histories.append(history)
             converged_at.append(history[-1]["timesteps"] if prepared.model.converged else None)
-            env = make_env(rows_)
             starts = prepared.embedding_callback.starts
-            for name, report in (
-                ("embodied Isomap 2-D", evaluate_isomap(env, starts, seed=seed)),
-                ("random walk", evaluate_random_walk(env, starts, seed=seed)),
-            ):
-                refs.append(
-                    {
-                        "method": name,
-                        "seed": seed,
-                        "procrustes_error": report.procrustes_error,
-                        "success_rate": report.success_rate,
-                        "n_points": report.n_points,
-                    }
-                )
+            refs += _reference_rows(make_env(rows_), starts, seed)
     curves = {
         q: carry_forward([[np.nan if r[q] is None else r[q] for r in h] for h in histories])
         for q in QUANTITIES
@@ -107,6 +93,25 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         palette=True,
     )  # fmt: skip
     return _summary(curves, iterations, refs, converged_at, n_starts, config, layout_name, ties)
+
+
+def _reference_rows(env: Any, starts: np.ndarray, seed: int) -> list[dict[str, Any]]:
+    """Embodied Isomap's and the random walk's errors on the starts LSPI is measured on."""
+    from smembed.embedding import evaluate_isomap, evaluate_random_walk
+
+    return [
+        {
+            "method": name,
+            "seed": seed,
+            "procrustes_error": report.procrustes_error,
+            "success_rate": report.success_rate,
+            "n_points": report.n_points,
+        }
+        for name, report in (
+            ("embodied Isomap 2-D", evaluate_isomap(env, starts, seed=seed)),
+            ("random walk", evaluate_random_walk(env, starts, seed=seed)),
+        )
+    ]
 
 
 def _means(curves: dict[str, Any], iterations: np.ndarray) -> list[dict[str, Any]]:
@@ -181,15 +186,27 @@ def _summary(
     err, measured = curves["procrustes_error"]
     success = curves["success_rate"][0]
     n = config.seeds
+    return Summary(
+        title=f"Figure 1: Procrustes error against LSPI policy iteration (GridWorld-v0, {layout})",
+        claim=CLAIM,
+        verdict=_verdict(err, measured, success, n, _reference_means(refs)),
+        tables=[_iteration_table(curves, iterations, n), _reference_table(refs, err, success)],
+        figures=["figure1.png"],
+        notes=[_ties_note(curves, ties), *_notes(converged_at, n_starts, layout)],
+    )
+
+
+def _verdict(
+    err: np.ndarray, measured: np.ndarray, success: np.ndarray, n: int, ref: dict[str, float]
+) -> str:
+    """Say if the last iteration's error is below the first's, and how it goes with success."""
     first, last = err[:, 0], err[:, -1]
     n_fell = int(np.sum(last < first))
     failing = err[measured & (success < 1)]
     reaching = err[measured & (success == 1)]
-    ref = _reference_means(refs)
-    word = "held" if n_fell == n else ("did not hold" if n_fell == 0 else "partly held")
     verdict = (
-        f"{word}: the error at the last iteration is below the first for {n_fell}/{n} seeds "
-        f"({mean_sd(list(first))} -> {mean_sd(list(last))})"
+        f"{held_phrase(n_fell, n)}: the error at the last iteration is below the first for "
+        f"{n_fell}/{n} seeds ({mean_sd(list(first))} -> {mean_sd(list(last))})"
     )
     if failing.size and reaching.size and reaching.max() < failing.min():
         verdict += (
@@ -203,15 +220,20 @@ def _summary(
             f"{mean_sd(list(failing))}, where all reach it "
             f"{mean_sd(list(reaching)) if reaching.size else '(never)'}"
         )
-    verdict += (
+    return verdict + (
         f"; embodied Isomap (2-D) gets {ref['embodied Isomap 2-D']:.3f}, "
         f"a random walk {ref['random walk']:.3f}."
     )
 
+
+def _iteration_table(curves: dict[str, Any], iterations: np.ndarray, n: int) -> str:
+    """Tabulate per iteration the paper's error and the measures beside it (mean, sd over seeds)."""
+    err, measured = curves["procrustes_error"]
+
     def cell(q: str, it: int) -> str:
         return mean_sd([float(v) for v in curves[q][0][:, it] if not np.isnan(v)])
 
-    table = markdown_table(
+    return markdown_table(
         [
             "iteration",
             "Procrustes error",
@@ -233,22 +255,15 @@ def _summary(
             for it in iterations
         ],
     )  # fmt: skip
-    tie_errors = [r["procrustes_error"] for r in ties]
-    tie_graded = [r["graded_error"] for r in ties]
-    final_graded = float(np.nanmean(curves["graded_error"][0][:, -1]))
-    place = (
-        f"Against {len(ties)} optimal policies with random tie-breaks on the same starts "
-        f"(`smembed reproduce ties`): their paper's error spans {min(tie_errors):.3f}-"
-        f"{max(tie_errors):.3f} (median {np.median(tie_errors):.3f}); LSPI's final error "
-        f"{np.mean(last):.3f}: {percentile_in(float(np.mean(last)), tie_errors)}. Graded: "
-        f"{min(tie_graded):.3f}-{max(tie_graded):.3f}; LSPI's final {final_graded:.3f}: "
-        f"{percentile_in(final_graded, tie_graded)}."
-    )
+
+
+def _reference_table(refs: list[dict[str, Any]], err: np.ndarray, success: np.ndarray) -> str:
+    """Tabulate the last iteration beside the references (embodied Isomap, the random walk)."""
     names = list(dict.fromkeys(r["method"] for r in refs))
-    ref_table = markdown_table(
+    return markdown_table(
         ["reference", "Procrustes error", "reaching the goal"],
         [
-            ["sensorimotor embedding, last iteration", mean_sd(list(last)),
+            ["sensorimotor embedding, last iteration", mean_sd(list(err[:, -1])),
              mean_sd(list(success[:, -1]))],
             *[
                 [
@@ -262,10 +277,29 @@ def _summary(
             ],
         ],
     )  # fmt: skip
+
+
+def _ties_note(curves: dict[str, Any], ties: list[dict[str, Any]]) -> str:
+    """Say where LSPI's final error and graded error sit among optimal random tie-breaks."""
+    last = curves["procrustes_error"][0][:, -1]
+    tie_errors = [r["procrustes_error"] for r in ties]
+    tie_graded = [r["graded_error"] for r in ties]
+    final_graded = float(np.nanmean(curves["graded_error"][0][:, -1]))
+    return (
+        f"Against {len(ties)} optimal policies with random tie-breaks on the same starts "
+        f"(`smembed reproduce ties`): their paper's error spans {min(tie_errors):.3f}-"
+        f"{max(tie_errors):.3f} (median {np.median(tie_errors):.3f}); LSPI's final error "
+        f"{np.mean(last):.3f}: {percentile_in(float(np.mean(last)), tie_errors)}. Graded: "
+        f"{min(tie_graded):.3f}-{max(tie_graded):.3f}; LSPI's final {final_graded:.3f}: "
+        f"{percentile_in(final_graded, tie_graded)}."
+    )
+
+
+def _notes(converged_at: list[int | None], n_starts: int | None, layout: str) -> list[str]:
+    """Say the setup, where LSPI converged, and why the error is high until every start succeeds."""
     conv = ", ".join("-" if c is None else str(c) for c in converged_at)
     starts = "every free non-goal cell" if n_starts is None else f"{n_starts} random cells"
     notes = [
-        place,
         f"Layout `{layout}`. Starts: {starts}; trajectories capped at the env's 100 steps; "
         "LSPI with `benchmarks/hyperparams/lspi.yml` (tabular features, gamma 0.9, uniform "
         "samples).",
@@ -286,11 +320,4 @@ def _summary(
             "that, since DTW between two shortest paths to the same corner is not their "
             "distance in the world."
         )
-    return Summary(
-        title=f"Figure 1: Procrustes error against LSPI policy iteration (GridWorld-v0, {layout})",
-        claim=CLAIM,
-        verdict=verdict,
-        tables=[table, ref_table],
-        figures=["figure1.png"],
-        notes=notes,
-    )
+    return notes

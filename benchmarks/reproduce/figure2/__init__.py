@@ -37,7 +37,7 @@ from smembed.benchmarks.reproduce._grid import (
     tie_distribution,
     train_lspi,
 )
-from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
@@ -266,26 +266,43 @@ def _summary(
     ties: dict[str, list[float]],
 ) -> Summary:
     names = list(dict.fromkeys(r["layout"] for r in rows))
-    n = config.seeds
+    table, beats = _table(rows, names, config.seeds, ties)
+    walled = [x for x in names if any("#" in r for r in layouts[x])]
+    return Summary(
+        title="Figure 2: the barrier situation, Isomap 2-D / 3-D against sensorimotor 2-D",
+        claim=CLAIM,
+        verdict=_verdict(names, walled, beats),
+        tables=[table],
+        figures=["figure2.png"],
+        notes=_notes(rows, names, walled, n_starts, ties),
+    )
 
-    def errors(name: str, method: str, key: str = "procrustes_error") -> np.ndarray:
-        return np.array([r[key] for r in rows if r["layout"] == name and r["method"] == method])
 
+def _errors(
+    rows: list[dict[str, Any]], name: str, method: str, key: str = "procrustes_error"
+) -> np.ndarray:
+    return np.array([r[key] for r in rows if r["layout"] == name and r["method"] == method])
+
+
+def _table(
+    rows: list[dict[str, Any]], names: list[str], n: int, ties: dict[str, list[float]]
+) -> tuple[str, dict[str, list[str]]]:
+    """Tabulate each layout's errors; return the table and where sensorimotor beats each Isomap."""
     table_rows = []
     beats: dict[str, list[str]] = {"Isomap 2-D": [], "Isomap 3-D": []}
     for name in names:
-        sm = errors(name, "sensorimotor 2-D")
-        cells: list[Any] = [name, *(mean_sd(list(errors(name, m))) for m in METHODS)]
+        sm = _errors(rows, name, "sensorimotor 2-D")
+        cells: list[Any] = [name, *(mean_sd(list(_errors(rows, name, m))) for m in METHODS)]
         for other in beats:
-            iso = errors(name, other)
+            iso = _errors(rows, name, other)
             wins = int(np.sum(sm < iso))
             if sm.mean() < iso.mean():
                 beats[other].append(name)
             cells.append(f"{'yes' if sm.mean() < iso.mean() else 'no'} ({wins}/{n} seeds)")
-        third = {m: float(errors(name, m, "weight_3").mean()) for m in METHODS[:2]}
+        third = {m: float(_errors(rows, name, m, "weight_3").mean()) for m in METHODS[:2]}
         cells.append(f"{third['sensorimotor 2-D']:.3f} / {third['Isomap 2-D']:.3f}")
         cells += [
-            mean_sd(list(errors(name, "sensorimotor 2-D", key)))
+            mean_sd(list(_errors(rows, name, "sensorimotor 2-D", key)))
             for key in ("coverage", "aliased_share", "graded_error")
         ]
         t = ties[name]
@@ -295,16 +312,20 @@ def _summary(
               "sensorimotor < Isomap 2-D", "sensorimotor < Isomap 3-D",
               "3rd-component weight, sensorimotor / Isomap", "coverage", "DTW aliased share",
               "graded error", "optimal tie-breaks: range; LSPI's mean against them"]  # fmt: skip
-    table = markdown_table(header, table_rows)
-    walled = [x for x in names if any("#" in r for r in layouts[x])]
+    return markdown_table(header, table_rows), beats
+
+
+def _verdict(names: list[str], walled: list[str], beats: dict[str, list[str]]) -> str:
+    """Say on which layouts with walls sensorimotor 2-D beats both Isomaps, then the controls."""
     controls = [x for x in names if x not in walled]
     both = [x for x in walled if x in beats["Isomap 2-D"] and x in beats["Isomap 3-D"]]
-    if len(both) == len(walled):
-        word = f"held on all {len(walled)} layouts with walls"
-    elif not both:
-        word = f"did not hold on any of the {len(walled)} layouts with walls"
-    else:
-        word = f"held on {len(both)} of the {len(walled)} layouts with walls ({', '.join(both)})"
+    word = held_phrase(
+        len(both),
+        len(walled),
+        every="held on all {n} layouts with walls",
+        some=f"held on {{k}} of the {{n}} layouts with walls ({', '.join(both)})",
+        none="did not hold on any of the {n} layouts with walls",
+    )
     lost = [x for x in walled if x not in both]
     verdict = (
         f"{word}: there sensorimotor 2-D has a lower mean error than both embodied Isomap 2-D "
@@ -316,18 +337,28 @@ def _summary(
             f"; on the wall-free controls ({', '.join(controls)}) it beats Isomap 2-D on "
             f"{len(c2)} of {len(controls)}"
         )
-    verdict += "."
+    return verdict + "."
+
+
+def _notes(
+    rows: list[dict[str, Any]],
+    names: list[str],
+    walled: list[str],
+    n_starts: int | None,
+    ties: dict[str, list[float]],
+) -> list[str]:
+    """Say the setup, LSPI's convergence, how to read the columns and what the spectra show."""
     heavier = [
         x
         for x in walled
-        if errors(x, "Isomap 2-D", "weight_3").mean()
-        > errors(x, "sensorimotor 2-D", "weight_3").mean()
+        if _errors(rows, x, "Isomap 2-D", "weight_3").mean()
+        > _errors(rows, x, "sensorimotor 2-D", "weight_3").mean()
     ]
     sm_rows = [r for r in rows if r["method"] == "sensorimotor 2-D"]
     optimal = sum(1 for r in sm_rows if r["optimality"] == 1.0)
-    iso_sd = max(float(np.std(errors(x, m))) for x in names for m in METHODS[1:])
+    iso_sd = max(float(np.std(_errors(rows, x, m))) for x in names for m in METHODS[1:])
     starts = "all free non-goal cells" if n_starts is None else f"{n_starts} random cells"
-    notes = [
+    return [
         f"Starts: {starts} per layout. LSPI (`benchmarks/hyperparams/lspi.yml`) reached its "
         f"fixed point in {sum(r['lspi_converged'] for r in sm_rows)} of {len(sm_rows)} runs; "
         f"its policy is optimal (SPL 1: every start on a shortest path) in {optimal} of "
@@ -352,14 +383,6 @@ def _summary(
         f"sensorimotor one on {len(heavier)} of the {len(walled)} layouts with walls"
         f"{_listing(heavier)}.",
     ]
-    return Summary(
-        title="Figure 2: the barrier situation, Isomap 2-D / 3-D against sensorimotor 2-D",
-        claim=CLAIM,
-        verdict=verdict,
-        tables=[table],
-        figures=["figure2.png"],
-        notes=notes,
-    )
 
 
 def _listing(names: list[str]) -> str:

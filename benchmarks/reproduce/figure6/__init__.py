@@ -11,13 +11,14 @@ its error is 0 by construction, so it is drawn, labelled and left out of the ver
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from smembed.benchmarks.common.tables import markdown_table, mean_sd, write_csv
 from smembed.benchmarks.reproduce import _eye
 from smembed.benchmarks.reproduce._eye import EyeWork
-from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 
 CLAIM = (
     "The ballistic embedding approximates the ground-truth arrangement of the points better "
@@ -34,10 +35,6 @@ def _label(method: str) -> str:
 
 def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
     """Embed seed 0's starts (and measure every seed); write the figure, points and table."""
-    from matplotlib.figure import Figure
-
-    from smembed.embedding.figures import DPI, save_figure
-
     work = EyeWork(config) if work is None else work
     errors: dict[str, list[float]] = {m: [] for m in PANELS}
     shown = {}
@@ -50,10 +47,28 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
     poses = shown[_eye.GRADIENT].poses
     for m in PANELS:  # every panel embeds the same starts, in the same order
         np.testing.assert_array_equal(shown[m].poses, poses)
+    _figure(work, shown, poses, out / "figure6.png")
+    write_csv(out / "figure6_points.csv", _point_rows(poses, shown))
+    write_csv(
+        out / "figure6_errors.csv",
+        [
+            {"method": m, "seed": s, "procrustes_error": e}
+            for m in PANELS
+            for s, e in enumerate(errors[m])
+        ],
+    )
+    return _summary(work, errors, len(poses), config)
+
+
+def _figure(work: EyeWork, shown: dict[str, Any], poses: np.ndarray, path: Path) -> None:
+    """Draw the ground truth beside every panel's embedding of seed 0's starts."""
+    from matplotlib.figure import Figure
+
+    from smembed.embedding.figures import DPI, save_figure
+
     eye, _ = work.make_envs()
     goal = eye.unwrapped.goal
     colors = _eye.pose_colors(poses)
-
     fig = Figure(figsize=(13, 3.9), dpi=DPI)
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.14, top=0.86, wspace=0.3)
     axes = fig.subplots(1, 1 + len(PANELS))
@@ -76,8 +91,11 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
         "(star: the goal)",
         fontsize="medium",
     )
-    save_figure(fig, out / "figure6.png", palette=True)
+    save_figure(fig, path, palette=True)
 
+
+def _point_rows(poses: np.ndarray, shown: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per point and panel: the true pose, the aligned point and the raw embedding."""
     rows = []
     for i, (x, y) in enumerate(poses):
         for m in ("ground truth", *PANELS):
@@ -95,25 +113,21 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
                     "embedding_1": None if r is None else float(r.points[i, 1]),
                 }
             )
-    write_csv(out / "figure6_points.csv", rows)
-    write_csv(
-        out / "figure6_errors.csv",
-        [
-            {"method": m, "seed": s, "procrustes_error": e}
-            for m in PANELS
-            for s, e in enumerate(errors[m])
-        ],
-    )
+    return rows
 
+
+def _summary(
+    work: EyeWork, errors: dict[str, list[float]], n_points: int, config: ReproduceConfig
+) -> Summary:
     mean = {m: float(np.mean(errors[m])) for m in PANELS}
     other = _eye.BALLISTIC_OTHER
     wins = int(np.sum(np.array(errors[other]) < np.array(errors[_eye.GRADIENT])))
     held = mean[other] < mean[_eye.GRADIENT]
     verdict = (
-        f"{'Held' if held else 'Did not hold'}: the ballistic policy fit on other starts "
-        f"{'beats' if held else 'does not beat'} gradient ({mean[other]:.3f} against "
-        f"{mean[_eye.GRADIENT]:.3f}, lower in {wins}/{config.seeds} seeds). Fit on these starts "
-        f"({mean[_eye.BALLISTIC_FIT]:.3f}) is left out as true by construction."
+        f"{held_phrase(int(held), 1, every='Held', none='Did not hold')}: the ballistic policy "
+        f"fit on other starts {'beats' if held else 'does not beat'} gradient ({mean[other]:.3f} "
+        f"against {mean[_eye.GRADIENT]:.3f}, lower in {wins}/{config.seeds} seeds). Fit on these "
+        f"starts ({mean[_eye.BALLISTIC_FIT]:.3f}) is left out as true by construction."
     )
     table = markdown_table(
         ["embedding", "Procrustes error (seed 0, drawn)", "mean ± sd over seeds"],
@@ -127,7 +141,7 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
         tables=[table],
         figures=["figure6.png"],
         notes=[
-            f"Points: seed 0's {len(poses)} evaluation starts (`table1`'s); colour = position "
+            f"Points: seed 0's {n_points} evaluation starts (`table1`'s); colour = position "
             "about their centre, the same in every panel; grey segments join each aligned point "
             "to its true pose.",
             "*By construction*: the jump learned on a start is goal - start, whose Procrustes "

@@ -363,14 +363,25 @@ def _summary(
     graded: str,
 ) -> Summary:
     layouts = list(dict.fromkeys(r["layout"] for r in scored))
-    met = [v["candidate"] for v in verdicts if v["held"]]
-    by_name = {v["candidate"]: v for v in verdicts}
-    g, d = by_name[graded], by_name["dtw"]
+    return Summary(
+        title="Measures: which trajectory distance grades policies (GridWorld-v0)",
+        claim=CLAIM,
+        verdict=_verdict(verdicts, graded),
+        tables=[_candidates_table(verdicts, layouts, graded), _quality_table(scored)],
+        figures=["measures.png"],
+        notes=_notes(layouts, _budget(config)),
+    )
 
-    def fmt(x: float | None) -> str:
-        return "-" if x is None else f"{x:+.2f}"
 
-    table = markdown_table(
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:+.2f}"
+
+
+def _candidates_table(verdicts: list[dict[str, Any]], layouts: list[str], graded: str) -> str:
+    """Tabulate each candidate's rank correlations, final error and whether it met the criterion."""
+    g = next(v for v in verdicts if v["candidate"] == graded)
+    fmt = _fmt
+    return markdown_table(
         ["candidate", "rho, some start fails (mean over layouts)", "rho, all checkpoints",
          *(f"rho fails / all: {x}" for x in layouts),
          f"final error ({g['reference_layout']})", "final aliased share", "criterion"],
@@ -384,6 +395,14 @@ def _summary(
             for v in sorted(verdicts, key=lambda v: (v["rho_failing"] or 0.0))
         ],
     )  # fmt: skip
+
+
+def _verdict(verdicts: list[dict[str, Any]], graded: str) -> str:
+    """Say which candidates met the criterion, then the shipped graded distance against DTW."""
+    met = [v["candidate"] for v in verdicts if v["held"]]
+    by_name = {v["candidate"]: v for v in verdicts}
+    g, d = by_name[graded], by_name["dtw"]
+    fmt = _fmt
     if met:
         head = (
             f"the criterion was met by {len(met)} of {len(verdicts)} candidates ({', '.join(met)})"
@@ -395,7 +414,7 @@ def _summary(
             f"{best['candidate']} (rho {fmt(best['rho_failing'])} where some start fails, "
             f"{fmt(best['rho_all'])} over all)"
         )
-    verdict = (
+    return (
         f"{head}. The shipped graded distance `{graded}` has rho {fmt(g['rho_failing'])} where "
         f"some start fails and {fmt(g['rho_all'])} over all checkpoints (the paper's DTW: "
         f"{fmt(d['rho_failing'])} and {fmt(d['rho_all'])}), final error on "
@@ -403,9 +422,12 @@ def _summary(
         f"{d['final_error_reference']:.3f}, and aliases {g['final_aliased_share']:.3f} of the "
         f"final pairs against DTW's {d['final_aliased_share']:.3f}."
     )
-    budget = _budget(config)
+
+
+def _quality_table(scored: list[dict[str, Any]]) -> str:
+    """Tabulate each algorithm's checkpoints and final quality."""
     finals = _finals(scored)
-    quality = markdown_table(
+    return markdown_table(
         ["algorithm", "checkpoints", "where some start fails", "final optimality",
          "final coverage"],
         [
@@ -416,7 +438,11 @@ def _summary(
             for a in ALGOS
         ],
     )  # fmt: skip
-    notes = [
+
+
+def _notes(layouts: list[str], budget: dict[str, Any]) -> list[str]:
+    """Say the criterion, the layouts and budgets, and what the candidates are."""
+    return [
         f"Criterion: {CRITERION}",
         f"Layouts: {', '.join(layouts)}; {budget['n_starts']} starts per layout (drawn once, "
         "the same for every algorithm, seed and candidate); trajectories capped at the env's "
@@ -430,11 +456,3 @@ def _summary(
         "that did not reach the goal after its first full cycle (a deterministic policy that "
         "has not arrived repeats a cycle until the cap). `docs/measures.md` defines each one.",
     ]
-    return Summary(
-        title="Measures: which trajectory distance grades policies (GridWorld-v0)",
-        claim=CLAIM,
-        verdict=verdict,
-        tables=[table, quality],
-        figures=["measures.png"],
-        notes=notes,
-    )

@@ -16,7 +16,7 @@ import numpy as np
 from smembed.benchmarks.common.tables import markdown_table, write_csv
 from smembed.benchmarks.reproduce import _eye
 from smembed.benchmarks.reproduce._eye import EyeWork
-from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 from smembed.embedding.mds import N_SPECTRUM
 
 CLAIM = (
@@ -64,21 +64,7 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
         m: (v.std(axis=0, ddof=1) if len(v) > 1 else np.zeros(N_COMPONENTS))
         for m, v in stacked.items()
     }
-    write_csv(
-        out / "scree.csv",
-        [
-            {
-                "method": m,
-                "component": k + 1,
-                "weight_mean": float(mean[m][k]),
-                "weight_sd": float(sd[m][k]),
-                "n_seeds": len(stacked[m]),
-                "by_construction": _by_construction(m),
-            }
-            for m in methods
-            for k in range(N_COMPONENTS)
-        ],
-    )
+    write_csv(out / "scree.csv", _weight_rows(stacked, mean, sd))
     fig = scree_figure(
         mean,
         title=f"RovingEye-v0 on {work.world}: scree, mean over {config.seeds} seed(s) "
@@ -121,6 +107,24 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
     )
 
 
+def _weight_rows(
+    stacked: dict[str, np.ndarray], mean: dict[str, np.ndarray], sd: dict[str, np.ndarray]
+) -> list[dict[str, Any]]:
+    """One row per method and component: the weight's mean and sd over seeds."""
+    return [
+        {
+            "method": m,
+            "component": k + 1,
+            "weight_mean": float(mean[m][k]),
+            "weight_sd": float(sd[m][k]),
+            "n_seeds": len(stacked[m]),
+            "by_construction": _by_construction(m),
+        }
+        for m in stacked
+        for k in range(N_COMPONENTS)
+    ]
+
+
 def _verdict(beyond: dict[str, np.ndarray], n_seeds: int) -> str:
     counted = [m for m in beyond if not _by_construction(m)]
     others = [m for m in counted if m != _eye.SENSOR_MDS]
@@ -128,8 +132,9 @@ def _verdict(beyond: dict[str, np.ndarray], n_seeds: int) -> str:
     mean = {m: float(beyond[m].mean()) for m in counted}
     below = [m for m in others if mean[m] < mean[_eye.SENSOR_MDS]]
     seeds = int(np.sum(np.all([beyond[m] < sensor for m in others], axis=0)))
-    held = len(below) == len(others)
-    word = "Held" if held else ("Held partly" if below else "Did not hold")
+    word = held_phrase(
+        len(below), len(others), every="Held", some="Held partly", none="Did not hold"
+    )
     listing = ", ".join(f"{m} {mean[m]:.3f}" for m in others)
     above = [m for m in others if m not in below]
     return (

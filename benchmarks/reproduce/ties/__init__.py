@@ -23,7 +23,7 @@ from smembed.benchmarks.reproduce._grid import (
     resolve_layout,
     tie_distribution,
 )
-from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 from smembed.embedding.figures import DPI, save_figure
 
 CLAIM = (
@@ -104,12 +104,11 @@ def _summary(rows: list[dict[str, Any]], config: ReproduceConfig) -> Summary:
     )  # fmt: skip
 
     def held(key: str) -> str:
-        k = len(immaterial[key])
-        if k == len(names):
-            return f"held on all {k} layouts"
-        return f"held on {k} of {len(names)} layouts" + (
-            f" ({', '.join(immaterial[key])})" if k else ""
-        )
+        which = ", ".join(immaterial[key])
+        return held_phrase(
+            len(immaterial[key]), len(names), every="held on all {k} layouts",
+            some=f"held on {{k}} of {{n}} layouts ({which})", none="held on {k} of {n} layouts",
+        )  # fmt: skip
 
     verdict = (
         f"under the paper's DTW, 'tie-breaking is immaterial' {held('procrustes_error')}; "
