@@ -115,41 +115,7 @@ def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out:
         twin = top.twinx()
         for s in seeds:
             sel = [r for r in mine if r["seed"] == s]
-            t = [r["timesteps"] for r in sel]
-            kw = {"alpha": 0.8, "lw": 1.0, "marker": "o", "ms": 2.5}
-            top.plot(
-                t,
-                [r["procrustes_error"] for r in sel],
-                color="tab:red",
-                label="Procrustes error" if s == seeds[0] else None,
-                **kw,
-            )
-            reached = [np.nan if r["error_reached"] is None else r["error_reached"] for r in sel]
-            if not np.all(np.isnan(reached)) and mine[0]["env"] == "RovingEye-v0":
-                top.plot(
-                    t,
-                    reached,
-                    color="tab:orange",
-                    ls=":",
-                    alpha=0.8,
-                    lw=1.0,
-                    label="error, starts that reached the goal" if s == seeds[0] else None,
-                )
-            twin.plot(
-                t,
-                [r["mean_score"] for r in sel],
-                color="tab:blue",
-                alpha=0.5,
-                lw=1.0,
-                label="mean score" if s == seeds[0] else None,
-            )
-            bottom.scatter(
-                [r["mean_score"] for r in sel],
-                [r["procrustes_error"] for r in sel],
-                s=12,
-                alpha=0.8,
-                label=f"seed {s}",
-            )
+            _plot_seed((top, twin, bottom), sel, s, s == seeds[0], mine[0]["env"])
         pooled = next(x for x in spear if x["agent"] == agent and x["seed"] == "pooled")
         rho = "undefined" if pooled["spearman"] is None else f"{pooled['spearman']:.2f}"
         top.set_title(f"{agent} ({mine[0]['env']})", fontsize="medium")
@@ -168,6 +134,48 @@ def _curves_figure(rows: list[dict[str, Any]], spear: list[dict[str, Any]], out:
     name = "beyond-eye.png"
     save_figure(fig, out / name, palette=True)
     return name
+
+
+def _plot_seed(
+    axes: tuple[Any, Any, Any], sel: list[dict[str, Any]], s: int, first: bool, env: str
+) -> None:
+    """Plot one seed's checkpoints: error and score over time (top, twin), error against score."""
+    top, twin, bottom = axes
+    t = [r["timesteps"] for r in sel]
+    kw = {"alpha": 0.8, "lw": 1.0, "marker": "o", "ms": 2.5}
+    top.plot(
+        t,
+        [r["procrustes_error"] for r in sel],
+        color="tab:red",
+        label="Procrustes error" if first else None,
+        **kw,
+    )
+    reached = [np.nan if r["error_reached"] is None else r["error_reached"] for r in sel]
+    if not np.all(np.isnan(reached)) and env == "RovingEye-v0":
+        top.plot(
+            t,
+            reached,
+            color="tab:orange",
+            ls=":",
+            alpha=0.8,
+            lw=1.0,
+            label="error, starts that reached the goal" if first else None,
+        )
+    twin.plot(
+        t,
+        [r["mean_score"] for r in sel],
+        color="tab:blue",
+        alpha=0.5,
+        lw=1.0,
+        label="mean score" if first else None,
+    )
+    bottom.scatter(
+        [r["mean_score"] for r in sel],
+        [r["procrustes_error"] for r in sel],
+        s=12,
+        alpha=0.8,
+        label=f"seed {s}",
+    )
 
 
 def _distances_figure(rows: list[dict[str, Any]], out: Path) -> str:

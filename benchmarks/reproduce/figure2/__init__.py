@@ -81,39 +81,11 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         shown_all[name, seed, "sensorimotor 2-D"] = reports["sensorimotor 2-D"]
         shown_all[name, seed, "Isomap 2-D"] = reports["Isomap 2-D"]
         for method, report in reports.items():
-            rows.append(
-                {
-                    "layout": name,
-                    "seed": seed,
-                    "method": method,
-                    "procrustes_error": report.procrustes_error,
-                    "optimality": report.optimality,
-                    "success_rate": report.success_rate,
-                    "n_points": report.n_points,
-                    **report.measures,
-                    **{f"weight_{k}": float(report.weights[k - 1]) for k in (1, 2, 3)},
-                    "lspi_iterations": int(model.num_timesteps),
-                    "lspi_converged": bool(model.converged),
-                    "warnings": " | ".join(report.warnings),
-                }
-            )
+            rows.append(_row(name, seed, method, report, model))
             if seed == 0:
                 shown[name, method] = report
-                for pose, q in zip(report.poses, report.aligned_points, strict=True):
-                    point = {
-                        "layout": name, "method": method, "row": float(pose[0]),
-                        "col": float(pose[1]),
-                    }  # fmt: skip
-                    point.update({f"aligned_{k}": float(v) for k, v in enumerate(q)})
-                    points.append(point)
-    ties: dict[str, list[float]] = {}
-    for name in config.progress_bar(layouts, desc="figure2 (tie-breaks)"):
-        env = make_env(layouts[name])
-        starts = evaluation_starts(env, n_starts, 0)
-        n_ties = 2 if config.quick else N_TIE_POLICIES
-        ties[name] = [
-            r["procrustes_error"] for r in tie_distribution(layouts[name], starts, n_ties, 0)
-        ]
+                points += _points(name, method, report)
+    ties = _ties(config, layouts, n_starts)
     write_csv(out / "figure2.csv", rows)
     write_csv(out / "figure2_points.csv", points)
     save_figure(_figure(shown, layouts), out / "figure2.png", palette=True)
@@ -136,6 +108,49 @@ def _residual_variance_rows(reports: dict[tuple[str, int, str], Any]) -> list[di
                  "residual_variance": float(v)}
             )  # fmt: skip
     return out
+
+
+def _row(name: str, seed: int, method: str, report: Any, model: Any) -> dict[str, Any]:
+    """Return the ``figure2.csv`` row of one layout, seed and method."""
+    return {
+        "layout": name,
+        "seed": seed,
+        "method": method,
+        "procrustes_error": report.procrustes_error,
+        "optimality": report.optimality,
+        "success_rate": report.success_rate,
+        "n_points": report.n_points,
+        **report.measures,
+        **{f"weight_{k}": float(report.weights[k - 1]) for k in (1, 2, 3)},
+        "lspi_iterations": int(model.num_timesteps),
+        "lspi_converged": bool(model.converged),
+        "warnings": " | ".join(report.warnings),
+    }
+
+
+def _points(name: str, method: str, report: Any) -> list[dict[str, Any]]:
+    """Return the ``figure2_points.csv`` rows of a drawn embedding (pose, aligned point)."""
+    points = []
+    for pose, q in zip(report.poses, report.aligned_points, strict=True):
+        point = {"layout": name, "method": method, "row": float(pose[0]), "col": float(pose[1])}
+        point.update({f"aligned_{k}": float(v) for k, v in enumerate(q)})
+        points.append(point)
+    return points
+
+
+def _ties(
+    config: ReproduceConfig, layouts: dict[str, tuple[str, ...]], n_starts: int | None
+) -> dict[str, list[float]]:
+    """Per layout, the errors of optimal policies with random tie-breaks (seed 0's starts)."""
+    ties: dict[str, list[float]] = {}
+    for name in config.progress_bar(layouts, desc="figure2 (tie-breaks)"):
+        env = make_env(layouts[name])
+        starts = evaluation_starts(env, n_starts, 0)
+        n_ties = 2 if config.quick else N_TIE_POLICIES
+        ties[name] = [
+            r["procrustes_error"] for r in tie_distribution(layouts[name], starts, n_ties, 0)
+        ]
+    return ties
 
 
 def _are_rows(config: ReproduceConfig, n_starts: int | None) -> list[dict[str, Any]]:
