@@ -7,17 +7,19 @@ from smembed.benchmarks.cli.readme import performance_block
 
 def test_tiny_scale_bench_runs_every_case_and_prints_the_tables(capsys):
     config = bench_scale.Config(
-        eye_n=40, image_side=70, grid_side=6, accuracy_n=40, landmarks=[5, 12], n_landmarks=10
+        eye_n=40, image_side=70, grid_side=6, accuracy_n=40, landmarks=[5, 40], n_landmarks=10
     )
     results = bench_scale.main(config)
     eye, grid, acc = results["eye"], results["grid"], results["accuracy"]
     assert eye["n"] == 40 and eye["landmark"]["L"] == 10
     assert grid["n"] == 35 and grid["reached"] == 1.0
     assert "error" in eye["full"] and "error" in grid["full"]  # small: the full method fits
-    assert [r["L"] for r in acc["rows"]] == [5, 12]  # the default L = 200 exceeds n = 40
-    assert all(0.0 <= r["error"] <= 1.0 for r in acc["rows"])
-    for stage in ("env", "starts", "rollout"):
-        assert eye["stages"][stage] >= 0.0
+    assert [r["L"] for r in acc["rows"]] == [5, 40]  # the default L = 200 exceeds n = 40
+    # Every start a landmark: landmark MDS is classical MDS, so its error is the full method's.
+    assert acc["rows"][-1]["error"] == pytest.approx(acc["full"]["error"], abs=1e-9)
+    # The stages are parts of the run, timed apart (not running totals).
+    assert set(eye["stages"]) == {"env", "starts", "rollout"}
+    assert sum(eye["stages"].values()) <= eye["total_s"]
     bench_scale._print(results)  # what run prints per case
     out = capsys.readouterr().out
     assert "| RovingEye" in out and "| GridWorld" in out and "within 0.02" in out
