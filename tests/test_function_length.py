@@ -30,6 +30,8 @@ NUMBA_DECORATORS = {"njit", "jit", "vectorize", "guvectorize"}
 PENDING: dict[str, int] = {
     # the callback's writers become parts it composes (issue 24, item 3: another change)
     "embedding/callback.py::SensorimotorEmbeddingCallback.__init__": 89,
+    # the suite report's figures (helper v1's part, merged with suite v1)
+    "benchmarks/suite/report.py::_figures": 82,
 }
 
 

@@ -259,6 +259,41 @@ def _experiment(eid: str, raw: Any, budget_keys: set[str], where: str) -> Experi
     )
 
 
+def _families(fam_raw: dict[str, Any], where: str) -> dict[str, str]:
+    """Map each algorithm (lower case) to its family."""
+    return {
+        a.lower(): fam
+        for fam, algos in fam_raw.items()
+        for a in _names(algos, f"{where}: families.{fam}")
+    }
+
+
+def _competence_declared(experiments: dict[str, Any], where: str) -> list[str]:
+    """Return the experiments with a competence threshold: all of them or none (else SuiteError)."""
+    declared = [e.id for e in experiments.values() if e.competence is not None]
+    if declared and len(declared) < len(experiments):
+        missing = next(e for e in experiments if e not in declared)
+        raise SuiteError(
+            f"{where}: experiments[{missing!r}] needs the key 'competence' (a threshold on its "
+            f"quality), as {declared[0]!r} has one: declare it for every experiment or for none."
+        )
+    return declared
+
+
+def _band(t: dict[str, Any], declared: list[str], where: str) -> int:
+    """Return the number of optimal policies of the reference band (0: none), checked."""
+    band = _check_keys(t.get("band") or {}, _BAND_KEYS, f"{where}: band")
+    n_band = _int(band.get("policies", 0), f"{where}: band.policies", 0) if band else 0
+    if band and n_band < 2:
+        raise SuiteError(f"{where}: band.policies must be an int >= 2; got {n_band!r}.")
+    if n_band and not declared:
+        raise SuiteError(
+            f"{where}: band needs competence thresholds (the key 'competence' in every "
+            "experiment): the band is read on the 1 - E / E_random scale of that format."
+        )
+    return n_band
+
+
 def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
     """Validate a suite mapping (the YAML's content) and return the :class:`Suite`.
 
@@ -276,10 +311,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
             raise SuiteError(f"{where} needs the key {key!r}.")
     version = _int(t["version"], f"{where}: version", 0)
     fam_raw = _check_keys(t.get("families") or {}, set(t.get("families") or {}), f"{where}")
-    families: dict[str, str] = {}
-    for fam, algos in fam_raw.items():
-        for a in _names(algos, f"{where}: families.{fam}"):
-            families[a.lower()] = fam
+    families = _families(fam_raw, where)
     exps_raw = t["experiments"]
     if not isinstance(exps_raw, dict) or not exps_raw:
         raise SuiteError(f"{where}: experiments must be a non-empty mapping of id -> experiment.")
@@ -293,22 +325,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         str(eid): _experiment(str(eid), e, set(fam_raw) | named, f"{where}: experiments[{eid!r}]")
         for eid, e in exps_raw.items()
     }
-    declared = [e.id for e in experiments.values() if e.competence is not None]
-    if declared and len(declared) < len(experiments):
-        missing = next(e for e in experiments if e not in declared)
-        raise SuiteError(
-            f"{where}: experiments[{missing!r}] needs the key 'competence' (a threshold on its "
-            f"quality), as {declared[0]!r} has one: declare it for every experiment or for none."
-        )
-    band = _check_keys(t.get("band") or {}, _BAND_KEYS, f"{where}: band")
-    n_band = _int(band.get("policies", 0), f"{where}: band.policies", 0) if band else 0
-    if band and n_band < 2:
-        raise SuiteError(f"{where}: band.policies must be an int >= 2; got {n_band!r}.")
-    if n_band and not declared:
-        raise SuiteError(
-            f"{where}: band needs competence thresholds (the key 'competence' in every "
-            "experiment): the band is read on the 1 - E / E_random scale of that format."
-        )
+    n_band = _band(t, _competence_declared(experiments, where), where)
     q_exps = _names(quick.get("experiments", list(experiments)[:2]), f"{where}: quick.experiments")
     for e in q_exps:
         if e not in experiments:

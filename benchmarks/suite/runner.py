@@ -396,42 +396,50 @@ def _execute(
         drain()
         for ref in ready:
             spec, started = pending.pop(ref)
-            base = {
-                "trial": spec.trial_id,
-                "experiment": spec.experiment.id,
-                "algo": spec.algo,
-                "seed": spec.seed,
-            }
             try:
                 result = ray.get(ref)
             except Exception as e:  # Ray's retries are spent: the trial failed
                 drain()
                 table.drop([spec.trial_id])
-                error = str(e).strip().splitlines()[-1][:300] if str(e).strip() else repr(e)
-                trials[spec.trial_id] = {**base, "status": "failed", "error": error}
-                progress.failed += 1
-                event = f"{spec.trial_id} FAILED: {error}"
+                result = {"status": "failed", "error": _last_line(e)}
             else:
                 drain()
-                # driver_time - task_time: what Ray adds (scheduling, transfer, the queue)
-                trials[spec.trial_id] = {
-                    **base,
-                    **result,
-                    "driver_time": time.perf_counter() - started,
-                }
-                if result["status"] == "skipped":
-                    progress.skipped += 1
-                    event = f"{spec.trial_id} skipped: {result['reason']}"
-                else:
-                    progress.done += 1
-                    progress.durations.append(time.perf_counter() - started)
-                    event = f"{spec.trial_id} done in {result['wall_time']:.1f} s"
+            event = _record(spec, result, started, trials, progress)
             ran.append(spec.trial_id)
             write_trials(config.output, trials)
             mirror_to_storage(config, config.output)
             progress.running = len(pending)
             progress.show(event)
     return ran
+
+
+def _last_line(e: BaseException) -> str:
+    """Return the last line of an exception's message (a failed trial's error), <= 300 chars."""
+    return str(e).strip().splitlines()[-1][:300] if str(e).strip() else repr(e)
+
+
+def _record(
+    spec: TrialSpec,
+    result: dict[str, Any],
+    started: float,
+    trials: dict[str, dict[str, Any]],
+    progress: Progress,
+) -> str:
+    """Enter a finished (done, skipped or failed) trial in ``trials`` and ``progress``; say it."""
+    base = {"trial": spec.trial_id, "experiment": spec.experiment.id, "algo": spec.algo,
+            "seed": spec.seed}  # fmt: skip
+    if result["status"] == "failed":
+        trials[spec.trial_id] = {**base, **result}
+        progress.failed += 1
+        return f"{spec.trial_id} FAILED: {result['error']}"
+    # driver_time - task_time: what Ray adds (scheduling, transfer, the queue)
+    trials[spec.trial_id] = {**base, **result, "driver_time": time.perf_counter() - started}
+    if result["status"] == "skipped":
+        progress.skipped += 1
+        return f"{spec.trial_id} skipped: {result['reason']}"
+    progress.done += 1
+    progress.durations.append(time.perf_counter() - started)
+    return f"{spec.trial_id} done in {result['wall_time']:.1f} s"
 
 
 def _storage(uri: str) -> tuple[Any, str]:

@@ -124,16 +124,8 @@ def run_trial(spec: TrialSpec, emit: Emit) -> dict[str, Any]:
             }
         )
 
-    reason = spec.experiment.skip.get(spec.algo.lower())
     try:
-        if reason:
-            raise TrialSkipped(reason)
-        if spec.algo == BAND:
-            eval_time = _band(spec, tagged)
-        elif spec.algo in (RANDOM, ORACLE):
-            eval_time = _reference(spec, tagged)
-        else:
-            eval_time = _learner(spec, tagged)
+        eval_time = _dispatch(spec, tagged)
     except TrialSkipped as e:
         return {
             "status": "skipped",
@@ -151,6 +143,21 @@ def run_trial(spec: TrialSpec, emit: Emit) -> dict[str, Any]:
         "wall_time": time.perf_counter() - t0,
         "eval_time": eval_time,
     }
+
+
+def _dispatch(spec: TrialSpec, tagged: Emit) -> float:
+    """Run the trial's kind (band, reference or learner); return the seconds spent measuring.
+
+    Raises :class:`TrialSkipped` when the experiment skips the algorithm.
+    """
+    reason = spec.experiment.skip.get(spec.algo.lower())
+    if reason:
+        raise TrialSkipped(reason)
+    if spec.algo == BAND:
+        return _band(spec, tagged)
+    if spec.algo in (RANDOM, ORACLE):
+        return _reference(spec, tagged)
+    return _learner(spec, tagged)
 
 
 def _callback(eval_env: Any, spec: TrialSpec, starts: Any, eval_freq: int = 1) -> Any:

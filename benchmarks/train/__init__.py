@@ -684,10 +684,7 @@ class TrainingRun:
 
         cfg, cb = self.config, self.embedding_callback
         if cfg.verbose:
-            print(
-                f"training {self.algo_label} on {cfg.env} for {self.n_timesteps:,} timesteps "
-                f"-> {self.run_dir}"
-            )
+            print(self._announcement())
         write_status(self.run_dir, "running", pid=os.getpid())
         t0 = time.perf_counter()
         with StopOnSignal() as stop:
@@ -726,6 +723,12 @@ class TrainingRun:
             "wall_time": wall,
             "embedding_time": cb.total_time,
         }
+
+    def _announcement(self) -> str:
+        return (
+            f"training {self.algo_label} on {self.config.env} for {self.n_timesteps:,} timesteps "
+            f"-> {self.run_dir}"
+        )
 
     def _save(self) -> None:
         """Save the model atomically, and a VecNormalize's statistics where the zoo looks."""
