@@ -11,7 +11,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 
 from smembed import envs  # noqa: F401  (registers GridWorld-v0)
-from smembed.agents import LSPI, LinearQPolicy, RBFFeatures, TabularFeatures
+from smembed.agents import LSPI, LinearQPolicy, RBFFeatures, Samples, TabularFeatures
 from smembed.agents.lspi import greedy_actions
 
 GAMMA = 0.9
@@ -484,3 +484,8 @@ def test_the_names_of_the_single_module_still_import():
     assert package.Samples is buffers.Samples and package.DENSE_FRACTION is lstdq.DENSE_FRACTION
     assert {"greedy_actions", "tie_atol", "ENCODE_CHUNK", "SAMPLING_MODES"} <= set(package.__all__)
     assert resolve_algorithm("smembed.agents.lspi:LSPI") is LSPI and algorithm_name(LSPI) == "lspi"
+    # A model saved before the split pickles its classes under the module's old path.
+    import pickle
+
+    for name, cls in (("LSPI", LSPI), ("LinearQPolicy", LinearQPolicy), ("Samples", Samples)):
+        assert pickle.loads(f"csmembed.agents.lspi\n{name}\n.".encode()) is cls
