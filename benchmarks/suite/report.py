@@ -238,13 +238,19 @@ def _figures(
     experiments: list[str],
     scores: list[dict[str, Any]],
 ) -> list[Path]:
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Rectangle
+    """Write the v0 report's figures (IQM bars, performance profiles, heatmap); return them."""
+    return [
+        _iqm_figure(folder, agg, learners),
+        _profiles_figure(folder, agg, learners),
+        _heatmap_figure(folder, learners, experiments, scores),
+    ]
 
-    from smembed.benchmarks.suite.stats import performance_profile
+
+def _iqm_figure(folder: Path, agg: dict[str, Any], learners: list[str]) -> Path:
+    from matplotlib.figure import Figure
+
     from smembed.embedding.figures import DPI, save_figure
 
-    paths = []
     names = [*learners, *(r for r in REFERENCES if r in agg)]
     fig = Figure(figsize=(9, 0.45 * len(names) + 1.4), dpi=DPI)
     axes = fig.subplots(1, 2, sharey=True)
@@ -267,7 +273,14 @@ def _figures(
     fig.suptitle("IQM over experiments x seeds, 95 % CI (0 = random walk, 1 = oracle)",
                  fontsize="medium")  # fmt: skip
     fig.tight_layout()
-    paths.append(save_figure(fig, folder / "iqm.png", palette=True))
+    return save_figure(fig, folder / "iqm.png", palette=True)
+
+
+def _profiles_figure(folder: Path, agg: dict[str, Any], learners: list[str]) -> Path:
+    from matplotlib.figure import Figure
+
+    from smembed.benchmarks.suite.stats import performance_profile
+    from smembed.embedding.figures import DPI, save_figure
 
     fig = Figure(figsize=(6, 4), dpi=DPI)
     ax = fig.subplots()
@@ -279,7 +292,16 @@ def _figures(
     ax.set_ylabel(r"fraction of runs with score $> \tau$")
     ax.legend(fontsize="small")
     fig.tight_layout()
-    paths.append(save_figure(fig, folder / "profiles.png", palette=True))
+    return save_figure(fig, folder / "profiles.png", palette=True)
+
+
+def _heatmap_figure(
+    folder: Path, learners: list[str], experiments: list[str], scores: list[dict[str, Any]]
+) -> Path:
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    from smembed.embedding.figures import DPI, save_figure
 
     grid = np.full((len(learners), len(experiments)), np.nan)
     for i, a in enumerate(learners):
@@ -290,29 +312,20 @@ def _figures(
     fig = Figure(figsize=(1.0 * len(experiments) + 3, 0.5 * len(learners) + 2), dpi=DPI)
     ax = fig.subplots()
     im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1, aspect="auto")
-    for i in range(grid.shape[0]):
-        for j in range(grid.shape[1]):
-            text = "skipped" if not math.isfinite(grid[i, j]) else f"{grid[i, j]:.2f}"
-            if not math.isfinite(grid[i, j]):  # skipped: grey, hatched, labelled
-                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor="0.85", hatch="//",
-                                       edgecolor="0.6", lw=0))  # fmt: skip
-            ax.text(
-                j,
-                i,
-                text,
-                ha="center",
-                va="center",
-                fontsize="x-small",
-                color="k" if not math.isfinite(grid[i, j]) or grid[i, j] >= 0.5 else "w",
-            )
+    for (i, j), v in np.ndenumerate(grid):
+        if not math.isfinite(v):  # skipped: grey, hatched, labelled
+            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor="0.85", hatch="//",
+                                   edgecolor="0.6", lw=0))  # fmt: skip
+        color = "k" if not math.isfinite(v) or v >= 0.5 else "w"
+        text = "skipped" if not math.isfinite(v) else f"{v:.2f}"
+        ax.text(j, i, text, ha="center", va="center", fontsize="x-small", color=color)
     ax.set_xticks(range(len(experiments)), experiments, rotation=35, ha="right")
     ax.set_yticks(range(len(learners)), learners)
     fig.colorbar(im, ax=ax, label="mean geometry score")
     ax.set_title("Mean geometry score per learner and experiment (grey: skipped)",
                  fontsize="medium")  # fmt: skip
     fig.tight_layout()
-    paths.append(save_figure(fig, folder / "heatmap.png", palette=True))
-    return paths
+    return save_figure(fig, folder / "heatmap.png", palette=True)
 
 
 def _verdict(agg: dict[str, Any], learners: list[str], poi: list[dict[str, Any]]) -> str:

@@ -377,15 +377,7 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         stopped the run, else None) and ``dropped`` (ids of the trials it cut off).
     """
     specs = plan(config)
-    if config.address:
-        check_address(config.address)
-    if config.max_concurrent is not None and config.max_concurrent < 1:
-        raise SuiteError(f"--max-concurrent must be an int >= 1; got {config.max_concurrent}.")
-    r = config.retries
-    if isinstance(r, bool) or not isinstance(r, int) or r < 0:
-        raise SuiteError(f"--retries must be an int >= 0; got {r!r}.")
-    if config.storage:
-        _storage(config.storage)
+    _check_flags(config)
     finished = prepare_folder(config)
     out = config.output
     verdict = check_tables(out)[0] if config.resume else integrity.Verdict()
@@ -397,13 +389,12 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
     if not verdict.ok:
         _keep_damaged(out, verdict)
     write_text_atomic(out / SUITE_COPY, Path(config.suite.path).read_text())
-    old = read_info(out)
     info: dict[str, Any] = {
         "suite": config.suite.tag,
         "command": config.command or command_line(config),
         "quick": config.quick,
         "machine": f"{os.cpu_count()} CPU cores",
-        "wall_time": float(old.get("wall_time", 0.0)),
+        "wall_time": float(read_info(out).get("wall_time", 0.0)),
         "planned": len(specs),
     }
     write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
@@ -434,6 +425,19 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         "planned": len(specs),
         "repaired": sorted(verdict.damaged),
     }
+
+
+def _check_flags(config: RunConfig) -> None:
+    """Raise :class:`SuiteError` naming the flag of a bad address, concurrency, retries, storage."""
+    if config.address:
+        check_address(config.address)
+    if config.max_concurrent is not None and config.max_concurrent < 1:
+        raise SuiteError(f"--max-concurrent must be an int >= 1; got {config.max_concurrent}.")
+    r = config.retries
+    if isinstance(r, bool) or not isinstance(r, int) or r < 0:
+        raise SuiteError(f"--retries must be an int >= 0; got {r!r}.")
+    if config.storage:
+        _storage(config.storage)
 
 
 def _keep_damaged(out: Path, verdict: integrity.Verdict) -> None:
