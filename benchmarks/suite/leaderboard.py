@@ -208,7 +208,9 @@ def aggregate(board: Board) -> None:
             if ref == BAND:  # the band: 5-95 % of a draws-made learner's IQM
                 row[m] = band_spread(board.band_strata(m, present), reps=max(reps, 200))
             else:
-                row[m] = iqm_interval([np.array(board.refs[(ref, e)].scores[m]) for e in present])
+                row[m] = iqm_interval(
+                    [np.array(board.refs[(ref, e)].scores[m]) for e in present], reps=reps
+                )
             row[f"final_{m}"] = row[m]
         for kind, exps in kinds.items():
             qs = [np.array(board.refs[(ref, e)].quality) for e in exps if (ref, e) in board.refs]
