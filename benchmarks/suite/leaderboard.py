@@ -365,7 +365,8 @@ def leaderboard(board: Board) -> str:
         r = board.rows[a]
         ranked = f"{r['ranked']} of {r['ran']}" if r["ranked"] else f"none of {r['ran']}"
         rank = f"{r['mean_rank']:.2f}" if math.isfinite(r["mean_rank"]) else "-"
-        body.append(line(a if r["ranked"] else f"{a} (not ranked: too few runs)", r, ranked, rank))
+        why = "not ranked: too few runs" if r["n"] else "not run: skipped everywhere"
+        body.append(line(a if r["ranked"] else f"{a} ({why})", r, ranked, rank))
     for ref in (RANDOM, ORACLE, BAND):
         if ref in board.rows:
             body.append(line(_label(ref, board), board.rows[ref], "-", "-"))
