@@ -9,6 +9,7 @@ import sys
 import textwrap
 import time
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -55,6 +56,11 @@ CASES = [
     (["-params", "gamma"], "takes key:value pairs"),
     (["--distance", "frechet"], "'erp-cut', 'twed-cut'; got 'frechet'"),
     (["--eval-max-steps", "0"], "--eval-max-steps must be an int >= 1; got 0"),
+    (["-conf", "/"], "-conf must be an existing YAML file; got '/' (a directory)"),
+    (
+        ["--env", "RovingEye-v0", "--env-kwargs", "image:/"],
+        "flower.jpg']; '/' is a directory",
+    ),
 ]
 
 
@@ -67,6 +73,16 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, argv,
     assert fragment in err, err
     assert "Traceback" not in err
     assert not (tmp_path / "logs").exists() and not (tmp_path / "tb").exists()
+
+
+def test_a_conf_file_of_random_bytes_names_the_flag_and_the_file(tmp_path, capsys):
+    junk = tmp_path / "junk.yml"
+    junk.write_bytes(np.random.default_rng(0).bytes(10 * 2**20))  # 10 MB, as in issue 20
+    code = cli(["train", "-f", str(tmp_path / "logs"), "-conf", str(junk), *QUIET])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"-conf {junk} must be a YAML file; byte " in err and "is not UTF-8 text" in err
+    assert not (tmp_path / "logs").exists()
 
 
 def test_reproduce_outside_a_checkout_and_into_a_file_are_one_line_errors(tmp_path, capsys):
@@ -284,3 +300,32 @@ def test_parse_value_returns_a_value_or_raises_value_error_naming_the_key(text):
         parse_value(text, key="k")
     except ValueError as e:
         assert str(e).startswith("k: ")
+
+
+@pytest.mark.slow
+def test_ctrl_c_to_the_process_group_loses_no_figure(tmp_path):
+    """Ctrl-C reaches every process of the terminal's group: the figures are still all written."""
+    import os
+
+    script = SCRIPT.replace("figures=False", "figures=True").replace(
+        "eval_freq=10_000_000", "eval_freq=64"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own group, as a terminal gives it
+    )
+    _wait_for(proc, "READY")
+    time.sleep(3.0)  # a few checkpoints, their figures queued in the worker
+    os.killpg(proc.pid, signal.SIGINT)
+    assert proc.wait(timeout=300) == 130
+    (run,) = (tmp_path / "ppo").iterdir()
+    steps = [
+        int(line.split(",")[1]) for line in (run / "embedding.csv").read_text().splitlines()[1:]
+    ]
+    drawn = sorted(int(p.stem.split("_")[1]) for p in (run / "figures").glob("embedding_*.png"))
+    assert drawn == sorted({*steps[::5], steps[-1]})  # every 5th checkpoint and the last
+    names = {p.name for p in (run / "figures").iterdir()}
+    assert {"embedding.png", "scree.png", "error_vs_quality.png"} <= names
