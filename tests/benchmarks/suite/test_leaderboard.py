@@ -85,8 +85,12 @@ def write_folder(folder, rows, trials, suite_file=TINY_V1):
         w = csv.DictWriter(f, fieldnames=columns)
         w.writeheader()
         w.writerows(rows)
+    from smembed.benchmarks.suite.integrity import checksum
     from smembed.benchmarks.suite.runner import write_trials
 
+    for tid, t in trials.items():  # what a finished trial records of its rows
+        mine = [r for r in rows if r["trial"] == tid]
+        t.update(n_rows=len(mine), checksum=checksum(mine))
     write_trials(folder, trials)
     (folder / "run.json").write_text(json.dumps({"suite": "tiny-comp-v1", "planned": len(trials)}))
     return folder

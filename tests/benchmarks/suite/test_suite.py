@@ -368,7 +368,9 @@ def test_band_needs_competence_thresholds():
         "name": "t",
         "version": 0,
         "band": {"policies": 4},
-        "experiments": {"a": {"env": "GridWorld-v0", "budget": {"default": 10}}},
+        "experiments": {
+            "a": {"env": "GridWorld-v0", "budget": {"default": 10}, "quality": "optimality"}
+        },
     }
     with pytest.raises(SuiteError, match=r"band needs competence thresholds"):
         parse_suite(raw, "t.yml")
