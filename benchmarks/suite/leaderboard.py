@@ -19,7 +19,8 @@ is re-reported by newer code): the per-run scores (:func:`scores.competence_tabl
   optimal-policy spread".
 
 The verdict follows :data:`CRITERION`, fixed here before any geometry-v1 result was seen.
-Files: ``scores.csv``, ``leaderboard.md``, ``experiments.md``, ``competence.csv``,
+Files: ``scores.csv``, ``leaderboard.md`` (and its short form for the README,
+``leaderboard-readme.md``), ``experiments.md``, ``competence.csv``,
 ``improvement.csv``, ``iqm.png``, ``profiles.png``, ``heatmap.png``, ``steps.png``,
 ``example.md`` (a worked example for ``docs/suite.md``) and ``summary.md``.
 """
@@ -377,6 +378,23 @@ def leaderboard(board: Board) -> str:
         "with random tie-breaks would get."
     )
     return markdown_table(header, body) + "\n\n" + note
+
+
+def compact(board: Board) -> str:
+    """Return ``leaderboard-readme.md``: the README's short form of the leaderboard."""
+    from smembed.benchmarks.common.tables import markdown_table
+
+    m = board.measures[0]
+    order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][m][0]))
+    body = [
+        [a, _ci(*board.rows[a][m]), f"{board.rows[a]['k']}/{board.rows[a]['n']}",
+         f"{board.rows[a]['ranked']}/{board.rows[a]['ran']}"]
+        for a in order
+    ]  # fmt: skip
+    if BAND in board.rows:
+        body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
+    header = ["learner", f"geometry at competence ({m}) [95% CI]", "competent", "ranked on"]
+    return markdown_table(header, body)
 
 
 def competence_rates(board: Board) -> str:
@@ -891,6 +909,7 @@ def write_competence_report(
     paths = _write_csvs(folder, board)
     for name, text in (
         ("leaderboard.md", leaderboard(board)),
+        ("leaderboard-readme.md", compact(board)),
         ("experiments.md", competence_rates(board) + "\n\n" + experiment_tables(board)),
         ("example.md", example(board, results, folder.as_posix())),
     ):

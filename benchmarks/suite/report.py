@@ -409,7 +409,8 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     ``smembed reproduce readme`` puts it between the README's ``leaderboard`` markers; ``link``
     is ``folder`` as the README reaches it (default: ``folder`` itself).
     """
-    board = (folder / "leaderboard.md").read_text().strip()
+    short = folder / "leaderboard-readme.md"  # the v1 report's short form (the README is short)
+    board = (short if short.exists() else folder / "leaderboard.md").read_text().strip()
     where = (folder if link is None else link).as_posix()
     info = read_info(folder)
     trials = read_trials(folder).values()
@@ -425,8 +426,8 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     scale = "0 = random walk, 1 = oracle"
     if (folder / SUITE_COPY).exists() and load_suite(folder / SUITE_COPY).competence:
         scale = (
-            "geometry at competence over competent runs, 0 = random walk, 1 = perfect recovery; "
-            "the optimal-policy band as a reference row"
+            "geometry at competence over competent runs, 0 = random walk, 1 = perfect recovery "
+            "(ranked where a learner has 5 competent runs)"
         )
     return (
         "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM over "

@@ -176,6 +176,13 @@ def test_v1_report_ranks_competent_runs_and_marks_the_band(tmp_path):
         assert (folder / link).is_file(), link
     example = (folder / "example.md").read_text()
     assert "**<- competent**" in example and "E_random = 0.800" in example
+    # the README gets the short form (the README has a size limit) with the v1 scale's words
+    from smembed.benchmarks.suite.report import readme_section
+
+    section = readme_section(folder)
+    assert "1 = perfect recovery" in section and "1 = oracle" not in section
+    assert (folder / "leaderboard-readme.md").read_text().strip() in section
+    assert len(section) < len((folder / "leaderboard.md").read_text())
 
 
 def test_a_difference_beyond_the_band_is_a_verdict(tmp_path):
