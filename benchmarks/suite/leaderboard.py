@@ -94,6 +94,8 @@ class Board:
     refs: dict[tuple[str, str], Cell]
     skipped: dict[tuple[str, str], str]
     reps: int
+    status: dict[str, dict[str, int]] = field(default_factory=dict)
+    """Algorithm -> trials per status (done, skipped, failed)."""
     rows: dict[str, dict[str, Any]] = field(default_factory=dict)
     pairs: list[dict[str, Any]] = field(default_factory=list)
     worlds: list[dict[str, Any]] = field(default_factory=list)
@@ -164,7 +166,10 @@ def build(scores: list[dict[str, Any]], trials: dict[str, Any], suite: Suite, re
         for t in trials.values()
         if t.get("status") == "skipped"
     }
-    return Board(suite, scores, experiments, learners, cells, band, refs, skipped, reps)
+    status: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    for t in trials.values():
+        status[t["algo"]][t.get("status", "")] += 1
+    return Board(suite, scores, experiments, learners, cells, band, refs, skipped, reps, status)
 
 
 # -- aggregates ----------------------------------------------------------------------------------
@@ -346,10 +351,12 @@ def leaderboard(board: Board) -> str:
         "ranked on",
         "mean rank",
         *(f"IQM quality: {QUALITY_NAMES.get(k, k)} [95% CI]" for k in kinds),
+        "trials",
     ]
     order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][ms[0]][0]))
 
-    def line(name: str, r: dict[str, Any], ranked: str, rank: str) -> list[Any]:
+    def line(name: str, algo: str, ranked: str, rank: str) -> list[Any]:
+        r = board.rows[algo]
         return [
             name,
             _ci(*r[ms[0]]),
@@ -359,6 +366,7 @@ def leaderboard(board: Board) -> str:
             ranked,
             rank,
             *(_ci(*r[f"quality_{k}"]) for k in kinds),
+            _trials(board.status.get(algo, {})),
         ]
 
     body = []
@@ -367,10 +375,10 @@ def leaderboard(board: Board) -> str:
         ranked = f"{r['ranked']} of {r['ran']}" if r["ranked"] else f"none of {r['ran']}"
         rank = f"{r['mean_rank']:.2f}" if math.isfinite(r["mean_rank"]) else "-"
         why = "not ranked: too few runs" if r["n"] else "not run: skipped everywhere"
-        body.append(line(a if r["ranked"] else f"{a} ({why})", r, ranked, rank))
+        body.append(line(a if r["ranked"] else f"{a} ({why})", a, ranked, rank))
     for ref in (RANDOM, ORACLE, BAND):
         if ref in board.rows:
-            body.append(line(_label(ref, board), board.rows[ref], "-", "-"))
+            body.append(line(_label(ref, board), ref, "-", "-"))
     note = (
         f"Geometry: 1 - E / E_random (0 = random walk on the same starts, 1 = perfect recovery), "
         f"over the competent runs of the experiments where a learner has at least {MIN_RUNS}; "
@@ -395,6 +403,11 @@ def compact(board: Board) -> str:
         body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
     header = ["learner", f"geometry at competence ({m}) [95% CI]", "competent", "ranked on"]
     return markdown_table(header, body)
+
+
+def _trials(status: dict[str, int]) -> str:
+    done = f"{status.get('done', 0)} done"
+    return done + "".join(f", {status[k]} {k}" for k in ("skipped", "failed") if status.get(k))
 
 
 def competence_rates(board: Board) -> str:
