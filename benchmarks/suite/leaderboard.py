@@ -826,8 +826,8 @@ def summary(folder: Path, board: Board, info: dict[str, Any], trials: dict[str, 
         "the normalised score (score - random) / (oracle - random) elsewhere), never across.",
         f"- The optimal-policy band: {board.suite.band} optimal policies per experiment and seed "
         "with random tie-breaks (GridWorld: a random shortest move per cell; RovingEye: the "
-        "oracle aiming at a point drawn in the inner half of the goal disc), on the same starts. "
-        "The references are labelled by what is true by construction and are never ranked.",
+        "oracle aiming at a point drawn within half the goal radius of the goal), on the same "
+        "starts. The references are labelled by what is true by construction and are never ranked.",
         "- Learners ranked on different experiments (LSPI runs the grids only; DQN and QR-DQN "
         "no continuous moves) are averaged over different worlds in the leaderboard: compare "
         "them through the pairs table, which uses the experiments both are ranked on.",

@@ -9,7 +9,7 @@ pose through :class:`envs.PoseObservation`: :class:`agents.ShortestPathOraclePol
 GridWorld, :class:`agents.HandCodedOraclePolicy` on RovingEye), and in suites with a ``band``
 the optimal-policy band (``optimal``): ``spec.policies`` optimal policies with random
 tie-breaks (GridWorld: a random shortest move per cell; RovingEye: the oracle aiming at a point
-drawn in the inner half of the goal disc), each measured on the same starts.
+drawn within half the goal radius of the goal), each measured on the same starts.
 
 The band is one trial per (experiment, seed) whose rows are its draws: every row has
 ``checkpoint`` 0 and ``timesteps`` 0 (nothing is trained) and a ``draw`` column (0, 1, ...)
