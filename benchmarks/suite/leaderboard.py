@@ -19,7 +19,8 @@ is re-reported by newer code): the per-run scores (:func:`scores.competence_tabl
   optimal-policy spread".
 
 The verdict follows :data:`CRITERION`, fixed here before any geometry-v1 result was seen.
-Files: ``scores.csv``, ``leaderboard.md``, ``experiments.md``, ``competence.csv``,
+Files: ``scores.csv``, ``leaderboard.md`` (and its short form for the README,
+``leaderboard-readme.md``), ``experiments.md``, ``competence.csv``,
 ``improvement.csv``, ``iqm.png``, ``profiles.png``, ``heatmap.png``, ``steps.png``,
 ``example.md`` (a worked example for ``docs/suite.md``) and ``summary.md``.
 """
@@ -93,6 +94,8 @@ class Board:
     refs: dict[tuple[str, str], Cell]
     skipped: dict[tuple[str, str], str]
     reps: int
+    status: dict[str, dict[str, int]] = field(default_factory=dict)
+    """Algorithm -> trials per status (done, skipped, failed)."""
     rows: dict[str, dict[str, Any]] = field(default_factory=dict)
     pairs: list[dict[str, Any]] = field(default_factory=list)
     worlds: list[dict[str, Any]] = field(default_factory=list)
@@ -163,7 +166,10 @@ def build(scores: list[dict[str, Any]], trials: dict[str, Any], suite: Suite, re
         for t in trials.values()
         if t.get("status") == "skipped"
     }
-    return Board(suite, scores, experiments, learners, cells, band, refs, skipped, reps)
+    status: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    for t in trials.values():
+        status[t["algo"]][t.get("status", "")] += 1
+    return Board(suite, scores, experiments, learners, cells, band, refs, skipped, reps, status)
 
 
 # -- aggregates ----------------------------------------------------------------------------------
@@ -208,7 +214,9 @@ def aggregate(board: Board) -> None:
             if ref == BAND:  # the band: 5-95 % of a draws-made learner's IQM
                 row[m] = band_spread(board.band_strata(m, present), reps=max(reps, 200))
             else:
-                row[m] = iqm_interval([np.array(board.refs[(ref, e)].scores[m]) for e in present])
+                row[m] = iqm_interval(
+                    [np.array(board.refs[(ref, e)].scores[m]) for e in present], reps=reps
+                )
             row[f"final_{m}"] = row[m]
         for kind, exps in kinds.items():
             qs = [np.array(board.refs[(ref, e)].quality) for e in exps if (ref, e) in board.refs]
@@ -343,10 +351,12 @@ def leaderboard(board: Board) -> str:
         "ranked on",
         "mean rank",
         *(f"IQM quality: {QUALITY_NAMES.get(k, k)} [95% CI]" for k in kinds),
+        "trials",
     ]
     order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][ms[0]][0]))
 
-    def line(name: str, r: dict[str, Any], ranked: str, rank: str) -> list[Any]:
+    def line(name: str, algo: str, ranked: str, rank: str) -> list[Any]:
+        r = board.rows[algo]
         return [
             name,
             _ci(*r[ms[0]]),
@@ -356,6 +366,7 @@ def leaderboard(board: Board) -> str:
             ranked,
             rank,
             *(_ci(*r[f"quality_{k}"]) for k in kinds),
+            _trials(board.status.get(algo, {})),
         ]
 
     body = []
@@ -363,10 +374,11 @@ def leaderboard(board: Board) -> str:
         r = board.rows[a]
         ranked = f"{r['ranked']} of {r['ran']}" if r["ranked"] else f"none of {r['ran']}"
         rank = f"{r['mean_rank']:.2f}" if math.isfinite(r["mean_rank"]) else "-"
-        body.append(line(a if r["ranked"] else f"{a} (not ranked: too few runs)", r, ranked, rank))
+        why = "not ranked: too few runs" if r["n"] else "not run: skipped everywhere"
+        body.append(line(a if r["ranked"] else f"{a} ({why})", a, ranked, rank))
     for ref in (RANDOM, ORACLE, BAND):
         if ref in board.rows:
-            body.append(line(_label(ref, board), board.rows[ref], "-", "-"))
+            body.append(line(_label(ref, board), ref, "-", "-"))
     note = (
         f"Geometry: 1 - E / E_random (0 = random walk on the same starts, 1 = perfect recovery), "
         f"over the competent runs of the experiments where a learner has at least {MIN_RUNS}; "
@@ -374,6 +386,28 @@ def leaderboard(board: Board) -> str:
         "with random tie-breaks would get."
     )
     return markdown_table(header, body) + "\n\n" + note
+
+
+def compact(board: Board) -> str:
+    """Return ``leaderboard-readme.md``: the README's short form of the leaderboard."""
+    from smembed.benchmarks.common.tables import markdown_table
+
+    m = board.measures[0]
+    order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][m][0]))
+    body = [
+        [a, _ci(*board.rows[a][m]), f"{board.rows[a]['k']}/{board.rows[a]['n']}",
+         f"{board.rows[a]['ranked']}/{board.rows[a]['ran']}"]
+        for a in order
+    ]  # fmt: skip
+    if BAND in board.rows:
+        body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
+    header = ["learner", f"geometry at competence ({m}) [95% CI]", "competent", "ranked on"]
+    return markdown_table(header, body)
+
+
+def _trials(status: dict[str, int]) -> str:
+    done = f"{status.get('done', 0)} done"
+    return done + "".join(f", {status[k]} {k}" for k in ("skipped", "failed") if status.get(k))
 
 
 def competence_rates(board: Board) -> str:
@@ -792,8 +826,8 @@ def summary(folder: Path, board: Board, info: dict[str, Any], trials: dict[str, 
         "the normalised score (score - random) / (oracle - random) elsewhere), never across.",
         f"- The optimal-policy band: {board.suite.band} optimal policies per experiment and seed "
         "with random tie-breaks (GridWorld: a random shortest move per cell; RovingEye: the "
-        "oracle aiming at a point drawn in the inner half of the goal disc), on the same starts. "
-        "The references are labelled by what is true by construction and are never ranked.",
+        "oracle aiming at a point drawn within half the goal radius of the goal), on the same "
+        "starts. The references are labelled by what is true by construction and are never ranked.",
         "- Learners ranked on different experiments (LSPI runs the grids only; DQN and QR-DQN "
         "no continuous moves) are averaged over different worlds in the leaderboard: compare "
         "them through the pairs table, which uses the experiments both are ranked on.",
@@ -888,6 +922,7 @@ def write_competence_report(
     paths = _write_csvs(folder, board)
     for name, text in (
         ("leaderboard.md", leaderboard(board)),
+        ("leaderboard-readme.md", compact(board)),
         ("experiments.md", competence_rates(board) + "\n\n" + experiment_tables(board)),
         ("example.md", example(board, results, folder.as_posix())),
     ):
