@@ -116,6 +116,10 @@ class _Normalize(gym.ObservationWrapper[Any, Any, Any]):
         """``VecNormalize.normalize_obs`` of one observation."""
         return self.stats.normalize_obs(observation)
 
+    def observation_batch(self, observations: Any) -> Any:
+        """Return ``normalize_obs`` of a batch (rows); the batched rollout applies it."""
+        return self.stats.normalize_obs(observations)
+
 
 def _batch(observation: Any) -> Any:
     if isinstance(observation, dict):
@@ -181,6 +185,10 @@ class _Transpose(gym.ObservationWrapper[Any, Any, Any]):
                 out[k] = VecTransposeImage.transpose_image(out[k])
             return out
         return VecTransposeImage.transpose_image(observation)
+
+    def observation_batch(self, observations: Any) -> Any:
+        """Return a batch transposed (``transpose_image`` takes one image or a batch)."""
+        return self.observation(observations)
 
 
 def mirror_vec_wrappers(env: gym.Env[Any, Any], training_env: Any) -> gym.Env[Any, Any]:

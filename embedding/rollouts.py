@@ -297,18 +297,36 @@ def _is_a(wrapper: Any, names: tuple[str, ...]) -> bool:
     return any(c.__name__ in names for c in type(wrapper).__mro__)
 
 
-def _batch_capable(env: Any, base: Any) -> bool:
-    """Whether ``rollout`` may use ``base``'s batch protocol for ``env``."""
+def _batch_chain(env: Any, base: Any) -> list[Any] | None:
+    """Return the observation transforms between ``base`` and ``env``, or None (no batching).
+
+    The batch protocol applies when ``base`` offers it and every wrapper in between is one of
+    gymnasium's bookkeeping wrappers (:data:`BOOKKEEPING_WRAPPERS`) or a stateless observation
+    wrapper with an ``observation_batch`` method (the evaluation env's mirrors of SB3's
+    ``VecTransposeImage`` and ``VecNormalize``, :mod:`embedding.eval_env`), whose
+    ``observation_batch`` is returned, innermost first, to apply to every batch of observations.
+    """
     if not (
         callable(getattr(base, "reset_batch", None)) and callable(getattr(base, "step_batch", None))
     ):
-        return False
+        return None
+    transforms = []
     e = env
     while e is not base:
-        if not _is_a(e, BOOKKEEPING_WRAPPERS) or not hasattr(e, "env"):
-            return False
+        if not hasattr(e, "env"):
+            return None
+        batch_fn = getattr(type(e), "observation_batch", None)
+        if callable(batch_fn):
+            transforms.append(e.observation_batch)
+        elif not _is_a(e, BOOKKEEPING_WRAPPERS):
+            return None
         e = e.env
-    return True
+    return transforms[::-1]
+
+
+def _batch_capable(env: Any, base: Any) -> bool:
+    """Whether ``rollout`` may use ``base``'s batch protocol for ``env`` (:func:`_batch_chain`)."""
+    return _batch_chain(env, base) is not None
 
 
 def _time_limit(env: Any) -> int | None:
@@ -364,10 +382,13 @@ class _Copies:
 class _Batched:
     """Every trajectory as a pose and a step count, stepped by ``base.step_batch`` at once."""
 
-    def __init__(self, base: Any, starts: npt.NDArray[np.float64]) -> None:
+    def __init__(
+        self, base: Any, starts: npt.NDArray[np.float64], transforms: list[Any] | None = None
+    ) -> None:
         self.base = base
+        self.transforms = transforms or []
         obs, poses, success = base.reset_batch(starts)
-        self.obs = np.asarray(obs)
+        self.obs = self._observe(obs)
         self.poses = np.asarray(poses, dtype=np.float64).reshape(len(starts), -1)
         self.elapsed = np.zeros(len(starts), dtype=np.int64)
         self.reset_poses = self.poses.copy()
@@ -380,7 +401,7 @@ class _Batched:
         obs, poses, rewards, terminated, truncated, success = self.base.step_batch(
             self.poses[active], actions, self.elapsed[active]
         )
-        self.obs[active] = obs
+        self.obs[active] = self._observe(obs)
         poses = np.asarray(poses, dtype=np.float64).reshape(len(active), -1)
         self.poses[active] = poses
         self.elapsed[active] += 1
@@ -388,6 +409,12 @@ class _Batched:
         done = ended | np.asarray(truncated, dtype=bool)
         rewards = np.asarray(rewards, dtype=np.float64)
         return poses, rewards, ended, done, np.asarray(success, dtype=bool)
+
+    def _observe(self, obs: Any) -> npt.NDArray[Any]:
+        """Return the base env's batch of observations through the wrappers' transforms."""
+        for transform in self.transforms:
+            obs = transform(obs)
+        return np.asarray(obs)
 
     def close(self) -> None:
         pass
@@ -585,7 +612,8 @@ def rollout(
         )
     if not isinstance(n_samples, (int, np.integer)) or isinstance(n_samples, bool) or n_samples < 1:
         raise ValueError(f"n_samples must be an int >= 1; got {n_samples!r}.")
-    use_batch = _batch_capable(env, base)
+    transforms = _batch_chain(env, base)
+    use_batch = transforms is not None
     if batch is True and not use_batch:
         raise ValueError(
             "batch=True needs an env whose unwrapped env has reset_batch and step_batch and whose "
@@ -604,7 +632,7 @@ def rollout(
     if use_batch:
         limit = _time_limit(env)
         cap = cap if limit is None else min(cap, limit)
-        envs = _Batched(base, every)
+        envs = _Batched(base, every, transforms)
     else:
         envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
     with torch_threads(ROLLOUT_TORCH_THREADS):

@@ -111,3 +111,35 @@ def test_an_image_recipe_is_measured_through_sb3s_transpose(tmp_path):
     model.learn(32, callback=cb)
     assert cb.eval_env.observation_space.shape == (3, 8, 8) == model.observation_space.shape
     assert cb.last_report is not None and cb.last_report.n_points == 5
+
+
+@pytest.mark.parametrize(
+    ("normalize", "mirror"),
+    [(False, "_Transpose"), (True, "_Normalize")],
+    ids=["transpose", "normalize"],
+)
+def test_the_mirrored_eval_env_rolls_out_batched_with_the_copies_trajectories(normalize, mirror):
+    """SB3 wraps RovingEye's image in VecTransposeImage (not after VecNormalize, whose float
+    observation is no image): the mirrored eval env keeps the batch path, same trajectories."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from smembed.embedding.eval_env import env_from_training, mirror_vec_wrappers
+    from smembed.embedding.protocol import check_sensorimotor_env
+    from smembed.embedding.rollouts import _batch_chain, rollout
+
+    train = make_vec_env("smembed.envs:RovingEye-v0", n_envs=1, seed=0)
+    if normalize:
+        train = VecNormalize(train, norm_reward=False)
+        train.obs_rms.mean[:] = 40.0  # statistics that change the observation
+    model = PPO("MlpPolicy", train, n_steps=32, batch_size=32, seed=0, device="cpu")
+    env = mirror_vec_wrappers(env_from_training(model.get_env()), model.get_env())
+    chain = _batch_chain(env, check_sensorimotor_env(env))
+    assert [type(f.__self__).__name__ for f in chain] == [mirror]
+    starts = check_sensorimotor_env(env).evaluation_starts(12, rng=np.random.default_rng(0))
+    batched = rollout(model, env, starts, seed=0, max_steps=15)
+    copies = rollout(model, env, starts, seed=0, max_steps=15, batch=False)
+    for a, b in zip(batched.actions, copies.actions, strict=True):
+        np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(batched.lengths, copies.lengths)
