@@ -27,7 +27,8 @@ Three tables, each measured in the same run as what it is compared with:
    background worker (handing the job over).
 
 2. **The callback's share of training**: PPO (SB3 defaults, ``MlpPolicy``, one env, seed 0)
-   for ``timesteps`` on each env, without and with the callback at its defaults
+   for ``timesteps`` on each env, without and with the callback at its defaults, in
+   ``share_repeats`` interleaved rounds (medians)
    (``eval_freq=None``: 10 checkpoints over the run, plus the first and the final; figures in
    the background every 5th checkpoint). Overhead = with / without - 1. Target: <= 10%.
 
@@ -66,6 +67,8 @@ class Config:
     repeats: int = 5
     #: PPO training budget per env for the share of training (0: skip)
     timesteps: int = 20_000
+    #: rounds of PPO without and with the callback (the medians are compared)
+    share_repeats: int = 2
     #: runs of ``smembed train`` with and without figures (0: skip), interleaved
     train_repeats: int = 3
     #: seed of the policy, the starts and the random data
@@ -79,6 +82,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=d.repeats, help="timed repeats (median)")
     parser.add_argument(
         "--timesteps", type=int, default=d.timesteps, help="PPO budget per env (0: skip)"
+    )
+    parser.add_argument(
+        "--share-repeats", type=int, default=d.share_repeats, help="PPO rounds without/with"
     )
     parser.add_argument(
         "--train-repeats", type=int, default=d.train_repeats, help="smembed train runs (0: skip)"
@@ -314,7 +320,10 @@ class _Model:
 
 
 def training_share(env_id: str, config: Config) -> dict[str, float]:
-    """PPO for ``config.timesteps`` on ``env_id`` without and with the callback (table 2)."""
+    """PPO for ``config.timesteps`` on ``env_id`` without and with the callback (table 2).
+
+    ``config.share_repeats`` rounds, each without then with; the medians are compared.
+    """
     import gymnasium as gym
     import torch
     from stable_baselines3 import PPO
@@ -323,20 +332,22 @@ def training_share(env_id: str, config: Config) -> dict[str, float]:
     from smembed.embedding.callback import SensorimotorEmbeddingCallback
 
     torch.set_num_threads(1)  # as smembed train does (--num-threads 1)
+    runs: dict[str, list[float]] = {"without": [], "with": []}
     out: dict[str, float] = {}
-    for name in ("without", "with"):
-        with tempfile.TemporaryDirectory() as folder:
-            model = PPO("MlpPolicy", gym.make(env_id), seed=config.seed, device="cpu")
-            cb = None
-            if name == "with":
-                cb = SensorimotorEmbeddingCallback(seed=config.seed, log_path=folder)
-            t0 = time.perf_counter()
-            model.learn(config.timesteps, callback=cb)
-            out[name] = time.perf_counter() - t0
-            if cb is not None:
-                out["checkpoints"] = len(cb.history)
-                out["embedding_s"] = cb.total_time
-                out["figures"] = len(list(Path(folder).glob("figures/embedding_*.png")))
+    for _ in range(config.share_repeats):
+        for name in runs:
+            with tempfile.TemporaryDirectory() as folder:
+                model = PPO("MlpPolicy", gym.make(env_id), seed=config.seed, device="cpu")
+                cb = None
+                if name == "with":
+                    cb = SensorimotorEmbeddingCallback(seed=config.seed, log_path=folder)
+                t0 = time.perf_counter()
+                model.learn(config.timesteps, callback=cb)
+                runs[name].append(time.perf_counter() - t0)
+                if cb is not None:
+                    out["checkpoints"] = len(cb.history)
+                    out["embedding_s"] = cb.total_time
+    out.update({name: statistics.median(times) for name, times in runs.items()})
     out["overhead"] = out["with"] / out["without"] - 1
     return out
 
@@ -421,7 +432,8 @@ def print_result(config: Config, result: dict[str, Any]) -> None:
         print(
             f"\nPPO (SB3 defaults, MlpPolicy, 1 env, 1 torch thread) for {config.timesteps:,} "
             "timesteps, without and with SensorimotorEmbeddingCallback at its defaults "
-            "(eval_freq=None: 10 checkpoints + first + final; figures every 5th, background)"
+            "(eval_freq=None: 10 checkpoints + first + final; figures every 5th, background); "
+            f"median of {config.share_repeats} rounds"
         )
         rows = []
         for env_id, t in result["training"].items():
@@ -450,6 +462,7 @@ def run(args: argparse.Namespace) -> int:
         envs=args.envs,
         repeats=args.repeats,
         timesteps=args.timesteps,
+        share_repeats=args.share_repeats,
         train_repeats=args.train_repeats,
         seed=args.seed,
     )
