@@ -201,7 +201,11 @@ def checkpoint_lines(text: str) -> list[str]:
             out.append(f"| {env} | {cells[1]} | {cells[2]} | {cells[3]} |")
     training = [r for r in _table_rows(text) if "overhead" in r]
     if training:
-        share = ", ".join(f"{r['env']} {r['overhead']}" for r in training)
+        target = next((k for k in training[0] if k.startswith("<=")), None)
+        share = ", ".join(
+            f"{r['env']} {r['overhead']}" + (f" ({target}: {r[target]})" if target else "")
+            for r in training
+        )
         out += ["", f"The callback's share of a PPO run at its defaults: {share}."]
     figures = re.search(r"^smembed train .*$", text, re.M)
     if figures:
