@@ -68,9 +68,8 @@ MEANINGLESS = ("all trajectories identical", "embedding failed", "all ballistic 
 
 #: The console's line saying which error is which.
 LEGEND = (
-    "error = the paper's Procrustes error (its distance, DTW by default); graded = the same "
-    "trajectories under the graded distance (erp-cut); coverage = share of starts that reached "
-    "the goal: read each error beside it"
+    "error: the paper's; graded: erp-cut's; coverage: starts reaching the goal (read errors "
+    "beside it)"
 )
 
 
@@ -351,13 +350,17 @@ class FigureWriter(CheckpointWriter):
 class ConsoleWriter(CheckpointWriter):
     """A row per checkpoint (``verbose >= 1``) and the summary line at the end.
 
+    The row: the paper's error, the graded error, coverage (the share of starts that reached
+    the goal: the success rate when each start has one trajectory; the CSV has both),
+    optimality, score and the measurement's seconds.
+
     Whatever ``verbose``, a warning that makes a checkpoint meaningless is shown
     (:class:`MeaninglessMeasurementWarning`), as is a failed measurement.
     """
 
     HEADER = (
         f"{'checkpoint':>10} {'timesteps':>10} {'error':>7} {'graded':>7} {'coverage':>8} "
-        f"{'success':>7} {'optimal':>7} {'score':>7} {'eval s':>6}"
+        f"{'optimal':>7} {'score':>7} {'eval s':>6}"
     )
 
     def __init__(self, verbose: int = 1) -> None:
@@ -376,8 +379,7 @@ class ConsoleWriter(CheckpointWriter):
             print(
                 f"{row['checkpoint']:>10} {row['timesteps']:>10} {_fmt(row['procrustes_error'])} "
                 f"{_fmt(row.get('graded_error'))} {_fmt(row.get('coverage'), 8)} "
-                f"{_fmt(row['success_rate'])} {_fmt(row['optimality'])} "
-                f"{_fmt(row['mean_score'])} {row['eval_time']:6.2f}"
+                f"{_fmt(row['optimality'])} {_fmt(row['mean_score'])} {row['eval_time']:6.2f}"
             )
         for note in meaningless(checkpoint.notes):
             warnings.warn(MeaninglessMeasurementWarning(note), stacklevel=2)
@@ -390,22 +392,22 @@ class ConsoleWriter(CheckpointWriter):
 
 
 def summary_line(history: list[dict[str, Any]]) -> str:
-    """One line on the first and the last checkpoint: both errors, each with coverage beside it.
+    """One line, first checkpoint to last: both errors, and coverage beside them.
 
-    >>> summary_line([{"checkpoint": 0, "timesteps": 0, "procrustes_error": 0.9,
-    ...                "graded_error": 0.8, "coverage": 0.1}])
-    'embedding: checkpoint 0 (0 timesteps) error 0.900, graded 0.800 at coverage 0.100'
+    >>> line = summary_line([{"procrustes_error": 0.9, "graded_error": 0.8, "coverage": 0.1},
+    ...                      {"procrustes_error": 0.2, "graded_error": 0.1, "coverage": 1.0}])
+    >>> line.split(": ", 1)[1]
+    'error 0.900 -> 0.200, graded 0.800 -> 0.100 at coverage 0.100 -> 1.000'
     """
+    first, last = history[0], history[-1]
 
-    def one(r: dict[str, Any]) -> str:
-        return (
-            f"checkpoint {r['checkpoint']} ({r['timesteps']} timesteps) error "
-            f"{_fmt(r['procrustes_error']).strip()}, graded {_fmt(r.get('graded_error')).strip()}"
-            f" at coverage {_fmt(r.get('coverage')).strip()}"
-        )
+    def pair(key: str) -> str:
+        return f"{_fmt(first.get(key)).strip()} -> {_fmt(last.get(key)).strip()}"
 
-    parts = [one(history[0])] + ([one(history[-1])] if len(history) > 1 else [])
-    return "embedding: " + " -> ".join(parts)
+    return (
+        f"embedding, first -> last: error {pair('procrustes_error')}, graded "
+        f"{pair('graded_error')} at coverage {pair('coverage')}"
+    )
 
 
 def _fmt(v: Any, width: int = 7) -> str:

@@ -182,15 +182,8 @@ def performance_block(results: Path) -> str:
 
 
 def checkpoint_lines(text: str) -> list[str]:
-    """Return the README's lines on ``smembed bench checkpoint``'s output, cell for cell."""
-    out = [
-        "`smembed bench checkpoint` ([the tables](results/bench/checkpoint.txt)): one checkpoint "
-        "of an untrained PPO policy, figures excluded, beside its limit (every stage's work at "
-        "its own kernel's measured speed):",
-        "",
-        "| env | checkpoint ms | limit ms | ratio |",
-        "|-----|---------------|----------|-------|",
-    ]
+    """Return the README's line on ``smembed bench checkpoint``'s output, cell for cell."""
+    wholes = []
     env = None
     for line in text.splitlines():
         heading = re.match(r"^(\S+): one checkpoint of", line)
@@ -198,19 +191,16 @@ def checkpoint_lines(text: str) -> list[str]:
             env = heading.group(1)
         if env and line.startswith("| **whole checkpoint, no figures**"):
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            out.append(f"| {env} | {cells[1]} | {cells[2]} | {cells[3]} |")
+            wholes.append(f"{env.split('-')[0]} {cells[1]} ms ({cells[3]}x limit)")
+    parts = ["[Checkpoint bench](results/bench/checkpoint.txt): " + ", ".join(wholes)]
     training = [r for r in _table_rows(text) if "overhead" in r]
     if training:
-        target = next((k for k in training[0] if k.startswith("<=")), None)
-        share = ", ".join(
-            f"{r['env']} {r['overhead']}" + (f" ({target}: {r[target]})" if target else "")
-            for r in training
-        )
-        out += ["", f"The callback's share of a PPO run at its defaults: {share}."]
-    figures = re.search(r"^smembed train .*$", text, re.M)
+        shares = ", ".join(f"{r['overhead']}" for r in training)
+        parts.append(f"share of PPO training {shares} (target 10%)")
+    figures = re.search(r"--no-figures [0-9.]+ s, ratio ([0-9.]+)", text)
     if figures:
-        out += ["", f"Figures off the training path: {figures.group(0)}."]
-    return out
+        parts.append(f"figures {figures.group(1)}x `--no-figures`")
+    return ["; ".join(parts) + "."]
 
 
 def results_page(results: Path, page: Path) -> str:

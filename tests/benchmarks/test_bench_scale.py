@@ -77,7 +77,7 @@ def test_readme_carries_the_checkpoint_bench_cell_for_cell(tmp_path, capsys):
     }  # fmt: skip
     checkpoint.print_result(checkpoint.Config(timesteps=100), made_up)
     lines = checkpoint_lines(capsys.readouterr().out)
-    assert "| MadeUpGrid-v0 | 31.0 | 20.0 | 1.55 |" in lines
-    assert "| MadeUpEye-v0 | 52.0 | 20.0 | 2.60 |" in lines
-    assert any("MadeUpGrid-v0 7.0%" in line for line in lines)
-    assert any("ratio 1.10" in line and "every figure written: yes" in line for line in lines)
+    (line,) = lines
+    assert "MadeUpGrid 31.0 ms (1.55x limit), MadeUpEye 52.0 ms (2.60x limit)" in line
+    assert "share of PPO training 7.0% (target 10%)" in line
+    assert "figures 1.10x `--no-figures`" in line

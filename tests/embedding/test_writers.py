@@ -90,9 +90,10 @@ def test_a_meaningless_number_reaches_the_console_whatever_the_verbosity(verbose
 def test_summary_line_puts_coverage_beside_each_error():
     first, last = _checkpoint(_Stuck), _checkpoint()
     line = summary_line([first.row, {**last.row, "checkpoint": 1}])
-    for row in (first.row, last.row):
-        assert f"error {row['procrustes_error']:.3f}" in line
-        assert f"graded {row['graded_error']:.3f} at coverage {row['coverage']:.3f}" in line
+    a, b = first.row, last.row
+    assert f"error {a['procrustes_error']:.3f} -> {b['procrustes_error']:.3f}" in line
+    assert f"graded {a['graded_error']:.3f} -> {b['graded_error']:.3f}" in line
+    assert line.endswith(f"at coverage {a['coverage']:.3f} -> {b['coverage']:.3f}")
 
 
 def _events(folder):
