@@ -15,7 +15,8 @@ rollout code path evaluates them, SB3 models and LSPI alike. The paper's RovingE
   only, generalised to new starts by nearest neighbours on the eye's pixels.
 
 And for GridWorld, :class:`ShortestPathOraclePolicy`: a shortest path from every cell (an oracle,
-the geometry suite's ceiling).
+the geometry suite's ceiling); for gymnasium-robotics' PointMaze, :class:`WaypointOraclePolicy`:
+a shortest path through the maze's cells, PD-steered between cell centres (an oracle too).
 """
 
 from __future__ import annotations
@@ -440,4 +441,135 @@ class BallisticPolicy:
         obs, single = _as_batch(observation, self.observation_shape)
         x = obs.reshape(len(obs), -1).astype(np.float32)
         actions = np.clip(self._knn.predict(x), -1, 1).astype(np.float32)
+        return (actions[0] if single else actions), None
+
+
+def _maze_of(env: Any) -> Any:
+    """gymnasium-robotics' ``Maze`` of a (wrapped, possibly adapted) PointMaze env."""
+    e, seen = env, 0
+    while e is not None and seen < 64:
+        maze = vars(e).get("maze") if hasattr(e, "__dict__") else None
+        if maze is not None and hasattr(maze, "maze_map"):
+            return maze
+        nxt = getattr(e, "env", None)
+        if nxt is None:
+            u = getattr(e, "unwrapped", None)
+            nxt = u if u is not e else None
+        e, seen = nxt, seen + 1
+    raise TypeError(
+        "WaypointOraclePolicy needs a gymnasium-robotics maze env (PointMaze, or "
+        f"SensorimotorPointMaze-*); got {type(getattr(env, 'unwrapped', env)).__name__}."
+    )
+
+
+class WaypointOraclePolicy:
+    """Shortest path through a PointMaze's cells, PD-steered. An ORACLE: it reads the true state.
+
+    From the ball's cell it takes a shortest path through the maze's free cells (4-connected;
+    ``scipy.sparse.csgraph.shortest_path`` over the cell graph) to the goal's cell, and steers
+    towards the centre of the next cell on it, or, in the goal's cell, to the goal itself, with
+    a PD controller: ``force = clip(kp * (target - position) - kd * velocity, -1, 1)``. The
+    segment from anywhere in a cell to the centre of a neighbouring free cell stays in the two
+    cells, so the ball keeps off the walls' corners.
+
+    It observes what the env's goal-conditioned observation holds: the ball's true position and
+    velocity (``observation``) and the goal (``desired_goal``), and it reads the maze's map from
+    the env. Its embeddings show what the geometry of a competent controller gives; they are the
+    competent reference of the PointMaze experiments, not something an agent learned.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A gymnasium-robotics PointMaze (``SensorimotorPointMaze-UMaze-v3``, or
+        ``PointMaze_UMaze-v3`` itself; its goal may move, the oracle follows
+        ``desired_goal``).
+    kp : float, default=10.0
+        Proportional gain (per metre; the command saturates beyond 0.1 m from the target).
+    kd : float, default=1.0
+        Derivative gain (per m/s): with the ball's mass (4.2 kg) and the actuator's gear (100),
+        about critical damping near a target.
+    """
+
+    def __init__(self, env: Any, kp: float = 10.0, kd: float = 1.0) -> None:
+        import scipy.sparse
+        import scipy.sparse.csgraph
+
+        self.kp = float(check("kp", kp, Real(0, low_open=True)))
+        self.kd = float(check("kd", kd, Real(0)))
+        maze = _maze_of(env)
+        free = np.asarray(maze.maze_map, dtype=object) != 1
+        self.shape = free.shape
+        self.scaling = float(maze.maze_size_scaling)
+        self.x_center, self.y_center = float(maze.x_map_center), float(maze.y_map_center)
+        rows, cols = free.shape
+        index = np.arange(rows * cols).reshape(rows, cols)
+        edges = [
+            (index[r, c], index[r + dr, c + dc])
+            for r, c in np.argwhere(free)
+            for dr, dc in ((0, 1), (1, 0))
+            if r + dr < rows and c + dc < cols and free[r + dr, c + dc]
+        ]
+        a, b = (np.array(v, dtype=np.int64) for v in zip(*edges, strict=True))
+        graph = scipy.sparse.csr_matrix((np.ones(len(a)), (a, b)), shape=(rows * cols,) * 2)
+        _, pred = scipy.sparse.csgraph.shortest_path(
+            graph, directed=False, unweighted=True, return_predecessors=True
+        )
+        #: ``next_cell[goal, cell]``: the cell after ``cell`` on a shortest path to ``goal``
+        #: (``cell`` itself at the goal, -1 where no path leads).
+        self.next_cell: npt.NDArray[np.int64] = pred.astype(np.int64)
+        self.next_cell[np.arange(rows * cols), np.arange(rows * cols)] = np.arange(rows * cols)
+        r, c = np.divmod(np.arange(rows * cols), cols)
+        self.centres = np.column_stack(
+            [(c + 0.5) * self.scaling - self.x_center, self.y_center - (r + 0.5) * self.scaling]
+        )
+
+    def cells(self, xy: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+        """Flat cell index of each position (gymnasium-robotics' ``cell_xy_to_rowcol``)."""
+        r = np.floor((self.y_center - xy[:, 1]) / self.scaling).astype(np.int64)
+        c = np.floor((xy[:, 0] + self.x_center) / self.scaling).astype(np.int64)
+        r = np.clip(r, 0, self.shape[0] - 1)
+        c = np.clip(c, 0, self.shape[1] - 1)
+        return r * self.shape[1] + c
+
+    def predict(
+        self,
+        observation: Any,
+        state: State = None,
+        episode_start: npt.NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[npt.NDArray[np.float32], State]:
+        """Return the forces for a batch of goal-conditioned observations.
+
+        Parameters
+        ----------
+        observation : dict
+            ``observation`` of shape (n, 4) (or (4,)): position and velocity;
+            ``desired_goal`` of shape (n, 2) (or (2,)).
+        state, episode_start, deterministic : ignored (the policy is deterministic)
+
+        Returns
+        -------
+        actions : ndarray of float32, shape (n, 2) (or (2,) for one observation)
+        state : None
+        """
+        if not isinstance(observation, dict) or not {"observation", "desired_goal"} <= set(
+            observation
+        ):
+            raise ValueError(
+                "WaypointOraclePolicy observes PointMaze's dict observation (keys observation, "
+                f"desired_goal); got {type(observation).__name__}."
+            )
+        state_obs = np.asarray(observation["observation"], dtype=np.float64)
+        single = state_obs.ndim == 1
+        s = np.atleast_2d(state_obs)
+        goal = np.atleast_2d(np.asarray(observation["desired_goal"], dtype=np.float64))
+        pos, vel = s[:, :2], s[:, 2:4]
+        here, there = self.cells(pos), self.cells(goal)
+        step = self.next_cell[there, here]
+        target = np.where(
+            ((step == there) & (here == there))[:, None] | (step < 0)[:, None],
+            goal,
+            self.centres[np.maximum(step, 0)],
+        )
+        actions = np.clip(self.kp * (target - pos) - self.kd * vel, -1.0, 1.0).astype(np.float32)
         return (actions[0] if single else actions), None

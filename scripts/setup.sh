@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Create .venv in this checkout and install the project into it.
 #   bash scripts/setup.sh          runtime only
-#   bash scripts/setup.sh test     with the test and docs extras (the tests build the docs site)
+#   bash scripts/setup.sh test     with the test, docs and maze extras (the tests build the docs
+#                                  site and run the PointMaze recipes)
 #
 # torch: SB3 needs torch, and a plain `pip install torch` on Linux takes a CUDA build of several GB.
 # On a machine without an NVIDIA driver we install a CPU build first, then the project, whose
@@ -13,7 +14,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 extra="${1:-}"
-if [ "$extra" = test ]; then extra="test,docs"; fi
+if [ "$extra" = test ]; then extra="test,docs,maze"; fi
 py="${PYTHON:-python3}"
 [ -x .venv/bin/python ] || "$py" -m venv .venv
 pip=(.venv/bin/python -m pip)
