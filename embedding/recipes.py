@@ -34,7 +34,7 @@ Why the recipes live here, beside the adapter, and not in ``envs/``: they are ma
 from __future__ import annotations
 
 import copy
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -339,6 +339,10 @@ class MazeTask(gym.Wrapper[Any, Any, Any, Any]):
         wall_rc = np.argwhere(self.walls)
         self._wall_xy = np.array([maze.cell_rowcol_to_xy(rc) for rc in wall_rc]).reshape(-1, 2)
         self._free_xy = np.array([maze.cell_rowcol_to_xy(rc) for rc in self.free]).reshape(-1, 2)
+        #: ``MjData`` of closed copies, for the next copies (shared by the env and its copies).
+        self._spare_data: list[Any] = []
+        self._is_copy = False
+        self.achieved_goal = np.zeros(2)
 
     def cell_of(self, xy: npt.ArrayLike) -> npt.NDArray[np.int64]:
         """``(row, col)`` of the cell of each position, shape (n, 2) (gymnasium-robotics' rule)."""
@@ -383,7 +387,24 @@ class MazeTask(gym.Wrapper[Any, Any, Any, Any]):
         maze = self.env.unwrapped
         point = maze.point_env  # type: ignore[attr-defined]
         point.set_state(xy, np.zeros(point.model.nv))
-        return maze._get_obs(point._get_obs()[0])  # type: ignore[attr-defined]  # the env's own
+        obs = maze._get_obs(point._get_obs()[0])  # type: ignore[attr-defined]  # the env's own
+        self.achieved_goal = obs["achieved_goal"]
+        return obs
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the env; keep the observation's ``achieved_goal`` (the adapter's pose)."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.achieved_goal = obs["achieved_goal"]
+        return obs, reward, terminated, truncated, info
+
+    def close(self) -> None:
+        """Close the env; a copy hands its ``MjData`` on to the next copy."""
+        point = self.env.unwrapped.point_env  # type: ignore[attr-defined]
+        data = point.data
+        super().close()
+        if self._is_copy and data is not None:
+            point.data = point.mujoco_renderer.data = None  # a closed copy cannot step
+            self._spare_data.append(data)
 
     def _in_free_cell(self, xy: npt.NDArray[np.float64]) -> bool:
         r, c = self.cell_of(xy)[0]
@@ -420,42 +441,57 @@ class MazeTask(gym.Wrapper[Any, Any, Any, Any]):
         return obs, info
 
     def __deepcopy__(self, memo: dict[int, Any]) -> MazeTask:
-        """Copy the wrappers as usual and the PointMaze env by :func:`_copy_point_maze`."""
+        """Copy the wrappers below as usual, the PointMaze env by :func:`_copy_point_maze`.
+
+        The wrapper's own attributes (the map's geometry, the goal) are read-only: shared.
+        """
         base = self.env.unwrapped
         if id(base) not in memo:
-            memo[id(base)] = _copy_point_maze(base, memo)
+            spare = self._spare_data.pop() if self._spare_data else None
+            memo[id(base)] = _copy_point_maze(base, memo, spare)
         new = type(self).__new__(type(self))
         memo[id(self)] = new
-        for k, v in self.__dict__.items():
-            new.__dict__[k] = copy.deepcopy(v, memo)
+        new.__dict__.update(self.__dict__)
+        new.env = copy.deepcopy(self.env, memo)
+        new._is_copy = True
+        new.achieved_goal = self.achieved_goal.copy()
         return new
 
 
-#: Attributes of gymnasium-robotics' PointMaze env that copies share (read-only).
-_SHARED = ("maze", "_model_names", "tmp_xml_file_path", "spec")
+#: What a copy of gymnasium-robotics' PointMaze env (and of its MuJoCo env) owns; the rest
+#: (the maze, spaces, constructor arguments, the model) is read-only during episodes and shared.
+_OWN = {
+    "maze": ("_np_random", "goal", "reset_pos"),
+    "point": ("_np_random", "init_qpos", "init_qvel"),
+}
 
 
-def _copy_point_maze(base: Any, memo: dict[int, Any]) -> Any:
-    """Copy a PointMaze env: its model shared, its own ``MjData`` (the same state)."""
+def _copy_point_maze(base: Any, memo: dict[int, Any], data: Any = None) -> Any:
+    """Copy a PointMaze env: its own state and ``MjData`` (the same state), the rest shared.
+
+    ``data``: an ``MjData`` of the same model to copy the state into (a closed copy's), else a
+    new one (allocating its arena costs about 1.3 ms, more than the rest of the copy).
+    """
     import mujoco
 
     new = object.__new__(type(base))
     memo[id(base)] = new
-    for k, v in vars(base).items():
-        if k != "point_env":
-            new.__dict__[k] = v if k in _SHARED else copy.deepcopy(v, memo)
+    new.__dict__.update(base.__dict__)
+    for k in _OWN["maze"]:
+        if k in base.__dict__:
+            new.__dict__[k] = copy.deepcopy(base.__dict__[k], memo)
     point = base.point_env
     twin = object.__new__(type(point))
     memo[id(point)] = twin
-    data = mujoco.MjData(point.model)
-    mujoco.mj_copyData(data, point.model, point.data)
-    memo[id(point.data)] = data
-    memo[id(point.model)] = point.model
+    twin.__dict__.update(point.__dict__)
+    for k in _OWN["point"]:
+        if k in point.__dict__:
+            twin.__dict__[k] = copy.deepcopy(point.__dict__[k], memo)
+    twin.data = mujoco.MjData(point.model) if data is None else data
+    mujoco.mj_copyData(twin.data, point.model, point.data)
     renderer = copy.copy(point.mujoco_renderer)
-    renderer.data, renderer._viewers, renderer.viewer = data, {}, None
-    memo[id(point.mujoco_renderer)] = renderer
-    for k, v in vars(point).items():
-        twin.__dict__[k] = copy.deepcopy(v, memo)
+    renderer.data, renderer._viewers, renderer.viewer = twin.data, {}, None
+    twin.mujoco_renderer = renderer
     new.point_env = twin
     return new
 
@@ -544,7 +580,7 @@ def point_maze(
 
     return SensorimotorAdapter(
         task,
-        pose=lambda e: e.unwrapped.point_env.data.qpos[:2].copy(),
+        pose=lambda e: e.achieved_goal.copy(),
         set_start=lambda e, pose: e.place(pose),
         motor_vectors=lambda a: np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0),
         evaluation_starts=starts,

@@ -22,7 +22,7 @@ from types import ModuleType
 from typing import Any
 
 from smembed.benchmarks import reproduce, train
-from smembed.benchmarks.bench import cold, dtw, env, lspi, mds, scale
+from smembed.benchmarks.bench import cold, dtw, env, lspi, maze, mds, scale
 from smembed.benchmarks.bench import suite as bench_suite
 from smembed.benchmarks.cli import demo, readme, zoo
 from smembed.benchmarks.common.errors import UsageError
@@ -51,6 +51,7 @@ BENCHES: dict[str, tuple[ModuleType, str]] = {
     "suite": (bench_suite, "suite trials on 1 and 2 Ray workers: speedup"),
     "cold": (cold, "first-checkpoint cost of a fresh install (numba)"),
     "scale": (scale, "landmark MDS at 100,000 starts beside the full method"),
+    "maze": (maze, "PointMaze measurement rollouts against plain stepping (the maze extra)"),
 }
 
 

@@ -36,6 +36,30 @@ RovingEyeBallistic-v0:
   batch_size: 256
   learning_rate: 0.001
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-2, features_extractor_class=PooledEyeExtractor)"
+# SensorimotorPointMaze-UMaze-v3 (the maze extra): on-policy with a sparse reward is known to
+# struggle here; reported as it comes out. MultiInputPolicy for the env's Dict observation.
+SensorimotorPointMaze-UMaze-v3:
+  n_timesteps: 30000
+  policy: MultiInputPolicy
+  n_envs: 4
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.99
+  ent_coef: 0.01
+  policy_kwargs: "dict(net_arch=[64, 64])"
+SensorimotorPointMaze-Medium-v3:
+  n_timesteps: 100000
+  policy: MultiInputPolicy
+  n_envs: 4
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.99
+  ent_coef: 0.01
+  policy_kwargs: "dict(net_arch=[64, 64])"
 default:
   n_timesteps: 50000
   policy: MlpPolicy

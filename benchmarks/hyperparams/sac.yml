@@ -20,6 +20,24 @@ RovingEye-v0:
   learning_rate: 0.001
   gamma: 0.9
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_class=PooledEyeExtractor, features_extractor_kwargs=dict(pool=4))"
+# SensorimotorPointMaze-UMaze-v3 (the maze extra): one fixed goal, sparse reward, episodes end at
+# the goal; the observation is the env's goal-conditioned Dict, hence MultiInputPolicy.
+SensorimotorPointMaze-UMaze-v3:
+  n_timesteps: 30000
+  policy: MultiInputPolicy
+  learning_starts: 1000
+  learning_rate: 0.001
+  batch_size: 256
+  gamma: 0.99
+  policy_kwargs: "dict(net_arch=[64, 64])"
+SensorimotorPointMaze-Medium-v3:
+  n_timesteps: 100000
+  policy: MultiInputPolicy
+  learning_starts: 1000
+  learning_rate: 0.001
+  batch_size: 256
+  gamma: 0.99
+  policy_kwargs: "dict(net_arch=[64, 64])"
 default:
   n_timesteps: 50000
   policy: MlpPolicy

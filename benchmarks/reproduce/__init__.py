@@ -40,6 +40,7 @@ EXPERIMENTS: dict[str, str] = {
     "beyond-eye": "beyond the paper: SB3 agents on RovingEye-v0, trajectory-distance variants",
     "measures": "a graded measure chosen by a declared criterion over LSPI/DQN/PPO/A2C checkpoints",
     "ties": "the error over many optimal policies with random tie-breaks, per layout",
+    "beyond-maze": "beyond the paper: PointMaze UMaze (the maze extra), oracle, walk, SAC/TD3/PPO",
 }
 #: The experiments on GridWorld, which take ``--layout``.
 GRID_EXPERIMENTS = ("figure1", "figure2", "beyond-grid", "measures", "ties")

@@ -141,7 +141,12 @@ def _reference(spec: TrialSpec, emit: Emit) -> float:
     from stable_baselines3.common.logger import Logger
 
     from smembed import envs
-    from smembed.agents.scripted import HandCodedOraclePolicy, ShortestPathOraclePolicy
+    from smembed.agents.scripted import (
+        HandCodedOraclePolicy,
+        ShortestPathOraclePolicy,
+        WaypointOraclePolicy,
+    )
+    from smembed.embedding import recipes  # noqa: F401  (registers the recipes' ids)
     from smembed.embedding.rollouts import RandomPolicy
 
     exp = spec.experiment
@@ -155,7 +160,10 @@ def _reference(spec: TrialSpec, emit: Emit) -> float:
     elif isinstance(env.unwrapped, envs.RovingEyeEnv):
         policy, env = HandCodedOraclePolicy(env), envs.PoseObservation(env)
     else:
-        raise TrialSkipped(f"no oracle is known for {type(env.unwrapped).__name__}")
+        try:  # a gymnasium-robotics maze (SensorimotorPointMaze-*): the waypoint oracle
+            policy = WaypointOraclePolicy(env)
+        except TypeError:
+            raise TrialSkipped(f"no oracle is known for {type(env.unwrapped).__name__}") from None
     cb = _callback(env, spec, starts)
     cb.init_callback(_Measured(policy, Logger(None, [])))
     cb.checkpoint()

@@ -507,6 +507,9 @@ def make_model(s: Settings, train_env: Any) -> Any:
         # Tiny networks: a second thread only adds wake-up latency (10x slower on 2 busy cores).
         torch.set_num_threads(cfg.num_threads)
     _check_hyperparam_names(s.algo_cls, s.hyperparams)
+    extra: dict[str, Any] = {}
+    if s.zoo.noise is not None:  # the zoo's noise_type / noise_std
+        extra["action_noise"] = s.zoo.action_noise(train_env.action_space)
     try:
         return s.algo_cls(
             s.policy,
@@ -516,6 +519,7 @@ def make_model(s: Settings, train_env: Any) -> Any:
             device=cfg.device,
             verbose=0,
             **s.hyperparams,
+            **extra,
         )
     except (AssertionError, TypeError) as e:  # SB3 asserts the action space, LSPI raises
         if "action space" not in str(e):

@@ -1,7 +1,8 @@
 """rl-baselines3-zoo's keys of a hyperparameter entry that are not the algorithm's arguments.
 
-``normalize``, ``env_wrapper``, ``frame_stack``, ``callback`` and ``lin_`` schedules, resolved the
-zoo's way (classes imported by name, never evaluated).
+``normalize``, ``env_wrapper``, ``frame_stack``, ``callback``, the action noise of off-policy
+algorithms (``noise_type``, ``noise_std``) and ``lin_`` schedules, resolved the zoo's way
+(classes imported by name, never evaluated).
 """
 
 from __future__ import annotations
@@ -10,7 +11,12 @@ from dataclasses import dataclass
 from typing import Any
 
 #: Keys of a zoo hyperparameter entry that are not arguments of the algorithm.
-ZOO_KEYS = ("normalize", "env_wrapper", "frame_stack", "callback")
+ZOO_KEYS = ("normalize", "env_wrapper", "frame_stack", "callback", "noise_type", "noise_std")
+#: The zoo's ``noise_type`` values and SB3's classes for them.
+NOISE_TYPES = {
+    "normal": "NormalActionNoise",
+    "ornstein-uhlenbeck": "OrnsteinUhlenbeckActionNoise",
+}
 
 
 #: Hyperparameters that may be a ``lin_<initial value>`` schedule (the zoo's).
@@ -26,6 +32,20 @@ class ZooKeys:
     env_wrappers: tuple[tuple[type[Any], dict[str, Any]], ...] = ()
     frame_stack: int | None = None
     callbacks: tuple[tuple[type[Any], dict[str, Any]], ...] = ()
+    noise: tuple[str, float] | None = None
+    """The zoo's ``(noise_type, noise_std)``, or None for the algorithm's default."""
+
+    def action_noise(self, action_space: Any) -> Any:
+        """SB3's action noise for ``action_space`` (a ``Box``), or None (the zoo's way)."""
+        if self.noise is None:
+            return None
+        import numpy as np
+        from stable_baselines3.common import noise
+
+        kind, std = self.noise
+        n = int(np.prod(action_space.shape))
+        cls = getattr(noise, NOISE_TYPES[kind])
+        return cls(mean=np.zeros(n), sigma=std * np.ones(n))
 
     def wrap(self, env: Any) -> Any:
         """Apply the ``env_wrapper`` classes to a gymnasium env, in order."""
@@ -114,6 +134,7 @@ def resolve_zoo_keys(hp: dict[str, Any], *, batch: bool, algo: str) -> ZooKeys:
     if stack is not None and (isinstance(stack, bool) or not isinstance(stack, int) or stack < 1):
         raise ValueError(f"frame_stack must be an int >= 1; got {stack!r}.")
     return ZooKeys(
+        noise=_noise(given.get("noise_type"), given.get("noise_std")),
         normalize=_normalize_kwargs(given.get("normalize"), hp),
         env_wrappers=_classes(given["env_wrapper"], "env_wrapper")
         if given.get("env_wrapper")
@@ -121,3 +142,14 @@ def resolve_zoo_keys(hp: dict[str, Any], *, batch: bool, algo: str) -> ZooKeys:
         frame_stack=stack,
         callbacks=_classes(given["callback"], "callback") if given.get("callback") else (),
     )
+
+
+def _noise(kind: Any, std: Any) -> tuple[str, float] | None:
+    """Check the zoo's ``noise_type`` and ``noise_std`` (both or neither)."""
+    if kind is None and std is None:
+        return None
+    if kind not in NOISE_TYPES:
+        raise ValueError(f"noise_type must be one of {list(NOISE_TYPES)}; got {kind!r}.")
+    if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
+        raise ValueError(f"noise_std must be a number > 0 with noise_type; got {std!r}.")
+    return str(kind), float(std)

@@ -150,6 +150,14 @@ def test_copies_step_exactly_as_the_original_and_alone(umaze):
     before = _maze(umaze).point_env.data.qpos.copy()
     twin.step(np.ones(2, dtype=np.float32))
     np.testing.assert_array_equal(_maze(umaze).point_env.data.qpos, before)
+    # A closed copy hands its simulation data on; the next copy starts from the original's state.
+    twin.close()
+    with pytest.raises(AttributeError):
+        twin.step(np.zeros(2, dtype=np.float32))
+    third = copy.deepcopy(umaze)
+    for a in actions[:5]:
+        mine, theirs = umaze.step(a)[0], third.step(a)[0]
+        np.testing.assert_array_equal(mine["observation"], theirs["observation"])
 
 
 def test_bad_settings_are_one_line_errors(umaze):

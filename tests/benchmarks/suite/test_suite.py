@@ -257,3 +257,20 @@ def test_a_learner_that_cannot_act_in_the_env_is_skipped_with_the_reason(algo):
     result = run_trial(TrialSpec(exp, algo, 0, budget=64, checkpoints=1), rows.append)
     assert result["status"] == "skipped" and rows == []
     assert "action space" in result["reason"] and "Box" in result["reason"]
+
+
+@pytest.mark.parametrize("algo", ["oracle", "random"])
+def test_the_maze_references_are_measured_on_the_trials_starts(algo):
+    """PointMaze (the maze extra): the waypoint oracle reaches the goal; both on the same starts."""
+    from smembed.benchmarks.suite.definition import Experiment
+    from smembed.benchmarks.suite.trial import TrialSpec, run_trial
+
+    exp = Experiment(
+        id="maze/point-umaze", env="SensorimotorPointMaze-UMaze-v3", env_kwargs={}, starts=8,
+        quality="success_rate", budget={},
+    )  # fmt: skip
+    rows = []
+    result = run_trial(TrialSpec(exp, algo, 0, budget=64, checkpoints=1), rows.append)
+    assert result["status"] == "done" and len(rows) == 1
+    assert rows[0]["n_points"] == 8
+    assert (rows[0]["success_rate"] == 1.0) is (algo == "oracle")
