@@ -2,6 +2,7 @@ import csv
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 
@@ -239,3 +240,37 @@ def test_env_module_id_is_imported_by_subprocess_workers_too(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     rows = (tmp_path / "logs" / "ppo" / "MyGrid-v0_1" / "embedding.csv").read_text().splitlines()
     assert len(rows) >= 3 and rows[0].startswith("checkpoint,")
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_train_on_the_point_maze_is_a_one_liner(tmp_path, algo):
+    """``smembed train --env SensorimotorPointMaze-UMaze-v3 --algo sac`` (the maze extra)."""
+    env = "SensorimotorPointMaze-UMaze-v3"
+    hp = load_hyperparams(algo, env)
+    assert hp["policy"] == "MultiInputPolicy"  # the env's goal-conditioned Dict observation
+    argv = ["train", "--env", env, "--algo", algo, "-f", str(tmp_path), "-tb", ""]
+    tiny = ["-n", "120", "--n-eval-starts", "4", "--eval-max-steps", "20", "--no-figures"]
+    assert cli([*argv, *tiny, "-params", "learning_starts:50", "--verbose", "0"]) == 0
+    run = tmp_path / algo / f"{env}_1"
+    assert (run / f"{env}.zip").exists() and len(_rows(run / "embedding.csv")) >= 2
+    if algo == "td3":  # the zoo's noise_type / noise_std became TD3's Gaussian action noise
+        from stable_baselines3 import TD3
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        from smembed.benchmarks.train import TrainConfig, prepare
+
+        model = prepare(TrainConfig(algo="td3", env=env, log_folder=str(tmp_path / "b"),
+                                    tensorboard_log=None, verbose=0)).model  # fmt: skip
+        assert isinstance(model, TD3) and isinstance(model.action_noise, NormalActionNoise)
+        np.testing.assert_array_equal(model.action_noise._sigma, [0.3, 0.3])
+
+
+def test_zoo_noise_keys_are_checked():
+    from smembed.benchmarks.train.zoo_keys import resolve_zoo_keys
+
+    with pytest.raises(ValueError, match="noise_type must be one of"):
+        resolve_zoo_keys({"noise_type": "pink", "noise_std": 0.1}, batch=False, algo="td3")
+    with pytest.raises(ValueError, match="noise_std must be a number > 0"):
+        resolve_zoo_keys({"noise_type": "normal"}, batch=False, algo="td3")
+    keys = resolve_zoo_keys({"noise_type": "normal", "noise_std": 0.2}, batch=False, algo="td3")
+    assert keys.noise == ("normal", 0.2)
