@@ -324,7 +324,16 @@ class _Copies:
     """One ``copy.deepcopy`` of the env per trajectory, stepped one by one."""
 
     def __init__(self, env: Any, starts: npt.NDArray[np.float64], seeds: npt.NDArray[Any]):
-        self.copies = [copy.deepcopy(env) for _ in range(len(starts))]
+        # gymnasium's PassiveEnvChecker (in every gym.make) checks the first reset and the first
+        # step of the env it wraps: copies of an env never reset would each repeat both checks
+        # (on PointMaze about 3 ms a copy, a dozen of its steps). So the copies are made from one
+        # copy that was reset and stepped once: the checks run once per rollout. Every copy is
+        # reset with its own seed and start before it is used, so nothing else carries over.
+        template = copy.deepcopy(env)
+        template.reset(seed=int(seeds[0]), options={"start": starts[0]})
+        template.step(template.action_space.sample())
+        self.copies = [copy.deepcopy(template) for _ in range(len(starts))]
+        template.close()
         self.obs: list[Any] = []
         poses, success = [], []
         for e, start, seed in zip(self.copies, starts, seeds, strict=True):
