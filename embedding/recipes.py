@@ -42,6 +42,7 @@ import numpy.typing as npt
 import scipy.sparse
 import scipy.sparse.csgraph
 
+from smembed._checks import Int, check
 from smembed.embedding.adapter import SensorimotorAdapter, pose_change
 
 __all__ = [
@@ -573,7 +574,8 @@ def point_maze(
     per_cell = MAZE_STARTS_PER_CELL * len(task.free)
 
     def starts(n: int | None, rng: np.random.Generator) -> npt.NDArray[np.float64]:
-        return task.sample_positions(per_cell if n is None else int(n), rng)
+        n = check("n", n, Int(low=1, none=True))
+        return task.sample_positions(per_cell if n is None else n, rng)
 
     def is_success(e: Any, obs: Any, reward: Any, terminated: bool, info: Any) -> bool:
         return bool(info["success"]) if "success" in info else bool(e.success(obs))

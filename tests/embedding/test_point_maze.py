@@ -169,6 +169,8 @@ def test_bad_settings_are_one_line_errors(umaze):
         gym.make(UMAZE, goal_cell=(0, 0))
     with pytest.raises(ValueError, match=r"start must be a position .* free cell"):
         umaze.reset(options={"start": [0.0, 0.0]})  # the U's inner wall
+    with pytest.raises(ValueError, match="n must be an int >= 1"):
+        umaze.unwrapped.evaluation_starts(0)
     with pytest.raises(ValueError, match="options may only hold 'start'"):
         umaze.reset(options={"goal_cell": (3, 1)})
 
