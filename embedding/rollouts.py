@@ -5,7 +5,10 @@ Each start (and each sample of it) gets its own ``copy.deepcopy`` of the environ
 the observations of all unfinished copies are stacked into one batch and the policy is asked
 once; a copy stops when its episode terminates (the goal, ``info["is_success"]``), is truncated
 (the env's own time limit) or reaches the step cap. A trajectory that never reaches the goal is
-kept and flagged in ``Trajectories.reached``.
+kept and flagged in ``Trajectories.reached``. An env wrapped in nothing but gymnasium's bookkeeping
+wrappers (:data:`BOOKKEEPING_WRAPPERS`, what ``gym.make`` adds) has ``env.unwrapped`` copied and
+stepped instead, capped where its ``TimeLimit`` would truncate: the same trajectories, without a
+copy of the wrappers or their calls at every step.
 
 An environment that offers the batch protocol (``reset_batch``/``step_batch``,
 :mod:`embedding.protocol`; GridWorld and RovingEye do) is not copied at all: every trajectory is
@@ -296,18 +299,23 @@ def _is_a(wrapper: Any, names: tuple[str, ...]) -> bool:
     return any(c.__name__ in names for c in type(wrapper).__mro__)
 
 
-def _batch_capable(env: Any, base: Any) -> bool:
-    """Whether ``rollout`` may use ``base``'s batch protocol for ``env``."""
-    if not (
-        callable(getattr(base, "reset_batch", None)) and callable(getattr(base, "step_batch", None))
-    ):
-        return False
+def _bookkeeping_only(env: Any, base: Any) -> bool:
+    """Whether ``env`` wraps ``base`` in nothing but :data:`BOOKKEEPING_WRAPPERS`."""
     e = env
     while e is not base:
         if not _is_a(e, BOOKKEEPING_WRAPPERS) or not hasattr(e, "env"):
             return False
         e = e.env
     return True
+
+
+def _batch_capable(env: Any, base: Any) -> bool:
+    """Whether ``rollout`` may use ``base``'s batch protocol for ``env``."""
+    if not (
+        callable(getattr(base, "reset_batch", None)) and callable(getattr(base, "step_batch", None))
+    ):
+        return False
+    return _bookkeeping_only(env, base)
 
 
 def _time_limit(env: Any) -> int | None:
@@ -604,11 +612,15 @@ def rollout(
     every = np.repeat(start_poses, n_samples, axis=0)
     gamma = float(getattr(base, "score_discount", 1.0))
     envs: _Copies | _Batched
-    if use_batch:
+    seeds = None if use_batch else rng.integers(0, 2**63 - 1, size=len(every))
+    if use_batch or _bookkeeping_only(env, base):
+        # The wrappers change nothing but the time limit: step ``base`` itself (its copies),
+        # capped where the TimeLimit would truncate, and spare every step their calls.
         limit = _time_limit(env)
         cap = cap if limit is None else min(cap, limit)
+    if use_batch:
         envs = _Batched(base, every)
     else:
-        envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
+        envs = _Copies(base if _bookkeeping_only(env, base) else env, every, seeds)
     steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
     return _assemble(steps, envs, env, base, shape, sums, gamma)
