@@ -332,6 +332,7 @@ class MazeTask(gym.Wrapper[Any, Any, Any, Any]):
             )
         self.goal_cell = (row, col)
         self.scaling = float(maze.maze_size_scaling)
+        self._center = (float(maze.x_map_center), float(maze.y_map_center))
         self.goal = np.asarray(maze.cell_rowcol_to_xy(np.array(self.goal_cell)), dtype=np.float64)
         model = env.unwrapped.point_env.model  # type: ignore[attr-defined]
         #: Starts keep the ball (its radius) clear of the walls.
@@ -346,10 +347,14 @@ class MazeTask(gym.Wrapper[Any, Any, Any, Any]):
         self.achieved_goal = np.zeros(2)
 
     def cell_of(self, xy: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """``(row, col)`` of the cell of each position, shape (n, 2) (gymnasium-robotics' rule)."""
-        maze = self.env.unwrapped.maze  # type: ignore[attr-defined]
+        """``(row, col)`` of the cell of each position, shape (n, 2).
+
+        gymnasium-robotics' ``Maze.cell_xy_to_rowcol``, on a batch.
+        """
         p = np.atleast_2d(np.asarray(xy, dtype=np.float64))
-        return np.array([maze.cell_xy_to_rowcol(q) for q in p], dtype=np.int64).reshape(-1, 2)
+        row = np.floor((self._center[1] - p[:, 1]) / self.scaling)
+        col = np.floor((p[:, 0] + self._center[0]) / self.scaling)
+        return np.column_stack([row, col]).astype(np.int64)
 
     def admissible(self, xy: npt.ArrayLike) -> npt.NDArray[np.bool_]:
         """Whether each position is a start: in a free cell, clear of the walls, off the goal."""

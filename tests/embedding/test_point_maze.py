@@ -210,3 +210,9 @@ def test_sac_trains_and_is_measured_through_the_callback(tmp_path):
         0 <= row["procrustes_error"] <= 1 and 0 <= row["success_rate"] <= 1 for row in cb.history
     )
     assert len((tmp_path / "embedding.csv").read_text().splitlines()) == len(steps) + 1
+
+
+def test_cells_follow_gymnasium_robotics_rule(umaze):
+    task, maze = umaze.unwrapped.env, _maze(umaze).maze
+    xy = np.random.default_rng(0).uniform(-2.5, 2.5, (200, 2))
+    np.testing.assert_array_equal(task.cell_of(xy), [maze.cell_xy_to_rowcol(p) for p in xy])
