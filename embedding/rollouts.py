@@ -612,7 +612,6 @@ def rollout(
     every = np.repeat(start_poses, n_samples, axis=0)
     gamma = float(getattr(base, "score_discount", 1.0))
     envs: _Copies | _Batched
-    seeds = None if use_batch else rng.integers(0, 2**63 - 1, size=len(every))
     if use_batch or _bookkeeping_only(env, base):
         # The wrappers change nothing but the time limit: step ``base`` itself (its copies),
         # capped where the TimeLimit would truncate, and spare every step their calls.
@@ -621,6 +620,7 @@ def rollout(
     if use_batch:
         envs = _Batched(base, every)
     else:
+        seeds = rng.integers(0, 2**63 - 1, size=len(every))
         envs = _Copies(base if _bookkeeping_only(env, base) else env, every, seeds)
     steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
     return _assemble(steps, envs, env, base, shape, sums, gamma)
