@@ -211,12 +211,50 @@ def cut_cycles(sequence: npt.ArrayLike, min_repeats: int = 2) -> npt.NDArray[np.
     [[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]]
     """
     (x,) = as_sequences([sequence])
-    n = x.shape[0]
-    best = n
-    for p in range(1, n // min_repeats + 1):
-        same = np.all(x[p:] == x[:-p], axis=1)  # same[t]: x[t] == x[t + p]
-        bad = np.flatnonzero(~same)
-        t0 = int(bad[-1]) + 1 if bad.size else 0
-        if n - t0 >= min_repeats * p and t0 + p < best:
-            best = t0 + p
-    return x[:best].copy()
+    return x[: int(cycle_cut_lengths([x], min_repeats)[0])].copy()
+
+
+def cycle_cut_lengths(
+    sequences: Sequence[npt.ArrayLike], min_repeats: int = 2
+) -> npt.NDArray[np.int64]:
+    """How many steps :func:`cut_cycles` keeps of each sequence, in linear time.
+
+    Reversed, the sequence ``r`` has a ``p``-periodic tail of ``x`` as a ``p``-periodic prefix,
+    of length ``p + Z[p]``, where ``Z[p]`` is the Z-function of ``r`` (the longest common
+    prefix of ``r`` and ``r[p:]``). So the tail starts at ``t0 = n - p - Z[p]``, the cut keeps
+    ``t0 + p = n - Z[p]`` steps, and it repeats ``min_repeats`` times when
+    ``Z[p] >= (min_repeats - 1) * p``. The Z-function takes one pass (Gusfield's algorithm),
+    where trying every period was quadratic and most of the graded distance's time.
+
+    Parameters
+    ----------
+    sequences : sequence of array-like, each of shape (length_i, d) or (length_i,)
+    min_repeats : int, default=2
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+    """
+    return _cut_lengths(as_sequences(sequences), min_repeats)
+
+
+def _cut_lengths(seqs: list[npt.NDArray[np.float64]], min_repeats: int) -> npt.NDArray[np.int64]:
+    """:func:`cycle_cut_lengths` of validated sequences."""
+    out = []
+    for x in seqs:
+        r = list(map(tuple, x[::-1].tolist()))
+        n = len(r)
+        z = [0] * n
+        left = right = 0
+        best = n
+        for i in range(1, n):
+            k = min(right - i, z[i - left]) if i < right else 0
+            while i + k < n and r[k] == r[i + k]:
+                k += 1
+            z[i] = k
+            if i + k > right:
+                left, right = i, i + k
+            if k >= (min_repeats - 1) * i and n - k < best:
+                best = n - k
+        out.append(best)
+    return np.array(out, dtype=np.int64)
