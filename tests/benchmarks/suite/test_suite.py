@@ -374,3 +374,15 @@ def test_band_trial_rows_are_optimal_draws_keyed_apart_from_checkpoints():
         ("random", 0), ("oracle", 0), ("optimal", 3), ("lspi", 0), ("a2c", 0)
     ]  # fmt: skip
     assert [s.budget for s in specs][3:] == [600, 300]
+
+
+def test_the_maze_suite_file_loads_and_is_not_the_default():
+    """geometry-maze-v1.yml (the maze extra) is an extra suite file in the v1 format."""
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
+
+    path = Path(DEFAULT_SUITE).with_name("geometry-maze-v1.yml")
+    suite = load_suite(path)
+    exp = suite.experiments["maze/point-umaze"]
+    assert suite.version == 1 and exp.quality == "success_rate" and exp.competence == 0.9
+    assert set(suite.algorithms) == {"sac", "td3", "ppo"}
+    assert Path(DEFAULT_SUITE).name != path.name
