@@ -72,7 +72,8 @@ class SensorimotorAdapter(gym.Wrapper[Any, Any, Any, Any]):
     pose : callable ``(env) -> array-like of shape (d_pose,)``
         Ground-truth pose of the wrapped env's current state (for measuring only).
     set_start : callable ``(env, pose) -> observation``
-        Put the wrapped env (just reset) at ``pose`` and return the observation there.
+        Put the wrapped env (just reset) at ``pose`` and return the observation there. Not
+        needed with ``start_in_reset``.
     motor_vectors : callable ``(actions) -> array of shape (n, d_motor)``, optional
         Motor vector of each action of a batch (a table per action).
     pose_motor : callable ``(before, after) -> array of shape (n, d_motor)``, optional
@@ -90,6 +91,10 @@ class SensorimotorAdapter(gym.Wrapper[Any, Any, Any, Any]):
         For policy optimality.
     score_discount : float, default=1.0
         The trajectory score's discount.
+    start_in_reset : bool, default=False
+        The wrapped env's own ``reset`` takes ``options["start"]`` and starts there (a wrapper
+        of the recipe's, as :class:`~embedding.recipes.MazeTask`): the adapter passes the option
+        on and resets once, instead of a reset and then ``set_start``.
 
     Raises
     ------
@@ -133,10 +138,13 @@ class SensorimotorAdapter(gym.Wrapper[Any, Any, Any, Any]):
         is_success: Callable[..., bool] | None = None,
         shortest_path_lengths: Callable[[npt.ArrayLike], npt.ArrayLike] | None = None,
         score_discount: float = 1.0,
+        start_in_reset: bool = False,
     ) -> None:
         if not isinstance(env, gym.Env):
             raise TypeError(f"env must be a gymnasium.Env; got {type(env).__name__}.")
         pieces = {"pose": pose, "set_start": set_start, "evaluation_starts": evaluation_starts}
+        if start_in_reset:
+            del pieces["set_start"]
         optional = {
             "is_success": is_success,
             "shortest_path_lengths": shortest_path_lengths,
@@ -159,6 +167,7 @@ class SensorimotorAdapter(gym.Wrapper[Any, Any, Any, Any]):
         super().__init__(env)
         self._pose = pose
         self._set_start = set_start
+        self.start_in_reset = bool(start_in_reset)
         self._motor_vectors = motor_vectors
         self._evaluation_starts = evaluation_starts
         self._is_success = is_success
@@ -219,6 +228,10 @@ class SensorimotorAdapter(gym.Wrapper[Any, Any, Any, Any]):
     ) -> tuple[Any, dict[str, Any]]:
         """Reset the wrapped env; with ``options["start"]``, move it there."""
         options = dict(options or {})
+        if self.start_in_reset:  # the wrapped env starts where asked itself
+            obs, info = self.env.reset(seed=seed, options=options or None)
+            success = self._success(obs, 0.0, False, info) if self._is_success else False
+            return obs, self._info(info, success)
         start = options.pop("start", None)
         obs, info = self.env.reset(seed=seed, options=options or None)
         if start is not None:

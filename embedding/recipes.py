@@ -608,7 +608,7 @@ def point_maze(
     return SensorimotorAdapter(
         task,
         pose=lambda e: e.achieved_goal.copy(),
-        set_start=lambda e, pose: e.place(pose),
+        start_in_reset=True,  # MazeTask.reset places the ball at options["start"]
         motor_vectors=lambda a: np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0),
         evaluation_starts=starts,
         is_success=is_success,

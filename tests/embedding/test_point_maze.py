@@ -216,3 +216,19 @@ def test_cells_follow_gymnasium_robotics_rule(umaze):
     task, maze = umaze.unwrapped.env, _maze(umaze).maze
     xy = np.random.default_rng(0).uniform(-2.5, 2.5, (200, 2))
     np.testing.assert_array_equal(task.cell_of(xy), [maze.cell_xy_to_rowcol(p) for p in xy])
+
+
+def test_a_start_is_one_reset_of_the_maze(umaze, monkeypatch):
+    """The adapter hands options["start"] to MazeTask.reset (start_in_reset): one reset, no more."""
+    task = umaze.unwrapped.env
+    calls = []
+    real = type(task).reset
+    monkeypatch.setattr(
+        type(task), "reset", lambda self, **kw: calls.append(kw) or real(self, **kw)
+    )
+    _, info = umaze.reset(seed=3, options={"start": [0.9, 0.9]})
+    assert [c["options"] for c in calls] == [{"start": [0.9, 0.9]}]
+    np.testing.assert_array_equal(info["pose"], [0.9, 0.9])
+    with pytest.raises(TypeError, match="set_start"):
+        type(umaze.unwrapped)(task, pose=lambda e: 0, evaluation_starts=lambda n, r: 0,
+                              motor_vectors=lambda a: a)  # fmt: skip
