@@ -5,7 +5,10 @@ Each start (and each sample of it) gets its own ``copy.deepcopy`` of the environ
 the observations of all unfinished copies are stacked into one batch and the policy is asked
 once; a copy stops when its episode terminates (the goal, ``info["is_success"]``), is truncated
 (the env's own time limit) or reaches the step cap. A trajectory that never reaches the goal is
-kept and flagged in ``Trajectories.reached``.
+kept and flagged in ``Trajectories.reached``. An env wrapped in nothing but gymnasium's bookkeeping
+wrappers (:data:`BOOKKEEPING_WRAPPERS`, what ``gym.make`` adds) has ``env.unwrapped`` copied and
+stepped instead, capped where its ``TimeLimit`` would truncate: the same trajectories, without a
+copy of the wrappers or their calls at every step.
 
 An environment that offers the batch protocol (``reset_batch``/``step_batch``,
 :mod:`embedding.protocol`; GridWorld and RovingEye do) is not copied at all: every trajectory is
@@ -324,6 +327,16 @@ def _batch_chain(env: Any, base: Any) -> list[Any] | None:
     return transforms[::-1]
 
 
+def _bookkeeping_only(env: Any, base: Any) -> bool:
+    """Whether ``env`` wraps ``base`` in nothing but :data:`BOOKKEEPING_WRAPPERS`."""
+    e = env
+    while e is not base:
+        if not _is_a(e, BOOKKEEPING_WRAPPERS) or not hasattr(e, "env"):
+            return False
+        e = e.env
+    return True
+
+
 def _time_limit(env: Any) -> int | None:
     """Return the limit of the ``TimeLimit`` wrapper in ``env``'s chain, if any."""
     e = env
@@ -338,7 +351,16 @@ class _Copies:
     """One ``copy.deepcopy`` of the env per trajectory, stepped one by one."""
 
     def __init__(self, env: Any, starts: npt.NDArray[np.float64], seeds: npt.NDArray[Any]):
-        self.copies = [copy.deepcopy(env) for _ in range(len(starts))]
+        # gymnasium's PassiveEnvChecker (in every gym.make) checks the first reset and the first
+        # step of the env it wraps: copies of an env never reset would each repeat both checks
+        # (on PointMaze about 3 ms a copy, a dozen of its steps). So the copies are made from one
+        # copy that was reset and stepped once: the checks run once per rollout. Every copy is
+        # reset with its own seed and start before it is used, so nothing else carries over.
+        template = copy.deepcopy(env)
+        template.reset(seed=int(seeds[0]), options={"start": starts[0]})
+        template.step(template.action_space.sample())
+        self.copies = [copy.deepcopy(template) for _ in range(len(starts))]
+        template.close()
         self.obs: list[Any] = []
         poses, success = [], []
         for e, start, seed in zip(self.copies, starts, seeds, strict=True):
@@ -609,16 +631,33 @@ def rollout(
     shape = (start_poses.shape[0], int(n_samples))
     every = np.repeat(start_poses, n_samples, axis=0)
     gamma = float(getattr(base, "score_discount", 1.0))
-    envs: _Copies | _Batched
-    if use_batch:
-        limit = _time_limit(env)
-        cap = cap if limit is None else min(cap, limit)
-        envs = _Batched(base, every, transforms)
-    else:
-        envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
+    envs, cap = _steppers(env, base, every, cap, rng, transforms if use_batch else None)
     with torch_threads(ROLLOUT_TORCH_THREADS):
         steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
     return _assemble(steps, envs, env, base, shape, sums, gamma)
+
+
+def _steppers(
+    env: Any,
+    base: Any,
+    every: npt.NDArray[np.float64],
+    cap: int,
+    rng: np.random.Generator,
+    transforms: list[Any] | None,
+) -> tuple[_Copies | _Batched, int]:
+    """Return what steps the trajectories (batched when ``transforms`` is not None) and the cap.
+
+    Where the wrappers change nothing but the time limit, ``base`` itself is stepped (or its
+    copies), capped where the TimeLimit would truncate, sparing every step their calls.
+    """
+    bookkeeping = _bookkeeping_only(env, base)
+    if transforms is not None or bookkeeping:
+        limit = _time_limit(env)
+        cap = cap if limit is None else min(cap, limit)
+    if transforms is not None:
+        return _Batched(base, every, transforms), cap
+    seeds = rng.integers(0, 2**63 - 1, size=len(every))
+    return _Copies(base if bookkeeping else env, every, seeds), cap
 
 
 def _check_rollout(

@@ -70,6 +70,24 @@ def default_image(name: str = DEFAULT_IMAGE, scale: float = DEFAULT_SCALE) -> np
     return np.ascontiguousarray(gray)
 
 
+def _read_image(path: str) -> npt.NDArray[np.uint8]:
+    """Read an image file (or a :data:`SAMPLE_IMAGES` name) for :func:`load_image`."""
+    if os.path.isdir(path):
+        raise IsADirectoryError(
+            f"image must be an image file or one of {list(SAMPLE_IMAGES)}; {path!r} is a directory."
+        )
+    if not os.path.isfile(path):
+        if path in SAMPLE_IMAGES:
+            return default_image(path)
+        raise FileNotFoundError(
+            f"image must be an image file or one of {list(SAMPLE_IMAGES)}; no file {path!r}."
+        )
+    read = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
+    if read is None:
+        raise ValueError(f"image file {path!r} could not be decoded by OpenCV.")
+    return np.ascontiguousarray(read)
+
+
 def load_image(image: Any) -> npt.NDArray[np.uint8]:
     """Validate ``image`` and return it as a uint8 intensity image.
 
@@ -89,22 +107,7 @@ def load_image(image: Any) -> npt.NDArray[np.uint8]:
     if image is None:
         return default_image()
     if isinstance(image, (str, os.PathLike)):
-        path = os.fspath(image)
-        if os.path.isdir(path):
-            raise IsADirectoryError(
-                f"image must be an image file or one of {list(SAMPLE_IMAGES)}; {path!r} is a "
-                "directory."
-            )
-        if not os.path.isfile(path):
-            if path in SAMPLE_IMAGES:
-                return default_image(path)
-            raise FileNotFoundError(
-                f"image must be an image file or one of {list(SAMPLE_IMAGES)}; no file {path!r}."
-            )
-        read = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
-        if read is None:
-            raise ValueError(f"image file {path!r} could not be decoded by OpenCV.")
-        return np.ascontiguousarray(read)
+        return _read_image(os.fspath(image))
     if not isinstance(image, np.ndarray):
         raise TypeError(f"image must be None, a path or a numpy array; got {type(image).__name__}.")
     a = image

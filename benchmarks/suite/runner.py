@@ -398,11 +398,7 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         "planned": len(specs),
     }
     write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
-    table = ResultsTable(out / RESULTS)
-    table.drop(
-        (r["trial"] for r in table.rows if finished.get(r["trial"], {}).get("status") not in DONE),
-        rewrite=bool(table.read.bad or table.read.unreadable),  # bad records go too
-    )
+    table = _open_results(out, finished)
     trials: dict[str, dict[str, Any]] = {k: v for k, v in finished.items() if v["status"] in DONE}
     write_trials(out, trials)
 
@@ -425,6 +421,16 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
         "planned": len(specs),
         "repaired": sorted(verdict.damaged),
     }
+
+
+def _open_results(out: Path, finished: dict[str, dict[str, Any]]) -> ResultsTable:
+    """Open ``results.csv`` without the rows of unfinished trials (and any bad record)."""
+    table = ResultsTable(out / RESULTS)
+    table.drop(
+        (r["trial"] for r in table.rows if finished.get(r["trial"], {}).get("status") not in DONE),
+        rewrite=bool(table.read.bad or table.read.unreadable),  # bad records go too
+    )
+    return table
 
 
 def _check_flags(config: RunConfig) -> None:

@@ -314,6 +314,23 @@ def test_a_learner_that_cannot_act_in_the_env_is_skipped_with_the_reason(algo):
     assert "action space" in result["reason"] and "Box" in result["reason"]
 
 
+@pytest.mark.parametrize("algo", ["oracle", "random"])
+def test_the_maze_references_are_measured_on_the_trials_starts(algo):
+    """PointMaze (the maze extra): the waypoint oracle reaches the goal; both on the same starts."""
+    from smembed.benchmarks.suite.definition import Experiment
+    from smembed.benchmarks.suite.trial import TrialSpec, run_trial
+
+    exp = Experiment(
+        id="maze/point-umaze", env="SensorimotorPointMaze-UMaze-v3", env_kwargs={}, starts=8,
+        quality="success_rate", budget={},
+    )  # fmt: skip
+    rows = []
+    result = run_trial(TrialSpec(exp, algo, 0, budget=64, checkpoints=1), rows.append)
+    assert result["status"] == "done" and len(rows) == 1
+    assert rows[0]["n_points"] == 8
+    assert (rows[0]["success_rate"] == 1.0) is (algo == "oracle")
+
+
 # -- the geometry-v1 format ----------------------------------------------------------------------
 TINY_V1 = Path(__file__).with_name("tiny-v1.yml")
 
@@ -400,3 +417,15 @@ def test_band_trial_rows_are_optimal_draws_keyed_apart_from_checkpoints():
         ("random", 0), ("oracle", 0), ("optimal", 3), ("lspi", 0), ("a2c", 0)
     ]  # fmt: skip
     assert [s.budget for s in specs][3:] == [600, 300]
+
+
+def test_the_maze_suite_file_loads_and_is_not_the_default():
+    """geometry-maze-v1.yml (the maze extra) is an extra suite file in the v1 format."""
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
+
+    path = Path(DEFAULT_SUITE).with_name("geometry-maze-v1.yml")
+    suite = load_suite(path)
+    exp = suite.experiments["maze/point-umaze"]
+    assert suite.version == 1 and exp.quality == "success_rate" and exp.competence == 0.9
+    assert set(suite.algorithms) == {"sac", "td3", "ppo"}
+    assert Path(DEFAULT_SUITE).name != path.name
