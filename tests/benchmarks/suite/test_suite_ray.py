@@ -13,7 +13,13 @@ import pytest
 
 from smembed.benchmarks.suite.definition import load_suite
 from smembed.benchmarks.suite.report import write_report
-from smembed.benchmarks.suite.runner import RESULTS, RunConfig, read_trials, run_suite
+from smembed.benchmarks.suite.runner import (
+    RESULTS,
+    RunConfig,
+    check_tables,
+    read_trials,
+    run_suite,
+)
 from smembed.benchmarks.suite.trial import row_key
 
 ray = pytest.importorskip("ray")
@@ -73,6 +79,9 @@ def test_tiny_suite_table_report_and_leaderboard(local_ray, tmp_path):
         assert (mirror / name).read_bytes() == (out / name).read_bytes()
     assert {t["status"] for t in trials.values()} == {"done"}
     rows = check_complete(out, trials)
+    # every trial records its rows' checksum and the Ray node it ran on; the tables verify
+    assert all(len(t["checksum"]) == 16 and t["node"] for t in trials.values())
+    assert check_tables(out)[0].ok
     learner_rows = [r for r in rows if r["algo"] == "lspi"]
     assert all(r["procrustes_error"] != "" for r in rows)
     # a learner has several checkpoints; a reference one
@@ -168,6 +177,12 @@ def test_resume_after_killing_the_driver_runs_only_the_missing_trials(local_ray,
     # the rows of the trials finished before the kill are still there, unchanged
     now = {(r["trial"], r["checkpoint"]): r for r in rows}
     assert all(now[k] == v for k, v in kept.items())
+    # one row per checkpoint, and the tables agree with each other (counts, checksums)
+    keys = Counter(
+        (r["experiment"], r["algo"], r["seed"], r["timesteps"], r.get("draw", "")) for r in rows
+    )
+    assert max(keys.values()) == 1
+    assert check_tables(out)[0].ok
 
 
 def test_bench_suite_measures_both_passes(local_ray):
