@@ -197,7 +197,10 @@ class FigureWorker:
     def close(self, timeout: float | None = None) -> list[tuple[int, Any]]:
         """Wait for every submitted job, stop the worker, return the uncollected results."""
         with self._idle:
-            self._idle.wait_for(lambda: self._pending == 0, timeout=timeout)
+            done = self._idle.wait_for(lambda: self._pending == 0, timeout=timeout)
+            if not done:  # a drawing hangs: report the rest as lost, not wait forever
+                self._done += [(-1, TimeoutError(f"not drawn within {timeout} s"))] * self._pending
+                self._pending = 0
         if self._proc.stdin is not None and not self._proc.stdin.closed:
             try:
                 self._proc.stdin.close()

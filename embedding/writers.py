@@ -63,6 +63,9 @@ CSV_COLUMNS = (
     "warnings",
 )
 
+#: Seconds :meth:`FigureWriter.close` waits for the figures still being drawn (then warns).
+CLOSE_TIMEOUT = 600.0
+
 #: Beginnings of the warnings after which a checkpoint's error says nothing about the policy.
 MEANINGLESS = ("all trajectories identical", "embedding failed", "all ballistic actions identical")
 
@@ -281,9 +284,18 @@ class FigureWriter(CheckpointWriter):
         # Start the worker when training is set up: it imports matplotlib while the first
         # checkpoint is measured, so it is ready when that checkpoint's figures come.
         if self.background and self._worker is None:
-            from smembed.embedding.figure_worker import FigureWorker
+            self._start_worker()
 
+    def _start_worker(self) -> None:
+        from smembed.embedding.figure_worker import FigureWorker
+
+        try:
             self._worker = FigureWorker()
+        except OSError as e:  # no second process here: draw in line instead
+            warnings.warn(
+                f"figures drawn in line: the figure worker did not start ({e})", stacklevel=3
+            )
+            self.background = False
 
     def write(self, checkpoint: Checkpoint) -> None:
         """Draw this checkpoint if it is due (every ``freq``-th, or ``final``)."""
@@ -300,11 +312,11 @@ class FigureWriter(CheckpointWriter):
         if self._last is not None and self._drawn_step != self._last.step:
             self._draw(self._last)
         if self._worker is not None:
-            self._publish(self._worker.close())
+            self._publish(self._worker.close(timeout=CLOSE_TIMEOUT))
             self._worker = None
 
     def _draw(self, checkpoint: Checkpoint) -> None:
-        from smembed.embedding.figure_worker import FigureJob, FigureWorker, draw_checkpoint
+        from smembed.embedding.figure_worker import FigureJob, draw_checkpoint
 
         report = checkpoint.report
         assert report is not None
@@ -327,7 +339,10 @@ class FigureWriter(CheckpointWriter):
             self._publish([(job.step, draw_checkpoint(job))])
             return
         if self._worker is None:
-            self._worker = FigureWorker()
+            self._start_worker()
+        if self._worker is None:
+            self._publish([(job.step, draw_checkpoint(job))])
+            return
         self._worker.submit(job)
 
     def _publish(self, results: list[tuple[int, Any]] | None = None) -> None:
