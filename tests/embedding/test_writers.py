@@ -168,3 +168,17 @@ def test_the_worker_draws_the_same_pixels_in_its_own_session(tmp_path):
     for key, rgb in results[0][1].items():
         np.testing.assert_array_equal(rgb, inline[key])
     assert (tmp_path / "embedding_000000007.png").exists()
+
+
+def test_a_worker_that_cannot_start_means_drawing_in_line(tmp_path, monkeypatch):
+    from smembed.embedding import figure_worker
+
+    def refuse(self):
+        raise OSError("no processes here")
+
+    monkeypatch.setattr(figure_worker.FigureWorker, "__init__", refuse)
+    w = FigureWriter(tmp_path, freq=1, background=True)
+    with pytest.warns(UserWarning, match="drawn in line: the figure worker did not start"):
+        w.write(_checkpoint())
+    w.close()
+    assert w.drawn == [0] and (tmp_path / "embedding_000000000.png").exists()
