@@ -136,7 +136,8 @@ class CheckpointWriter(BaseCallback):
         self.close()
 
     def _logger(self) -> Any:
-        return None if self.model is None else self.model.logger
+        model = getattr(self, "model", None)  # set by init_callback; a writer used alone has none
+        return None if model is None else model.logger
 
 
 class CsvWriter(CheckpointWriter):
