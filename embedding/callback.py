@@ -29,7 +29,7 @@ from smembed.embedding.writers import (
     summary_line,
 )
 
-__all__ = ["CSV_COLUMNS", "N_CHECKPOINTS", "SensorimotorEmbeddingCallback"]
+__all__ = ["CSV_COLUMNS", "N_CHECKPOINTS", "SensorimotorEmbeddingCallback", "checkpoint_row"]
 
 #: Checkpoints over a run when ``eval_freq`` is None (besides the one at start and the final).
 N_CHECKPOINTS = 10
@@ -380,7 +380,7 @@ class SensorimotorEmbeddingCallback(EventCallback):
         report, notes = self._measure()
         if replaces:
             self.history.pop()
-        row = _row(report, len(self.history), step, time.perf_counter() - t0, notes)
+        row = checkpoint_row(report, len(self.history), step, time.perf_counter() - t0, notes)
         self.history.append(row)
         self.last_report = report
         self.last_checkpoint = Checkpoint(row, report, notes, self.history, final, replaces)
@@ -455,7 +455,7 @@ def _eval_kwargs(
     }
 
 
-def _row(
+def checkpoint_row(
     report: EmbeddingReport | None, index: int, step: int, elapsed: float, notes: list[str]
 ) -> dict[str, Any]:
     """Return the CSV row of one checkpoint (:data:`CSV_COLUMNS` and the scree weights)."""

@@ -257,7 +257,7 @@ def _outputs(
     """Time the writers (into ``ours``), the whole checkpoint and the figures both ways."""
     from stable_baselines3.common.logger import configure
 
-    from smembed.embedding.callback import SensorimotorEmbeddingCallback, _row
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback, checkpoint_row
     from smembed.embedding.figure_worker import FigureJob, draw_checkpoint
     from smembed.embedding.pipeline import evaluate
     from smembed.embedding.writers import Checkpoint, CsvWriter, FigureWriter, TensorBoardWriter
@@ -266,7 +266,7 @@ def _outputs(
     with tempfile.TemporaryDirectory() as folder:
         logger = configure(folder, ["tensorboard", "csv"])
         report = evaluate(model, env, starts, seed=config.seed)
-        row = _row(report, 0, 0, 0.1, list(report.warnings))
+        row = checkpoint_row(report, 0, 0, 0.1, list(report.warnings))
         cp = Checkpoint(row, report, list(report.warnings), [row])
         csv_writer = CsvWriter(Path(folder) / "embedding.csv")
         tb = TensorBoardWriter(logger=logger)

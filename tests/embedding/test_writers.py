@@ -11,7 +11,7 @@ from stable_baselines3.common.logger import configure
 
 from smembed import envs  # noqa: F401  (registers the ids)
 from smembed.embedding import evaluate
-from smembed.embedding.callback import _row
+from smembed.embedding.callback import checkpoint_row
 from smembed.embedding.figure_worker import FigureJob, FigureWorker, draw_checkpoint
 from smembed.embedding.writers import (
     LEGEND,
@@ -38,7 +38,7 @@ def _checkpoint(policy_cls=GreedyPolicy, index=0, step=0, history=None):
     env = gym.make("GridWorld-v0", layout=LAYOUT)
     policy = policy_cls(env) if policy_cls is GreedyPolicy else policy_cls()
     report = evaluate(policy, env, seed=0)
-    row = _row(report, index, step, 0.01, list(report.warnings))
+    row = checkpoint_row(report, index, step, 0.01, list(report.warnings))
     return Checkpoint(row, report, list(report.warnings), [*(history or []), row])
 
 
