@@ -11,7 +11,7 @@ from stable_baselines3.common.logger import configure
 
 from smembed import envs  # noqa: F401  (registers the ids)
 from smembed.embedding import evaluate
-from smembed.embedding.callback import _row
+from smembed.embedding.callback import checkpoint_row
 from smembed.embedding.figure_worker import FigureJob, FigureWorker, draw_checkpoint
 from smembed.embedding.writers import (
     LEGEND,
@@ -38,7 +38,7 @@ def _checkpoint(policy_cls=GreedyPolicy, index=0, step=0, history=None):
     env = gym.make("GridWorld-v0", layout=LAYOUT)
     policy = policy_cls(env) if policy_cls is GreedyPolicy else policy_cls()
     report = evaluate(policy, env, seed=0)
-    row = _row(report, index, step, 0.01, list(report.warnings))
+    row = checkpoint_row(report, index, step, 0.01, list(report.warnings))
     return Checkpoint(row, report, list(report.warnings), [*(history or []), row])
 
 
@@ -168,3 +168,17 @@ def test_the_worker_draws_the_same_pixels_in_its_own_session(tmp_path):
     for key, rgb in results[0][1].items():
         np.testing.assert_array_equal(rgb, inline[key])
     assert (tmp_path / "embedding_000000007.png").exists()
+
+
+def test_a_worker_that_cannot_start_means_drawing_in_line(tmp_path, monkeypatch):
+    from smembed.embedding import figure_worker
+
+    def refuse(self):
+        raise OSError("no processes here")
+
+    monkeypatch.setattr(figure_worker.FigureWorker, "__init__", refuse)
+    w = FigureWriter(tmp_path, freq=1, background=True)
+    with pytest.warns(UserWarning, match="drawn in line: the figure worker did not start"):
+        w.write(_checkpoint())
+    w.close()
+    assert w.drawn == [0] and (tmp_path / "embedding_000000000.png").exists()
