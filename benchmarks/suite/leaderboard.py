@@ -848,16 +848,22 @@ def example(board: Board, results: list[dict[str, Any]], where: str) -> str:
     """Return a worked example from this run: one competent run read the way the report reads it.
 
     The run: on the first experiment with a ranked learner, the best learner's competent run
-    with the median geometry at competence.
+    with the median geometry at competence; where none is ranked, the learner with the most
+    competent runs on the first experiment that has one (its cell is then not ranked).
     """
     from smembed.benchmarks.common.tables import markdown_table
     from smembed.benchmarks.suite.scores import _float, _quality
 
     m = board.measures[0]
     world = next((w for w in board.worlds if w["ranked"]), None)
-    if world is None:
-        return f"(No learner of `{where}` is ranked on any experiment: no worked example.)"
-    e, a = world["experiment"], world["best"]
+    if world is not None:
+        e, a = world["experiment"], world["best"]
+    else:
+        cells = [(c.k, e, a) for e in board.experiments for a in board.learners
+                 for c in [board.cell(a, e)] if c.k]  # fmt: skip
+        if not cells:
+            return f"(No run of `{where}` became competent: no worked example.)"
+        _, e, a = max(cells, key=lambda t: (t[0], -board.experiments.index(t[1])))
     exp = board.suite.experiments[e]
     runs = sorted(
         (s for s in board.scores if s["algo"] == a and s["experiment"] == e and s["competent"]),
@@ -890,10 +896,20 @@ def example(board: Board, results: list[dict[str, Any]], where: str) -> str:
         markdown_table(["checkpoint", "timesteps", exp.quality, m, "1 - E / E_random"], body),
         "",
         f"The run is competent from checkpoint {run['competence_checkpoint']} "
-        f"({run['steps_to_competence']:,.0f} steps: its steps to competence), where its geometry "
+        f"({run['steps_to_competence']:,.0f} steps: its steps to competence"
+        + (
+            "; its timesteps count policy iterations, and it collected its whole budget of "
+            "samples before the first"
+            if str(rows[int(run["competence_checkpoint"])]["timesteps"])
+            != f"{run['steps_to_competence']:.0f}"
+            else ""
+        )
+        + "), where its geometry "
         f"at competence is {run['geometry_score']:.3f}; at the final checkpoint it is "
         f"{run['final_geometry_score']:.3f}. Over its {cell.k} competent runs of {cell.n} "
-        f"(`competent {cell.rate()}`), the cell's IQM is {_iqm(cell.scores[m]):.3f}. The "
+        f"(`competent {cell.rate()}`), the cell's IQM is {_iqm(cell.scores[m]):.3f}"
+        + ("" if cell.ranked else f" (not ranked: fewer than {MIN_RUNS} competent runs)")
+        + ". The "
         f"optimal policies with random tie-breaks on this experiment score {med:.3f} "
         f"(5-95 % of the draws: {lo:.3f}-{hi:.3f}); the IQM over its seeds of one draw per seed "
         f"varies over a 5-95 % width of {width:.3f}: a difference between two learners' IQMs "

@@ -153,6 +153,19 @@ def _by_run(
     return runs
 
 
+def _batch(algo: str) -> bool:
+    """Whether ``algo`` learns from a batch collected before its first update (LSPI).
+
+    Its rows' ``timesteps`` count policy iterations, not environment steps.
+    """
+    from smembed.agents.registry import resolve_algorithm
+
+    try:
+        return bool(getattr(resolve_algorithm(algo), "batch_learning", False))
+    except (ValueError, ImportError):  # a learner this machine cannot import: steps as recorded
+        return False
+
+
 def _quality(row: dict[str, Any], kind: str, ref: dict[str, float]) -> float:
     """Return the row's quality (``normalized_score``: against the random walk and the oracle)."""
     if kind != NORMALIZED:
@@ -218,7 +231,10 @@ def competence_table(
       same experiment and seed (0 = random walk, 1 = oracle);
     - ``competent``, ``competence_checkpoint``, ``steps_to_competence``: the first checkpoint
       whose quality is at or above the experiment's ``competence`` and its timesteps (empty, and
-      ``censored_at`` the final timesteps, when it never got there);
+      ``censored_at`` the final timesteps, when it never got there). A batch learner (LSPI,
+      ``batch_learning``) collects its whole budget of samples before its first iteration and
+      its ``timesteps`` count iterations: its steps to competence are that budget (the samples
+      it had when it became competent), its ``censored_at`` too;
     - per measure ``m``: ``score_m = 1 - E / E_random`` read at the first checkpoint at or after
       competence with a finite error, ``final_score_m`` at the last checkpoint; both empty for a
       run that never became competent. ``E_random`` (``random_m``) is the random walk's error on
@@ -228,6 +244,7 @@ def competence_table(
     - ``geometry_score`` / ``final_geometry_score``: the first measure's.
     """
     runs = _by_run(results, trials)
+    batch = {a: _batch(a) for a in {rows[0]["algo"] for rows in runs.values()} - set(REFERENCES)}
     refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     for (_, draw), rows in runs.items():
         last = max(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
@@ -247,5 +264,9 @@ def competence_table(
         s = _competent_run(rows, exp.quality, threshold, ref, suite.measures, algo in REFERENCES)
         s["draw"] = int(draw) if draw else ""
         s["budget"] = int(_float(rows[0].get("budget")) or 0)
+        if batch.get(algo):  # env steps: the samples collected before the first iteration
+            for key in ("steps_to_competence", "censored_at"):
+                if math.isfinite(s[key]):
+                    s[key] = float(s["budget"])
         scored.append(s)
     return scored

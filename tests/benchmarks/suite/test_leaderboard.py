@@ -208,3 +208,17 @@ def test_geometry_v0_results_still_report(tmp_path):
     assert board[1][0] == "lspi"
     assert "![suite](iqm.png)" in (folder / "summary.md").read_text()
     assert np.isfinite(float(board[1][1].split()[0]))
+
+
+def test_a_batch_learner_needs_its_whole_budget_of_samples_to_be_competent():
+    # LSPI collects its budget (600 here) before its first iteration; its timesteps count
+    # iterations, so its steps to competence are the 600 samples, not the iteration number
+    rows, trials = synthetic()
+    lspi = [dict(r, trial=r["trial"].replace("|fast|", "|lspi|"), algo="lspi") for r in rows
+            if r["algo"] == "fast"]  # fmt: skip
+    for r in lspi:
+        r["timesteps"] = r["checkpoint"]
+        trials[r["trial"]] = {"status": "done"}
+    scores = competence_table(rows + lspi, trials, load_suite(TINY_V1))
+    assert by(scores, "lspi")["steps_to_competence"] == 600
+    assert by(scores, "fast")["steps_to_competence"] == 100  # an SB3-style learner: as recorded
