@@ -265,8 +265,8 @@ def competence_table(
         s["draw"] = int(draw) if draw else ""
         s["budget"] = int(_float(rows[0].get("budget")) or 0)
         if batch.get(algo):  # env steps: the samples collected before the first iteration
-            for key in ("steps_to_competence", "censored_at"):
-                if math.isfinite(s[key]):
-                    s[key] = float(s["budget"])
+            for col in ("steps_to_competence", "censored_at"):
+                if math.isfinite(s[col]):
+                    s[col] = float(s["budget"])
         scored.append(s)
     return scored
