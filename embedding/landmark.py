@@ -12,36 +12,64 @@ distances from every trajectory to ``L`` landmarks:
    selection costs exactly the ``n x L`` distances the embedding needs. ``"random"``: ``L``
    distinct trajectories uniformly at random (seeded). When every remaining trajectory is at
    distance 0 from a landmark (aliased starts), the rest are drawn at random.
-2. **Classical MDS of the L x L landmark block** (:class:`embedding.mds.ClassicalMDS`: the same
-   clipping of non-positive eigenvalues and sign convention): landmark coordinates
-   ``E = U_k sqrt(lambda_k)``.
-3. **Triangulation** of every trajectory ``a`` (landmarks included) from its squared distances
+2. **Landmark weights.** Each landmark stands for the points nearest to it (its Voronoi cell
+   under the trajectory distance, read from the ``n x L`` distances; a point equidistant from
+   several landmarks is shared equally): ``w_j`` is the cell's size, ``sum_j w_j = n``
+   (``landmark_weights_``).
+3. **Weighted classical MDS of the L x L landmark block.** With ``Delta`` the squared landmark
+   distances, ``W = diag(w)`` and ``J_w = I - 1 w^T / n``, the block ``B_w = -1/2 J_w Delta J_w^T``
+   is centred on the weighted landmark mean, and the ``k`` top eigenpairs of
+   ``W^(1/2) B_w W^(1/2) = Z Lambda Z^T`` give ``V = W^(-1/2) Z`` and landmark coordinates
+   ``E = V sqrt(lambda_k)`` (non-positive eigenvalues clipped, signs fixed as in
+   :class:`embedding.mds.ClassicalMDS`).
+4. **Triangulation** of every trajectory ``a`` (landmarks included) from its squared distances
    ``delta_a`` (shape (L,)) to the landmarks:
-   ``x_a = -1/2 (delta_a - delta_mu) @ (U_k / sqrt(lambda_k))``, where ``delta_mu`` is the mean
-   over landmarks of the landmark block's squared columns; a clipped component is 0. For a landmark
-   this gives back its MDS coordinates (``U_k`` is orthogonal to the constant vector), and for
-   Euclidean distances among points spanned by the landmarks it gives the exact coordinates (up to
-   a rigid motion): the tests check both. :meth:`LandmarkMDS.transform` does the same for new
-   trajectories, which is the *out-of-sample* embedding the paper leaves for future work.
+   ``x_a = -1/2 sum_j w_j (delta_aj - c_j) v_j / sqrt(lambda)``, ``c = Delta w / n``; a clipped
+   component is 0. For a landmark this gives back its coordinates, and for Euclidean distances
+   among points spanned by the landmarks it gives the exact coordinates (up to a rigid motion):
+   the tests check both. :meth:`LandmarkMDS.transform` does the same for new trajectories, which
+   is the *out-of-sample* embedding the paper leaves for future work.
 
-The spectrum (``spectrum_``, ``weights_``, ``negative_share_``, the scree plot) is the landmark
-block's. Its eigenvalues are about ``L / n`` times those of the full matrix; the normalised
-weights compare directly.
+With equal weights ``w_j = n / L`` steps 3-4 are de Silva & Tenenbaum's landmark MDS exactly
+(``weighting="uniform"`` keeps it). The weights are the Nystrom quadrature of the full problem
+(classical MDS of all ``n`` points is the eigenproblem ``B u = lambda u``; the landmarks sample
+its sums, and a landmark that stands for many points must count as many): the density-weighted
+Nystrom method of K. Zhang and J. T. Kwok (Neural Computation 21(1), 2009), who weight k-means
+centres by their cluster sizes. With weights the spectrum approximates the full matrix's
+eigenvalues themselves (unweighted, it is about ``L / n`` times them).
 
-Accuracy against ``L``
-----------------------
-Cost is ``n * L`` DTW evaluations instead of ``n**2 / 2``; memory ``n * L``. On Euclidean
-distances any ``L > k`` landmarks in general position are exact. DTW matrices are not Euclidean,
-and the triangulated points then depend on which landmarks were chosen: too few (``L`` near
-``k``) and the map is distorted by the landmarks' own non-Euclidean error. ``smembed bench scale``
-measures the Procrustes error of landmark MDS beside the full method on the same starts (RovingEye
-with the gradient policy, n = 2,000) for several ``L`` and marks those within 0.02 of the full
-method; :data:`DEFAULT_N_LANDMARKS` = 200 is where that criterion is to hold (``docs/scale.md``).
+Why weights: measured, not assumed
+----------------------------------
+On a 50 x 50 open grid (goal in a corner, 2,499 starts, fixed-order shortest-path policy) the
+full method's error is 0.386 and unweighted landmark MDS at L = 200 gave 0.435; over 8 seeds of
+the landmark draw its error minus the full one was +0.037 +- 0.059 (max 0.18) with max-min and
++0.068 +- 0.076 with random landmarks. Its embedding is close to the full one (Procrustes
+disparity 0.004 between them) but that world's error is set by about 100 starts on the two
+border lines (their sequences are one move repeated, far from every other): the landmarks
+over-sample them (max-min picks extremes), unweighted triangulation counts each landmark once,
+and the border arms move. Triangulating with the full method's own landmark coordinates (an
+oracle) still gave +0.024 (max-min) and +0.15 (random), so the triangulation, not the landmark
+block, was the error. Alternatives measured on the same matrix: pivot MDS (SVD of the centred
+``n x L`` block) +0.34, because the DTW matrix's negative eigenvalues (the most negative is
+-2.1e5 against lambda_2 = 1.5e5) enter as large singular values; an unweighted Nystrom
+re-orthogonalisation +0.17 +- 0.11; stress majorisation (SMACOF) was not pursued, as it
+minimises a different objective from classical MDS and cannot agree with it by design. The
+Voronoi weights gave +0.005 +- 0.016 (max-min) and +0.003 +- 0.005 (random) on that grid, and
+within 0.02 on the held-out worlds of ``smembed bench scale`` (where the unweighted method was
+off by up to 0.06 on a four-room 44 x 44 grid). One draw's error still varies with the draw
+(on the open grid, weighted, L = 200: sd 0.018 over 12 draws, 3 of them off by more than 0.02),
+so :func:`embedding.evaluate` draws three times by default (``n_draws``): each draw alone gives
+the spread of the error it reports (``landmark_spread``), and the map uses the landmarks of all
+three (551 distinct on that grid, for the distances the three draws cost anyway): off by at most
+0.012 over the same 12 seeds.
 
 Why this is written here: scikit-learn has classical (``ClassicalMDS``) and SMACOF MDS but no
 landmark MDS, and scipy has no MDS at all; a search of PyPI's package names and summaries (for
-"landmark", "lmds", "multidimensional scaling") found no maintained landmark-MDS package. The
-method is short (a landmark choice, one small eigenproblem, one matrix product); what matters is
+"landmark", "lmds", "multidimensional scaling") found no maintained landmark-MDS package;
+scikit-learn's ``Nystroem`` approximates a positive semi-definite kernel's feature map, with
+neither weights nor the indefinite, double-centred matrix MDS needs. The method is short (a
+landmark choice, cell counts, one small symmetric eigenproblem from scipy, one matrix product);
+what matters is
 that it never forms the ``n x n`` DTW matrix, which is why the landmark distances come from our
 own DTW kernel.
 """
@@ -54,24 +82,38 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import scipy.linalg
 
 from smembed.embedding.dtw import BlockedSequences, as_sequences
-from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
+from smembed.embedding.mds import (
+    N_SPECTRUM,
+    _flip_signs,
+    check_distance_matrix,
+    spectrum_summary,
+)
 
 __all__ = [
+    "DEFAULT_DRAWS",
     "DEFAULT_N_LANDMARKS",
     "LANDMARK_ABOVE",
     "LANDMARK_DISTANCES",
     "LANDMARK_METHODS",
+    "WEIGHTINGS",
     "LandmarkMDS",
+    "landmark_weights",
     "select_landmarks",
     "triangulate",
 ]
 
 #: Landmark choices (:func:`select_landmarks`).
 LANDMARK_METHODS = ("maxmin", "random")
+#: Landmark weightings (:func:`landmark_weights`): ``"voronoi"`` (cell sizes, the default) or
+#: ``"uniform"`` (de Silva & Tenenbaum's landmark MDS).
+WEIGHTINGS = ("voronoi", "uniform")
 #: Default number of landmarks (capped at ``n``); see the module docstring for how it was chosen.
 DEFAULT_N_LANDMARKS = 200
+#: Landmark draws of :func:`embedding.evaluate` (``landmark_draws``); see the module docstring.
+DEFAULT_DRAWS = 3
 #: ``method="auto"`` of :func:`embedding.evaluate` uses landmark MDS for more starts than this:
 #: above it the full matrix (``n**2 * 8`` bytes, 72 MB at 3,000) and its all-pairs DTW cost more
 #: than the landmark method by a factor ``n / (2 L)`` >= 7.5 at the default ``L``.
@@ -89,6 +131,22 @@ def _transform_for(distance: str) -> Callable[[npt.NDArray[np.float64]], npt.NDA
 #: Trajectory distances that landmark MDS can compute against landmarks only (DTW of the motor
 #: sequences, or of their remaining-displacement sequences).
 LANDMARK_DISTANCES = ("dtw", "dtw-remaining")
+
+
+def _cached(
+    distances_to: Callable[[npt.NDArray[np.int64]], npt.NDArray[np.float64]],
+) -> Callable[[npt.NDArray[np.int64]], npt.NDArray[np.float64]]:
+    """``distances_to`` that computes each landmark's column once (draws share landmarks)."""
+    columns: dict[int, npt.NDArray[np.float64]] = {}
+
+    def cached(idx: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+        new = np.array([i for i in dict.fromkeys(int(i) for i in idx) if i not in columns])
+        if new.size:
+            for i, column in zip(new, np.asarray(distances_to(new)).T, strict=True):
+                columns[int(i)] = column
+        return np.stack([columns[int(i)] for i in idx], axis=1)
+
+    return cached
 
 
 def _check_int(name: str, value: Any, low: int, high: int | None = None) -> int:
@@ -157,24 +215,49 @@ def select_landmarks(
     return idx, out
 
 
+def landmark_weights(to_landmarks: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """How many points each landmark stands for: the sizes of its Voronoi cell.
+
+    Parameters
+    ----------
+    to_landmarks : array-like of shape (n, L)
+        Distances from every point to every landmark.
+
+    Returns
+    -------
+    ndarray of shape (L,)
+        ``w_j``: the number of points whose nearest landmark is ``j``; a point at the same least
+        distance from several landmarks adds ``1 / (their number)`` to each. Sums to ``n``.
+    """
+    d = np.asarray(to_landmarks, dtype=np.float64)
+    nearest = d <= d.min(axis=1, keepdims=True)
+    share = nearest / nearest.sum(axis=1, keepdims=True)
+    weights: npt.NDArray[np.float64] = share.sum(axis=0)
+    return weights
+
+
 def triangulate(
     to_landmarks: npt.ArrayLike,
     landmark_points: npt.NDArray[np.float64],
     eigenvalues: npt.NDArray[np.float64],
     mean_squared: npt.NDArray[np.float64],
+    weights: npt.NDArray[np.float64] | None = None,
 ) -> npt.NDArray[np.float64]:
-    """Place points from their distances to the landmarks (de Silva & Tenenbaum's formula).
+    """Place points from their distances to the landmarks (module docstring, step 4).
 
     Parameters
     ----------
     to_landmarks : array-like of shape (m, L)
         Distances (not squared) from each point to each landmark.
     landmark_points : ndarray of shape (L, k)
-        The landmarks' MDS coordinates ``U_k sqrt(lambda_k)``.
+        The landmarks' MDS coordinates ``V sqrt(lambda_k)``.
     eigenvalues : ndarray of shape (k,)
         ``lambda_k``; components with ``lambda <= 0`` are 0.
     mean_squared : ndarray of shape (L,)
-        Mean over landmarks of the squared landmark distances (``delta_mu``).
+        ``c``: the (weighted) mean over landmarks of the squared landmark distances.
+    weights : ndarray of shape (L,), optional
+        ``w``; None: equal weights with ``landmark_points`` orthogonal columns (de Silva &
+        Tenenbaum's formula ``-1/2 (delta - c) @ (U / sqrt(lambda))``).
 
     Returns
     -------
@@ -184,8 +267,46 @@ def triangulate(
     positive = eigenvalues > 0
     pinv = np.zeros_like(landmark_points)
     pinv[:, positive] = landmark_points[:, positive] / eigenvalues[positive]
+    if weights is not None:
+        pinv *= weights[:, None]
     points: npt.NDArray[np.float64] = -0.5 * ((np.square(d) - mean_squared) @ pinv)
     return points
+
+
+def _weighted_block_mds(
+    block: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], k: int, n_spectrum: int | None
+) -> dict[str, Any]:
+    """Weighted classical MDS of the landmark block (module docstring, step 3), dense ``eigh``.
+
+    Returns the fitted attributes ``ClassicalMDS`` would have (``embedding_``, ``eigenvalues_``,
+    ``spectrum_``, ``bottom_spectrum_``, ``weights_``, ``negative_share_``, ``n_clipped_``) and
+    ``mean_squared_`` (``c``).
+    """
+    big_l = block.shape[0]
+    n = float(weights.sum())
+    sq = np.square(block)
+    c = sq @ weights / n
+    b = -0.5 * (sq - c[None, :] - c[:, None] + float(weights @ c) / n)
+    root = np.sqrt(weights)
+    values, vectors = scipy.linalg.eigh(root[:, None] * b * root[None, :])
+    values, vectors = values[::-1], vectors[:, ::-1]
+    m = min(max(k if n_spectrum is None else n_spectrum, k), big_l)
+    top = values[:m].copy()
+    bottom = np.sort(values[m:])[: min(m, big_l - m)] if n_spectrum is not None else np.zeros(0)
+    z = _flip_signs(np.ascontiguousarray(vectors[:, :k]))
+    eig = top[:k].copy()
+    v = np.divide(z, root[:, None], out=np.zeros_like(z), where=root[:, None] > 0)
+    weights_, negative_share = spectrum_summary(top, bottom if n_spectrum is not None else None)
+    return {
+        "embedding_": v * np.sqrt(np.maximum(eig, 0.0)),
+        "eigenvalues_": eig,
+        "spectrum_": top,
+        "bottom_spectrum_": bottom,
+        "weights_": weights_,
+        "negative_share_": negative_share,
+        "n_clipped_": int(np.sum(eig <= 0)),
+        "mean_squared_": c,
+    }
 
 
 class LandmarkMDS:
@@ -205,6 +326,15 @@ class LandmarkMDS:
     distance : {"dtw", "dtw-remaining"}, default="dtw"
         The trajectory distance (as in :data:`embedding.distances.DISTANCES`); ignored by
         :meth:`fit_distances`.
+    weighting : {"voronoi", "uniform"}, default="voronoi"
+        Landmark weights (module docstring): cell sizes, or equal (de Silva & Tenenbaum).
+    n_draws : int, default=1
+        Landmark draws of ``L`` each: the first seeded by ``seed``, each further one by its own
+        generator spawned from it. With more than one, every draw embeds every point alone
+        (``draw_embeddings_``: the spread of a measurement over draws shows how much one draw
+        can be trusted), and the fitted map uses the landmarks of all draws together (at most
+        ``n_draws * L``; draws share landmarks, whose distances are computed once), so the
+        draws' distances are not spent on the spread only.
     n_spectrum : int or None, default=10
         Eigenvalues of the landmark block kept for the scree (:class:`embedding.mds.ClassicalMDS`).
     seed : int, optional
@@ -214,8 +344,9 @@ class LandmarkMDS:
     ----------
     embedding_ : ndarray of shape (n, n_components)
         Every fitted point, triangulated.
-    landmark_indices_ : ndarray of int, shape (L,)
-        Which points are the landmarks, in the order chosen.
+    landmark_indices_ : ndarray of int, shape (L_all,)
+        Which points are the landmarks, in the order chosen (every draw's, first occurrences;
+        ``L_all = L`` for one draw).
     landmarks_ : list of ndarray
         The landmark sequences (after the distance's transform) that :meth:`transform` compares
         new trajectories with (empty after :meth:`fit_distances`).
@@ -223,9 +354,16 @@ class LandmarkMDS:
         Distances from every point to every landmark.
     landmark_points_ : ndarray of shape (L, n_components)
         The landmarks' classical-MDS coordinates.
+    landmark_weights_ : ndarray of shape (L,)
+        ``w`` (:func:`landmark_weights`; ``n / L`` each for ``weighting="uniform"``).
+    draw_embeddings_ : list of ndarray of shape (n, n_components)
+        One per draw, each from that draw's ``L`` landmarks alone (one draw: ``[embedding_]``).
+    draw_landmarks_ : list of ndarray of int
+        The landmarks of each draw; the first is ``landmark_indices_``.
     fit_times_ : dict of str to float
         ``"distances"``: seconds :meth:`fit` spent choosing landmarks and computing the
-        ``n x L`` distances (the rest is the landmark MDS and the triangulation).
+        ``n x L`` distances, every draw included (the rest is the landmark MDS and the
+        triangulation).
     eigenvalues_, spectrum_, bottom_spectrum_, weights_, negative_share_, n_clipped_
         Those of the landmark block's :class:`embedding.mds.ClassicalMDS`.
 
@@ -248,6 +386,8 @@ class LandmarkMDS:
         distance: str = "dtw",
         n_spectrum: int | None = N_SPECTRUM,
         seed: int | None = None,
+        weighting: str = "voronoi",
+        n_draws: int = 1,
     ) -> None:
         self.n_components = n_components
         self.n_landmarks = n_landmarks
@@ -255,6 +395,8 @@ class LandmarkMDS:
         self.distance = distance
         self.n_spectrum = n_spectrum
         self.seed = seed
+        self.weighting = weighting
+        self.n_draws = n_draws
 
     def _check(self, n: int) -> int:
         """Validate the parameters for ``n`` points; return ``L``."""
@@ -262,6 +404,9 @@ class LandmarkMDS:
             raise ValueError(
                 f"landmark_method must be one of {LANDMARK_METHODS}; got {self.landmark_method!r}."
             )
+        if self.weighting not in WEIGHTINGS:
+            raise ValueError(f"weighting must be one of {WEIGHTINGS}; got {self.weighting!r}.")
+        _check_int("n_draws", self.n_draws, 1)
         k = _check_int("n_components", self.n_components, 1)
         if n < k + 1:
             raise ValueError(
@@ -301,13 +446,12 @@ class LandmarkMDS:
         def distances_to(idx: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
             return rows.distances_to([rows.sequences[i] for i in idx])
 
-        rng = np.random.default_rng(self.seed)
-        idx, to_landmarks = select_landmarks(
-            distances_to, len(seqs), big_l, self.landmark_method, rng
-        )
+        cached = _cached(distances_to)
+        draws = self._draws(cached, len(seqs), big_l)
         self.fit_times_ = {"distances": time.perf_counter() - t0}
-        self.landmarks_ = [rows.sequences[i] for i in idx]
-        return self._fit_landmarks(idx, to_landmarks)
+        self._fit_draws(draws, cached)
+        self.landmarks_ = [rows.sequences[i] for i in self.landmark_indices_]
+        return self
 
     def fit_distances(self, distances: npt.ArrayLike, y: Any = None) -> LandmarkMDS:
         """Landmark MDS of a full distance matrix (columns are read only for the landmarks).
@@ -325,12 +469,42 @@ class LandmarkMDS:
         """
         d = check_distance_matrix(distances)
         big_l = self._check(d.shape[0])
-        rng = np.random.default_rng(self.seed)
-        idx, to_landmarks = select_landmarks(
-            lambda i: d[:, i], d.shape[0], big_l, self.landmark_method, rng
-        )
+        draws = self._draws(lambda i: d[:, i], d.shape[0], big_l)
+        self._fit_draws(draws, lambda i: d[:, i])
         self.landmarks_ = []
-        return self._fit_landmarks(idx, to_landmarks)
+        return self
+
+    def _draws(
+        self,
+        distances_to: Callable[[npt.NDArray[np.int64]], npt.NDArray[np.float64]],
+        n: int,
+        big_l: int,
+    ) -> list[tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]]:
+        """Every draw's landmarks and ``n x L`` distances; the first seeded as before draws."""
+        rng = np.random.default_rng(self.seed)
+        first = select_landmarks(distances_to, n, big_l, self.landmark_method, rng)
+        more = rng.spawn(self.n_draws - 1) if self.n_draws > 1 else []
+        rest = [select_landmarks(distances_to, n, big_l, self.landmark_method, g) for g in more]
+        return [first, *rest]
+
+    def _fit_draws(
+        self,
+        draws: list[tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]],
+        distances_to: Callable[[npt.NDArray[np.int64]], npt.NDArray[np.float64]],
+    ) -> LandmarkMDS:
+        """Embed with each draw alone (when there are several), then with all their landmarks."""
+        embeddings = []
+        if len(draws) > 1:
+            for idx, to_landmarks in draws:
+                embeddings.append(self._fit_landmarks(idx, to_landmarks).embedding_)
+        pooled = np.array(
+            list(dict.fromkeys(int(i) for idx, _ in draws for i in idx)), dtype=np.int64
+        )
+        columns = draws[0][1] if len(draws) == 1 else distances_to(pooled)
+        self._fit_landmarks(pooled, columns)
+        self.draw_embeddings_ = embeddings or [self.embedding_]
+        self.draw_landmarks_ = [idx for idx, _ in draws]
+        return self
 
     def _fit_landmarks(
         self, idx: npt.NDArray[np.int64], to_landmarks: npt.NDArray[np.float64]
@@ -338,17 +512,17 @@ class LandmarkMDS:
         block = to_landmarks[idx]
         block = (block + block.T) / 2.0  # DTW is symmetric; rounding-level asymmetry only
         np.fill_diagonal(block, 0.0)
-        mds = ClassicalMDS(self.n_components, n_spectrum=self.n_spectrum).fit(block)
+        if self.weighting == "uniform":
+            weights = np.full(len(idx), to_landmarks.shape[0] / len(idx))
+        else:
+            weights = landmark_weights(to_landmarks)
+        fitted = _weighted_block_mds(block, weights, self.n_components, self.n_spectrum)
         self.landmark_indices_ = idx
         self.landmark_distances_ = to_landmarks
-        self.landmark_points_ = mds.embedding_
-        self.eigenvalues_ = mds.eigenvalues_
-        self.spectrum_ = mds.spectrum_
-        self.bottom_spectrum_ = mds.bottom_spectrum_
-        self.weights_ = mds.weights_
-        self.negative_share_ = mds.negative_share_
-        self.n_clipped_ = mds.n_clipped_
-        self.mean_squared_ = np.square(block).mean(axis=0)
+        self.landmark_weights_ = weights
+        self.landmark_points_ = fitted.pop("embedding_")
+        for name, value in fitted.items():
+            setattr(self, name, value)
         self.embedding_ = self.transform_distances(to_landmarks)
         return self
 
@@ -372,7 +546,9 @@ class LandmarkMDS:
                 f"to_landmarks must be finite non-negative distances of shape (m, {big_l}); "
                 f"got shape {d.shape}."
             )
-        return triangulate(d, self.landmark_points_, self.eigenvalues_, self.mean_squared_)
+        return triangulate(
+            d, self.landmark_points_, self.eigenvalues_, self.mean_squared_, self.landmark_weights_
+        )
 
     def transform(self, sequences: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
         """Embed new trajectories into the fitted map (out of sample).

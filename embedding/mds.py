@@ -45,7 +45,14 @@ import scipy.linalg.blas
 import scipy.sparse.linalg
 from scipy.spatial.distance import pdist
 
-__all__ = ["N_SPECTRUM", "ClassicalMDS", "check_distance_matrix", "classical_mds", "double_centre"]
+__all__ = [
+    "N_SPECTRUM",
+    "ClassicalMDS",
+    "check_distance_matrix",
+    "classical_mds",
+    "double_centre",
+    "spectrum_summary",
+]
 
 SOLVERS = ("auto", "eigh", "eigsh")
 #: ``solver="auto"`` uses dense ``eigh`` up to this many points, ``eigsh`` above.
@@ -287,20 +294,39 @@ class ClassicalMDS:
         self.n_clipped_ = int(np.sum(self.eigenvalues_ <= 0))
         self.spectrum_ = top
         self.bottom_spectrum_ = bottom
-        pos = np.maximum(top, 0.0)
-        total = pos.sum()
-        self.weights_ = pos / total if total > 0 else np.zeros_like(pos)
-        if s is None:
-            self.negative_share_ = float("nan")
-        else:
-            ends = np.concatenate([top, bottom])
-            mass = float(np.abs(ends).sum())
-            self.negative_share_ = float(-ends[ends < 0].sum() / mass) if mass > 0 else 0.0
+        self.weights_, self.negative_share_ = spectrum_summary(top, None if s is None else bottom)
         return self
 
     def fit_transform(self, distances: npt.ArrayLike, y: Any = None) -> npt.NDArray[np.float64]:
         """Embed ``distances`` and return ``embedding_`` of shape (n, n_components)."""
         return self.fit(distances).embedding_
+
+
+def spectrum_summary(
+    top: npt.NDArray[np.float64], bottom: npt.NDArray[np.float64] | None
+) -> tuple[npt.NDArray[np.float64], float]:
+    """``weights_`` and ``negative_share_`` (module docstring) of the two ends of a spectrum.
+
+    Parameters
+    ----------
+    top : ndarray of shape (m,)
+        The largest eigenvalues, descending.
+    bottom : ndarray of shape (m',) or None
+        The most negative ones; None: not computed (``negative_share`` is NaN).
+
+    Returns
+    -------
+    weights : ndarray of shape (m,)
+    negative_share : float
+    """
+    pos = np.maximum(top, 0.0)
+    total = pos.sum()
+    weights = pos / total if total > 0 else np.zeros_like(pos)
+    if bottom is None:
+        return weights, float("nan")
+    ends = np.concatenate([top, bottom])
+    mass = float(np.abs(ends).sum())
+    return weights, float(-ends[ends < 0].sum() / mass) if mass > 0 else 0.0
 
 
 def classical_mds(

@@ -28,10 +28,12 @@ from smembed._checks import OneOf, check
 from smembed._timing import timed
 from smembed.embedding.distances import DISTANCES, GRADED, DistanceFn, trajectory_distances
 from smembed.embedding.landmark import (
+    DEFAULT_DRAWS,
     LANDMARK_ABOVE,
     LANDMARK_DISTANCES,
     LANDMARK_METHODS,
     LandmarkMDS,
+    _check_int,
 )
 from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
@@ -112,6 +114,10 @@ class EmbeddingReport:
     landmark_mds : LandmarkMDS or None
         The fitted landmark MDS: ``report.landmark_mds.transform(sequences)`` embeds new
         trajectories into this map (out of sample).
+    landmark_errors : list of float
+        Landmark MDS with more than one draw (``landmark_draws``): the Procrustes error of each
+        draw's landmarks alone, in draw order (``procrustes_error`` is the map from all of
+        them); their standard deviation is the ``landmark_spread`` measure. Empty otherwise.
     """
 
     method: str
@@ -133,6 +139,7 @@ class EmbeddingReport:
     mds: str = "classical"
     landmark_mds: LandmarkMDS | None = None
     measures: dict[str, float | None] = field(default_factory=dict)
+    landmark_errors: list[float] = field(default_factory=list)
 
     @property
     def n_points(self) -> int:
@@ -153,6 +160,11 @@ class EmbeddingReport:
     def aliased_share(self) -> float | None:
         """Share of pairs of distinct starts at distance 0."""
         return self.measures.get("aliased_share")
+
+    @property
+    def landmark_spread(self) -> float | None:
+        """Standard deviation of the landmark error over landmark draws (:data:`MEASURES`)."""
+        return self.measures.get("landmark_spread")
 
     @property
     def graded_error(self) -> float | None:
@@ -284,6 +296,11 @@ def _graded_error(m: MeasureInput) -> float | None:
     return float(procrustes(m.report.poses, mds.embedding_).error)
 
 
+def _landmark_spread(m: MeasureInput) -> float | None:
+    errors = m.report.landmark_errors
+    return float(np.std(errors, ddof=1)) if len(errors) > 1 else None
+
+
 #: The measures every report carries beside the paper's ``procrustes_error``, in column order.
 MEASURES: list[Measure] = [
     Measure(
@@ -311,6 +328,14 @@ MEASURES: list[Measure] = [
         "(embedding.distances.GRADED)",
         _graded_error,
     ),
+    Measure(
+        "landmark_spread",
+        "embedding/landmark_spread",
+        "landmark MDS only: standard deviation (ddof=1) of the Procrustes error of each landmark "
+        "draw alone (EmbeddingReport.landmark_errors); how far one draw's error can be from "
+        "another's",
+        _landmark_spread,
+    ),
 ]
 
 
@@ -333,6 +358,7 @@ def embed_distances(
     n_landmarks: int | None = None,
     landmark_method: str = "maxmin",
     seed: int | None = None,
+    landmark_draws: int = 1,
 ) -> EmbeddingReport:
     """Classical (or landmark) MDS of ``distances`` and its Procrustes error against ``poses``.
 
@@ -360,6 +386,8 @@ def embed_distances(
         computing the matrix). Named ``mds``, not ``method``, because ``method`` is the label.
     n_landmarks, landmark_method, seed
         Of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
+    landmark_draws : int, default=1
+        ``n_draws`` of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
 
     Returns
     -------
@@ -381,6 +409,7 @@ def embed_distances(
             landmark_method=landmark_method,
             n_spectrum=n_spectrum,
             seed=seed,
+            n_draws=landmark_draws,
         ).fit_distances(d)
     else:
         fitted = ClassicalMDS(n_components, n_spectrum=n_spectrum, solver=solver).fit(d)
@@ -433,6 +462,9 @@ def _report(
     fit = procrustes(poses, fitted.embedding_)
     timings["procrustes"] = time.perf_counter() - t0
     landmark = fitted if isinstance(fitted, LandmarkMDS) else None
+    errors = []
+    if landmark is not None and len(landmark.draw_embeddings_) > 1:
+        errors = [float(procrustes(poses, e).error) for e in landmark.draw_embeddings_]
     report = EmbeddingReport(
         method=method,
         points=fitted.embedding_,
@@ -446,6 +478,7 @@ def _report(
         warnings=warnings,
         mds="classical" if landmark is None else "landmark",
         landmark_mds=landmark,
+        landmark_errors=errors,
     )
     report.measures = compute_measures(
         MeasureInput(report, None, None, method, n_components, "auto", None)
@@ -466,6 +499,7 @@ def embed_sequences(
     seed: int | None = None,
     timings: dict[str, float] | None = None,
     warnings: list[str] | None = None,
+    landmark_draws: int = 1,
 ) -> EmbeddingReport:
     """Landmark MDS of trajectories: distances to the landmarks only, then Procrustes.
 
@@ -482,6 +516,9 @@ def embed_sequences(
     timings, warnings : optional
         Filled in (``distances``: landmark choice and the ``n x L`` DTW; ``mds``: the landmark
         block's MDS and the triangulation; ``procrustes``) and stored in the report.
+    landmark_draws : int, default=1
+        ``n_draws`` of :class:`embedding.landmark.LandmarkMDS`; with more than one the report's
+        ``landmark_errors`` holds each draw's error.
 
     Returns
     -------
@@ -498,6 +535,7 @@ def embed_sequences(
         distance=distance,
         n_spectrum=n_spectrum,
         seed=seed,
+        n_draws=landmark_draws,
     )
     t0 = time.perf_counter()
     lmds.fit(sequences)
@@ -592,6 +630,7 @@ def evaluate(
     n_landmarks: int | None = None,
     landmark_method: str = "maxmin",
     graded: str | DistanceFn | None = GRADED,
+    landmark_draws: int = DEFAULT_DRAWS,
 ) -> EmbeddingReport:
     """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
 
@@ -637,12 +676,18 @@ def evaluate(
         :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts when it applies, else
         ``"full"``; the report's ``mds`` and a line of its ``warnings`` say which ran.
     n_landmarks : int, optional
-        Landmarks ``L``, in ``[n_components + 1, n]``; default
+        Landmarks ``L`` per draw, in ``[n_components + 1, n]``; default
         ``min(DEFAULT_N_LANDMARKS, n)`` (200).
     landmark_method : {"maxmin", "random"}, default="maxmin"
         How landmarks are chosen (seeded by ``seed``).
     graded : str or callable or None, default=embedding.distances.GRADED
         Distance of the ``graded_error`` measure (None: not computed; landmark MDS has none).
+    landmark_draws : int, default=3
+        Landmark MDS only: draws of ``n_landmarks`` landmarks (:class:`embedding.landmark.
+        LandmarkMDS`, ``n_draws``). The map uses every draw's landmarks; each draw alone gives
+        one error (``landmark_errors``) and their spread (the ``landmark_spread`` measure) says
+        how much one draw's error can be trusted. 1: one draw, no spread, a third of the
+        distances.
 
     Returns
     -------
@@ -669,6 +714,8 @@ def evaluate(
         _check_distance(graded, "graded")
     check("aggregate", aggregate, OneOf(AGGREGATES))
     landmark_ok = _check_method(method, landmark_method, distance, aggregate, n_samples)
+    if method != "full":
+        _check_int("landmark_draws", landmark_draws, 1)
     timings: dict[str, float] = {}
     trajs = _rollout_head(
         policy, env, starts, timings, n_components, n_samples=n_samples,
@@ -690,6 +737,7 @@ def evaluate(
             seed=seed,
             timings=timings,
             warnings=warnings,
+            landmark_draws=landmark_draws,
         )
         _say_landmarks(report, auto, landmark_method)
         lm_reached = np.asarray(used.reached.all(axis=1), dtype=bool)
@@ -749,11 +797,19 @@ def _check_method(
 def _say_landmarks(report: EmbeddingReport, auto: bool, landmark_method: str) -> None:
     """Add the line that says the report is landmark MDS, and why."""
     why = f"method='auto' above {LANDMARK_ABOVE} starts" if auto else "method='landmark'"
-    big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
-    report.warnings.append(
-        f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks of "
+    lmds = report.landmark_mds
+    assert lmds is not None
+    big_l = len(lmds.landmark_indices_)
+    draws = lmds.draw_landmarks_
+    of = f" ({len(draws)} draws of {len(draws[0])})" if len(draws) > 1 else ""
+    line = (
+        f"landmark MDS ({why}): distances to {big_l} {landmark_method} landmarks{of} of "
         f"{report.n_points} starts, not all pairs; the scree is the landmarks'."
     )
+    if report.landmark_errors:
+        each = ", ".join(f"{e:.4f}" for e in report.landmark_errors)
+        line += f" Error of each draw alone: {each} (sd {report.landmark_spread:.4f})."
+    report.warnings.append(line)
 
 
 def _finish(

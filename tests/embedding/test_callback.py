@@ -232,6 +232,9 @@ def test_csv_and_tensorboard_carry_every_measure_and_max_steps_caps_rollouts(tmp
     assert float(rows[-1]["coverage"]) < 1
     for m in MEASURES:
         assert m.name in rows[0], m.name
+        if m.name == "landmark_spread":  # the full method (40 starts) has no landmark draws
+            assert all(r[m.name] == "" for r in rows)
+            continue
         _, scalars = _read_scalars(tmp_path / "tb" / "run_1", m.tag)
         logged = [float(r[m.name]) for r in rows if r[m.name] != ""]  # None: not computable
         assert len(logged) >= 2, m.name
@@ -252,3 +255,5 @@ def test_landmark_checkpoints_above_the_threshold(tmp_path, monkeypatch):
     report = cb.checkpoint()
     assert report.mds == "landmark"
     assert "landmark MDS (method='auto' above 40 starts)" in cb.history[-1]["warnings"]
+    assert report.landmark_spread is not None and len(report.landmark_errors) == 3
+    assert cb.history[-1]["landmark_spread"] == pytest.approx(report.landmark_spread)

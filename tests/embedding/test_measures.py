@@ -77,7 +77,11 @@ def test_every_measure_is_logged_under_its_tag(open_env):
     logged = report.to_dict()
     for m in MEASURES:
         assert m.tag.split("/")[0] in ("embedding", "policy")
-        assert logged[m.tag] == report.measures[m.name]
+        if report.measures[m.name] is None:  # landmark_spread: the full method has none
+            assert m.tag not in logged
+        else:
+            assert logged[m.tag] == report.measures[m.name]
+    assert report.landmark_spread is None
     assert 0 < report.coverage < 1 and report.error_reached is not None
 
 
