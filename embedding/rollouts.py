@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed._checks import Int, check
+from smembed.embedding._threads import torch_threads
 from smembed.embedding.protocol import Policy, check_sensorimotor_env, motor_of
 
 __all__ = ["RandomPolicy", "Trajectories", "resolve_max_steps", "rollout"]
@@ -392,6 +393,11 @@ class _Batched:
         pass
 
 
+#: Threads torch may use for the policy's forward passes during a rollout (restored after;
+#: :mod:`embedding._threads` says why one).
+ROLLOUT_TORCH_THREADS = 1
+
+
 @dataclass
 class _Steps:
     """What the step loop recorded: per step, which trajectories moved, how, and where to."""
@@ -601,5 +607,6 @@ def rollout(
         envs = _Batched(base, every)
     else:
         envs = _Copies(env, every, rng.integers(0, 2**63 - 1, size=len(every)))
-    steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
+    with torch_threads(ROLLOUT_TORCH_THREADS):
+        steps, sums = _step_loop(policy, envs, cap, gamma, deterministic)
     return _assemble(steps, envs, env, base, shape, sums, gamma)

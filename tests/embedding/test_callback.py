@@ -79,9 +79,12 @@ def test_ppo_with_subproc_training_env(tmp_path):
     finally:
         train_env.close()
     steps = [r["timesteps"] for r in cb.history]
-    # PPO updates after its last rollout, so the saved model is measured once more at the end
-    assert steps == [0, 64, 128, 192, 256, 256]
-    assert len(_csv_rows(tmp_path / "embedding.csv")) == 6
+    # PPO updates after its last rollout: the checkpoint due at 256 is taken after that update,
+    # once (one row per timestep), and it measures the saved model on the same starts
+    assert steps == [0, 64, 128, 192, 256]
+    assert len(_csv_rows(tmp_path / "embedding.csv")) == 5
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    assert cb.history[-1]["procrustes_error"] == final.procrustes_error
     assert all(r["n_points"] == 20 for r in cb.history)
 
 
@@ -136,8 +139,8 @@ def test_existing_csv_is_never_overwritten(tmp_path):
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1; got 0"),
-        ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1; got True"),
+        ({"eval_freq": 0}, ValueError, "eval_freq must be an int >= 1 or None; got 0"),
+        ({"eval_freq": True}, ValueError, "eval_freq must be an int >= 1 or None; got True"),
         (
             {"starts": [[0, 1]]},
             ValueError,
@@ -202,7 +205,7 @@ def test_final_model_of_off_policy_agent_is_measured(tmp_path):
     )
     model.learn(200, callback=cb)
     steps = [r["timesteps"] for r in cb.history]
-    assert steps == [0, 100, 200, 200]  # the last row: after DQN's final gradient step
+    assert steps == [0, 100, 200]  # the last row: after DQN's final gradient step, once
     final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
     last = cb.history[-1]
     assert (last["procrustes_error"], last["mean_length"]) == (
@@ -257,3 +260,54 @@ def test_landmark_checkpoints_above_the_threshold(tmp_path, monkeypatch):
     assert "landmark MDS (method='auto' above 40 starts)" in cb.history[-1]["warnings"]
     assert report.landmark_spread is not None and len(report.landmark_errors) == 3
     assert cb.history[-1]["landmark_spread"] == pytest.approx(report.landmark_spread)
+
+
+@pytest.mark.parametrize(
+    ("algo", "kwargs", "total", "eval_freq"),
+    [
+        ("A2C", {}, 200, 10),  # issue 20: two rows at the final timestep
+        ("PPO", {"n_steps": 64, "batch_size": 64, "n_epochs": 1}, 128, 32),
+        ("DQN", {"learning_starts": 20, "train_freq": 4}, 120, 40),
+        ("PPO", {"n_steps": 64, "batch_size": 64, "n_epochs": 1}, 100, 7),  # not a multiple
+    ],
+    ids=["a2c", "ppo", "dqn", "ppo-uneven"],
+)
+def test_one_row_per_timestep_and_the_last_is_the_final_policy(algo, kwargs, total, eval_freq):
+    import stable_baselines3
+
+    cls = getattr(stable_baselines3, algo)
+    model = cls("MlpPolicy", gym.make("GridWorld-v0"), seed=0, device="cpu", **kwargs)
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), eval_freq, n_eval_starts=10, log_figures=False, seed=0
+    )
+    model.learn(total, callback=cb)
+    steps = [r["timesteps"] for r in cb.history]
+    assert len(steps) == len(set(steps)) and steps == sorted(steps)
+    assert steps[-1] == model.num_timesteps
+    assert [r["checkpoint"] for r in cb.history] == list(range(len(steps)))
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    assert cb.history[-1]["procrustes_error"] == final.procrustes_error
+    assert cb.history[-1]["mean_length"] == final.mean_length
+
+
+def test_a_step_measured_before_its_policy_changed_is_replaced_not_repeated(tmp_path):
+    """A checkpoint taken, then the parameters change at the same step: one row, the new one."""
+    import torch
+
+    model = PPO("MlpPolicy", gym.make("GridWorld-v0"), n_steps=64, seed=0, device="cpu")
+    cb = SensorimotorEmbeddingCallback(
+        gym.make("GridWorld-v0"), n_eval_starts=10, log_path=tmp_path, log_figures=False, seed=0
+    )
+    model.set_logger(configure(str(tmp_path / "log"), ["csv"]))
+    cb.init_callback(model)
+    cb.checkpoint()
+    with torch.no_grad():
+        for p in model.policy.parameters():
+            p.add_(1.0)
+    cb._measure_final()
+    assert [r["timesteps"] for r in cb.history] == [0]
+    rows = _csv_rows(cb.csv_path)
+    final = evaluate(model, gym.make("GridWorld-v0"), cb.starts, **cb.eval_kwargs)
+    assert len(rows) == 1 and float(rows[0]["procrustes_error"]) == pytest.approx(
+        final.procrustes_error
+    )
