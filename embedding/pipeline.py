@@ -358,7 +358,7 @@ def embed_distances(
     n_landmarks: int | None = None,
     landmark_method: str = "maxmin",
     seed: int | None = None,
-    landmark_draws: int = 1,
+    landmark_draws: int = DEFAULT_DRAWS,
 ) -> EmbeddingReport:
     """Classical (or landmark) MDS of ``distances`` and its Procrustes error against ``poses``.
 
@@ -386,7 +386,7 @@ def embed_distances(
         computing the matrix). Named ``mds``, not ``method``, because ``method`` is the label.
     n_landmarks, landmark_method, seed
         Of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
-    landmark_draws : int, default=1
+    landmark_draws : int, default=3
         ``n_draws`` of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
 
     Returns
@@ -499,7 +499,7 @@ def embed_sequences(
     seed: int | None = None,
     timings: dict[str, float] | None = None,
     warnings: list[str] | None = None,
-    landmark_draws: int = 1,
+    landmark_draws: int = DEFAULT_DRAWS,
 ) -> EmbeddingReport:
     """Landmark MDS of trajectories: distances to the landmarks only, then Procrustes.
 
@@ -516,7 +516,7 @@ def embed_sequences(
     timings, warnings : optional
         Filled in (``distances``: landmark choice and the ``n x L`` DTW; ``mds``: the landmark
         block's MDS and the triangulation; ``procrustes``) and stored in the report.
-    landmark_draws : int, default=1
+    landmark_draws : int, default=3
         ``n_draws`` of :class:`embedding.landmark.LandmarkMDS`; with more than one the report's
         ``landmark_errors`` holds each draw's error.
 

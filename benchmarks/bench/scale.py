@@ -10,7 +10,14 @@ come from the on-disk cache and are warmed up before the clock starts):
   (every free cell a start, paths up to ``2 (side - 1)`` steps), the shortest-path policy (an
   oracle reading the env's distance table, named so);
 - **accuracy**: the eye case at ``accuracy_n`` starts: the full method's Procrustes error beside
-  landmark MDS's at each ``L`` of ``landmarks`` on the same trajectories.
+  landmark MDS's at each ``L`` of ``landmarks`` on the same trajectories;
+- **worlds**: worlds made up for this benchmark, on which no test asserts an accuracy and no
+  experiment runs
+  (:data:`WORLDS`: GridWorld layouts of 36-58 cells a side, open and with walls, under the
+  fixed-order shortest-path policy, and a RovingEye image of two hills and a ripple under the
+  gradient policy): the full method's error beside landmark MDS at its defaults (``L`` = 200 per
+  draw, three draws pooled) for ``world_seeds`` seeds of the landmark draw, the spread the
+  report carries (``landmark_spread``), and the unweighted one-draw landmark MDS it replaced.
 
 Stages timed (``time.perf_counter``, one run each: at these sizes a run takes seconds to
 minutes): ``env`` (building the env and its scene), ``starts`` (``evaluation_starts``),
@@ -62,10 +69,16 @@ class Config:
     #: seed of the image, the starts and the landmark choice
     seed: int = 0
     #: which cases to run
-    cases: list[str] = field(default_factory=lambda: ["eye", "grid", "accuracy"])
+    cases: list[str] = field(default_factory=lambda: ["eye", "grid", "accuracy", "worlds"])
+    #: worlds of the worlds case (names in WORLDS)
+    worlds: list[str] = field(default_factory=lambda: list(WORLDS))
+    #: seeds of the landmark draw per world
+    world_seeds: int = 3
+    #: shrink every GridWorld world to at most this many cells a side (None: their own size)
+    world_side: int | None = None
 
 
-CASES = ("eye", "grid", "accuracy")
+CASES = ("eye", "grid", "accuracy", "worlds")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -80,6 +93,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--full-limit-s", type=float, default=d.full_limit_s, help="full budget")
     parser.add_argument("--seed", type=int, default=d.seed, help="seed")
     parser.add_argument("--cases", nargs="+", choices=CASES, default=d.cases, help="cases")
+    parser.add_argument("--worlds", nargs="+", choices=list(WORLDS), default=d.worlds,
+                        help="worlds of the worlds case")  # fmt: skip
+    parser.add_argument("--world-seeds", type=int, default=d.world_seeds, help="draw seeds")
 
 
 def smooth_image(side: int, seed: int = 0) -> npt.NDArray[np.uint8]:
@@ -156,8 +172,19 @@ def _embed(
     report = embed_sequences(
         seqs, poses, method="bench", n_landmarks=n_landmarks, seed=seed, timings=timings
     )
-    big_l = len(report.landmark_mds.landmark_indices_)  # type: ignore[union-attr]
-    out: dict[str, Any] = {"landmark": {**timings, "error": report.procrustes_error, "L": big_l}}
+    lmds = report.landmark_mds
+    assert lmds is not None
+    big_l = len(lmds.landmark_indices_)
+    out: dict[str, Any] = {
+        "landmark": {
+            **timings,
+            "error": report.procrustes_error,
+            "L": len(lmds.draw_landmarks_[0]),
+            "all_L": big_l,
+            "draws": len(lmds.draw_landmarks_),
+            "spread": report.landmark_spread,
+        }
+    }
     n = len(seqs)
     predicted = timings["distances"] * n / (2 * big_l)
     gib = 3 * n * n * 8 / 2**30  # the matrix, its square and the centred copy
@@ -260,14 +287,180 @@ def run_accuracy(config: Config) -> dict[str, Any]:
             seed=config.seed,
             timings=timings,
         )
-        rows.append({"L": big_l, "error": rep.procrustes_error, **timings})
+        lmds = rep.landmark_mds
+        assert lmds is not None
+        all_l = len(lmds.landmark_indices_)
+        rows.append(
+            {"L": big_l, "all_L": all_l, "error": rep.procrustes_error,
+             "spread": rep.landmark_spread, **timings}
+        )  # fmt: skip
     return {"full": full, "rows": rows, "n": len(seqs), "default_L": DEFAULT_N_LANDMARKS}
+
+
+# -- held-out worlds (made up here; no test asserts their accuracy) ----------------------------
+
+
+def _blank(rows: int, cols: int) -> list[list[str]]:
+    return [["."] * cols for _ in range(rows)]
+
+
+def _rows(grid: list[list[str]]) -> list[str]:
+    return ["".join(row) for row in grid]
+
+
+def rooms_layout(side: int = 44) -> list[str]:
+    """Make four rooms (walls through the middle, one door in each), the goal near a corner."""
+    g, m = _blank(side, side), side // 2
+    for i in range(side):
+        g[i][m] = g[m][i] = "#"
+    for r, c in [(m // 2 - 1, m), (m + m // 2, m), (m, m // 3), (m, m + 2 * m // 3)]:
+        g[r][c] = "."
+    g[side - 4][side - 4] = "G"
+    return _rows(g)
+
+
+def serpent_layout(side: int = 58) -> list[str]:
+    """Make ``0.62 side`` rows x ``side`` columns, walls from alternate sides: a winding path."""
+    rows = max(6, round(0.62 * side))
+    g = _blank(rows, side)
+    gap = max(2, rows // 6)
+    for k, c in enumerate(range(max(2, side // 6), side - 4, max(3, side // 6 + 1))):
+        for r in range(rows - gap) if k % 2 == 0 else range(gap, rows):
+            g[r][c] = "#"
+    g[rows - 1][side - 1] = "G"
+    return _rows(g)
+
+
+def pillars_layout(side: int = 50) -> list[str]:
+    """Make square blocks of 1-3 cells (40 at side 50) at seeded random places, goal off centre."""
+    g = _blank(side, side)
+    rng = np.random.default_rng(7)
+    for _ in range(round(40 * (side / 50) ** 2)):
+        r, c = rng.integers(2, max(3, side - 4), size=2)
+        size = int(rng.integers(1, 4))
+        for rr in range(r, min(r + size, side)):
+            for cc in range(c, min(c + size, side)):
+                g[rr][cc] = "#"
+    g[side // 4][int(0.62 * side)] = "G"
+    return _rows(g)
+
+
+def bar_layout(side: int = 40) -> list[str]:
+    """Make an open square crossed by one wall (open at both ends), the goal above it."""
+    g = _blank(side, side)
+    for c in range(2, side - 3):
+        g[side // 2][c] = "#"
+    g[1][side - 2] = "G"
+    return _rows(g)
+
+
+def corner_layout(side: int = 50) -> list[str]:
+    """Make the issue's world: an open square, the goal in the top-left corner."""
+    return open_layout(side)
+
+
+def hills_image(side: int = 300) -> npt.NDArray[np.uint8]:
+    """Make two Gaussian hills of different heights and a faint ripple, ``side`` x ``side``."""
+    yy, xx = np.mgrid[0:side, 0:side].astype(np.float64)
+    img = np.zeros((side, side))
+    for cx, cy, width, height in [(0.35, 0.4, 0.25, 1.0), (0.7, 0.65, 0.18, 0.6)]:
+        r2 = (xx - cx * side) ** 2 + (yy - cy * side) ** 2
+        img += height * np.exp(-r2 / (2 * (width * side) ** 2))
+    img += 0.05 * np.sin(xx / (side * 17 / 300)) * np.cos(yy / (side * 23 / 300))
+    img = (img - img.min()) / (img.max() - img.min())
+    return np.rint(10 + 230 * img).astype(np.uint8)
+
+
+#: The worlds case's worlds: name -> (layout builder and its own side) or the image.
+WORLDS: dict[str, tuple[Callable[[int], Any], int]] = {
+    "open-corner-50": (corner_layout, 50),
+    "four-rooms-44": (rooms_layout, 44),
+    "serpent-36x58": (serpent_layout, 58),
+    "pillars-50": (pillars_layout, 50),
+    "bar-40": (bar_layout, 40),
+    "eye-hills-300": (hills_image, 300),
+}
+
+
+def world_trajectories(name: str, side: int | None, n_eye: int, seed: int) -> Any:
+    """Roll the world's policy out from its starts (every free cell; ``n_eye`` eye pixels).
+
+    ``side`` shrinks a GridWorld world (for tests); the image keeps its size.
+    """
+    import gymnasium as gym
+
+    from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+    from smembed.agents.scripted import GradientPolicy
+    from smembed.embedding import rollout
+    from smembed.envs.roving_eye import RovingEyeEnv
+
+    build, own = WORLDS[name]
+    size = own if side is None else min(side, own)
+    if name.startswith("eye"):  # its size is the number of starts, n_eye
+        env = RovingEyeEnv(image=build(own))
+        starts = env.evaluation_starts(n=n_eye, rng=np.random.default_rng(seed))
+        return rollout(GradientPolicy(env), env, starts, seed=seed)
+    layout = build(size)
+    cells = len(layout) * len(layout[0])
+    env = gym.make("GridWorld-v0", layout=layout, max_episode_steps=4 * cells)
+    return rollout(ShortestPathPolicy(env), env, env.unwrapped.evaluation_starts(), seed=seed)
+
+
+def run_worlds(config: Config) -> dict[str, Any]:
+    """Full method beside landmark MDS (defaults, and unweighted one-draw) on each world."""
+    from smembed.embedding import procrustes
+    from smembed.embedding.dtw import pairwise_dtw
+    from smembed.embedding.landmark import DEFAULT_N_LANDMARKS, LandmarkMDS
+    from smembed.embedding.mds import ClassicalMDS
+    from smembed.embedding.pipeline import embed_sequences
+
+    _warm_up()
+    out = []
+    for name in config.worlds:
+        trajs = world_trajectories(name, config.world_side, config.accuracy_n, config.seed)
+        seqs, poses = trajs.sequences(), trajs.starts
+        n = len(seqs)
+        t0 = time.perf_counter()
+        full = ClassicalMDS(2, n_spectrum=3).fit(pairwise_dtw(seqs))
+        full_s = time.perf_counter() - t0
+        full_error = float(procrustes(poses, full.embedding_).error)
+        draws = []
+        for seed in range(config.world_seeds):
+            t0 = time.perf_counter()
+            rep = embed_sequences(seqs, poses, method="bench", seed=seed)
+            seconds = time.perf_counter() - t0
+            big_l = min(DEFAULT_N_LANDMARKS, n)
+            old = LandmarkMDS(n_landmarks=big_l, seed=seed, weighting="uniform").fit(seqs)
+            draws.append(
+                {
+                    "error": rep.procrustes_error,
+                    "L": len(rep.landmark_mds.landmark_indices_),  # type: ignore[union-attr]
+                    "each": rep.landmark_errors,
+                    "spread": rep.landmark_spread,
+                    "seconds": seconds,
+                    "unweighted": float(procrustes(poses, old.embedding_).error),
+                }
+            )
+        spectrum = full.spectrum_
+        out.append(
+            {
+                "world": name,
+                "n": n,
+                "reached": float(trajs.reached.mean()),
+                "full": full_error,
+                "full_s": full_s,
+                "gap_23": float(spectrum[1] / spectrum[2]) if spectrum[2] > 0 else float("inf"),
+                "draws": draws,
+            }
+        )
+    return {"worlds": out, "seeds": config.world_seeds}
 
 
 RUNNERS: dict[str, Callable[[Config], dict[str, Any]]] = {
     "eye": run_eye,
     "grid": run_grid,
     "accuracy": run_accuracy,
+    "worlds": run_worlds,
 }
 
 
@@ -277,6 +470,12 @@ def _child(case: str, config: dict[str, Any]) -> dict[str, Any]:
 
 def check(config: Config) -> None:
     """Raise ``ValueError`` naming the sizes of ``config`` that cannot run."""
+    unknown = [w for w in config.worlds if w not in WORLDS]
+    if unknown or config.world_seeds < 1:
+        raise ValueError(
+            f"worlds must be names in {sorted(WORLDS)} and world_seeds >= 1; got "
+            f"worlds={config.worlds}, world_seeds={config.world_seeds}."
+        )
     if config.eye_n < 10 or config.accuracy_n < 10 or config.grid_side < 3:
         raise ValueError(
             "eye_n and accuracy_n must be >= 10 and grid_side >= 3; got "
@@ -309,6 +508,7 @@ def _stage_row(
     st = r["stages"]
     emb = lm["mds"]
     row = [name, str(r["n"]), f"{r['mean_length']:.1f}", str(lm["L"])]
+    row += [f"{lm['all_L']} ({lm['draws']} draws)"]
     row += [f"{st[k]:.1f}" for k in ("env", "starts", "rollout")]
     row += [f"{lm['distances']:.1f}", f"{emb:.2f}", f"{lm['procrustes']:.2f}"]
     row += [f"{r['total_s']:.1f}", f"{r['peak_gib']:.2f}", f"{lm['error']:.4f}"]
@@ -326,7 +526,8 @@ def _stage_row(
 def _print(results: dict[str, Any]) -> None:
     from smembed.benchmarks.common.tables import markdown_table
 
-    header = ["case", "n", "mean steps", "L", "env", "starts", "rollout", "distances"]
+    header = ["case", "n", "mean steps", "L", "landmarks", "env", "starts", "rollout"]
+    header += ["distances"]
     header += ["embedding", "procrustes", "total", "peak GiB", "landmark error", "full method"]
     header += ["under target"]
     rows = []
@@ -348,6 +549,8 @@ def _print(results: dict[str, Any]) -> None:
         )
     if "accuracy" in results:
         _print_accuracy(results["accuracy"])
+    if "worlds" in results:
+        _print_worlds(results["worlds"])
 
 
 def _print_accuracy(a: dict[str, Any]) -> None:
@@ -367,14 +570,55 @@ def _print_accuracy(a: dict[str, Any]) -> None:
         rows.append(
             [
                 f"{r['L']}{mark}",
+                str(r["all_L"]),
                 f"{r['error']:.4f}",
+                "" if r["spread"] is None else f"{r['spread']:.4f}",
                 f"{gap:+.4f}",
                 f"{r['distances'] + r['mds']:.2f}",
                 ok,
             ]
         )
-    header = ["L", "landmark error", "minus full", "seconds", "within 0.02"]
+    from smembed.embedding.landmark import DEFAULT_DRAWS
+
+    header = ["L", f"landmarks ({DEFAULT_DRAWS} draws)", "landmark error", "spread"]
+    header += ["minus full", "seconds"]
+    header += ["within 0.02"]
     print(markdown_table(header, rows, align=True))
+
+
+def _print_worlds(w: dict[str, Any]) -> None:
+    from smembed.benchmarks.common.tables import markdown_table
+
+    gap = TARGETS["accuracy_gap"]
+    seeds = w["seeds"]
+    print(
+        "\nheld-out worlds (made up for this benchmark; no test asserts their accuracy): "
+        "landmark MDS at its defaults (L = 200 per draw, 3 draws pooled) against the full "
+        f"method, {seeds} seeds of "
+        "the landmark draw; 'spread' is the report's landmark_spread (sd of the three draws' "
+        "errors, each draw alone); 'unweighted' is the one-draw landmark MDS of before "
+        "(de Silva & Tenenbaum, L = 200)"
+    )
+    header = ["world", "n", "full error", "lambda2/lambda3", "L (seed 0)", "landmark error"]
+    header += ["minus full", "spread", f"max abs minus full ({seeds} seeds)", f"within {gap}"]
+    header += ["unweighted: max abs minus full"]
+    rows, held = [], 0
+    for r in w["worlds"]:
+        first = r["draws"][0]
+        worst = max(abs(d["error"] - r["full"]) for d in r["draws"])
+        old = max(abs(d["unweighted"] - r["full"]) for d in r["draws"])
+        ok = worst <= gap
+        held += ok
+        spread = "" if first["spread"] is None else f"{first['spread']:.4f}"
+        rows.append(
+            [
+                r["world"], str(r["n"]), f"{r['full']:.4f}", f"{r['gap_23']:.2f}",
+                str(first["L"]), f"{first['error']:.4f}", f"{first['error'] - r['full']:+.4f}",
+                spread, f"{worst:.4f}", "yes" if ok else "NO", f"{old:.4f}",
+            ]
+        )  # fmt: skip
+    print(markdown_table(header, rows, align=True))
+    print(f"within {gap} at every seed: {held} of {len(rows)} worlds")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -391,6 +635,8 @@ def run(args: argparse.Namespace) -> int:
         full_limit_s=args.full_limit_s,
         seed=args.seed,
         cases=args.cases,
+        worlds=args.worlds,
+        world_seeds=args.world_seeds,
     )
     try:
         check(config)  # before the first line is printed

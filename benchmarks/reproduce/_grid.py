@@ -27,6 +27,8 @@ __all__ = [
     "percentile_in",
     "resolve_layout",
     "tie_distribution",
+    "tie_policies",
+    "ties_experiment",
     "train_lspi",
 ]
 
@@ -274,6 +276,32 @@ def tie_distribution(
             }
         )
     return rows
+
+
+#: Optimal policies drawn per layout and seed by ``smembed reproduce ties`` (:func:`tie_policies`).
+TIE_POLICIES_PER_SEED = 4
+
+
+def tie_policies(quick: bool) -> int:
+    """Optimal policies per layout and seed of the ties experiment (2 with ``--quick``)."""
+    return 2 if quick else TIE_POLICIES_PER_SEED
+
+
+def ties_experiment(
+    layout: str | Sequence[str], seeds: int, quick: bool, starts: npt.ArrayLike | None = None
+) -> list[dict[str, Any]]:
+    """Measure on one layout what ``smembed reproduce ties --seeds <seeds>`` measures there.
+
+    :func:`tie_policies` policies for each seed ``0 .. seeds - 1`` (:func:`tie_distribution`),
+    each row with its ``seed``; every free non-goal cell a start unless ``starts`` is given.
+    Figure 1 places its numbers in these rows, so it cites the very distribution
+    ``results/ties`` holds.
+    """
+    return [
+        {"seed": seed, **r}
+        for seed in range(seeds)
+        for r in tie_distribution(layout, starts, tie_policies(quick), seed)
+    ]
 
 
 def percentile_in(value: float, distribution: Sequence[float]) -> str:

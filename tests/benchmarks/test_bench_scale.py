@@ -1,3 +1,5 @@
+import re
+
 import pytest
 
 from smembed.benchmarks.bench import cold as bench_cold
@@ -7,11 +9,18 @@ from smembed.benchmarks.cli.readme import performance_block
 
 def test_tiny_scale_bench_runs_every_case_and_prints_the_tables(capsys):
     config = bench_scale.Config(
-        eye_n=40, image_side=70, grid_side=6, accuracy_n=40, landmarks=[5, 12], n_landmarks=10
+        eye_n=40,
+        image_side=70,
+        grid_side=6,
+        accuracy_n=40,
+        landmarks=[5, 12],
+        n_landmarks=10,
+        cases=["eye", "grid", "accuracy"],
     )
     results = bench_scale.main(config)
     eye, grid, acc = results["eye"], results["grid"], results["accuracy"]
-    assert eye["n"] == 40 and eye["landmark"]["L"] == 10
+    assert eye["n"] == 40 and eye["landmark"]["L"] == 10 and eye["landmark"]["draws"] == 3
+    assert 10 < eye["landmark"]["all_L"] <= 30  # three draws of 10, pooled
     assert grid["n"] == 35 and grid["reached"] == 1.0
     assert "error" in eye["full"] and "error" in grid["full"]  # small: the full method fits
     assert [r["L"] for r in acc["rows"]] == [5, 12]  # the default L = 200 exceeds n = 40
@@ -27,7 +36,8 @@ def test_readme_performance_block_copies_what_the_benches_printed(tmp_path, caps
     """The README's figures are cut from the printed tables, cell for cell."""
     assert performance_block(tmp_path).startswith("_Not recorded")
     config = bench_scale.Config(eye_n=30, image_side=60, grid_side=5, accuracy_n=30,
-                                landmarks=[8], n_landmarks=8)  # fmt: skip
+                                landmarks=[8], n_landmarks=8,
+                                cases=["eye", "grid", "accuracy"])  # fmt: skip
     print("machine: 7 CPUs (Made-up CPU); one run per case; seconds")
     bench_scale._print(bench_scale.main(config))
     (tmp_path / "bench").mkdir()
@@ -42,16 +52,42 @@ def test_readme_performance_block_copies_what_the_benches_printed(tmp_path, caps
     for case in ("RovingEye", "GridWorld"):
         row = next(line for line in printed if line.startswith(f"| {case} "))
         cells = [c.strip() for c in row.strip("|").split("|")]
-        n, total, peak, met = cells[1], cells[10], cells[11], cells[14]
+        n, total, peak, met = cells[1], cells[11], cells[12], cells[15]
         assert f"| {case}, L = 8 | {n} | {total} | {peak} | {met} |" in block
     assert "Targets: RovingEye < 120 s and < 4 GiB, GridWorld < 60 s" in block
     assert "Accuracy at" not in block  # the default L was not among the L run
     assert "ours 0.400 s, compiled only 8.000 s (ratio 20.0); under 1.5 s: yes." in block
 
 
+def test_worlds_case_prints_each_world_beside_the_full_method(capsys):
+    config = bench_scale.Config(
+        cases=["worlds"], worlds=["four-rooms-44", "eye-hills-300"], world_side=14,
+        accuracy_n=60, world_seeds=2,
+    )  # fmt: skip
+    worlds = bench_scale.main(config)["worlds"]
+    assert [w["world"] for w in worlds["worlds"]] == ["four-rooms-44", "eye-hills-300"]
+    rooms = worlds["worlds"][0]
+    assert rooms["n"] == 14 * 14 - (2 * 14 - 1) + 4 - 1  # cross, doors, goal
+    assert rooms["reached"] == 1.0
+    assert worlds["worlds"][1]["n"] == 60
+    for w in worlds["worlds"]:
+        assert len(w["draws"]) == 2
+        for d in w["draws"]:
+            assert len(d["each"]) == 3 and d["spread"] > 0  # three draws by default
+            assert 0 <= d["error"] <= 1 and 0 <= d["unweighted"] <= 1
+    bench_scale._print({"worlds": worlds})
+    out = capsys.readouterr().out
+    assert re.search(r"\| four-rooms-44 +\| 172 +\|", out)
+    assert re.search(r"\| eye-hills-300 +\| 60 +\|", out)
+    assert out.rstrip().endswith("worlds") and "within 0.02 at every seed:" in out
+
+
 def test_bad_sizes_are_named():
     with pytest.raises(ValueError, match="eye_n and accuracy_n must be >= 10"):
         bench_scale.main(bench_scale.Config(eye_n=3))
+    named = r"worlds must be names in \[.*\] and world_seeds >= 1; got worlds=\[.x.\]"
+    with pytest.raises(ValueError, match=named):
+        bench_scale.main(bench_scale.Config(worlds=["x"]))
 
 
 def test_readme_carries_the_checkpoint_bench_cell_for_cell(tmp_path, capsys):

@@ -110,6 +110,24 @@ def test_measures_and_ties_quick(tmp_path):
     assert {r["optimality"] for r in ties} == {"1.0"}
 
 
+def test_figure1_takes_its_tie_break_range_from_the_ties_experiment(tmp_path):
+    """One source: the rows Figure 1 cites are those ``reproduce ties`` writes for its layout."""
+    from smembed.benchmarks.reproduce import ReproduceConfig, run_experiment
+    from smembed.benchmarks.reproduce._grid import ties_experiment
+
+    config = ReproduceConfig(seeds=2, progress=False, layout="open", output=tmp_path)
+    run_experiment("ties", config)
+    written = _rows(tmp_path / "ties--open" / "ties.csv")
+    assert len(written) == 2 * 4  # four policies per seed
+    cited = ties_experiment(resolve_layout("open")[1], seeds=2, quick=False)
+    assert [(int(r["seed"]), int(r["policy"])) for r in written] == [
+        (r["seed"], r["policy"]) for r in cited
+    ]
+    for key in ("procrustes_error", "graded_error"):
+        assert [float(r[key]) for r in written] == pytest.approx([r[key] for r in cited])
+    assert len({r["procrustes_error"] for r in cited}) > 1  # the policies differ
+
+
 @pytest.mark.slow
 def test_measures_trainings_in_two_processes_give_the_same_checkpoints(tmp_path):
     """--jobs 2 trains the missing runs in spawned processes; the checkpoints do not change."""

@@ -108,10 +108,13 @@ def test_scree_verdict_leaves_out_what_is_true_by_construction():
     assert scree._verdict(beyond, 2).startswith("Held:")
 
 
-def _agg(method, score, error):
+def _agg(method, score, error, env="RovingEye-v0"):
     group = table1._group(method)
-    return {"method": method, "group": group, "env": "RovingEye-v0", "mean_score_mean": score,
+    return {"method": method, "group": group, "env": env, "mean_score_mean": score,
             "procrustes_error_mean": error}  # fmt: skip
+
+
+JUMP = "RovingEyeBallistic-v0"
 
 
 def test_table1_verdict_leaves_out_what_is_true_by_construction():
@@ -120,18 +123,48 @@ def test_table1_verdict_leaves_out_what_is_true_by_construction():
         _agg(_eye.GRADIENT, 0.4, 0.3),
         _agg(_eye.EPSILON, 0.5, 0.2),
         _agg(_eye.HAND_CODED, 0.6, 0.1),
-        _agg(_eye.BALLISTIC_FIT, 1.0, 0.0),
-        _agg(_eye.BALLISTIC_OTHER, 0.9, 0.15),
+        _agg(_eye.BALLISTIC_FIT, 1.0, 0.0, JUMP),
+        _agg(_eye.BALLISTIC_OTHER, 0.9, 0.15, JUMP),
     ]
     rows = [{**a, "seed": 0, "procrustes_error": a["procrustes_error_mean"]} for a in agg]
     verdict = table1._verdict(agg, rows, 1)
     # the generalising ballistic row is not the lowest: the by-construction 0 cannot rescue it
     assert "fit on other starts does not have the lowest (0.150; lowest in 0/1 seeds; lowest: " \
         "hand-coded (oracle))" in verdict  # fmt: skip
-    assert "Ordering held only partly" in verdict  # over the 4 scored paper methods
     assert "Left out as true by construction: ballistic (fit on these starts)" in verdict
     sets = table1._within_action_type(agg)
     assert all(_eye.BALLISTIC_FIT not in s["methods"] for s in sets)
+
+
+def _eye_agg(multi_errors, jump=((0.96, 0.26), (0.97, 0.11))):
+    """Gradient, epsilon, hand-coded, PPO 16 moves (scores rising) and the two jump methods."""
+    multi = [_eye.GRADIENT, _eye.EPSILON, _eye.HAND_CODED, "PPO (16 moves)"]
+    agg = [_agg(_eye.SENSOR_MDS, None, 0.5)]
+    agg += [
+        _agg(m, 0.4 + 0.05 * i, e) for i, (m, e) in enumerate(zip(multi, multi_errors, strict=True))
+    ]
+    agg += [_agg(_eye.BALLISTIC_OTHER, *jump[0], JUMP), _agg("PPO (ballistic)", *jump[1], JUMP)]
+    rows = [{**a, "seed": 0, "procrustes_error": a["procrustes_error_mean"]} for a in agg]
+    return table1._verdict(agg, rows, 1)
+
+
+def test_table1_judges_the_ordering_within_each_action_type_not_across_them():
+    # Errors fall with score among the multi-step methods and between the two jumps: held,
+    # although the ballistic error (0.26) is above the hand-coded one (0.10), so the mixed
+    # correlation over the paper's scored methods is -0.80 (the jump ranks first on score
+    # whatever its error).
+    verdict = _eye_agg([0.9, 0.7, 0.03, 0.2])
+    assert verdict.startswith("Ordering within each action type held only partly")
+    verdict = _eye_agg([0.9, 0.7, 0.1, 0.03])
+    assert verdict.startswith(
+        "Ordering within each action type held (multi-step (16 moves): "
+        "Spearman -1.00 over 4; one jump: PPO (ballistic) scores higher"
+    )
+    assert "Not evidence: the Spearman over the paper's scored methods (-0.80 over 4)" in verdict
+    # the same mixed correlation with the multi-step ordering reversed: now it did not hold
+    verdict = _eye_agg([0.03, 0.3, 0.7, 0.9], jump=((0.96, 0.11), (0.97, 0.26)))
+    assert verdict.startswith("Ordering within each action type did not hold")
+    assert "and has the higher error (0.260 vs 0.110)" in verdict
 
 
 def test_figure6_quick(tmp_path):

@@ -76,6 +76,9 @@ def test_figure1_quick(tmp_path):
     verdict = summary.split("**Here:** ", 1)[1].split("\n", 1)[0]
     assert verdict.startswith("held: the error at the last iteration is below the first for 1/1")
     assert f"{errors[0]:.3f} -> {errors[-1]:.3f}" in verdict
+    # the tie-break range is the ties experiment's (2 per seed with --quick), with its count
+    assert "Against the 2 optimal policies with random tie-breaks of `smembed reproduce ties " \
+        "--seeds 1` on this layout (2 per seed, seeds 0..0" in summary  # fmt: skip
 
 
 @pytest.mark.slow

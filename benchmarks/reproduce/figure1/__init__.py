@@ -27,7 +27,8 @@ from smembed.benchmarks.reproduce._grid import (
     make_env,
     percentile_in,
     resolve_layout,
-    tie_distribution,
+    tie_policies,
+    ties_experiment,
 )
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
 from smembed.embedding.figures import DPI, save_figure
@@ -40,8 +41,6 @@ QUANTITIES = (
     "procrustes_error", "coverage", "error_reached", "aliased_share", "graded_error",
     "optimality", "success_rate", "mean_length", "negative_share",
 )  # fmt: skip
-#: Optimal policies with random tie-breaks that place the final error (see ``ties``).
-N_TIE_POLICIES = 10
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
@@ -89,7 +88,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         q: carry_forward([[np.nan if r[q] is None else r[q] for r in h] for h in histories])
         for q in QUANTITIES
     }
-    ties = tie_distribution(rows_, starts, 3 if config.quick else N_TIE_POLICIES, 0)
+    # the ties experiment's own policies and starts (every free cell), as results/ties holds
+    ties = ties_experiment(rows_, config.seeds, config.quick, None if n_starts is None else starts)
     measured = curves["procrustes_error"][1]
     iterations = np.arange(measured.shape[1])
     for seed in range(config.seeds):
@@ -237,8 +237,10 @@ def _summary(
     tie_graded = [r["graded_error"] for r in ties]
     final_graded = float(np.nanmean(curves["graded_error"][0][:, -1]))
     place = (
-        f"Against {len(ties)} optimal policies with random tie-breaks on the same starts "
-        f"(`smembed reproduce ties`): their paper's error spans {min(tie_errors):.3f}-"
+        f"Against the {len(ties)} optimal policies with random tie-breaks of `smembed reproduce "
+        f"ties --seeds {n}` on this layout ({tie_policies(config.quick)} per seed, seeds 0..{n - 1}"
+        f"; the same policies and starts as its results): their paper's error spans "
+        f"{min(tie_errors):.3f}-"
         f"{max(tie_errors):.3f} (median {np.median(tie_errors):.3f}); LSPI's final error "
         f"{np.mean(last):.3f}: {percentile_in(float(np.mean(last)), tie_errors)}. Graded: "
         f"{min(tie_graded):.3f}-{max(tie_graded):.3f}; LSPI's final {final_graded:.3f}: "

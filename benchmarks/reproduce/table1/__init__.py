@@ -28,6 +28,9 @@ CLAIM = (
 )
 TAKES_IMAGE = True
 SHARED_WORK = EyeWork
+#: Method sets of the rank correlations (``table1_spearman.csv``); the verdict judges the
+#: ordering within ``MULTI_STEP`` and ``ONE_JUMP`` only (:func:`_verdict` says why).
+MIXED, MULTI_STEP, ONE_JUMP = "the paper's scored methods", "multi-step (16 moves)", "one jump"
 
 
 def _group(name: str) -> str:
@@ -138,31 +141,50 @@ def _figure(agg: list[dict[str, Any]], out: Path, world: str) -> str:
 
 
 def _verdict(agg: list[dict[str, Any]], rows: list[dict[str, Any]], n_seeds: int) -> str:
-    """Judge the claim's three parts over the rows that count (never ``BY_CONSTRUCTION``)."""
+    """Judge the claim from comparisons whose outcome was not fixed in advance.
+
+    The ordering is judged within each action type only (:func:`_within_action_type`): a jump
+    scores its final reward (about 0.96) and a 16-move trajectory ``0.9^(moves - 1)`` times it
+    (0.3-0.6), so across the two the one-jump method ranks first on score whatever its error,
+    and a rank correlation that mixes them (the paper's four scored methods) is reported but
+    is no evidence. Never ``BY_CONSTRUCTION`` rows.
+    """
     by = {a["method"]: a for a in agg}
     paper = [by[m] for m in _eye.PAPER_METHODS]
-    scored = [a for a in paper if a["mean_score_mean"] is not None]
-    rho, _ = spearman(
-        [a["mean_score_mean"] for a in scored], [a["procrustes_error_mean"] for a in scored]
-    )
     errors = {a["method"]: a["procrustes_error_mean"] for a in paper}
     worst, best = max(errors, key=errors.__getitem__), min(errors, key=errors.__getitem__)
-    if rho is None:
-        order = "undefined (constant scores or errors)"
+    sets = {w["set"]: w for w in _within_action_type(agg)}
+    multi, jump, mixed = sets[MULTI_STEP], sets[ONE_JUMP], sets[MIXED]
+    signs = []
+    if multi["spearman"] is not None:
+        signs.append(multi["spearman"])
+        multi_text = f"{MULTI_STEP}: Spearman {multi['spearman']:.2f} over {multi['n_methods']}"
     else:
-        over = (
-            f"Spearman {rho:.2f} between score and error over the paper's {len(scored)} "
-            "scored methods"
+        multi_text = f"{MULTI_STEP}: undefined over {multi['n_methods']}"
+    pair = [by[m] for m in jump["methods"].split("; ") if m]
+    if len(pair) == 2:
+        hi, lo = sorted(pair, key=lambda a: a["mean_score_mean"], reverse=True)
+        agrees = hi["procrustes_error_mean"] < lo["procrustes_error_mean"]
+        signs.append(-1.0 if agrees else 1.0)
+        jump_text = (
+            f"{ONE_JUMP}: {hi['method']} scores higher than {lo['method']} "
+            f"({hi['mean_score_mean']:.3f} vs {lo['mean_score_mean']:.3f}) and has the "
+            f"{'lower' if agrees else 'higher'} error ({hi['procrustes_error_mean']:.3f} vs "
+            f"{lo['procrustes_error_mean']:.3f})"
         )
-        if rho == -1.0:
-            order = f"held: error falls as score rises ({over})"
-        elif rho < 0:
-            order = f"held only partly ({over})"
-        else:
-            order = f"did not hold ({over})"
+    else:
+        jump_text = f"{ONE_JUMP}: {len(pair)} methods, no comparison"
+    if not signs:
+        order = "undefined"
+    elif all(v == -1.0 for v in signs):
+        order = "held"
+    elif any(v < 0 for v in signs):
+        order = "held only partly"
+    else:
+        order = "did not hold"
     ball = _eye.BALLISTIC_OTHER
     parts = [
-        f"Ordering {order}",
+        f"Ordering within each action type {order} ({multi_text}; {jump_text})",
         f"sensor MDS {'has' if worst == _eye.SENSOR_MDS else 'does not have'} the highest mean "
         f"error ({errors[_eye.SENSOR_MDS]:.3f}; highest in "
         f"{_per_seed_extreme(rows, _eye.SENSOR_MDS, max)}/{n_seeds} seeds)",
@@ -170,16 +192,14 @@ def _verdict(agg: list[dict[str, Any]], rows: list[dict[str, Any]], n_seeds: int
         f"the lowest ({errors[ball]:.3f}; lowest in {_per_seed_extreme(rows, ball, min)}/"
         f"{n_seeds} seeds; lowest: {best})",
     ]
-    extra = "; ".join(
-        f"{w['set']}: Spearman "
-        + ("undefined" if w["spearman"] is None else f"{w['spearman']:.2f}")
-        + f" over {w['n_methods']} methods"
-        for w in _within_action_type(agg)[1:3]
-    )
+    rho = mixed["spearman"]
+    mixed_text = "undefined" if rho is None else f"{rho:.2f}"
     return (
-        "; ".join(parts)
-        + f". With the extra methods, per action type: {extra}. Left out as true by "
-        f"construction: {', '.join(_eye.BY_CONSTRUCTION)}."
+        "; ".join(parts) + f". Not evidence: the Spearman over {mixed['set']} ({mixed_text} over "
+        f"{mixed['n_methods']}) mixes the two score scales (a jump scores its final reward, "
+        "about 0.96; a 16-move trajectory 0.9^(moves - 1) times it, 0.3-0.6), so the one-jump "
+        "method ranks first on score whatever its error. Left out as true by construction: "
+        f"{', '.join(_eye.BY_CONSTRUCTION)}."
     )
 
 
@@ -195,9 +215,9 @@ def _within_action_type(agg: list[dict[str, Any]]) -> list[dict[str, Any]]:
         if a["mean_score_mean"] is not None and a["method"] not in _eye.BY_CONSTRUCTION
     ]
     sets = {
-        "the paper's methods": [a for a in scored if a["method"] in _eye.PAPER_METHODS],
-        "multi-step (16 moves)": [a for a in scored if a["env"] == "RovingEye-v0"],
-        "one jump": [a for a in scored if a["env"] == "RovingEyeBallistic-v0"],
+        MIXED: [a for a in scored if a["method"] in _eye.PAPER_METHODS],
+        MULTI_STEP: [a for a in scored if a["env"] == "RovingEye-v0"],
+        ONE_JUMP: [a for a in scored if a["env"] == "RovingEyeBallistic-v0"],
         "all scored methods": scored,
     }
     out = []
@@ -294,7 +314,9 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
         "Scores of one-jump methods are the final reward (one action); success there means "
         "landing within goal_radius (5 px).",
         "Rank correlations are over the methods' mean score and mean error (`table1_spearman.csv`"
-        ", with the one over all scored methods, which mixes the two score scales).",
+        "). The ordering is judged within each action type only: across them the score scales "
+        "differ (final reward for a jump, discounted for 16 moves), so the mixed correlations "
+        "(the paper's scored methods, all scored methods) are listed there but are no evidence.",
         "`table1.csv`: one row per method (mean and sd over seeds); `table1_seeds.csv`: one row "
         "per method and seed.",
     ]

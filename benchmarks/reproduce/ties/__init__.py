@@ -21,7 +21,8 @@ from smembed.benchmarks.common.tables import markdown_table, write_csv
 from smembed.benchmarks.reproduce._grid import (
     LAYOUTS_COMPARED,
     resolve_layout,
-    tie_distribution,
+    tie_policies,
+    ties_experiment,
 )
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
 from smembed.embedding.figures import DPI, save_figure
@@ -38,8 +39,8 @@ CRITERION = (
 
 
 def n_policies(config: ReproduceConfig) -> int:
-    """Optimal policies drawn per layout and seed."""
-    return 2 if config.quick else 4
+    """Optimal policies drawn per layout and seed (``_grid.tie_policies``)."""
+    return tie_policies(config.quick)
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
@@ -48,10 +49,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     if config.quick and config.layout is None:
         specs = specs[:2]
     rows: list[dict[str, Any]] = []
-    tasks = [(resolve_layout(s), seed) for s in specs for seed in range(config.seeds)]
-    for (name, layout), seed in config.progress_bar(tasks, desc="ties (layouts x seeds)"):
-        for r in tie_distribution(layout, None, n_policies(config), seed):
-            rows.append({"layout": name, "seed": seed, **r})
+    for name, layout in config.progress_bar([resolve_layout(s) for s in specs], desc="ties"):
+        rows += [{"layout": name, **r} for r in ties_experiment(layout, config.seeds, config.quick)]
     write_csv(out / "ties.csv", rows)
     save_figure(_figure(rows), out / "ties.png", palette=True)
     return _summary(rows, config)
