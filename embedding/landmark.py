@@ -520,9 +520,14 @@ class LandmarkMDS:
         self.landmark_indices_ = idx
         self.landmark_distances_ = to_landmarks
         self.landmark_weights_ = weights
-        self.landmark_points_ = fitted.pop("embedding_")
-        for name, value in fitted.items():
-            setattr(self, name, value)
+        self.landmark_points_ = fitted["embedding_"]
+        self.eigenvalues_ = fitted["eigenvalues_"]
+        self.spectrum_ = fitted["spectrum_"]
+        self.bottom_spectrum_ = fitted["bottom_spectrum_"]
+        self.weights_ = fitted["weights_"]
+        self.negative_share_ = fitted["negative_share_"]
+        self.n_clipped_ = fitted["n_clipped_"]
+        self.mean_squared_ = fitted["mean_squared_"]
         self.embedding_ = self.transform_distances(to_landmarks)
         return self
 

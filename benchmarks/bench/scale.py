@@ -397,13 +397,14 @@ def world_trajectories(name: str, side: int | None, n_eye: int, seed: int) -> An
     build, own = WORLDS[name]
     size = own if side is None else min(side, own)
     if name.startswith("eye"):  # its size is the number of starts, n_eye
-        env = RovingEyeEnv(image=build(own))
-        starts = env.evaluation_starts(n=n_eye, rng=np.random.default_rng(seed))
-        return rollout(GradientPolicy(env), env, starts, seed=seed)
+        eye = RovingEyeEnv(image=build(own))
+        starts = eye.evaluation_starts(n=n_eye, rng=np.random.default_rng(seed))
+        return rollout(GradientPolicy(eye), eye, starts, seed=seed)
     layout = build(size)
     cells = len(layout) * len(layout[0])
     env = gym.make("GridWorld-v0", layout=layout, max_episode_steps=4 * cells)
-    return rollout(ShortestPathPolicy(env), env, env.unwrapped.evaluation_starts(), seed=seed)
+    starts = env.unwrapped.evaluation_starts()  # type: ignore[attr-defined]
+    return rollout(ShortestPathPolicy(env), env, starts, seed=seed)
 
 
 def run_worlds(config: Config) -> dict[str, Any]:
