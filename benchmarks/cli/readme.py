@@ -172,6 +172,21 @@ def performance_block(results: Path) -> str:
             f"L ({default['L'].split()[0]}), full method {full.group(1)}; within 0.02: "
             f"{default['within 0.02']}.",
         ]
+    worlds = re.search(r"^within 0\.02 at every seed: (\d+) of (\d+) worlds$", scale, re.M)
+    if worlds:
+        off = [r for r in _table_rows(scale) if "world" in r and r.get("within 0.02") == "NO"]
+        lines += [
+            "",
+            f"Landmark MDS against the full method on made-up worlds (3 seeds of the landmark "
+            f"draw each): within 0.02 at every seed on {worlds.group(1)} of {worlds.group(2)}"
+            + (
+                "; not on "
+                + ", ".join(f"{r['world']} (lambda2/lambda3 {r['lambda2/lambda3']})" for r in off)
+                if off
+                else ""
+            )
+            + ".",
+        ]
     extra = re.search(r"^first checkpoint's extra cost.*$", cold, re.M)
     if extra:
         lines += ["", f"Cold start (fresh install, empty numba cache): {extra.group(0)}."]

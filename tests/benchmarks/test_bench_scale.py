@@ -59,7 +59,7 @@ def test_readme_performance_block_copies_what_the_benches_printed(tmp_path, caps
     assert "ours 0.400 s, compiled only 8.000 s (ratio 20.0); under 1.5 s: yes." in block
 
 
-def test_worlds_case_prints_each_world_beside_the_full_method(capsys):
+def test_worlds_case_prints_each_world_beside_the_full_method(tmp_path, capsys):
     config = bench_scale.Config(
         cases=["worlds"], worlds=["four-rooms-44", "eye-hills-300"], world_side=14,
         accuracy_n=60, world_seeds=2,
@@ -77,6 +77,14 @@ def test_worlds_case_prints_each_world_beside_the_full_method(capsys):
             assert 0 <= d["error"] <= 1 and 0 <= d["unweighted"] <= 1
     bench_scale._print({"worlds": worlds})
     out = capsys.readouterr().out
+    held = re.search(r"within 0.02 at every seed: (\d) of 2 worlds", out)
+    assert held is not None
+    # the README's performance block carries the count (beside the timed cases' files)
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "scale.txt").write_text("machine: 2 CPUs (x); seconds\n" + out)
+    (tmp_path / "bench" / "cold.txt").write_text("")
+    block = performance_block(tmp_path)
+    assert f"within 0.02 at every seed on {held.group(1)} of 2" in block
     assert re.search(r"\| four-rooms-44 +\| 172 +\|", out)
     assert re.search(r"\| eye-hills-300 +\| 60 +\|", out)
     assert out.rstrip().endswith("worlds") and "within 0.02 at every seed:" in out
