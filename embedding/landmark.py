@@ -44,24 +44,25 @@ Why weights: measured, not assumed
 corner, 2,499 starts, fixed-order shortest-path policy) the full method's error is 0.386 and
 unweighted landmark MDS at L = 200 gave 0.435; over 8 seeds of the landmark draw its error minus
 the full one was +0.037 +- 0.059 (max 0.18) with max-min and +0.068 +- 0.076 with random
-landmarks. Its embedding is close to the full one (Procrustes disparity 0.004 between them) but
-that world's error is set by about 100 starts on the two border lines (their sequences are one
-move repeated, far from every other): the landmarks over-sample them (max-min picks extremes),
-unweighted triangulation counts each landmark once, and the border arms move. Triangulating with
-the full method's own landmark coordinates (an oracle) still gave +0.024 (max-min) and +0.15
-(random), so the triangulation, not the landmark block, was the error. Alternatives measured on
-the same matrix: pivot MDS (SVD of the centred ``n x L`` block) +0.34, because the DTW matrix's
-negative eigenvalues (the most negative is -2.1e5 against lambda_2 = 1.5e5) enter as large
-singular values; an unweighted Nystrom re-orthogonalisation +0.17 +- 0.11; stress majorisation
-(SMACOF) was not pursued, as it minimises a different objective from classical MDS and cannot
-agree with it by design. The Voronoi weights gave +0.005 +- 0.016 (max-min) and +0.003 +- 0.005
-(random) on that grid, and within 0.02 on the made-up worlds of ``smembed bench scale`` but one
-(where the unweighted method was off by up to 0.05-0.07; ``docs/scale.md`` has the run). One
-draw's error still varies with the draw (on the open grid, weighted, L = 200: sd 0.018 over 12
-draws, 3 of them off by more than 0.02), so :func:`embedding.evaluate` draws three times by
-default (``n_draws``): each draw alone gives the spread of the error it reports
-(``landmark_spread``), and the map uses the landmarks of all three (551 distinct on that grid,
-for the distances the three draws cost anyway): off by at most 0.012 over the same 12 seeds.
+landmarks. Its embedding is close to the full one (Procrustes disparity 0.014 +- 0.022 between
+them) but that world's error is set by about 100 starts on the two border lines (their sequences
+are one move repeated, far from every other): the landmarks over-sample them (max-min picks
+extremes), unweighted triangulation counts each landmark once, and the border arms move.
+Triangulating with the full method's own landmark coordinates (an oracle) still gave +0.065
+(max-min) and +0.12 (random), so the triangulation, not the landmark block, was the error.
+Alternatives measured on the same matrix: pivot MDS (SVD of the centred ``n x L`` block) +0.34,
+because the DTW matrix's negative eigenvalues (the most negative is -2.1e5 against lambda_2 =
+1.5e5) enter as large singular values; an unweighted Nystrom re-orthogonalisation +0.15 +- 0.11;
+stress majorisation (SMACOF) was not pursued, as it minimises a different objective from
+classical MDS and cannot agree with it by design. The Voronoi weights gave +0.005 +- 0.016
+(max-min) and +0.003 +- 0.005 (random) on that grid, and within 0.02 on the made-up worlds of
+``smembed bench scale`` but one (where the unweighted method was off by up to 0.05-0.07;
+``docs/scale.md`` has the run). One draw's error still varies with the draw (on the open grid,
+weighted, L = 200: sd 0.018 over 12 draws, 3 of them off by more than 0.02), so
+:func:`embedding.evaluate` draws three times by default (``n_draws``): each draw alone gives the
+spread of the error it reports (``landmark_spread``), and the map uses the landmarks of all
+three (551 distinct on that grid, for the distances the three draws cost anyway): off by at most
+0.012 over the same 12 seeds.
 
 Why this is written here: scikit-learn has classical (``ClassicalMDS``) and SMACOF MDS but no
 landmark MDS, and scipy has no MDS at all; a search of PyPI's package names and summaries (for
