@@ -294,7 +294,7 @@ def ties_experiment(
 
     :func:`tie_policies` policies for each seed ``0 .. seeds - 1`` (:func:`tie_distribution`),
     each row with its ``seed``; every free non-goal cell a start unless ``starts`` is given.
-    Figure 1 places its numbers in these rows, so it cites the very distribution
+    Figures 1 and 2 place their numbers in these rows, so they cite the very distribution
     ``results/ties`` holds.
     """
     return [

@@ -34,7 +34,8 @@ from smembed.benchmarks.reproduce._grid import (
     make_env,
     percentile_in,
     resolve_layout,
-    tie_distribution,
+    tie_policies,
+    ties_experiment,
     train_lspi,
 )
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
@@ -46,8 +47,6 @@ CLAIM = (
     "good two-dimensional map."
 )
 METHODS = ("sensorimotor 2-D", "Isomap 2-D", "Isomap 3-D")
-#: Optimal policies with random tie-breaks per layout that place the sensorimotor error.
-N_TIE_POLICIES = 10
 #: Residual variance is computed for 1 .. 6 dimensions; a method's dimension, declared before
 #: any run, is the first k after which one more dimension explains less than RV_GAIN more.
 DIMENSIONS = (1, 2, 3, 4, 5, 6)
@@ -108,11 +107,11 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
                     points.append(point)
     ties: dict[str, list[float]] = {}
     for name in config.progress_bar(layouts, desc="figure2 (tie-breaks)"):
-        env = make_env(layouts[name])
-        starts = evaluation_starts(env, n_starts, 0)
-        n_ties = 2 if config.quick else N_TIE_POLICIES
+        # the ties experiment's own policies and starts (every free cell), as results/ties holds
+        own = None if n_starts is None else evaluation_starts(make_env(layouts[name]), n_starts, 0)
         ties[name] = [
-            r["procrustes_error"] for r in tie_distribution(layouts[name], starts, n_ties, 0)
+            r["procrustes_error"]
+            for r in ties_experiment(layouts[name], config.seeds, config.quick, own)
         ]
     write_csv(out / "figure2.csv", rows)
     write_csv(out / "figure2_points.csv", points)
@@ -332,9 +331,11 @@ def _summary(
         f"fixed point in {sum(r['lspi_converged'] for r in sm_rows)} of {len(sm_rows)} runs; "
         f"its policy is optimal (SPL 1: every start on a shortest path) in {optimal} of "
         f"{len(sm_rows)}.",
-        f"The last column: the paper's error of {len(next(iter(ties.values())))} optimal policies "
-        "with random tie-breaks on the same starts (`smembed reproduce ties`) and where LSPI's "
-        "mean error sits among them. `corridors` (corridors joined at one end) has unique "
+        f"The last column: the paper's error of the {len(next(iter(ties.values())))} optimal "
+        f"policies with random tie-breaks of `smembed reproduce ties --seeds {config.seeds}` "
+        f"({tie_policies(config.quick)} per seed, seeds 0..{config.seeds - 1}; the same policies "
+        "and starts as its results) and where LSPI's mean error sits among them. `corridors` "
+        "(corridors joined at one end) has unique "
         "shortest paths: no ties, and DTW aliases every pair of starts whose paths differ only "
         "in run lengths.",
         "Every layout tried is reported; none was tuned or dropped. `open` and `open-center` "
