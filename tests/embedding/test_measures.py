@@ -77,7 +77,11 @@ def test_every_measure_is_logged_under_its_tag(open_env):
     logged = report.to_dict()
     for m in MEASURES:
         assert m.tag.split("/")[0] in ("embedding", "policy")
-        assert logged[m.tag] == report.measures[m.name]  # a KeyError if a measure were None
+        if report.measures[m.name] is None:  # landmark_spread: the full method has none
+            assert m.tag not in logged
+        else:
+            assert logged[m.tag] == report.measures[m.name]
+    assert report.landmark_spread is None
     # Every start in the left half (columns 0..4) reaches the goal, none in the right half.
     assert report.coverage == pytest.approx(np.mean(report.poses[:, 1] < 5))
     assert report.coverage == pytest.approx(49 / 99)

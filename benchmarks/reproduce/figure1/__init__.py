@@ -27,7 +27,8 @@ from smembed.benchmarks.reproduce._grid import (
     make_env,
     percentile_in,
     resolve_layout,
-    tie_distribution,
+    tie_policies,
+    ties_experiment,
 )
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, held_phrase
 from smembed.embedding.figures import DPI, save_figure
@@ -40,8 +41,6 @@ QUANTITIES = (
     "procrustes_error", "coverage", "error_reached", "aliased_share", "graded_error",
     "optimality", "success_rate", "mean_length", "negative_share",
 )  # fmt: skip
-#: Optimal policies with random tie-breaks that place the final error (see ``ties``).
-N_TIE_POLICIES = 10
 
 
 def run(config: ReproduceConfig, out: Path) -> Summary:
@@ -75,7 +74,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
         q: carry_forward([[np.nan if r[q] is None else r[q] for r in h] for h in histories])
         for q in QUANTITIES
     }
-    ties = tie_distribution(rows_, starts, 3 if config.quick else N_TIE_POLICIES, 0)
+    # the ties experiment's own policies and starts (every free cell), as results/ties holds
+    ties = ties_experiment(rows_, config.seeds, config.quick, None if n_starts is None else starts)
     measured = curves["procrustes_error"][1]
     iterations = np.arange(measured.shape[1])
     for seed in range(config.seeds):
@@ -192,7 +192,7 @@ def _summary(
         verdict=_verdict(err, measured, success, n, _reference_means(refs)),
         tables=[_iteration_table(curves, iterations, n), _reference_table(refs, err, success)],
         figures=["figure1.png"],
-        notes=[_ties_note(curves, ties), *_notes(converged_at, n_starts, layout)],
+        notes=[_ties_note(curves, ties, config), *_notes(converged_at, n_starts, layout)],
     )
 
 
@@ -279,15 +279,22 @@ def _reference_table(refs: list[dict[str, Any]], err: np.ndarray, success: np.nd
     )  # fmt: skip
 
 
-def _ties_note(curves: dict[str, Any], ties: list[dict[str, Any]]) -> str:
-    """Say where LSPI's final error and graded error sit among optimal random tie-breaks."""
+def _ties_note(curves: dict[str, Any], ties: list[dict[str, Any]], config: ReproduceConfig) -> str:
+    """Say where LSPI's final error and graded error sit among optimal random tie-breaks.
+
+    The policies and starts are the ties experiment's own (:func:`ties_experiment`), so the range
+    is the one ``results/ties`` holds for the same seeds.
+    """
+    n = config.seeds
     last = curves["procrustes_error"][0][:, -1]
     tie_errors = [r["procrustes_error"] for r in ties]
     tie_graded = [r["graded_error"] for r in ties]
     final_graded = float(np.nanmean(curves["graded_error"][0][:, -1]))
     return (
-        f"Against {len(ties)} optimal policies with random tie-breaks on the same starts "
-        f"(`smembed reproduce ties`): their paper's error spans {min(tie_errors):.3f}-"
+        f"Against the {len(ties)} optimal policies with random tie-breaks of `smembed reproduce "
+        f"ties --seeds {n}` on this layout ({tie_policies(config.quick)} per seed, seeds 0..{n - 1}"
+        f"; the same policies and starts as its results): their paper's error spans "
+        f"{min(tie_errors):.3f}-"
         f"{max(tie_errors):.3f} (median {np.median(tie_errors):.3f}); LSPI's final error "
         f"{np.mean(last):.3f}: {percentile_in(float(np.mean(last)), tie_errors)}. Graded: "
         f"{min(tie_graded):.3f}-{max(tie_graded):.3f}; LSPI's final {final_graded:.3f}: "
