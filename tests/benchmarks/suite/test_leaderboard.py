@@ -88,10 +88,12 @@ def write_folder(folder, rows, trials, suite_file=TINY_V1):
     from smembed.benchmarks.suite.integrity import checksum
     from smembed.benchmarks.suite.runner import write_trials
 
-    for tid, t in trials.items():  # what a finished trial records of its rows
+    # each trial records its rows' count and checksum, as a real run's trials.csv does
+    recorded = {}
+    for tid, t in trials.items():
         mine = [r for r in rows if r["trial"] == tid]
-        t.update(n_rows=len(mine), checksum=checksum(mine))
-    write_trials(folder, trials)
+        recorded[tid] = {"n_rows": len(mine), "checksum": checksum(mine), **t}
+    write_trials(folder, recorded)
     (folder / "run.json").write_text(json.dumps({"suite": "tiny-comp-v1", "planned": len(trials)}))
     return folder
 
