@@ -384,10 +384,8 @@ def embed_distances(
         ``"landmark"``: :class:`embedding.landmark.LandmarkMDS` on the matrix's landmark columns
         (cheaper MDS for a large matrix; :func:`evaluate` with ``method="landmark"`` also avoids
         computing the matrix). Named ``mds``, not ``method``, because ``method`` is the label.
-    n_landmarks, landmark_method, seed
-        Of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
-    landmark_draws : int, default=3
-        ``n_draws`` of the landmark MDS (:class:`embedding.landmark.LandmarkMDS`).
+    n_landmarks, landmark_method, seed, landmark_draws
+        Of :class:`embedding.landmark.LandmarkMDS` (``landmark_draws``, default 3: its ``n_draws``).
 
     Returns
     -------
@@ -398,11 +396,9 @@ def embed_distances(
     warnings = [] if warnings is None else warnings
     d = check_distance_matrix(distances)
     p = _check_poses(poses, d.shape[0])
+    landmarks = (n_landmarks, landmark_method, seed, landmark_draws)
     with timed(timings, "mds"):
-        fitted = _fit_mds(
-            d, mds, n_components, n_spectrum, solver, (n_landmarks, landmark_method, seed),
-            landmark_draws,
-        )  # fmt: skip
+        fitted = _fit_mds(d, mds, n_components, n_spectrum, solver, landmarks)
     warnings.extend(_distance_warnings(d))
     report = _report(fitted, p, method, n_components, timings, warnings)
     report.distances = d
@@ -416,14 +412,13 @@ def _fit_mds(
     n_components: int,
     n_spectrum: int,
     solver: str,
-    landmarks: tuple[int | None, str, int | None],
-    landmark_draws: int,
+    landmarks: tuple[int | None, str, int | None, int],
 ) -> ClassicalMDS | LandmarkMDS:
     """Fit :func:`embed_distances`'s ``mds`` to the distance matrix ``d``.
 
-    ``landmarks`` is ``(n_landmarks, landmark_method, seed)`` of the landmark MDS.
+    ``landmarks`` is ``(n_landmarks, landmark_method, seed, landmark_draws)`` of the landmark MDS.
     """
-    n_landmarks, landmark_method, seed = landmarks
+    n_landmarks, landmark_method, seed, landmark_draws = landmarks
     if mds not in MDS_METHODS:
         raise ValueError(f"mds must be one of {MDS_METHODS}; got {mds!r}.")
     if mds == "landmark":
@@ -559,17 +554,24 @@ def embed_sequences(
         seed=seed,
         n_draws=landmark_draws,
     )
-    t0 = time.perf_counter()
-    lmds.fit(sequences)
-    elapsed = time.perf_counter() - t0
-    timings["distances"] = timings.get("distances", 0.0) + lmds.fit_times_["distances"]
-    timings["mds"] = elapsed - lmds.fit_times_["distances"]
+    _fit_timed(lmds, sequences, timings)
     if not np.any(lmds.landmark_distances_ > 0):
         warnings.append(
             "all trajectories identical: every distance is 0, the embedding has no spread and "
             "procrustes_error is 1.0 by definition."
         )
     return _report(lmds, p, method, n_components, timings, warnings)
+
+
+def _fit_timed(
+    lmds: LandmarkMDS, sequences: list[npt.NDArray[np.float64]], timings: dict[str, float]
+) -> None:
+    """Fit ``lmds``; its distance seconds go to ``timings["distances"]``, the rest to ``"mds"``."""
+    t0 = time.perf_counter()
+    lmds.fit(sequences)
+    elapsed = time.perf_counter() - t0
+    timings["distances"] = timings.get("distances", 0.0) + lmds.fit_times_["distances"]
+    timings["mds"] = elapsed - lmds.fit_times_["distances"]
 
 
 def policy_quality(
@@ -671,29 +673,26 @@ def evaluate(
         ``"dtw-remaining"``; ``"goal-aligned"``) or a function from the sequences (each ending
         with a zero motor vector) to an ``(n, n)`` matrix
         (:func:`embedding.distances.trajectory_distances`).
-    n_components : int, default=2
-        Embedding dimension.
     aggregate : {"best", "mean"}, default="best"
         With ``n_samples > 1``: ``"best"`` embeds the highest-scoring sample of each start (the
         paper's epsilon-gradient), ``"mean"`` the average of the per-sample distance matrices.
-    n_spectrum, solver
-        Eigenvalues kept (10) and eigen-solver (``"auto"``) of MDS, as in :func:`embed_distances`.
+    n_components, n_spectrum, solver
+        Embedding dimension (2), eigenvalues kept (10) and eigen-solver (``"auto"``) of MDS, as
+        in :func:`embed_distances`.
     method : {"auto", "full", "landmark"}, default="auto"
         ``"full"``: the paper's all-pairs distances and classical MDS. ``"landmark"``: distances
         to landmarks only and landmark MDS (:class:`embedding.landmark.LandmarkMDS`; ``distance``
         ``"dtw"`` or ``"dtw-remaining"``, one sample or ``aggregate="best"``). ``"auto"``:
         ``"landmark"`` above :data:`embedding.landmark.LANDMARK_ABOVE` (3,000) starts where it
         applies, else ``"full"``; the report's ``mds`` and a line of its ``warnings`` say which.
-    n_landmarks, landmark_method : optional
-        Of the landmark MDS (default ``min(200, n)`` landmarks per draw, chosen by ``"maxmin"``).
     graded : str or callable or None, default=embedding.distances.GRADED
         Distance of the ``graded_error`` measure (None: not computed; landmark MDS has none).
-    landmark_draws : int, default=3
-        Landmark MDS only: draws of ``n_landmarks`` landmarks (:class:`embedding.landmark.
-        LandmarkMDS`, ``n_draws``). The map uses every draw's landmarks; each draw alone gives
-        one error (``landmark_errors``) and their spread (the ``landmark_spread`` measure) says
-        how much one draw's error can be trusted. 1: one draw, no spread, a third of the
-        distances.
+    n_landmarks, landmark_method, landmark_draws : optional
+        Of the landmark MDS: ``min(200, n)`` landmarks per draw, chosen by ``"maxmin"``, in 3
+        draws (``n_draws`` of :class:`embedding.landmark.LandmarkMDS`). The map uses every draw's
+        landmarks; each draw alone gives one error (``landmark_errors``) and their spread (the
+        ``landmark_spread`` measure) says how much one draw's error can be trusted. 1 draw: no
+        spread, a third of the distances.
 
     Returns
     -------
@@ -707,33 +706,61 @@ def evaluate(
     """
     t_start = time.perf_counter()
     spec = _Spec(distance, n_components, n_spectrum, solver, graded)
-    landmark_ok = _check_evaluate(env, spec, aggregate, method, landmark_method, n_samples)
-    if method != "full":
-        _check_int("landmark_draws", landmark_draws, 1)
+    landmarks = (n_landmarks, landmark_method, seed, landmark_draws)
+    landmark_ok = _check_evaluate(env, spec, aggregate, method, landmarks, n_samples)
     timings: dict[str, float] = {}
     trajs = _rollout_head(
         policy, env, starts, timings, n_components, n_samples=n_samples,
         deterministic=deterministic, max_steps=max_steps, seed=seed, n_starts=n_starts,
     )  # fmt: skip
-    auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
-    if method == "landmark" or auto:
-        landmarks = (n_landmarks, landmark_method, seed, auto, landmark_draws)
-        report, used = _embed_by_landmarks(trajs, spec, landmarks, timings)
-    else:
-        report, used = _embed_all_pairs(trajs, spec, aggregate, timings)
+    report, used = _embed(trajs, spec, method, landmark_ok, aggregate, landmarks, timings)
     return _finish(report, policy_quality(used, env), trajs, t_start)
 
 
 def _check_evaluate(
-    env: Any, spec: _Spec, aggregate: str, method: str, landmark_method: str, n_samples: int
+    env: Any,
+    spec: _Spec,
+    aggregate: str,
+    method: str,
+    landmarks: tuple[int | None, str, int | None, int],
+    n_samples: int,
 ) -> bool:
-    """Validate :func:`evaluate`'s arguments; return whether landmark MDS applies."""
+    """Validate :func:`evaluate`'s arguments; return whether landmark MDS applies.
+
+    ``landmarks`` is ``(n_landmarks, landmark_method, seed, landmark_draws)``.
+    """
+    _, landmark_method, _, landmark_draws = landmarks
     check_sensorimotor_env(env)
     _check_distance(spec.distance)
     if spec.graded is not None:
         _check_distance(spec.graded, "graded")
     check("aggregate", aggregate, OneOf(AGGREGATES))
-    return _check_method(method, landmark_method, spec.distance, aggregate, n_samples)
+    landmark_ok = _check_method(method, landmark_method, spec.distance, aggregate, n_samples)
+    if method != "full":
+        _check_int("landmark_draws", landmark_draws, 1)
+    return landmark_ok
+
+
+def _embed(
+    trajs: Trajectories,
+    spec: _Spec,
+    method: str,
+    landmark_ok: bool,
+    aggregate: str,
+    landmarks: tuple[int | None, str, int | None, int],
+    timings: dict[str, float],
+) -> tuple[EmbeddingReport, Trajectories]:
+    """:func:`evaluate`'s MDS (``method``; ``"auto"`` by size); the report and what it embeds.
+
+    ``landmarks`` is ``(n_landmarks, landmark_method, seed, landmark_draws)``.
+    """
+    auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
+    if method == "landmark" or auto:
+        n_landmarks, landmark_method, seed, draws = landmarks
+        return _embed_by_landmarks(
+            trajs, spec, (n_landmarks, landmark_method, seed, auto, draws), timings
+        )
+    return _embed_all_pairs(trajs, spec, aggregate, timings)
 
 
 @dataclass(frozen=True)
