@@ -437,6 +437,26 @@ def _steps(c: Cell, budget: int | None) -> str:
     return text + (f", {c.n - c.k} censored" if c.n > c.k else "")
 
 
+def _reference_rows(board: Board, e: str) -> list[list[str]]:
+    """Return the rows of experiment ``e``'s references (random, oracle, band) in its table."""
+    ms = board.measures
+    body = []
+    for ref in (RANDOM, ORACLE, BAND):
+        if (ref, e) not in board.refs:
+            continue
+        c = board.refs[(ref, e)]
+        ss = [s for s in board.scores if s["algo"] == ref and s["experiment"] == e]
+        if ref == BAND:
+            cols = [_pct(c.scores[m]) for m in ms] * 2
+        else:
+            cols = [_ms(c.scores[m]) for m in ms] * 2
+        body.append(
+            [ref, c.rate(), "-", *cols, _ms(c.quality),
+             *(_ms([s[f"final_{m}"] for s in ss]) for m in ms), *([""] * len(ms)), "reference"]
+        )  # fmt: skip
+    return body
+
+
 def experiment_tables(board: Board) -> str:
     """Return ``experiments.md``: per experiment, every cell and the band."""
     from smembed.benchmarks.common.tables import markdown_table
@@ -473,19 +493,7 @@ def experiment_tables(board: Board) -> str:
                  _ms(c.quality), *(_ms([s[f"final_{m}"] for s in ss]) for m in ms),
                  *(_ms([s[f"auc_{m}"] for s in ss]) for m in ms), against]
             )  # fmt: skip
-        for ref in (RANDOM, ORACLE, BAND):
-            if (ref, e) not in board.refs:
-                continue
-            c = board.refs[(ref, e)]
-            ss = [s for s in board.scores if s["algo"] == ref and s["experiment"] == e]
-            if ref == BAND:
-                cols = [_pct(c.scores[m]) for m in ms] * 2
-            else:
-                cols = [_ms(c.scores[m]) for m in ms] * 2
-            body.append(
-                [ref, c.rate(), "-", *cols, _ms(c.quality),
-                 *(_ms([s[f"final_{m}"] for s in ss]) for m in ms), *([""] * len(ms)), "reference"]
-            )  # fmt: skip
+        body.extend(_reference_rows(board, e))
         desc = f" ({exp.description})" if exp.description else ""
         rule = f"competent: {exp.quality} >= {exp.competence:g}"
         band = (

@@ -140,6 +140,17 @@ def _figure(agg: list[dict[str, Any]], out: Path, world: str) -> str:
     return name
 
 
+def _order(signs: list[float]) -> str:
+    """Say whether the ordering held, from one sign per action type (-1.0: it held there)."""
+    if not signs:
+        return "undefined"
+    if all(v == -1.0 for v in signs):
+        return "held"
+    if any(v < 0 for v in signs):
+        return "held only partly"
+    return "did not hold"
+
+
 def _verdict(agg: list[dict[str, Any]], rows: list[dict[str, Any]], n_seeds: int) -> str:
     """Judge the claim from comparisons whose outcome was not fixed in advance.
 
@@ -174,14 +185,7 @@ def _verdict(agg: list[dict[str, Any]], rows: list[dict[str, Any]], n_seeds: int
         )
     else:
         jump_text = f"{ONE_JUMP}: {len(pair)} methods, no comparison"
-    if not signs:
-        order = "undefined"
-    elif all(v == -1.0 for v in signs):
-        order = "held"
-    elif any(v < 0 for v in signs):
-        order = "held only partly"
-    else:
-        order = "did not hold"
+    order = _order(signs)
     ball = _eye.BALLISTIC_OTHER
     parts = [
         f"Ordering within each action type {order} ({multi_text}; {jump_text})",
