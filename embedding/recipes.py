@@ -246,14 +246,7 @@ def minigrid(
         Fewer than :data:`MIN_EVALUATION_STARTS` evaluation starts (cells x headings), or no
         goal square.
     """
-    try:
-        from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
-    except ImportError as e:  # the optional extra
-        raise ImportError(
-            f"{env_id} needs minigrid: pip install 'sensorimotor-embedding[minigrid]'"
-        ) from e
-    fixed = FixedLayout(gym.make(env_id, **kwargs), layout_seed, random_start)
-    inner: gym.Env[Any, Any] = ImgObsWrapper(FullyObsWrapper(fixed) if fully_observed else fixed)
+    fixed, inner = _minigrid_env(env_id, layout_seed, fully_observed, random_start, kwargs)
     goals = _goal_squares(fixed)
     if not goals:
         raise ValueError(f"env_id must be a MiniGrid env with a goal square; {env_id} has none.")
@@ -273,6 +266,25 @@ def minigrid(
         evaluation_starts=lambda n, rng: starts,
         is_success=on_goal,
     )
+
+
+def _minigrid_env(
+    env_id: str,
+    layout_seed: int,
+    fully_observed: bool,
+    random_start: bool,
+    kwargs: dict[str, Any],
+) -> tuple[FixedLayout, gym.Env[Any, Any]]:
+    """Make :func:`minigrid`'s fixed layout and the image-observation env around it."""
+    try:
+        from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
+    except ImportError as e:  # the optional extra
+        raise ImportError(
+            f"{env_id} needs minigrid: pip install 'sensorimotor-embedding[minigrid]'"
+        ) from e
+    fixed = FixedLayout(gym.make(env_id, **kwargs), layout_seed, random_start)
+    inner: gym.Env[Any, Any] = ImgObsWrapper(FullyObsWrapper(fixed) if fully_observed else fixed)
+    return fixed, inner
 
 
 def _goal_squares(fixed: Any) -> list[tuple[int, int]]:

@@ -347,6 +347,30 @@ def _verdict(agg: dict[str, Any], learners: list[str], poi: list[dict[str, Any]]
     return text + "."
 
 
+def _took(info: dict[str, Any]) -> str:
+    """Return the summary's `` (N min on machine)`` after the command (no minutes if unknown)."""
+    from smembed.benchmarks.common.machine import machine
+
+    wall = info.get("wall_time")
+    return (
+        f" ({wall / 60:.0f} min on {machine(model=False)})"
+        if wall
+        else f" (on {machine(model=False)})"
+    )
+
+
+def _partial(folder: Path, info: dict[str, Any]) -> list[str]:
+    """Return the summary's line saying how many planned trials finished, if not all did."""
+    finished = sum(1 for t in read_trials(folder).values() if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    if planned > finished:
+        return [
+            f"- **Partial run: {finished} of {planned} planned trials finished** (the plan goes "
+            "seed by seed); `--resume` with the same command finishes the others.",
+        ]
+    return []
+
+
 def _summary(
     folder: Path,
     suite: Suite,
@@ -357,7 +381,7 @@ def _summary(
     board: str,
     status: Any,
 ) -> Path:
-    from smembed.benchmarks.common.machine import machine, versions
+    from smembed.benchmarks.common.machine import versions
     from smembed.benchmarks.common.tables import markdown_table
 
     seeds = sorted({int(t["seed"]) for t in read_trials(folder).values()})
@@ -383,19 +407,8 @@ def _summary(
     for fig in ("iqm.png", "profiles.png", "heatmap.png"):
         lines += [f"![suite]({fig})", ""]  # relative to summary.md's own folder
     v = ", ".join(f"{k} {val}" for k, val in versions().items())
-    wall = info.get("wall_time")
-    took = (
-        f" ({wall / 60:.0f} min on {machine(model=False)})"
-        if wall
-        else f" (on {machine(model=False)})"
-    )
-    finished = sum(1 for t in read_trials(folder).values() if t["status"] != "failed")
-    planned = int(info.get("planned") or 0)
-    if planned > finished:
-        lines += [
-            f"- **Partial run: {finished} of {planned} planned trials finished** (the plan goes "
-            "seed by seed); `--resume` with the same command finishes the others.",
-        ]
+    took = _took(info)
+    lines += _partial(folder, info)
     lines += [
         "- IQM: interquartile mean over experiments x seeds; 95 % stratified bootstrap "
         "intervals (experiments are the strata); mean rank over the experiments each learner ran "
