@@ -253,20 +253,13 @@ def _per_seed_extreme(rows: list[dict[str, Any]], method: str, pick: Any) -> int
     return count
 
 
-def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
-    """Measure every method on every seed; write the CSVs, the figure and the table."""
-    work = EyeWork(config) if work is None else work
-    rows = _rows(config, work)
-    agg = _aggregate(rows)
-    write_csv(out / "table1.csv", agg)
-    write_csv(out / "table1_seeds.csv", rows)
-    write_csv(out / "table1_spearman.csv", _within_action_type(agg))
-    figure = _figure(agg, out, work.world)
+def _table(agg: list[dict[str, Any]], rows: list[dict[str, Any]]) -> str:
+    """Return Table I's markdown: per method of ``agg``, mean ± sd over the seeds' ``rows``."""
 
     def ms(method: str, key: str) -> str:
         return mean_sd([r[key] for r in rows if r["method"] == method])
 
-    table = markdown_table(
+    return markdown_table(
         [
             "method",
             "env",
@@ -287,6 +280,19 @@ def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summ
             for a in agg
         ],
     )
+
+
+def run(config: ReproduceConfig, out: Path, work: EyeWork | None = None) -> Summary:
+    """Measure every method on every seed; write the CSVs, the figure and the table."""
+    work = EyeWork(config) if work is None else work
+    rows = _rows(config, work)
+    agg = _aggregate(rows)
+    write_csv(out / "table1.csv", agg)
+    write_csv(out / "table1_seeds.csv", rows)
+    write_csv(out / "table1_spearman.csv", _within_action_type(agg))
+    figure = _figure(agg, out, work.world)
+
+    table = _table(agg, rows)
     b = work.budget
     budgets = {r["method"]: r["timesteps"] for r in rows if r["group"] == "SB3"}
     trained = ", ".join(f"{m}: {t:,} timesteps" for m, t in budgets.items())
