@@ -51,6 +51,8 @@ from typing import Any
 
 import numpy as np
 
+from smembed.benchmarks.common.timing import median_time
+
 #: Targets, declared before any run.
 TARGET_CHECKPOINT_RATIO = 2.0
 TARGET_TRAINING_OVERHEAD = 0.10
@@ -92,16 +94,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=d.seed, help="seed")
 
 
-def _median(fn: Any, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
 def _cells(seqs: list[Any]) -> float:
     lengths = np.array([len(s) for s in seqs], dtype=np.float64)
     return float((lengths.sum() ** 2 - (lengths**2).sum()) / 2)
@@ -116,8 +108,8 @@ def _kernel_speeds(seed: int, repeats: int) -> dict[str, float]:
     seqs = [rng.standard_normal((int(m), 2)) for m in rng.integers(10, 101, size=300)]
     cells = _cells(seqs)
     return {
-        "dtw": cells / _median(lambda: pairwise_dtw(seqs), repeats),
-        "erp": cells / _median(lambda: pairwise_erp(seqs), repeats),
+        "dtw": cells / median_time(lambda: pairwise_dtw(seqs), repeats),
+        "erp": cells / median_time(lambda: pairwise_erp(seqs), repeats),
     }
 
 
@@ -149,7 +141,7 @@ def _rollout_limit(model: Any, env: Any, trajs: Any, repeats: int) -> dict[str, 
     space.seed(0)
     actions = np.array([space.sample() for _ in range(len(starts))])
     elapsed = np.zeros(len(starts), dtype=np.int64)
-    per_call = _median(lambda: base.step_batch(poses, actions, elapsed), repeats)
+    per_call = median_time(lambda: base.step_batch(poses, actions, elapsed), repeats)
     steps_per_s = len(starts) / per_call
     lengths = trajs.lengths[:, 0]
     env_steps = int(lengths.sum())
@@ -162,7 +154,7 @@ def _rollout_limit(model: Any, env: Any, trajs: Any, repeats: int) -> dict[str, 
             for k in sizes:
                 model.predict(observations[:k], deterministic=True)
 
-    policy_s = _median(replay, repeats)
+    policy_s = median_time(replay, repeats)
     return {
         "env_steps": env_steps,
         "steps_per_s": steps_per_s,
@@ -181,8 +173,8 @@ def _mds_limit(d: Any, repeats: int) -> float:
     j = np.eye(n) - 1.0 / n
     b = -0.5 * j @ (d**2) @ j
     with one_blas_thread(n):  # the faster of one thread and the library's default
-        serial = _median(lambda: scipy.linalg.eigh(b), repeats)
-    return min(serial, _median(lambda: scipy.linalg.eigh(b), repeats))
+        serial = median_time(lambda: scipy.linalg.eigh(b), repeats)
+    return min(serial, median_time(lambda: scipy.linalg.eigh(b), repeats))
 
 
 def breakdown(env_id: str, config: Config, speeds: dict[str, float]) -> dict[str, Any]:
@@ -226,11 +218,11 @@ def _stages(
     n_mds = 2 + int(0 < reached.sum() < len(reached))  # paper's, graded, reached subset
     emb = ClassicalMDS(2).fit(d).embedding_
     ours = {
-        "rollout": _median(lambda: rollout(model, env, starts, seed=config.seed), r),
-        "DTW (paper's)": _median(lambda: trajectory_distances(seqs, "dtw"), r),
-        "ERP-cut (graded)": _median(lambda: DISTANCES["erp-cut"](seqs, reached), r),
-        "MDS": n_mds * _median(lambda: ClassicalMDS(2).fit(d), r),
-        "Procrustes": n_mds * _median(lambda: procrustes(starts, emb), r),
+        "rollout": median_time(lambda: rollout(model, env, starts, seed=config.seed), r),
+        "DTW (paper's)": median_time(lambda: trajectory_distances(seqs, "dtw"), r),
+        "ERP-cut (graded)": median_time(lambda: DISTANCES["erp-cut"](seqs, reached), r),
+        "MDS": n_mds * median_time(lambda: ClassicalMDS(2).fit(d), r),
+        "Procrustes": n_mds * median_time(lambda: procrustes(starts, emb), r),
     }
     rl = _rollout_limit(model, env, trajs, r)
     limit = {
@@ -238,9 +230,9 @@ def _stages(
         "DTW (paper's)": _cells(seqs) / speeds["dtw"],
         "ERP-cut (graded)": _cells(_cut_sequences(seqs, reached)) / speeds["erp"],
         "MDS": n_mds * _mds_limit(d, r),
-        "Procrustes": n_mds * _median(lambda: scipy_procrustes(starts, emb), r),
+        "Procrustes": n_mds * median_time(lambda: scipy_procrustes(starts, emb), r),
     }
-    full = _median(lambda: evaluate(model, env, starts, seed=config.seed), r)
+    full = median_time(lambda: evaluate(model, env, starts, seed=config.seed), r)
     ours["report (the rest of evaluate)"] = max(0.0, full - sum(ours.values()))
     limit["report (the rest of evaluate)"] = 0.0
     return ours, limit, rl
@@ -270,20 +262,20 @@ def _outputs(
         cp = Checkpoint(row, report, list(report.warnings), [row])
         csv_writer = CsvWriter(Path(folder) / "embedding.csv")
         tb = TensorBoardWriter(logger=logger)
-        ours["CSV row"] = _median(lambda: csv_writer.write(cp), r)
-        ours["TensorBoard"] = _median(lambda: tb.write(cp), r)
+        ours["CSV row"] = median_time(lambda: csv_writer.write(cp), r)
+        ours["TensorBoard"] = median_time(lambda: tb.write(cp), r)
         limit["CSV row"] = limit["TensorBoard"] = 0.0
         cb = SensorimotorEmbeddingCallback(env, log_figures=False, seed=config.seed)
         cb.init_callback(_Model(model, logger))
-        whole = _median(lambda: _fresh_checkpoint(cb), r)
+        whole = median_time(lambda: _fresh_checkpoint(cb), r)
         job = FigureJob(
             0, report.poses, report.aligned_points, report.weights, report.method,
             report.procrustes_error, [0], [report.procrustes_error], [0.0], "quality", folder,
         )  # fmt: skip
-        inline = _median(lambda: draw_checkpoint(job), r)
+        inline = median_time(lambda: draw_checkpoint(job), r)
         writer = FigureWriter(folder, 1, background=True, logger=logger)
         writer._draw(cp)  # starts the worker (not timed: once per run)
-        handover = _median(lambda: writer._draw(cp), r)
+        handover = median_time(lambda: writer._draw(cp), r)
         writer.close()
     return whole, inline, handover
 

@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, Experiment
+from smembed.benchmarks.train.untrained import Untrained
 
 Emit = Callable[[dict[str, Any]], None]
 
@@ -198,7 +199,7 @@ def _reference(spec: TrialSpec, emit: Emit) -> float:
         except TypeError:
             raise TrialSkipped(f"no oracle is known for {type(env.unwrapped).__name__}") from None
     cb = _callback(env, spec, starts)
-    cb.init_callback(_Measured(policy, Logger(None, [])))
+    cb.init_callback(Untrained(policy, Logger(None, [])))
     cb.checkpoint()
     emit(cb.history[-1])
     env.close()
@@ -233,28 +234,12 @@ def _band(spec: TrialSpec, emit: Emit) -> float:
     for k in range(spec.policies):
         policy, measured_env = _band_policy(env, spec.seed, k)
         cb = _callback(measured_env, spec, starts)
-        cb.init_callback(_Measured(policy, Logger(None, [])))
+        cb.init_callback(Untrained(policy, Logger(None, [])))
         cb.checkpoint()
         emit({**cb.history[-1], DRAW: k})
         total += float(cb.total_time)
     env.close()
     return total
-
-
-class _Measured:
-    """What the callback needs of a model, for a policy that is not trained."""
-
-    num_timesteps = 0
-
-    def __init__(self, policy: Any, logger: Any) -> None:
-        self.policy_ = policy
-        self.logger = logger
-
-    def get_env(self) -> None:
-        return None
-
-    def predict(self, *args: Any, **kwargs: Any) -> Any:
-        return self.policy_.predict(*args, **kwargs)
 
 
 def _learner(spec: TrialSpec, emit: Emit) -> float:

@@ -49,6 +49,7 @@ import numpy.typing as npt
 
 from smembed.benchmarks.common.tables import markdown_table, mean_sd, write_csv
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
+from smembed.benchmarks.train.untrained import Untrained
 from smembed.embedding.figures import DPI, save_figure
 
 ENV_ID = "SensorimotorPointMaze-UMaze-v3"
@@ -164,25 +165,9 @@ def _reference(env: Any, who: str, starts: npt.NDArray[np.float64], seed: int) -
         WaypointOraclePolicy(env) if who == "oracle" else RandomPolicy(env.action_space, seed=seed)
     )
     cb: Any = SensorimotorEmbeddingCallback(env, starts=starts, seed=seed, log_figures=False)
-    cb.init_callback(_Measured(policy, Logger(None, [])))
+    cb.init_callback(Untrained(policy, Logger(None, [])))
     cb.checkpoint()
     return cb.last_report
-
-
-class _Measured:
-    """What the callback needs of a model, for a policy that is not trained."""
-
-    num_timesteps = 0
-
-    def __init__(self, policy: Any, logger: Any) -> None:
-        self.policy_ = policy
-        self.logger = logger
-
-    def get_env(self) -> None:
-        return None
-
-    def predict(self, *args: Any, **kwargs: Any) -> Any:
-        return self.policy_.predict(*args, **kwargs)
 
 
 def _learner(
