@@ -32,7 +32,7 @@ skipped: no row is lost or written twice. Rows of a retried attempt replace thos
 that raised.
 
 SIGINT and SIGTERM (handlers installed once Ray is up, so Ray's own handler does not abort the
-process) stop the run: no new trial starts, the trials in flight are cancelled and their rows
+process) stop the run: no new trial starts, the trials in flight are dropped and their rows
 dropped (resume runs them again), the tables are written, Ray is shut down, the resume command
 is printed and the process exits 130 or 143 (``smembed train``'s contract).
 """
@@ -542,8 +542,9 @@ def _loop(
             progress.show(event)
     if stop.signum is not None:
         dropped = [spec.trial_id for spec, _ in pending.values()]
-        for ref in pending:
-            ray.cancel(ref, force=True)
+        # Not ray.cancel: force-cancelling a task that is just completing trips a check in
+        # Ray's core worker that aborts the driver (seen in CI); ray.shutdown() in _execute
+        # ends the local workers, and a cluster ends a finished driver's tasks itself.
         with contextlib.suppress(Exception):  # rows still on their way are not needed
             drain()
         table.drop(dropped)
