@@ -1,11 +1,13 @@
 """Check the import layers with import-linter: ``python scripts/lint_imports.py [VIEW_DIR]``.
 
 The repository keeps ``envs/ agents/ embedding/ benchmarks/ examples/`` at the top and installs
-them as ``smembed.*`` through a setuptools ``package-dir`` mapping, which hides the sub-packages
-from import-linter (it finds a package's modules by walking its folder). So this script builds a
-view of the installed layout (``VIEW_DIR/smembed/...``, default ``build/imports``: hard links
-where the file system allows, copies elsewhere), then runs ``lint-imports`` on it with the
-contracts of ``pyproject.toml``. Exit status: lint-imports' own (0 when every contract is kept).
+them as ``smembed.*`` through a setuptools ``package-dir`` mapping; ``smembed/`` holds a symbolic
+link to each of them, so that tools that find modules by walking folders (import-linter, mypy)
+see the installed layout, and a plain ``lint-imports`` at the root works. This script builds a
+copy of that layout (``VIEW_DIR/smembed/...``, default ``build/imports``: hard links where the
+file system allows, copies elsewhere) and runs ``lint-imports`` on it with the contracts of
+``pyproject.toml``, so that a test can add a forbidden import to the copy and see its contract
+break. Exit status: lint-imports' own (0 when every contract is kept).
 """
 
 from __future__ import annotations
@@ -17,7 +19,6 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("envs", "agents", "embedding", "benchmarks", "examples")
 
 
 def _copy(src: str, dst: str) -> None:
@@ -33,9 +34,8 @@ def build_view(view: Path, root: Path = ROOT) -> Path:
     if pkg.exists():
         shutil.rmtree(pkg)
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    # the links to the top-level folders are followed: the copy holds their files
     shutil.copytree(root / "smembed", pkg, ignore=ignore, copy_function=_copy)
-    for name in PACKAGES:
-        shutil.copytree(root / name, pkg / name, ignore=ignore, copy_function=_copy)
     return pkg
 
 
