@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.common.tables import markdown_table
-from smembed.benchmarks.common.timing import median_time
+from smembed.benchmarks.common.timing import median_time, plain_rate
 
 #: (label, env id, kwargs) of every environment the benchmark measures. Later envs add rows.
 CASES: list[tuple[str, str, dict[str, Any]]] = [
@@ -54,20 +54,11 @@ def steps_per_second(env_id: str, kwargs: dict[str, Any], steps: int, repeats: i
     from smembed import envs  # noqa: F401  (registers our ids)
 
     env = gym.make(env_id, **kwargs)
-    env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(steps)]
-    step, reset = env.step, env.reset
-
-    def run() -> None:
-        for a in actions:
-            _, _, terminated, truncated, _ = step(a)
-            if terminated or truncated:
-                reset()
-
-    t = median_time(run, repeats=repeats, warmup=1)
+    rate = plain_rate(env, steps, repeats, actions)
     env.close()
-    return steps / t
+    return rate
 
 
 def goal_timings(repeats: int) -> list[tuple[str, float]]:

@@ -40,14 +40,16 @@ def rollout_rate(policy: Any, env: Any, starts: Any, repeats: int = 5) -> tuple[
     return steps / t, steps
 
 
-def plain_rate(env: Any, steps: int, repeats: int = 5) -> float:
+def plain_rate(env: Any, steps: int, repeats: int = 5, actions: Any = None) -> float:
     """Median steps/s of ``env`` stepped ``steps`` times in a plain loop, resetting at episode ends.
 
-    The actions (uniform over the env's bounded ``Box``) are drawn before the clock starts.
+    The actions (default: uniform over the env's bounded ``Box``) are drawn before the clock
+    starts.
     """
-    space = env.action_space
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
+    if actions is None:
+        space = env.action_space
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
     env.reset(seed=0)
     step, reset = env.step, env.reset
 
