@@ -24,7 +24,7 @@ def test_the_default_suite_is_the_newest_shipped():
     from smembed.benchmarks.suite.definition import DEFAULT_SUITE
 
     shipped = sorted(DEFAULT_SUITE.parent.glob("geometry-v*.yml"))
-    assert V0 in shipped
+    assert V0.resolve() in [p.resolve() for p in shipped]  # smembed/ links to benchmarks/
     assert load_suite().version == max(load_suite(p).version for p in shipped)
 
 
