@@ -48,7 +48,7 @@ import shutil
 import socket
 import sys
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -220,6 +220,7 @@ def plan(config: RunConfig) -> list[TrialSpec]:
     else:
         key = "quick.algorithms" if config.quick else "algorithms"
         where = f"--suite {suite.path}: {key}"
+    check_envs(suite, exps)
     for a in algos:
         if a in REFERENCES:
             raise SuiteError(f"{where}: {a!r} is a reference, always run; name learners only.")
@@ -238,6 +239,29 @@ def plan(config: RunConfig) -> list[TrialSpec]:
                     TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints, n)
                 )
     return specs
+
+
+def check_envs(suite: Suite, experiments: Sequence[str]) -> None:
+    """Make each experiment's env once, here, before any trial starts.
+
+    An env a trial could not make (a missing extra such as ``maze``, a bad ``env_kwargs``) is a
+    :class:`SuiteError` naming the experiment, not one failed trial per seed and learner.
+    """
+    import gymnasium as gym
+
+    import smembed.envs  # noqa: F401  (registers the envs)
+    from smembed.embedding import recipes  # noqa: F401  (registers the recipes' ids)
+
+    for eid in experiments:
+        exp = suite.experiments[eid]
+        try:
+            gym.make(exp.env, **exp.env_kwargs).close()
+        except (ImportError, gym.error.Error, ValueError, TypeError) as e:
+            first = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise SuiteError(
+                f"--suite {suite.path}: experiments.{eid} cannot make {exp.env} here ({first}); "
+                "install what it names, or leave the experiment out with --experiments."
+            ) from e
 
 
 def check_address(address: str, timeout: float = 5.0) -> None:

@@ -178,6 +178,44 @@ def test_an_unknown_algorithm_of_a_suite_file_names_the_file_and_its_key(
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        (
+            "max_episode_steps: 30\n    starts: all",
+            "max_episode_steps: 30\n      obstacle_density: 2\n    starts: all",
+            r"experiments.grid/corridor cannot make GridWorld-v0 here \(.*obstacle_density",
+        ),
+        (
+            'env: GridWorld-v0\n    env_kwargs:\n      layout: ["G',
+            'env: NeedsAnExtra-v0\n    env_kwargs:\n      layout: ["G',
+            r"cannot make NeedsAnExtra-v0 here \(need the foo "
+            r"extra: pip install foo\); install what it names, or leave the experiment out",
+        ),
+    ],
+    ids=["env_kwargs", "missing-extra"],
+)
+def test_an_env_the_run_cannot_make_fails_before_anything_runs(
+    tmp_path, old, new, match, capsys, monkeypatch
+):
+    import gymnasium as gym
+
+    def needs_an_extra(**kwargs):
+        raise ImportError("need the foo extra: pip install foo")
+
+    monkeypatch.setitem(
+        gym.registry,
+        "NeedsAnExtra-v0",
+        gym.envs.registration.EnvSpec("NeedsAnExtra-v0", needs_an_extra),
+    )
+    bad = tmp_path / "bad.yml"
+    assert old in TINY.read_text()
+    bad.write_text(TINY.read_text().replace(old, new, 1))
+    out = tmp_path / "out"
+    _fails(["suite", "run", "--suite", str(bad), "-o", str(out)], match, capsys)
+    assert not out.exists()
+
+
 def test_folder_of_another_suite_version_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
@@ -419,13 +457,30 @@ def test_band_trial_rows_are_optimal_draws_keyed_apart_from_checkpoints():
     assert [s.budget for s in specs][3:] == [600, 300]
 
 
-def test_the_maze_suite_file_loads_and_is_not_the_default():
-    """geometry-maze-v1.yml (the maze extra) is an extra suite file in the v1 format."""
+def test_v2_is_v1_with_the_maze():
+    """geometry-v2 keeps every v1 experiment as it was and adds the PointMaze UMaze."""
     from smembed.benchmarks.suite.definition import DEFAULT_SUITE
 
-    path = Path(DEFAULT_SUITE).with_name("geometry-maze-v1.yml")
-    suite = load_suite(path)
-    exp = suite.experiments["maze/point-umaze"]
-    assert suite.version == 1 and exp.quality == "success_rate" and exp.competence == 0.9
-    assert set(suite.algorithms) == {"sac", "td3", "ppo"}
-    assert Path(DEFAULT_SUITE).name != path.name
+    v1 = load_suite(Path(DEFAULT_SUITE).with_name("geometry-v1.yml"))
+    v2 = load_suite(Path(DEFAULT_SUITE).with_name("geometry-v2.yml"))
+    assert (v1.seeds, v1.checkpoints, v1.measures, v1.band) == (
+        v2.seeds, v2.checkpoints, v2.measures, v2.band
+    )  # fmt: skip
+    for eid, exp in v1.experiments.items():
+        new = v2.experiments[eid]
+        assert (new.env, new.env_kwargs, new.starts, new.quality, new.competence) == (
+            exp.env, exp.env_kwargs, exp.starts, exp.quality, exp.competence
+        )  # fmt: skip
+        for algo in v1.algorithms:
+            assert v2.budget(eid, algo) == v1.budget(eid, algo), (eid, algo)
+            assert new.skip.get(algo) == exp.skip.get(algo), (eid, algo)
+    assert set(v2.experiments) - set(v1.experiments) == {"maze/point-umaze"}
+    assert set(v2.algorithms) - set(v1.algorithms) == {"sac", "td3"}
+    maze = v2.experiments["maze/point-umaze"]
+    assert maze.quality == "success_rate" and maze.competence == 0.9
+    assert maze.env == "SensorimotorPointMaze-UMaze-v3"
+    # the off-policy learners run on the maze, and their skips elsewhere say why
+    assert "sac" not in maze.skip and "td3" not in maze.skip
+    for eid in ("eye/china-continuous", "eye/ballistic"):
+        assert "CPU budget" in v2.experiments[eid].skip["sac"]
+    assert v2.quick_experiments == v1.quick_experiments  # --quick needs no maze extra
