@@ -9,7 +9,7 @@ from gymnasium.envs.registration import register, registry
 from smembed.envs.grid_world import Action, GridWorldEnv
 from smembed.envs.layouts import LAYOUTS
 from smembed.envs.roving_eye import EyeAction, RovingEyeEnv, default_image, load_image
-from smembed.envs.wrappers import PoseObservation
+from smembed.envs.wrappers import PoseObservation, StepCost
 
 __all__ = [
     "LAYOUTS",
@@ -18,6 +18,7 @@ __all__ = [
     "GridWorldEnv",
     "PoseObservation",
     "RovingEyeEnv",
+    "StepCost",
     "default_image",
     "load_image",
 ]

@@ -16,6 +16,18 @@ RovingEye-v0:
   gamma: 0.9
   ent_coef: 0.01
   policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=PooledEyeExtractor)"
+# SensorimotorPointMaze-* (the maze extra): the env's goal-conditioned Dict observation, hence
+# MultiInputPolicy; 4 envs as PPO's maze entry, the rest A2C's defaults but for the entropy bonus.
+SensorimotorPointMaze-UMaze-v3: &a2c-maze
+  n_timesteps: 40000
+  policy: MultiInputPolicy
+  n_envs: 4
+  n_steps: 16
+  gamma: 0.99
+  ent_coef: 0.01
+SensorimotorPointMaze-Medium-v3:
+  <<: *a2c-maze
+  n_timesteps: 100000
 default:
   n_timesteps: 50000
   policy: MlpPolicy

@@ -12,6 +12,22 @@ GridWorld-v0:
   learning_rate: 0.001
   gae_lambda: 0.95
   gamma: 0.95
+# SensorimotorPointMaze-* (the maze extra): MultiInputPolicy for the env's Dict observation,
+# and PPO's maze rollout (4 envs x 512 steps, batch 256, gamma 0.99).
+SensorimotorPointMaze-UMaze-v3: &trpo-maze
+  n_timesteps: 40000
+  policy: MultiInputPolicy
+  n_envs: 4
+  n_steps: 512
+  batch_size: 256
+  n_critic_updates: 20
+  cg_damping: 0.001
+  learning_rate: 0.001
+  gae_lambda: 0.95
+  gamma: 0.99
+SensorimotorPointMaze-Medium-v3:
+  <<: *trpo-maze
+  n_timesteps: 100000
 default:
   n_timesteps: 50000
   policy: MlpPolicy
