@@ -16,7 +16,8 @@ rollout code path evaluates them, SB3 models and LSPI alike. The paper's RovingE
 
 And for GridWorld, :class:`ShortestPathOraclePolicy`: a shortest path from every cell (an oracle,
 the geometry suite's ceiling); for gymnasium-robotics' PointMaze, :class:`WaypointOraclePolicy`:
-a shortest path through the maze's cells, PD-steered between cell centres (an oracle too).
+a shortest path through the maze's cells, PD-steered between cell centres (an oracle too; with a
+seed, one of its tie-broken draws).
 """
 
 from __future__ import annotations
@@ -476,13 +477,17 @@ class BallisticPolicy:
         return (actions[0] if single else actions), None
 
 
-def _maze_of(env: Any) -> Any:
-    """gymnasium-robotics' ``Maze`` of a (wrapped, possibly adapted) PointMaze env."""
+#: The four moves between maze cells, ``(d_row, d_col)``: right, down, left, up.
+_STEPS = ((0, 1), (1, 0), (0, -1), (-1, 0))
+
+
+def _maze_env_of(env: Any) -> Any:
+    """gymnasium-robotics' maze env (it holds ``maze`` and ``point_env``) of a wrapped env."""
     e, seen = env, 0
     while e is not None and seen < 64:
         maze = vars(e).get("maze") if hasattr(e, "__dict__") else None
         if maze is not None and hasattr(maze, "maze_map"):
-            return maze
+            return e
         nxt = getattr(e, "env", None)
         if nxt is None:
             u = getattr(e, "unwrapped", None)
@@ -499,10 +504,22 @@ class WaypointOraclePolicy:
 
     From the ball's cell it takes a shortest path through the maze's free cells (4-connected;
     ``scipy.sparse.csgraph.shortest_path`` over the cell graph) to the goal's cell, and steers
-    towards the centre of the next cell on it, or, in the goal's cell, to the goal itself, with
-    a PD controller: ``force = clip(kp * (target - position) - kd * velocity, -1, 1)``. The
-    segment from anywhere in a cell to the centre of a neighbouring free cell stays in the two
-    cells, so the ball keeps off the walls' corners.
+    towards the aim point of the next cell on it (its centre), or, in the goal's cell, to the
+    goal itself, with a PD controller:
+    ``force = clip(kp * (target - position) - kd * velocity, -1, 1)``. Two neighbouring free
+    cells make a rectangle, so the segment from anywhere in a cell to an aim point of a
+    neighbouring cell stays in the two cells, and the ball keeps off the walls' corners.
+
+    With a ``seed``, the policy is one draw of equally competent waypoint policies that differ
+    in their tie-breaks (the geometry suite's optimal-policy band on the mazes): where more
+    than one neighbour of a cell is a step closer to the goal's cell, it goes to one drawn at
+    random (once per cell; without a seed, scipy's predecessor), and with
+    ``jitter > 0`` each cell's aim point is its centre moved by a fixed random offset, uniform
+    in the square of half side ``jitter * (scaling / 2 - radius)`` (``radius``: the ball's,
+    MuJoCo's ``particle_geom``), so that an aim point stays at least the ball's radius from
+    every wall. A continuous maze has few exact ties between cells (the UMaze none), so the
+    aim points are what makes most draws differ, as the aim point does for
+    :class:`HandCodedOraclePolicy`.
 
     It observes what the env's goal-conditioned observation holds: the ball's true position and
     velocity (``observation``) and the goal (``desired_goal``), and it reads the maze's map from
@@ -520,40 +537,82 @@ class WaypointOraclePolicy:
     kd : float, default=1.0
         Derivative gain (per m/s): with the ball's mass (4.2 kg) and the actuator's gear (100),
         about critical damping near a target.
+    jitter : float, default=0.0
+        Half side of the aim points' squares as a share of the most that keeps the ball clear
+        of the walls, in [0, 1] (0: every cell's centre).
+    seed : int or numpy.random.Generator, optional
+        Where the tie-breaks and aim points are drawn from. None (with ``jitter=0``): scipy's
+        predecessor and the cells' centres, the competent reference.
+
+    Attributes
+    ----------
+    distances : ndarray of shape (n_cells, n_cells)
+        Steps between two cells (flat indices, row-major) on a shortest path (inf: no path).
+    next_cell : ndarray of int, shape (n_cells, n_cells)
+        ``next_cell[goal, cell]``: the cell after ``cell`` on a shortest path to ``goal``
+        (``cell`` itself at the goal, -1 where no path leads).
+    aims : ndarray of shape (n_cells, 2)
+        The aim point ``(x, y)`` of each cell.
     """
 
-    def __init__(self, env: Any, kp: float = 10.0, kd: float = 1.0) -> None:
+    def __init__(
+        self,
+        env: Any,
+        kp: float = 10.0,
+        kd: float = 1.0,
+        jitter: float = 0.0,
+        seed: int | np.random.Generator | None = None,
+    ) -> None:
         import scipy.sparse
         import scipy.sparse.csgraph
 
         self.kp = float(check("kp", kp, Real(0, low_open=True)))
         self.kd = float(check("kd", kd, Real(0)))
-        maze = _maze_of(env)
+        self.jitter = float(check("jitter", jitter, Real(0, 1)))
+        maze_env = _maze_env_of(env)
+        maze = maze_env.maze
         free = np.asarray(maze.maze_map, dtype=object) != 1
         self.shape = free.shape
         self.scaling = float(maze.maze_size_scaling)
         self.x_center, self.y_center = float(maze.x_map_center), float(maze.y_map_center)
         rows, cols = free.shape
-        index = np.arange(rows * cols).reshape(rows, cols)
-        edges = [
-            (index[r, c], index[r + dr, c + dc])
-            for r, c in np.argwhere(free)
-            for dr, dc in ((0, 1), (1, 0))
-            if r + dr < rows and c + dc < cols and free[r + dr, c + dc]
-        ]
-        a, b = (np.array(v, dtype=np.int64) for v in zip(*edges, strict=True))
-        graph = scipy.sparse.csr_matrix((np.ones(len(a)), (a, b)), shape=(rows * cols,) * 2)
-        _, pred = scipy.sparse.csgraph.shortest_path(
+        n = rows * cols
+        index = np.arange(n).reshape(rows, cols)
+        # neighbours[cell, k]: the free cell one step right, down, left, up of cell (-1: none)
+        padded = np.pad(np.where(free, index, -1), 1, constant_values=-1)
+        neighbours = np.stack(
+            [padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols].ravel() for dr, dc in _STEPS],
+            axis=1,
+        )
+        neighbours[~free.ravel()] = -1
+        a, b = np.nonzero(neighbours[:, :2] >= 0)  # each edge once: to the right and down
+        graph = scipy.sparse.csr_matrix((np.ones(len(a)), (a, neighbours[a, b])), shape=(n, n))
+        self.distances, pred = scipy.sparse.csgraph.shortest_path(
             graph, directed=False, unweighted=True, return_predecessors=True
         )
-        #: ``next_cell[goal, cell]``: the cell after ``cell`` on a shortest path to ``goal``
-        #: (``cell`` itself at the goal, -1 where no path leads).
         self.next_cell: npt.NDArray[np.int64] = pred.astype(np.int64)
-        self.next_cell[np.arange(rows * cols), np.arange(rows * cols)] = np.arange(rows * cols)
-        r, c = np.divmod(np.arange(rows * cols), cols)
-        self.centres = np.column_stack(
+        self.next_cell[np.arange(n), np.arange(n)] = np.arange(n)
+        r, c = np.divmod(np.arange(n), cols)
+        self.aims = np.column_stack(
             [(c + 0.5) * self.scaling - self.x_center, self.y_center - (r + 0.5) * self.scaling]
         )
+        if seed is None and self.jitter == 0:
+            return
+        rng = np.random.default_rng(seed)
+        if seed is not None:
+            # closer[goal, cell, k]: neighbour k of cell is a step nearer goal; of those, the
+            # best of a random score per (cell, k) wins, so each tie is broken uniformly
+            d = self.distances
+            after = np.where(neighbours >= 0, d[:, neighbours], np.inf)  # (goal, cell, k)
+            closer = (after == d[:, :, None] - 1) & np.isfinite(after)
+            score = np.where(closer, rng.random((n, len(_STEPS)))[None], -1.0)
+            chosen = neighbours[np.arange(n), np.argmax(score, axis=2)]  # (goal, cell)
+            self.next_cell = np.where(closer.any(axis=2), chosen, self.next_cell)
+        if self.jitter > 0:
+            model = maze_env.point_env.model
+            radius = float(model.geom_size[model.geom("particle_geom").id, 0])
+            half = self.jitter * (self.scaling / 2 - radius)
+            self.aims = self.aims + rng.uniform(-half, half, size=(n, 2))
 
     def cells(self, xy: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
         """Flat cell index of each position (gymnasium-robotics' ``cell_xy_to_rowcol``)."""
@@ -601,7 +660,7 @@ class WaypointOraclePolicy:
         target = np.where(
             ((step == there) & (here == there))[:, None] | (step < 0)[:, None],
             goal,
-            self.centres[np.maximum(step, 0)],
+            self.aims[np.maximum(step, 0)],
         )
         actions = np.clip(self.kp * (target - pos) - self.kd * vel, -1.0, 1.0).astype(np.float32)
         return (actions[0] if single else actions), None
