@@ -9,7 +9,8 @@ pose through :class:`envs.PoseObservation`: :class:`agents.ShortestPathOraclePol
 GridWorld, :class:`agents.HandCodedOraclePolicy` on RovingEye), and in suites with a ``band``
 the optimal-policy band (``optimal``): ``spec.policies`` optimal policies with random
 tie-breaks (GridWorld: a random shortest move per cell; RovingEye: the oracle aiming at a point
-drawn within half the goal radius of the goal), each measured on the same starts.
+drawn within half the goal radius of the goal; PointMaze: the waypoint oracle with a random
+shortest next cell and a random aim point per cell), each measured on the same starts.
 
 The band is one trial per (experiment, seed) whose rows are its draws: every row has
 ``checkpoint`` 0 and ``timesteps`` 0 (nothing is trained) and a ``draw`` column (0, 1, ...)
@@ -42,6 +43,11 @@ Emit = Callable[[dict[str, Any]], None]
 DRAW = "draw"
 #: How far the RovingEye band's aim point may be from the goal, as a share of the goal radius.
 BAND_JITTER = 0.5
+#: How far a maze band draw's aim points may be from the cells' centres, as a share of the most
+#: that keeps the ball off the walls: every draw reached the goal from every start even at 1
+#: (20 draws, UMaze 70 and Medium 260 starts), so half leaves a margin of two; the episodes
+#: stay as long as the reference's (UMaze: 67 steps on average, 68 without jitter).
+MAZE_BAND_JITTER = 0.5
 
 
 @dataclass(frozen=True)
@@ -209,15 +215,20 @@ def _reference(spec: TrialSpec, emit: Emit) -> float:
 def _band_policy(env: Any, seed: int, draw: int) -> tuple[Any, Any]:
     """Draw ``draw`` of the optimal-policy band on this env's kind, and the env it acts in."""
     from smembed import envs
-    from smembed.agents.scripted import HandCodedOraclePolicy, ShortestPathOraclePolicy
+    from smembed.agents import scripted
 
     rng = np.random.default_rng([seed, draw])  # the same draws for every run of this seed
     if isinstance(env.unwrapped, envs.GridWorldEnv):
-        return ShortestPathOraclePolicy(env, seed=rng), envs.PoseObservation(env)
+        return scripted.ShortestPathOraclePolicy(env, seed=rng), envs.PoseObservation(env)
     if isinstance(env.unwrapped, envs.RovingEyeEnv):
-        policy = HandCodedOraclePolicy(env, jitter=BAND_JITTER, seed=rng)
+        policy = scripted.HandCodedOraclePolicy(env, jitter=BAND_JITTER, seed=rng)
         return policy, envs.PoseObservation(env)
-    raise TrialSkipped(f"no optimal-policy band is known for {type(env.unwrapped).__name__}")
+    try:  # a gymnasium-robotics maze (SensorimotorPointMaze-*)
+        return scripted.WaypointOraclePolicy(env, jitter=MAZE_BAND_JITTER, seed=rng), env
+    except TypeError:
+        raise TrialSkipped(
+            f"no optimal-policy band is known for {type(env.unwrapped).__name__}"
+        ) from None
 
 
 def _band(spec: TrialSpec, emit: Emit) -> float:

@@ -331,6 +331,22 @@ def test_the_maze_references_are_measured_on_the_trials_starts(algo):
     assert (rows[0]["success_rate"] == 1.0) is (algo == "oracle")
 
 
+def test_the_maze_band_is_waypoint_draws_on_the_trials_starts():
+    """PointMaze's band: one row per draw, every draw at the goal, the draws' errors apart."""
+    from smembed.benchmarks.suite.definition import Experiment
+    from smembed.benchmarks.suite.trial import DRAW, TrialSpec, run_trial
+
+    exp = Experiment(
+        id="maze/point-umaze", env="SensorimotorPointMaze-UMaze-v3", env_kwargs={}, starts=8,
+        quality="success_rate", budget={},
+    )  # fmt: skip
+    rows = []
+    result = run_trial(TrialSpec(exp, "optimal", 0, 1, 1, 3), rows.append)
+    assert result["status"] == "done" and [r[DRAW] for r in rows] == [0, 1, 2]
+    assert all(r["n_points"] == 8 and r["success_rate"] == 1.0 for r in rows)
+    assert len({round(r["graded_error"], 9) for r in rows}) == 3
+
+
 # -- the geometry-v1 format ----------------------------------------------------------------------
 TINY_V1 = Path(__file__).with_name("tiny-v1.yml")
 
