@@ -36,10 +36,12 @@ RovingEyeBallistic-v0:
   batch_size: 256
   learning_rate: 0.001
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-2, features_extractor_class=PooledEyeExtractor)"
-# SensorimotorPointMaze-UMaze-v3 (the maze extra): on-policy with a sparse reward is known to
-# struggle here; reported as it comes out. MultiInputPolicy for the env's Dict observation.
+# SensorimotorPointMaze-UMaze-v3 (the maze extra): the env's own sparse reward and its Dict
+# observation (MultiInputPolicy). On-policy learners are said to struggle here; with 4 envs x 512
+# steps PPO first reached success 1.0 at 15k steps and held it from 36k on (seed 0,
+# results/tuning-maze/README.md); 40k is the geometry suite's budget.
 SensorimotorPointMaze-UMaze-v3:
-  n_timesteps: 30000
+  n_timesteps: 40000
   policy: MultiInputPolicy
   n_envs: 4
   n_steps: 512

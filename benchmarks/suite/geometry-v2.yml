@@ -117,5 +117,7 @@ experiments:
     starts: 35
     quality: success_rate
     competence: 0.9
-    # BUDGET-COMMENT
+    # Budgets: SAC reached success 1.0 over 35 starts at 12k steps (2 seeds), TD3 at 18k (1
+    # seed), PPO at 15k (1 seed), with benchmarks/hyperparams/ (results/tuning-maze/README.md);
+    # A2C and TRPO take PPO's budget untuned. DQN, QR-DQN and LSPI cannot act in 2-D forces.
     budget: {offpolicy: 20000, policy: 40000}

@@ -247,20 +247,28 @@ def test_train_on_the_point_maze_is_a_one_liner(tmp_path, algo):
     """``smembed train --env SensorimotorPointMaze-UMaze-v3 --algo sac`` (the maze extra)."""
     env = "SensorimotorPointMaze-UMaze-v3"
     hp = load_hyperparams(algo, env)
-    assert hp["policy"] == "MultiInputPolicy"  # the env's goal-conditioned Dict observation
+    # the Dict observation flattened for n-step returns, the -1/0 reward (the file says why)
+    assert hp["policy"] == "MlpPolicy" and hp["n_steps"] > 1
     argv = ["train", "--env", env, "--algo", algo, "-f", str(tmp_path), "-tb", ""]
     tiny = ["-n", "120", "--n-eval-starts", "4", "--eval-max-steps", "20", "--no-figures"]
     assert cli([*argv, *tiny, "-params", "learning_starts:50", "--verbose", "0"]) == 0
     run = tmp_path / algo / f"{env}_1"
     assert (run / f"{env}.zip").exists() and len(_rows(run / "embedding.csv")) >= 2
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    from smembed.benchmarks.train import TrainConfig, prepare
+
+    model = prepare(TrainConfig(algo=algo, env=env, log_folder=str(tmp_path / "b"),
+                                tensorboard_log=None, verbose=0)).model  # fmt: skip
+    assert isinstance(model.replay_buffer, NStepReplayBuffer)
+    assert model.observation_space.shape == (8,)  # observation, achieved and desired goal
+    model.env.reset()
+    _, reward, done, _ = model.env.step(np.zeros((1, 2), dtype=np.float32))
+    assert not done[0] and reward[0] == -1.0  # off the goal: the step's cost, not the env's 0
     if algo == "td3":  # the zoo's noise_type / noise_std became TD3's Gaussian action noise
         from stable_baselines3 import TD3
         from stable_baselines3.common.noise import NormalActionNoise
 
-        from smembed.benchmarks.train import TrainConfig, prepare
-
-        model = prepare(TrainConfig(algo="td3", env=env, log_folder=str(tmp_path / "b"),
-                                    tensorboard_log=None, verbose=0)).model  # fmt: skip
         assert isinstance(model, TD3) and isinstance(model.action_noise, NormalActionNoise)
         np.testing.assert_array_equal(model.action_noise._sigma, [0.3, 0.3])
 
