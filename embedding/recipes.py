@@ -600,7 +600,9 @@ def point_maze(
       ``desired_goal``) as it is, for SB3's ``MultiInputPolicy`` (and ``HerReplayBuffer``);
       ``desired_goal`` is constant here.
     - **reward**: the env's (``reward_type="sparse"`` by default: 1 on the goal, which ends the
-      episode).
+      episode). The shipped SAC and TD3 hyperparameters train on -1/0 instead
+      (:class:`smembed.envs.StepCost`, through the zoo's ``env_wrapper``); the measurement never
+      reads rewards.
 
     Parameters
     ----------

@@ -93,9 +93,9 @@ def main_job_block(results: Path) -> str:
 
 
 #: Suite run folders the README's Leaderboard is cut from, the newest suite first.
-SUITE_FOLDERS = ("suite-v1", "suite")
+SUITE_FOLDERS = ("suite-v2", "suite-v1", "suite")
 #: The suite run whose ``example.md`` is the worked example of ``docs/suite.md``.
-EXAMPLE_FOLDER = "suite-v1"
+EXAMPLE_FOLDER = "suite-v2"
 
 
 def leaderboard_block(results: Path, relative_to: Path | None = None) -> str:
@@ -240,7 +240,7 @@ def results_page(results: Path, page: Path) -> str:
 
 
 def suite_example_block(results: Path) -> str:
-    """Return ``docs/suite.md``'s worked example: ``results/suite-v1/example.md``, once written."""
+    """Return ``docs/suite.md``'s worked example: ``results/suite-v2/example.md``, once written."""
     path = results / EXAMPLE_FOLDER / "example.md"
     if not path.exists():
         return (

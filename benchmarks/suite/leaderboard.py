@@ -534,6 +534,13 @@ def _write_csvs(folder: Path, board: Board) -> list[Path]:
 
 
 # -- figures -------------------------------------------------------------------------------------
+def _no_bar(board: Board, algo: str, geometry: bool) -> str:
+    """Why a learner has no bar in a panel of ``iqm.png``."""
+    if not geometry:  # a quality panel: no done run on the worlds of that quality
+        return "not run on these worlds"
+    return "not ranked (too few runs)" if board.rows[algo]["n"] else "not run (skipped everywhere)"
+
+
 def _iqm_figure(folder: Path, board: Board) -> Path:
     from matplotlib.figure import Figure
 
@@ -558,7 +565,8 @@ def _iqm_figure(folder: Path, board: Board) -> Path:
                 ax.axvspan(blo, bhi, color="0.5", alpha=0.18, lw=0)
         for y, (a, (p, lo, hi)) in enumerate(zip(names, values, strict=True)):
             if not math.isfinite(p):
-                ax.text(lo_x, y, " not ranked (too few runs)", va="center", fontsize="x-small")
+                why = _no_bar(board, a, key in ms)
+                ax.text(lo_x, y, f" {why}", va="center", fontsize="x-small")
                 continue
             color = "0.55" if a in REFERENCES else "tab:blue"
             ax.barh(y, max(hi - lo, 1e-3), left=lo, height=0.6, color=color, alpha=0.55)

@@ -217,3 +217,19 @@ def test_a_batch_learner_needs_its_whole_budget_of_samples_to_be_competent():
     scores = competence_table(rows + lspi, trials, load_suite(TINY_V1))
     assert by(scores, "lspi")["steps_to_competence"] == 600
     assert by(scores, "fast")["steps_to_competence"] == 100  # an SB3-style learner: as recorded
+
+
+def test_the_iqm_figure_says_why_a_learner_has_no_bar():
+    """A learner with runs but too few competent ones, and one skipped everywhere, read apart."""
+    from smembed.benchmarks.suite.definition import load_suite
+    from smembed.benchmarks.suite.leaderboard import _no_bar, aggregate, build
+    from smembed.benchmarks.suite.scores import competence_table
+
+    rows, trials = synthetic()
+    trials["t-skip"] = {"trial": "t-skip", "experiment": E, "algo": "skipper", "seed": 0,
+                        "status": "skipped"}  # fmt: skip
+    suite = load_suite(TINY_V1)
+    board = build(competence_table(rows, trials, suite), trials, suite, reps=50)
+    aggregate(board)
+    assert _no_bar(board, "never", geometry=True) == "not ranked (too few runs)"
+    assert _no_bar(board, "skipper", geometry=True) == "not run (skipped everywhere)"
