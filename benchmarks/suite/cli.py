@@ -105,6 +105,45 @@ def _run(args: argparse.Namespace, suite: object) -> int:
         f"({n_failed} failed) -> {result['output']}"
     )
     if not args.no_report:
-        _report(Path(args.output), 2000)
+        stopped = report_after_run(Path(args.output))
+        if stopped is not None:
+            return stopped
         mirror_to_storage(config, config.output)  # the report too
     return 1 if n_failed else 0
+
+
+class _Stopped(Exception):
+    """A SIGINT or SIGTERM while the report of a finished run is written."""
+
+
+def _raise_stopped(signum: int, frame: object) -> None:
+    raise _Stopped(signum)
+
+
+def report_after_run(folder: Path, reps: int = 2000) -> int | None:
+    """Write the report of a finished run; on SIGINT or SIGTERM stop with one line.
+
+    The run's tables are complete (written after every trial) and the report is derived from
+    them, so a signal here loses nothing: it ends the report with the command that writes it
+    again, and exit status 128 + the signal (130, 143). Returns None when the report is written.
+    """
+    import signal
+    import sys
+
+    old = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        _report(folder, reps)
+    except _Stopped as e:
+        signum = int(e.args[0])
+        print(
+            f"stopped by {signal.Signals(signum).name} while writing the report; the run's "
+            f"tables in {folder} are complete. Write the report with: smembed suite report "
+            f"{folder}",
+            file=sys.stderr,
+            flush=True,
+        )
+        return 128 + signum
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+    return None

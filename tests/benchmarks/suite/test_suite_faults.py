@@ -252,3 +252,34 @@ def test_a_signal_stops_the_suite_cleanly_and_resume_finishes_it(
     assert check_tables(out)[0].ok
     keys = Counter((r["experiment"], r["algo"], r["seed"], r["timesteps"]) for r in rows_of(out))
     assert max(keys.values()) == 1
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_the_report_of_a_finished_run_ends_it_with_one_line(
+    complete, tmp_path, signum, monkeypatch, capsys
+):
+    """A real signal to this process while the report is written: exit 128 + signum, no
+    traceback, the tables as they were, and the command that writes the report again."""
+    from smembed.benchmarks.suite import report
+    from smembed.benchmarks.suite.cli import report_after_run
+
+    folder = tmp_path / "run"
+    shutil.copytree(complete, folder)
+    before = {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix == ".csv"}
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+    def interrupted(folder, reps):
+        os.kill(os.getpid(), signum)
+        time.sleep(5)  # the handler raises before this ends
+        raise AssertionError("the signal did not stop the report")
+
+    monkeypatch.setattr(report, "write_report", interrupted)
+    assert report_after_run(folder) == 128 + signum
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"stopped by {signal.Signals(signum).name}" in err, err
+    assert err.rstrip().endswith(f"smembed suite report {folder}"), err
+    assert {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix == ".csv"} == before
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers
+    monkeypatch.undo()
+    assert report_after_run(folder, reps=50) is None  # and it can then be written
+    assert (folder / "leaderboard.md").exists()
