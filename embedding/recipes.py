@@ -545,6 +545,7 @@ def _maze_task(
     continuing_task: bool,
     reset_target: bool,
     kwargs: dict[str, Any],
+    time_limit: int | None = None,
 ) -> MazeTask:
     """Check :func:`point_maze`'s arguments, make the env and fix its goal."""
     _import_point_maze(env_id)
@@ -556,6 +557,9 @@ def _maze_task(
             )
     if goal_cell is None:
         goal_cell = dict(POINT_MAZES.values()).get(env_id)
+    time_limit = check("time_limit", time_limit, Int(low=1, none=True))
+    if time_limit is not None:  # the inner env's TimeLimit, which the adapter's max_steps reads
+        kwargs = {**kwargs, "max_episode_steps": time_limit}
     # The env checker runs once, on the outside (gym.make of the recipe's id).
     maze_env = gym.make(
         env_id, continuing_task=False, reset_target=False, disable_env_checker=True, **kwargs
@@ -573,6 +577,7 @@ def point_maze(
     goal_cell: tuple[int, int] | None = None,
     continuing_task: bool = False,
     reset_target: bool = False,
+    time_limit: int | None = None,
     **kwargs: Any,
 ) -> SensorimotorAdapter:
     """Make a gymnasium-robotics PointMaze with the sensorimotor protocol (the ``maze`` extra).
@@ -588,7 +593,7 @@ def point_maze(
     - **episodes**: ``continuing_task=False``, so an episode *terminates* at the goal (the
       protocol's success; gymnasium-robotics' default continues to the time limit), and
       ``reset_target=False`` (its default: the goal never moves). Either set otherwise is an
-      error. The step limit is the env's (UMaze 300, Medium 600).
+      error. The step limit is the env's (UMaze 300, Medium 600), or ``time_limit``.
     - **motor vectors**: the force applied, the action clipped to the actuator's range [-1, 1]
       as the env clips it (the force in newtons is 100 times it, the actuator's gear).
     - **success**: the env's own ``info["success"]`` (within 0.45 of the goal).
@@ -611,6 +616,10 @@ def point_maze(
         last in row order.
     continuing_task, reset_target : bool, default=False
         Must stay False (above).
+    time_limit : int, optional
+        Steps per episode instead of the id's (a larger ``maze_map`` needs more); it is the
+        wrapped env's ``max_episode_steps``, where the rollouts cap (``gym.make(...,
+        max_episode_steps=...)`` of the recipe's id would only cap the outside).
     **kwargs
         Passed to ``gym.make(env_id, ...)`` (``reward_type``, ``maze_map``, ``render_mode``).
 
@@ -623,7 +632,7 @@ def point_maze(
     ImportError
         Without gymnasium-robotics and mujoco: naming the ``maze`` extra.
     """
-    task = _maze_task(env_id, goal_cell, continuing_task, reset_target, kwargs)
+    task = _maze_task(env_id, goal_cell, continuing_task, reset_target, kwargs, time_limit)
     per_cell = MAZE_STARTS_PER_CELL * len(task.free)
 
     def starts(n: int | None, rng: np.random.Generator) -> npt.NDArray[np.float64]:

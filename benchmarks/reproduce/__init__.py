@@ -40,10 +40,13 @@ EXPERIMENTS: dict[str, str] = {
     "beyond-eye": "beyond the paper: SB3 agents on RovingEye-v0, trajectory-distance variants",
     "measures": "a graded measure chosen by a declared criterion over LSPI/DQN/PPO/A2C checkpoints",
     "ties": "the error over many optimal policies with random tie-breaks, per layout",
-    "beyond-maze": "beyond the paper: PointMaze UMaze (the maze extra), oracle, walk, SAC/TD3/PPO",
+    "beyond-maze": "beyond the paper: PointMaze (the maze extra; --layout umaze, medium or a "
+    "file), oracle, walk, SAC/TD3/PPO",
 }
-#: The experiments on GridWorld, which take ``--layout``.
+#: The experiments on GridWorld, which take ``--layout`` (``all --layout`` runs these).
 GRID_EXPERIMENTS = ("figure1", "figure2", "beyond-grid", "measures", "ties")
+#: The experiments on PointMaze, whose ``--layout`` is ``umaze``, ``medium`` or a file of rows.
+MAZE_EXPERIMENTS = ("beyond-maze",)
 
 
 def command_line(name: str, config: ReproduceConfig) -> str:
@@ -144,7 +147,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--layout",
         default=None,
-        help="grid experiments: a layout name or a file of rows instead of their default world",
+        help="grid experiments: a layout name or a file of rows instead of their default world; "
+        "beyond-maze: umaze (default), medium or a file of rows (# wall, . free, G goal)",
     )
     parser.add_argument(
         "--image", default=None,
@@ -156,6 +160,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="RovingEye experiments: 'region' (uniform over the region of attraction, default) "
         "or 'gradient-reachable' (only starts the gradient policy finishes from)",
     )  # fmt: skip
+
+
+def _check_layout(layout: str, names: list[str], run_all: bool) -> None:
+    """Raise ``ValueError`` (naming ``--layout``) unless every experiment named takes it."""
+    takes = (*GRID_EXPERIMENTS, *MAZE_EXPERIMENTS)
+    wrong = [n for n in names if n not in takes]
+    if wrong and not run_all:
+        raise ValueError(
+            f"--layout applies to the grid experiments {list(GRID_EXPERIMENTS)} and to "
+            f"{list(MAZE_EXPERIMENTS)}; got {' '.join(repr(n) for n in wrong)}."
+        )
+    if run_all or any(n in GRID_EXPERIMENTS for n in names):
+        from smembed.benchmarks.reproduce._grid import resolve_layout
+
+        resolve_layout(layout)
+    if not run_all and any(n in MAZE_EXPERIMENTS for n in names):
+        from smembed.benchmarks.reproduce.beyond_maze import resolve_maze
+
+        resolve_maze(layout)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -185,17 +208,9 @@ def run(args: argparse.Namespace) -> int:
                     f"{', '.join(wrong)}."
                 )
         if config.layout is not None:
-            from smembed.benchmarks.reproduce._grid import resolve_layout
-
-            resolve_layout(config.layout)  # a bad --layout fails before anything trains
-            wrong = [n for n in names if n not in GRID_EXPERIMENTS]
+            _check_layout(config.layout, names, run_all)  # before anything trains
             if run_all:
                 names = [n for n in names if n in GRID_EXPERIMENTS]
-            elif wrong:
-                raise ValueError(
-                    f"--layout applies to the grid experiments {list(GRID_EXPERIMENTS)}; "
-                    f"got {' '.join(repr(n) for n in wrong)}."
-                )
     except ValueError as e:
         raise UsageError(str(e)) from e
     t0 = time.perf_counter()

@@ -6,7 +6,20 @@ import numpy as np
 import pytest
 
 from smembed.benchmarks.cli import main as cli
-from smembed.benchmarks.reproduce.beyond_maze import ALGOS, REFERENCES, verdicts
+from smembed.benchmarks.reproduce.beyond_maze import (
+    ALGOS,
+    CUSTOM_ID,
+    MAZES,
+    MIN_TIME_LIMIT,
+    N_CHECKPOINTS,
+    REFERENCES,
+    STEPS_PER_CELL,
+    resolve_maze,
+    verdicts,
+)
+
+#: A made-up maze: a ring of 8 cells around one wall, no border written (it is added).
+RING = ["G..", ".#.", "..."]
 
 
 def _rows(path):
@@ -14,23 +27,134 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
+def _layout(tmp_path, rows, name="ring"):
+    path = tmp_path / f"{name}.txt"
+    path.write_text("\n".join(rows) + "\n")
+    return str(path)
+
+
+def test_a_made_up_maze_becomes_a_maze_map_with_a_border(tmp_path):
+    maze = resolve_maze(_layout(tmp_path, RING))
+    assert (maze.name, maze.env_id) == ("ring", CUSTOM_ID)
+    assert maze.env_kwargs["maze_map"] == [
+        [1, 1, 1, 1, 1],
+        [1, 0, 0, 0, 1],
+        [1, 0, 1, 0, 1],
+        [1, 0, 0, 0, 1],
+        [1, 1, 1, 1, 1],
+    ]
+    assert maze.env_kwargs["goal_cell"] == (1, 1)  # the G, moved by the border
+    assert maze.env_kwargs["time_limit"] == MIN_TIME_LIMIT  # farthest cell 4 moves away
+    assert "ring" in maze.label and CUSTOM_ID in maze.label
+
+
+def test_a_framed_maze_keeps_its_frame_and_a_long_one_gets_more_steps(tmp_path):
+    rows = ["#######", "#G....#", "#####.#", "#.....#", "#.#####", "#.....#", "#######"]
+    maze = resolve_maze(_layout(tmp_path, rows, "s"))
+    grid = np.array(maze.env_kwargs["maze_map"])
+    assert grid.shape == (7, 7) and grid.tolist() == [[int(c == "#") for c in r] for r in rows]
+    assert maze.env_kwargs["goal_cell"] == (1, 1)
+    # the far end of the S is 16 cells from the goal
+    assert maze.env_kwargs["time_limit"] == STEPS_PER_CELL * 17 > MIN_TIME_LIMIT
+    assert maze.make().unwrapped.max_steps == STEPS_PER_CELL * 17  # where the rollouts cap
+
+
+def test_named_mazes_are_the_recipe_ids():
+    assert resolve_maze(None) == resolve_maze("umaze")
+    assert resolve_maze(None).env_id == MAZES["umaze"] == "SensorimotorPointMaze-UMaze-v3"
+    medium = resolve_maze("medium")
+    assert (medium.env_id, medium.env_kwargs) == ("SensorimotorPointMaze-Medium-v3", {})
+
+
+def test_the_oracle_and_the_geodesic_reference_work_on_a_made_up_maze(tmp_path):
+    from smembed.benchmarks.reproduce.beyond_maze import _reference, geodesic_reference
+
+    env = resolve_maze(_layout(tmp_path, RING)).make()
+    assert env.unwrapped.max_steps == MIN_TIME_LIMIT
+    starts = env.unwrapped.evaluation_starts(8, rng=np.random.default_rng(0))
+    cells = env.unwrapped.env.cell_of(starts)
+    assert not np.any((cells == (2, 2)).all(axis=1))  # never in the ring's middle wall
+    geo = geodesic_reference(env, starts)
+    # around the wall: no shorter than the straight line, and longer for some pair
+    assert np.all(geo["distances"] >= geo["euclidean"] - 1e-9)
+    assert np.max(geo["distances"] - geo["euclidean"]) > 0.5
+    report = _reference(env, "oracle", starts, seed=0)
+    assert report.success_rate == 1.0
+
+
+@pytest.mark.parametrize("layout", ["umaze", "medium", "ring"])
+def test_the_learners_budgets_are_the_hyperparameter_files(tmp_path, layout):
+    from smembed.benchmarks.reproduce.beyond_maze import QUICK_BUDGET, learner_config
+    from smembed.benchmarks.train import load_hyperparams
+
+    maze = resolve_maze(_layout(tmp_path, RING) if layout == "ring" else layout)
+    for algo in ALGOS:
+        entry = load_hyperparams(algo, maze.env_id)  # the file as it is now
+        config, budget = learner_config(algo, 0, maze, False, None, str(tmp_path))
+        assert budget == entry["n_timesteps"] and config.hyperparams == {}
+        assert config.env == maze.env_id and config.env_kwargs == maze.env_kwargs
+        n_envs = entry.get("n_envs", 1)
+        per = n_envs * N_CHECKPOINTS
+        assert config.eval_freq * per <= budget < (config.eval_freq + 1) * per
+        _, quick = learner_config(algo, 0, maze, True, None, str(tmp_path))
+        assert quick == QUICK_BUDGET
+
+
+BAD = {
+    "no goal": ([".....", "....."], "exactly one goal 'G'; found 0"),
+    "two goals": (["G...G", "....."], "exactly one goal 'G'; found 2"),
+    "unknown character": (["G..x.", "....."], "unknown character 'x' at row 0, column 3"),
+    "unreachable": (["G.#..", "..#.."], "every free cell must be able to reach the goal"),
+    "one free cell": (["G##", "###"], "a free cell besides the goal"),
+}
+
+
+@pytest.mark.parametrize("rows, message", BAD.values(), ids=BAD.keys())
+def test_a_bad_layout_is_a_one_line_error_naming_the_flag(tmp_path, rows, message):
+    path = _layout(tmp_path, rows, "bad")
+    with pytest.raises(ValueError, match="--layout") as e:
+        resolve_maze(path)
+    assert message in str(e.value) and "\n" not in str(e.value)
+    out = tmp_path / "out"
+    argv = ["reproduce", "beyond-maze", "--quick", "--layout", path, "--output", str(out)]
+    assert cli(argv) == 2
+    assert not out.exists()  # nothing written
+
+
+def test_an_unknown_maze_name_lists_the_names(tmp_path, capsys):
+    with pytest.raises(ValueError, match=r"--layout must be one of \['medium', 'umaze'\]"):
+        resolve_maze("large")
+    out = tmp_path / "out"
+    assert cli(["reproduce", "beyond-maze", "--layout", "large", "--output", str(out)]) == 2
+    assert "got 'large'" in capsys.readouterr().err and not out.exists()
+
+
 @pytest.mark.slow
-def test_beyond_maze_quick(tmp_path):
+def test_beyond_maze_quick_on_a_made_up_maze(tmp_path):
+    layout = _layout(tmp_path, RING)
     argv = ["reproduce", "beyond-maze", "--quick", "--seeds", "1", "--output", str(tmp_path)]
-    assert cli([*argv, "--no-progress"]) == 0
-    out = tmp_path / "beyond-maze"
+    assert cli([*argv, "--layout", layout, "--no-progress"]) == 0
+    out = tmp_path / "beyond-maze--ring"
+    world = resolve_maze(layout).label
     rows = _rows(out / "beyond-maze.csv")
     assert [r["policy"] for r in rows] == [*REFERENCES, *ALGOS]
+    assert {r["world"] for r in rows} == {world}
     oracle, walk = rows[0], rows[1]
     assert float(oracle["success_rate"]) == 1.0 > float(walk["success_rate"])
     assert float(oracle["procrustes_error"]) < float(walk["procrustes_error"])
-    steps = {r["policy"]: int(r["timesteps"]) for r in _rows(out / "beyond-maze_checkpoints.csv")}
+    checkpoints = _rows(out / "beyond-maze_checkpoints.csv")
+    steps = {r["policy"]: int(r["timesteps"]) for r in checkpoints}
     assert set(steps) == set(ALGOS) and min(steps.values()) >= 300  # every learner trained
+    assert {r["world"] for r in checkpoints} == {world}
     speed = _rows(out / "beyond-maze_speed.csv")
     assert [r["rollout"] for r in speed] == ["random walk", "waypoint oracle"]
-    assert all(float(r["gap"]) > 0 for r in speed)
+    assert all(float(r["gap"]) > 0 for r in speed) and {r["world"] for r in speed} == {world}
     summary = (out / "summary.md").read_text()
     assert "Recovers the maze" in summary and "Follows the walls" in summary
+    assert f"World: {world}; goal cell (1, 1), step limit {MIN_TIME_LIMIT}." in summary
+    ppo = max(int(r["timesteps"]) for r in checkpoints if r["policy"] == "ppo")
+    assert f"budgets as run: SAC 300, TD3 300, PPO {ppo:,} timesteps (`--quick`" in summary
+    assert f"--layout {layout}" in summary  # the command regenerates this world
     assert (out / "beyond-maze.png").stat().st_size > 10_000
 
 
