@@ -18,8 +18,6 @@ format:
 	$(PY) -m ruff format .
 
 type:
-	rm -rf build/mypy && mkdir -p build/mypy/smembed && cp smembed/*.py build/mypy/smembed/
-	for p in envs agents embedding benchmarks; do ln -s ../../../$$p build/mypy/smembed/$$p; done
 	$(PY) -m mypy
 
 check: lint type test
