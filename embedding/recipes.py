@@ -585,9 +585,8 @@ def point_maze(
     The ball is pushed by a 2-D force through the maze to one goal. What the recipe sets, and
     why:
 
-    - **pose**: ``achieved_goal``, the ball's ``(x, y)`` (``qpos``); for measuring only, though
-      the env's own observation holds it too (its ``observation`` is position and velocity, as
-      navigation researchers train on it).
+    - **pose**: ``achieved_goal``, the ball's ``(x, y)``; the env's ``observation`` (position and
+      velocity, as navigation researchers train on it) holds it too.
     - **goal**: the centre of ``goal_cell`` for every reset (:class:`MazeTask`), training and
       measuring alike, so every start of a measurement rolls out to the same goal.
     - **episodes**: ``continuing_task=False``, so an episode *terminates* at the goal (the
@@ -604,10 +603,9 @@ def point_maze(
     - **observation**: the env's goal-conditioned ``Dict`` (``observation``, ``achieved_goal``,
       ``desired_goal``) as it is, for SB3's ``MultiInputPolicy`` (and ``HerReplayBuffer``);
       ``desired_goal`` is constant here.
-    - **reward**: the env's (``reward_type="sparse"`` by default: 1 on the goal, which ends the
-      episode). The shipped SAC and TD3 hyperparameters train on -1/0 instead
-      (:class:`smembed.envs.StepCost`, through the zoo's ``env_wrapper``); the measurement never
-      reads rewards.
+    - **reward**: the env's (sparse by default: 1 on the goal, which ends the episode); the
+      shipped SAC and TD3 entries train on -1/0 (:class:`smembed.envs.StepCost`, a zoo
+      ``env_wrapper``). The measurement never reads rewards.
 
     Parameters
     ----------
@@ -619,9 +617,8 @@ def point_maze(
     continuing_task, reset_target : bool, default=False
         Must stay False (above).
     time_limit : int, optional
-        Steps per episode instead of the id's (a larger ``maze_map`` needs more); it is the
-        wrapped env's ``max_episode_steps``, where the rollouts cap (``gym.make(...,
-        max_episode_steps=...)`` of the recipe's id would only cap the outside).
+        Steps per episode instead of the id's (a larger ``maze_map`` needs more): the wrapped
+        env's limit, where rollouts cap (``max_episode_steps=`` would cap only the outside).
     **kwargs
         Passed to ``gym.make(env_id, ...)`` (``reward_type``, ``maze_map``, ``render_mode``).
 

@@ -481,15 +481,8 @@ def verdicts(rows: list[dict[str, Any]]) -> dict[str, bool]:
     return out
 
 
-def _summary(
-    rows: list[dict[str, Any]],
-    checkpoints: list[dict[str, Any]],
-    speed: list[dict[str, Any]],
-    config: ReproduceConfig,
-    maze: Maze,
-    budgets: dict[str, int],
-    n_starts: int,
-) -> Summary:
+def _results_table(rows: list[dict[str, Any]], budgets: dict[str, int]) -> str:
+    """Return the summary's table: a line per policy, the mean ± sd over its seeds."""
     table_rows = []
     walk_mean = {k: _mean(rows, "random walk", k) for k in ("procrustes_error", "graded_error")}
     for who in (*REFERENCES, *ALGOS):
@@ -516,7 +509,7 @@ def _summary(
                 "-" if who in REFERENCES else f"{competent}/{len(mine)}",
             ]
         )
-    table = markdown_table(
+    return markdown_table(
         [
             "policy", "success", "error (paper's)", "1 - E/E_random", "graded error",
             "error vs geodesic layout", "rho geodesic", "rho straight-line",
@@ -524,6 +517,18 @@ def _summary(
         ],
         table_rows,
     )  # fmt: skip
+
+
+def _summary(
+    rows: list[dict[str, Any]],
+    checkpoints: list[dict[str, Any]],
+    speed: list[dict[str, Any]],
+    config: ReproduceConfig,
+    maze: Maze,
+    budgets: dict[str, int],
+    n_starts: int,
+) -> Summary:
+    table = _results_table(rows, budgets)
     speed_table = markdown_table(
         ["rollout", "steps", "measurement steps/s", "plain env steps/s", "gap"],
         [
