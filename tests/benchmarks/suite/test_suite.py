@@ -500,3 +500,21 @@ def test_v2_is_v1_with_the_maze():
     for eid in ("eye/china-continuous", "eye/ballistic"):
         assert "CPU budget" in v2.experiments[eid].skip["sac"]
     assert v2.quick_experiments == v1.quick_experiments  # --quick needs no maze extra
+
+
+def test_the_default_suite_without_the_maze_extra_names_it_and_quick_still_plans(monkeypatch):
+    """No gymnasium-robotics: the full default run stops before anything starts, naming the
+    experiment and the extra; --quick (no maze) and --experiments without it still plan."""
+    import sys
+
+    from smembed.benchmarks.suite.runner import RunConfig, plan
+
+    monkeypatch.setitem(sys.modules, "gymnasium_robotics", None)  # import fails as if absent
+    suite = load_suite()
+    assert "maze/point-umaze" in suite.experiments
+    with pytest.raises(SuiteError, match=r"experiments.maze/point-umaze cannot make "
+                       r"SensorimotorPointMaze-UMaze-v3 here \(.*maze extra"):  # fmt: skip
+        plan(RunConfig(suite=suite, seeds=1))
+    assert plan(RunConfig(suite=suite, seeds=1, quick=True))
+    others = [e for e in suite.experiments if not e.startswith("maze/")]
+    assert plan(RunConfig(suite=suite, seeds=1, experiments=others))
