@@ -509,6 +509,17 @@ _OWN = {
 }
 
 
+def _share_but(obj: Any, own: tuple[str, ...], memo: dict[int, Any]) -> Any:
+    """Return a new ``obj`` that shares its attributes, but for deep copies of those in ``own``."""
+    new = object.__new__(type(obj))
+    memo[id(obj)] = new
+    new.__dict__.update(obj.__dict__)
+    for k in own:
+        if k in obj.__dict__:
+            new.__dict__[k] = copy.deepcopy(obj.__dict__[k], memo)
+    return new
+
+
 def _copy_point_maze(base: Any, memo: dict[int, Any], data: Any = None) -> Any:
     """Copy a PointMaze env: its own state and ``MjData`` (the same state), the rest shared.
 
@@ -517,19 +528,9 @@ def _copy_point_maze(base: Any, memo: dict[int, Any], data: Any = None) -> Any:
     """
     import mujoco
 
-    new = object.__new__(type(base))
-    memo[id(base)] = new
-    new.__dict__.update(base.__dict__)
-    for k in _OWN["maze"]:
-        if k in base.__dict__:
-            new.__dict__[k] = copy.deepcopy(base.__dict__[k], memo)
+    new = _share_but(base, _OWN["maze"], memo)
     point = base.point_env
-    twin = object.__new__(type(point))
-    memo[id(point)] = twin
-    twin.__dict__.update(point.__dict__)
-    for k in _OWN["point"]:
-        if k in point.__dict__:
-            twin.__dict__[k] = copy.deepcopy(point.__dict__[k], memo)
+    twin = _share_but(point, _OWN["point"], memo)
     twin.data = mujoco.MjData(point.model) if data is None else data
     mujoco.mj_copyData(twin.data, point.model, point.data)
     renderer = copy.copy(point.mujoco_renderer)
