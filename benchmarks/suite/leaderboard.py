@@ -784,8 +784,8 @@ def _world_lines(board: Board) -> list[list[Any]]:
 
 def summary(folder: Path, board: Board, info: dict[str, Any], trials: dict[str, Any]) -> Path:
     """Write ``summary.md``: verdict, leaderboard, comparisons, competence, steps, figures."""
-    from smembed.benchmarks.common.machine import machine, versions
     from smembed.benchmarks.common.tables import markdown_table
+    from smembed.benchmarks.suite.report import provenance
 
     seeds = sorted({int(t["seed"]) for t in trials.values()})
     poi = [
@@ -826,9 +826,6 @@ def summary(folder: Path, board: Board, info: dict[str, Any], trials: dict[str, 
     ]  # fmt: skip
     for fig in ("iqm.png", "heatmap.png", "steps.png", "profiles.png"):
         lines += [f"![{fig[:-4]}]({fig})", ""]  # relative to this file's own folder
-    v = ", ".join(f"{k} {val}" for k, val in versions().items())
-    wall = info.get("wall_time")
-    took = f" ({wall / 60:.0f} min on {machine()})" if wall else f" (on {machine()})"
     finished = sum(1 for t in trials.values() if t["status"] != "failed")
     planned = int(info.get("planned") or 0)
     if planned > finished:
@@ -838,20 +835,21 @@ def summary(folder: Path, board: Board, info: dict[str, Any], trials: dict[str, 
         )
     lines += [
         "- IQM: interquartile mean over experiments x competent runs; 95 % stratified bootstrap "
-        "intervals (experiments are the strata). Quality is aggregated per kind (SPL on grids, "
-        "the normalised score (score - random) / (oracle - random) elsewhere), never across.",
+        "intervals (experiments are the strata). Quality is aggregated per kind (each "
+        "experiment's `quality`: SPL, success rate, or the normalised score (score - random) / "
+        "(oracle - random)), never across kinds.",
         f"- The optimal-policy band: {board.suite.band} optimal policies per experiment and seed "
         "with random tie-breaks (GridWorld: a random shortest move per cell; RovingEye: the "
-        "oracle aiming at a point drawn within half the goal radius of the goal), on the same "
+        "oracle aiming at a point drawn within half the goal radius of the goal; a PointMaze: "
+        "the waypoint oracle with random shortest-path tie-breaks and aim points), on the same "
         "starts. The references are labelled by what is true by construction and are never ranked.",
         "- Learners ranked on different experiments (LSPI runs the grids only; DQN and QR-DQN "
-        "no continuous moves) are averaged over different worlds in the leaderboard: compare "
-        "them through the pairs table, which uses the experiments both are ranked on.",
+        "no continuous moves; SAC and TD3 continuous ones only) are averaged over different "
+        "worlds in the leaderboard: compare them through the pairs table, which uses the "
+        "experiments both are ranked on.",
         "- Per-experiment tables: `experiments.md`; per-run scores: `scores.csv`; competence "
         "rates: `competence.csv`; pairs: `improvement.csv`.",
-        f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
-        f"{', '.join(map(str, seeds))}.",
-        f"- Versions: {v}.",
+        *provenance(info, seeds, model=True),
         "",
     ]
     path = folder / "summary.md"

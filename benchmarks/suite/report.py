@@ -347,16 +347,18 @@ def _verdict(agg: dict[str, Any], learners: list[str], poi: list[dict[str, Any]]
     return text + "."
 
 
-def _took(info: dict[str, Any]) -> str:
-    """Return the summary's `` (N min on machine)`` after the command (no minutes if unknown)."""
-    from smembed.benchmarks.common.machine import machine
+def provenance(info: dict[str, Any], seeds: Any, model: bool = False) -> list[str]:
+    """Return a summary's last lines: the command, its minutes and machine, seeds, versions."""
+    from smembed.benchmarks.common.machine import machine, versions
 
-    wall = info.get("wall_time")
-    return (
-        f" ({wall / 60:.0f} min on {machine(model=False)})"
-        if wall
-        else f" (on {machine(model=False)})"
-    )
+    wall, where = info.get("wall_time"), machine(model=model)
+    took = f" ({wall / 60:.0f} min on {where})" if wall else f" (on {where})"
+    v = ", ".join(f"{k} {val}" for k, val in versions().items())
+    return [
+        f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
+        f"{', '.join(map(str, seeds))}.",
+        f"- Versions: {v}.",
+    ]
 
 
 def _partial(folder: Path, info: dict[str, Any]) -> list[str]:
@@ -381,7 +383,6 @@ def _summary(
     board: str,
     status: Any,
 ) -> Path:
-    from smembed.benchmarks.common.machine import versions
     from smembed.benchmarks.common.tables import markdown_table
 
     seeds = sorted({int(t["seed"]) for t in read_trials(folder).values()})
@@ -406,8 +407,6 @@ def _summary(
     ]
     for fig in ("iqm.png", "profiles.png", "heatmap.png"):
         lines += [f"![suite]({fig})", ""]  # relative to summary.md's own folder
-    v = ", ".join(f"{k} {val}" for k, val in versions().items())
-    took = _took(info)
     lines += _partial(folder, info)
     lines += [
         "- IQM: interquartile mean over experiments x seeds; 95 % stratified bootstrap "
@@ -419,9 +418,7 @@ def _summary(
         "those they share: P(X > Y) uses the shared experiments alone.",
         "- Per-experiment tables: `experiments.md`; per-trial scores: `scores.csv` (beside this "
         "file).",
-        f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
-        f"{', '.join(map(str, seeds))}.",
-        f"- Versions: {v}.",
+        *provenance(info, seeds),
         "",
     ]
     path = folder / "summary.md"
