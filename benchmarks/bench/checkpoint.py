@@ -31,6 +31,8 @@ Three tables, each measured in the same run as what it is compared with:
    ``share_repeats`` interleaved rounds (medians)
    (``eval_freq=None``: 10 checkpoints over the run, plus the first and the final; figures in
    the background every 5th checkpoint). Overhead = with / without - 1. Target: <= 10%.
+   Beside it, the measurement's time of the first checkpoint (it also pays numba's one-off
+   load of the compiled kernels, once per process) and the median of the later ones.
 
 3. **Figures off the training path**: ``smembed train`` (its defaults: LSPI on GridWorld-v0)
    wall time, whole process, with figures and with ``--no-figures``, and whether every figure
@@ -337,8 +339,11 @@ def training_share(env_id: str, config: Config) -> dict[str, float]:
                 model.learn(config.timesteps, callback=cb)
                 runs[name].append(time.perf_counter() - t0)
                 if cb is not None:
-                    out["checkpoints"] = len(cb.history)
+                    times = [row["eval_time"] for row in cb.history]
+                    out["checkpoints"] = len(times)
                     out["embedding_s"] = cb.total_time
+                    # the first pays numba's one-off load of the compiled kernels
+                    out["first_s"], out["later_s"] = times[0], statistics.median(times[1:])
     out.update({name: statistics.median(times) for name, times in runs.items()})
     out["overhead"] = out["with"] / out["without"] - 1
     return out
@@ -431,10 +436,12 @@ def print_result(config: Config, result: dict[str, Any]) -> None:
         for env_id, t in result["training"].items():
             rows.append(
                 [env_id, f"{t['without']:.1f}", f"{t['with']:.1f}", int(t["checkpoints"]),
-                 f"{t['embedding_s']:.2f}", f"{100 * t['overhead']:.1f}%",
+                 f"{t['embedding_s']:.2f}", f"{t['first_s']:.2f}", f"{t['later_s']:.3f}",
+                 f"{100 * t['overhead']:.1f}%",
                  "yes" if t["overhead"] <= TARGET_TRAINING_OVERHEAD else "NO"]
             )  # fmt: skip
-        header = ["env", "without s", "with s", "checkpoints", "embedding s", "overhead"]
+        header = ["env", "without s", "with s", "checkpoints", "embedding s", "first s",
+                  "each later s", "overhead"]
         header.append(f"<= {100 * TARGET_TRAINING_OVERHEAD:.0f}%")
         print(markdown_table(header, rows, align=True))
     if "figures" in result:
