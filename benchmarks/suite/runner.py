@@ -325,14 +325,27 @@ def read_info(folder: Path) -> dict[str, Any]:
 
 
 def _init_ray(config: RunConfig) -> tuple[Any, bool]:
-    """Return Ray and whether it was started here (then it is shut down here too)."""
+    """Return Ray and whether it was started here (then it is shut down here too).
+
+    Raises :class:`SuiteError` when the cluster at ``--address`` refuses this driver (Ray's
+    token authentication: no token here, or another one).
+    """
     import ray
 
     if ray.is_initialized():
         return ray, False
     env = {"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}}
     if config.address:
-        ray.init(address=config.address, runtime_env=env, log_to_driver=False)
+        refused = getattr(ray.exceptions, "AuthenticationError", ())  # Ray >= 2.52
+        try:
+            ray.init(address=config.address, runtime_env=env, log_to_driver=False)
+        except refused as e:
+            raise SuiteError(
+                f"--address {config.address!r} refused this driver (Ray's token "
+                "authentication): put the cluster's token in ~/.ray/auth_token or the file "
+                "RAY_AUTH_TOKEN_PATH names, with RAY_AUTH_MODE=token (docs/suite.md, 'On a real "
+                f"cluster'); Ray said: {str(e).split('. ')[0]}."
+            ) from e
     else:
         ray.init(runtime_env=env, log_to_driver=False, include_dashboard=False)
     return ray, True
@@ -408,7 +421,26 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
     for tid in verdict.damaged:
         finished.pop(tid, None)  # its rows are not intact: it runs again
     todo = [s for s in specs if finished.get(s.trial_id, {}).get("status") not in DONE]
+    # a cluster is joined before a file is written: one that refuses us leaves -o as it was
+    connected = _init_ray(config) if todo and config.address else None
+    try:
+        return _write_and_run(config, specs, finished, verdict, todo, connected)
+    except BaseException:
+        if connected is not None and connected[1]:
+            connected[0].shutdown()
+        raise
 
+
+def _write_and_run(
+    config: RunConfig,
+    specs: list[TrialSpec],
+    finished: dict[str, dict[str, Any]],
+    verdict: integrity.Verdict,
+    todo: list[TrialSpec],
+    connected: tuple[Any, bool] | None,
+) -> dict[str, Any]:
+    """:func:`run_suite` once everything is checked: the folder's files, then the trials."""
+    out = config.output
     out.mkdir(parents=True, exist_ok=True)
     if not verdict.ok:
         _keep_damaged(out, verdict)
@@ -430,7 +462,7 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
     ran: list[str] = []
     stopped: dict[str, Any] = {}
     if todo:
-        ran = _execute(config, todo, table, trials, stopped)
+        ran = _execute(config, todo, table, trials, stopped, connected)
     info["wall_time"] += time.perf_counter() - t_start  # over every invocation (resumes too)
     write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
     mirror_to_storage(config, out)
@@ -492,8 +524,12 @@ def _execute(
     table: ResultsTable,
     trials: dict[str, dict[str, Any]],
     stopped: dict[str, Any],
+    connected: tuple[Any, bool] | None = None,
 ) -> list[str]:
-    """Run ``todo`` on Ray; on SIGINT/SIGTERM, fill ``stopped`` (``signal``, ``dropped``)."""
+    """Run ``todo`` on Ray; on SIGINT/SIGTERM, fill ``stopped`` (``signal``, ``dropped``).
+
+    ``connected``: :func:`_init_ray`'s answer when the cluster was joined already.
+    """
     from smembed.benchmarks.train import StopOnSignal
 
     ray: Any = None
@@ -503,7 +539,7 @@ def _execute(
         again="already stopping; the tables are being written",
     ) as stop:
         try:
-            ray, started = _init_ray(config)
+            ray, started = connected if connected is not None else _init_ray(config)
             stop.install()  # again: Ray's core worker puts its own (aborting) SIGTERM handler
             ran: list[str] = []
             if stop.signum is None:  # a signal during ray.init: no trial starts

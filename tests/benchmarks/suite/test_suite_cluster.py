@@ -9,6 +9,7 @@ have run on both nodes (the node ids in ``trials.csv``) and score exactly as a l
 
 import csv
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -76,7 +77,16 @@ def _leftovers(folder):
 def cluster():
     """A head and a worker node of 1 CPU each; yields (address, node ids)."""
     tmp = Path(tempfile.mkdtemp(prefix="rc-", dir="/tmp"))  # short: Ray's unix socket paths
-    env = {**os.environ, "RAY_TMPDIR": str(tmp), "RAY_USE_RANDOM_PORTS": "1"}
+    # Token authentication of our own, as a real cluster has it (Ray >= 2.52): the nodes and
+    # the driver read this file. Without it, `ray start --head` enables authentication when
+    # ~/.ray/auth_token exists, which an embedded ray.init() of another test may be writing at
+    # that moment (seen in CI: "Token authentication is enabled but no authentication token
+    # was found").
+    token = tmp / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    env = {**os.environ, "RAY_TMPDIR": str(tmp), "RAY_USE_RANDOM_PORTS": "1",
+           "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN_PATH": str(token)}  # fmt: skip
     port = free_port()
     address = f"127.0.0.1:{port}"
 
@@ -107,7 +117,7 @@ def cluster():
         _wait_for_port(port, procs[0], tmp / "head.log")
         start(node("--address", address, "--temp-dir", str(tmp / "worker")), "worker")
         nodes = _wait_for_nodes(address, 2, env)
-        yield address, nodes
+        yield address, nodes, env
     finally:
         for proc in reversed(procs):
             _stop(proc)
@@ -150,10 +160,10 @@ def _wait_for_nodes(address, n, env, timeout=120):
     raise AssertionError(f"fewer than {n} nodes joined {address}: {out.stderr[-2000:]}")
 
 
-def _suite(out, *flags):
+def _suite(out, *flags, env=None):
     cmd = [sys.executable, "-m", "smembed.benchmarks", "suite", "run", *SUITE, "-o", str(out),
            "--no-progress", *flags]  # fmt: skip
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert done.returncode == 0, done.stderr[-3000:]
     with open(out / "scores.csv", newline="") as f:
         scores = sorted(csv.DictReader(f), key=lambda r: (r["algo"], r["seed"]))
@@ -161,10 +171,26 @@ def _suite(out, *flags):
 
 
 def test_the_suite_on_two_nodes_uses_both_and_scores_as_a_local_run(cluster, tmp_path):
-    address, nodes = cluster
-    on_cluster, trials = _suite(tmp_path / "cluster", "--address", address)
+    address, nodes, env = cluster
+    on_cluster, trials = _suite(tmp_path / "cluster", "--address", address, env=env)
     assert len(trials) == 6 and {t["status"] for t in trials.values()} == {"done"}
     assert {t["node"] for t in trials.values()} == nodes  # every trial on one of them; both used
     local, local_trials = _suite(tmp_path / "local")
     assert {t["node"] for t in local_trials.values()}.isdisjoint(nodes)
     assert len(on_cluster) == 6 and on_cluster == local
+
+
+def test_a_driver_without_the_token_is_refused_in_one_line_before_a_file(cluster, tmp_path):
+    address, _, env = cluster
+    home = tmp_path / "home"  # no ~/.ray/auth_token there, and no RAY_AUTH_TOKEN_PATH
+    home.mkdir()
+    bare = {k: v for k, v in env.items() if not k.startswith("RAY_AUTH")} | {"HOME": str(home)}
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "smembed.benchmarks", "suite", "run", *SUITE, "-o", str(out),
+           "--no-progress", "--address", address]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=bare)
+    assert done.returncode == 2, done.stderr[-3000:]
+    (line,) = [ln for ln in done.stderr.splitlines() if ln.startswith("smembed: error:")]
+    assert f"--address {address!r} refused this driver" in line and "RAY_AUTH_TOKEN_PATH" in line
+    assert "Traceback" not in done.stderr
+    assert not out.exists()  # nothing written: the same command runs once the token is there
