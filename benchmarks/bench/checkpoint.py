@@ -440,9 +440,8 @@ def print_result(config: Config, result: dict[str, Any]) -> None:
                  f"{100 * t['overhead']:.1f}%",
                  "yes" if t["overhead"] <= TARGET_TRAINING_OVERHEAD else "NO"]
             )  # fmt: skip
-        header = ["env", "without s", "with s", "checkpoints", "embedding s", "first s",
-                  "each later s", "overhead"]
-        header.append(f"<= {100 * TARGET_TRAINING_OVERHEAD:.0f}%")
+        header = ["env", "without s", "with s", "checkpoints", "embedding s", "first s"]
+        header += ["each later s", "overhead", f"<= {100 * TARGET_TRAINING_OVERHEAD:.0f}%"]
         print(markdown_table(header, rows, align=True))
     if "figures" in result:
         f = result["figures"]

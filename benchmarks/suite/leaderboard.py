@@ -372,7 +372,7 @@ def leaderboard(board: Board) -> str:
     body = []
     for a in order:
         r = board.rows[a]
-        ranked = f"{r['ranked']} of {r['ran']}" if r["ranked"] else f"none of {r['ran']}"
+        ranked = ranked_on(board, a)
         rank = f"{r['mean_rank']:.2f}" if math.isfinite(r["mean_rank"]) else "-"
         why = "not ranked: too few runs" if r["n"] else "not run: skipped everywhere"
         body.append(line(a if r["ranked"] else f"{a} ({why})", a, ranked, rank))
@@ -396,13 +396,36 @@ def compact(board: Board) -> str:
     order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][m][0]))
     body = [
         [a, _ci(*board.rows[a][m]), f"{board.rows[a]['k']}/{board.rows[a]['n']}",
-         f"{board.rows[a]['ranked']}/{board.rows[a]['ran']}"]
+         ranked_on(board, a, "/", short=True)]
         for a in order
     ]  # fmt: skip
     if BAND in board.rows:
         body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
     header = ["learner", f"geometry at competence ({m}) [95% CI]", "competent", "ranked on"]
-    return markdown_table(header, body)
+    note = (
+        "Rows over different worlds (ranked on) are not an ordering; the summary's pairs "
+        "table compares learners on shared ones."
+    )
+    return markdown_table(header, body) + "\n\n" + note
+
+
+def ranked_on(board: Board, algo: str, of: str = " of ", short: bool = False) -> str:
+    """Where ``algo`` is ranked, per domain (the experiment name before its ``/``).
+
+    ``"grid 5 of 5, eye 0 of 3, maze 1 of 1"``: the leaderboard's IQMs are over these
+    experiments, so two rows are over different worlds unless their domains and counts agree.
+    ``short``: only the domains where it is ranked somewhere (all when it is ranked nowhere).
+    """
+    groups: dict[str, list[int]] = {}
+    for e in board.experiments:
+        c = board.cell(algo, e)
+        if c.n:  # done runs there
+            g = groups.setdefault(e.split("/")[0], [0, 0])
+            g[0] += int(c.ranked)
+            g[1] += 1
+    if short and any(k for k, _ in groups.values()):
+        groups = {d: g for d, g in groups.items() if g[0]}
+    return ", ".join(f"{d} {k}{of}{n}" for d, (k, n) in groups.items()) or "-"
 
 
 def _trials(status: dict[str, int]) -> str:

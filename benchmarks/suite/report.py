@@ -446,15 +446,15 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     partial = (
         f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
     )
-    scale = "0 = random walk, 1 = oracle"
+    scale = "IQM over experiments x seeds, 0 = random walk, 1 = oracle"
     if (folder / SUITE_COPY).exists() and load_suite(folder / SUITE_COPY).competence:
         scale = (
-            "geometry at competence over competent runs, 0 = random walk, 1 = perfect recovery "
-            "(ranked where a learner has 5 competent runs)"
+            "IQM geometry at competence over competent runs (0 = random walk, 1 = perfect "
+            "recovery; ranked from 5 competent runs)"
         )
     return (
-        "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM over "
-        f"experiments x seeds, {scale}.{partial}\n\n"
+        "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): "
+        f"{scale}.{partial}\n\n"
         f"{board}\n\nSuite `{info.get('suite', '?')}`{seeds_s}{took}: "
         f"`{info.get('command') or 'smembed suite run'}`. Details: "
         f"[`{where}/summary.md`]({where}/summary.md)."

@@ -233,3 +233,22 @@ def test_the_iqm_figure_says_why_a_learner_has_no_bar():
     aggregate(board)
     assert _no_bar(board, "never", geometry=True) == "not ranked (too few runs)"
     assert _no_bar(board, "skipper", geometry=True) == "not run (skipped everywhere)"
+
+
+def test_ranked_on_names_each_domain_so_rows_over_different_worlds_show():
+    from smembed.benchmarks.suite.leaderboard import Board, Cell, ranked_on
+
+    experiments = ["grid/a", "grid/b", "maze/c", "eye/d"]
+    cells = {
+        ("dqn", "grid/a"): Cell(n=5, k=5),
+        ("dqn", "grid/b"): Cell(n=5, k=4),  # ran, too few competent runs
+        ("sac", "maze/c"): Cell(n=5, k=5),
+        ("sac", "eye/d"): Cell(n=5, k=0),
+        ("dqn", "eye/d"): Cell(n=0, k=0),  # skipped there: not counted
+    }
+    board = Board(None, [], experiments, ["dqn", "sac", "td3"], cells, {}, {}, {}, 1)
+    assert ranked_on(board, "dqn") == "grid 1 of 2"
+    assert ranked_on(board, "sac", "/") == "maze 1/1, eye 0/1"
+    assert ranked_on(board, "td3") == "-"  # ran nowhere
+    assert ranked_on(board, "sac", "/", short=True) == "maze 1/1"  # where it is ranked
+    assert ranked_on(board, "dqn", short=True) == "grid 1 of 2"
