@@ -151,3 +151,42 @@ def test_cycle_cut_lengths_follow_the_definition_for_every_sequence(codes, min_r
     assert cycle_cut_lengths(seqs, min_repeats).tolist() == expected
     for s, k in zip(seqs, expected, strict=True):
         np.testing.assert_array_equal(cut_cycles(s, min_repeats), s[:k])
+
+
+def _recurrence(a, b, kind, penalty=0.0):
+    """ERP (gap 0) or DTW with a penalty, by the definition, on the full matrix."""
+    n, m = len(a), len(b)
+    D = np.full((n + 1, m + 1), np.inf)
+    D[0, 0] = 0.0
+    for i in range(n + 1):
+        for j in range(m + 1):
+            if i == j == 0:
+                continue
+            c = np.linalg.norm(a[i - 1] - b[j - 1]) if i and j else np.inf
+            if kind == "erp":
+                D[i, j] = min(
+                    D[i - 1, j - 1] + c if i and j else np.inf,
+                    D[i - 1, j] + np.linalg.norm(a[i - 1]) if i else np.inf,
+                    D[i, j - 1] + np.linalg.norm(b[j - 1]) if j else np.inf,
+                )
+            elif i and j:
+                D[i, j] = c + min(D[i - 1, j - 1], D[i - 1, j] + penalty, D[i, j - 1] + penalty)
+    return D[n, m]
+
+
+def test_compiled_erp_and_dtw_penalty_follow_their_recurrences_on_real_values():
+    from smembed.embedding import _diagonal
+    from smembed.embedding import edit_distances as ed
+
+    rng = np.random.default_rng(7)
+    seqs = [rng.normal(size=(int(rng.integers(1, 13)), 3)) for _ in range(9)]
+    got_erp = ed._compiled_pairwise(ed._ERP, seqs, 0.0, 0.0)
+    got_pen = ed._compiled_pairwise(ed._DTW, seqs, 0.4, 0.0)
+    for i in range(len(seqs)):
+        for j in range(len(seqs)):
+            a, b = seqs[i], seqs[j]
+            assert got_erp[i, j] == pytest.approx(_recurrence(a, b, "erp"), abs=1e-12)
+            assert got_pen[i, j] == pytest.approx(_recurrence(a, b, "pen", 0.4), abs=1e-12)
+    # and bit for bit what the numpy path computes, on real values too
+    np.testing.assert_array_equal(_diagonal.pairwise(seqs, "erp"), got_erp)
+    np.testing.assert_array_equal(_diagonal.pairwise(seqs, "dtw-penalty", penalty=0.4), got_pen)
