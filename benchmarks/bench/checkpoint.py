@@ -31,8 +31,11 @@ Three tables, each measured in the same run as what it is compared with:
    ``share_repeats`` interleaved rounds (medians)
    (``eval_freq=None``: 10 checkpoints over the run, plus the first and the final; figures in
    the background every 5th checkpoint). Overhead = with / without - 1. Target: <= 10%.
-   Beside it, the measurement's time of the first checkpoint (it also pays numba's one-off
-   load of the compiled kernels, once per process) and the median of the later ones.
+   Beside it, the measurement's time of the first checkpoint and the median of the later ones
+   (the kernels are loaded already: the breakdown ran first in this process; a fresh process
+   pays numba's one-off load at its first checkpoint, ``bench cold``), and the in-run share:
+   the callback's own time over the rest of the same run, which does not move when the
+   machine's speed drifts between the runs with and without (seen: PPO alone 18-40 s).
 
 3. **Figures off the training path**: ``smembed train`` (its defaults: LSPI on GridWorld-v0)
    wall time, whole process, with figures and with ``--no-figures``, and whether every figure
@@ -327,6 +330,7 @@ def training_share(env_id: str, config: Config) -> dict[str, float]:
 
     torch.set_num_threads(1)  # as smembed train does (--num-threads 1)
     runs: dict[str, list[float]] = {"without": [], "with": []}
+    in_run: list[float] = []
     out: dict[str, float] = {}
     for _ in range(config.share_repeats):
         for name in runs:
@@ -342,10 +346,11 @@ def training_share(env_id: str, config: Config) -> dict[str, float]:
                     times = [row["eval_time"] for row in cb.history]
                     out["checkpoints"] = len(times)
                     out["embedding_s"] = cb.total_time
-                    # the first pays numba's one-off load of the compiled kernels
                     out["first_s"], out["later_s"] = times[0], statistics.median(times[1:])
+                    in_run.append(cb.total_time / (runs["with"][-1] - cb.total_time))
     out.update({name: statistics.median(times) for name, times in runs.items()})
     out["overhead"] = out["with"] / out["without"] - 1
+    out["in_run"] = statistics.median(in_run)
     return out
 
 
@@ -430,18 +435,21 @@ def print_result(config: Config, result: dict[str, Any]) -> None:
             f"\nPPO (SB3 defaults, MlpPolicy, 1 env, 1 torch thread) for {config.timesteps:,} "
             "timesteps, without and with SensorimotorEmbeddingCallback at its defaults "
             "(eval_freq=None: 10 checkpoints + first + final; figures every 5th, background); "
-            f"median of {config.share_repeats} rounds"
+            f"median of {config.share_repeats} rounds. Overhead: with / without - 1 (the target). "
+            "In-run share: the callback's own time over the rest of the same run, which a "
+            "machine whose speed drifts between runs does not move"
         )
         rows = []
         for env_id, t in result["training"].items():
             rows.append(
                 [env_id, f"{t['without']:.1f}", f"{t['with']:.1f}", int(t["checkpoints"]),
                  f"{t['embedding_s']:.2f}", f"{t['first_s']:.2f}", f"{t['later_s']:.3f}",
-                 f"{100 * t['overhead']:.1f}%",
+                 f"{100 * t['in_run']:.1f}%", f"{100 * t['overhead']:.1f}%",
                  "yes" if t["overhead"] <= TARGET_TRAINING_OVERHEAD else "NO"]
             )  # fmt: skip
         header = ["env", "without s", "with s", "checkpoints", "embedding s", "first s"]
-        header += ["each later s", "overhead", f"<= {100 * TARGET_TRAINING_OVERHEAD:.0f}%"]
+        header += ["each later s", "in-run share", "overhead"]
+        header.append(f"overhead <= {100 * TARGET_TRAINING_OVERHEAD:.0f}%")
         print(markdown_table(header, rows, align=True))
     if "figures" in result:
         f = result["figures"]

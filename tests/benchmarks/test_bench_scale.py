@@ -119,7 +119,8 @@ def test_readme_carries_the_checkpoint_bench_cell_for_cell(tmp_path, capsys):
         ],
         "training": {"MadeUpGrid-v0": {"without": 10.0, "with": 10.7, "checkpoints": 12,
                                        "embedding_s": 0.5, "first_s": 0.3,
-                                       "later_s": 0.02, "overhead": 0.07}},
+                                       "later_s": 0.02, "in_run": 0.05,
+                                       "overhead": 0.07}},
         "figures": {"figures": 3.3, "no figures": 3.0, "ratio": 1.1, "complete": True},
     }  # fmt: skip
     checkpoint.print_result(checkpoint.Config(timesteps=100), made_up)
