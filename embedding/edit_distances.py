@@ -70,14 +70,11 @@ def _kernels() -> ModuleType:
 
 def _norms(seqs: list[npt.NDArray[np.float64]]) -> tuple[np.ndarray, np.ndarray]:
     """Lengths of the vectors and of the steps between them (``x[-1] = 0``), concatenated."""
-    lengths = np.concatenate([np.linalg.norm(s, axis=1) for s in seqs])
-    steps = np.concatenate(
-        [
-            np.linalg.norm(np.diff(s, axis=0, prepend=np.zeros((1, s.shape[1]))), axis=1)
-            for s in seqs
-        ]
-    )
-    return lengths, steps
+    flat = np.concatenate(seqs, axis=0)
+    before = np.zeros_like(flat)  # x[i - 1], with x[-1] = 0 at each sequence's start
+    before[1:] = flat[:-1]
+    before[np.cumsum([0, *(s.shape[0] for s in seqs[:-1])])] = 0.0
+    return np.linalg.norm(flat, axis=1), np.linalg.norm(flat - before, axis=1)
 
 
 def _one(kind: int, a: npt.ArrayLike, b: npt.ArrayLike, p1: float, p2: float) -> float:
@@ -223,8 +220,10 @@ def cycle_cut_lengths(
     of length ``p + Z[p]``, where ``Z[p]`` is the Z-function of ``r`` (the longest common
     prefix of ``r`` and ``r[p:]``). So the tail starts at ``t0 = n - p - Z[p]``, the cut keeps
     ``t0 + p = n - Z[p]`` steps, and it repeats ``min_repeats`` times when
-    ``Z[p] >= (min_repeats - 1) * p``. The Z-function takes one pass (Gusfield's algorithm),
-    where trying every period was quadratic and most of the graded distance's time.
+    ``Z[p] >= (min_repeats - 1) * p``. ``Z[p]`` of every sequence is computed for all ``p`` by
+    vectorised comparisons (:func:`_cut_lengths`): quadratic work per sequence, but in numpy,
+    where Gusfield's linear-time Z-function ran element by element in Python and cost most of
+    the graded distance's time.
 
     Parameters
     ----------
@@ -238,23 +237,43 @@ def cycle_cut_lengths(
     return _cut_lengths(as_sequences(sequences), min_repeats)
 
 
+#: Sequences x steps compared at once by :func:`_cut_lengths` (bounds its memory).
+CUT_BLOCK = 1 << 22
+
+
 def _cut_lengths(seqs: list[npt.NDArray[np.float64]], min_repeats: int) -> npt.NDArray[np.int64]:
-    """:func:`cycle_cut_lengths` of validated sequences."""
-    out = []
-    for x in seqs:
-        r = list(map(tuple, x[::-1].tolist()))
-        n = len(r)
-        z = [0] * n
-        left = right = 0
-        best = n
-        for i in range(1, n):
-            k = min(right - i, z[i - left]) if i < right else 0
-            while i + k < n and r[k] == r[i + k]:
-                k += 1
-            z[i] = k
-            if i + k > right:
-                left, right = i, i + k
-            if k >= (min_repeats - 1) * i and n - k < best:
-                best = n - k
-        out.append(best)
-    return np.array(out, dtype=np.int64)
+    """:func:`cycle_cut_lengths` of validated sequences: every period at once, in numpy.
+
+    Each step becomes an integer code (equal vectors, equal codes; ``-0.0`` is ``0.0``), each
+    sequence is reversed into a row padded with codes that match nothing, and for each period
+    ``p`` one comparison of the rows with themselves shifted by ``p`` gives ``Z[p]`` of every
+    row (its first mismatch). That is ``length`` array operations per block of similar lengths,
+    where a Z-function in Python took one interpreted step per element (15 ms of a 16 ms
+    graded distance at 99 capped GridWorld starts).
+    """
+    n = np.array([x.shape[0] for x in seqs], dtype=np.int64)
+    if not seqs:
+        return n
+    flat = np.concatenate(seqs, axis=0) + 0.0  # -0.0 + 0.0 is 0.0: equal as Python compares
+    codes = np.zeros(flat.shape[0], dtype=np.int64)
+    for column in flat.T:  # one 1-D sort per dimension (np.unique(axis=0) sorts bytes, slowly)
+        values, inverse = np.unique(column, return_inverse=True)
+        codes = np.unique(codes * values.size + inverse, return_inverse=True)[1].reshape(-1)
+    offsets = np.concatenate([[0], np.cumsum(n)])
+    out = n.copy()
+    order = np.argsort(n, kind="stable")  # similar lengths together: less padding
+    step = max(1, CUT_BLOCK // int(n.max()))
+    for lo in range(0, len(seqs), step):
+        idx = order[lo : lo + step]
+        lengths, width = n[idx], int(n[idx].max())
+        rows = np.tile(-1 - np.arange(width), (idx.size, 1))  # padding: unequal to all
+        for row, s_ in enumerate(idx):
+            rows[row, : lengths[row]] = codes[offsets[s_] : offsets[s_ + 1]][::-1]
+        best = lengths.copy()
+        for p in range(1, width):
+            eq = rows[:, : width - p] == rows[:, p:]
+            z = np.where(eq.all(axis=1), width - p, eq.argmin(axis=1))
+            ok = (z >= (min_repeats - 1) * p) & (p < lengths)
+            best = np.where(ok, np.minimum(best, lengths - z), best)
+        out[idx] = best
+    return out
