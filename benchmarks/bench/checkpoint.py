@@ -75,7 +75,7 @@ class Config:
     #: PPO training budget per env for the share of training (0: skip)
     timesteps: int = 20_000
     #: rounds of PPO without and with the callback (the medians are compared)
-    share_repeats: int = 2
+    share_repeats: int = 4  # two rounds' medians moved 2-21 % with the machine's drift
     #: runs of ``smembed train`` with and without figures (0: skip), interleaved
     train_repeats: int = 3
     #: seed of the policy, the starts and the random data

@@ -211,7 +211,9 @@ def checkpoint_lines(text: str) -> list[str]:
     training = [r for r in _table_rows(text) if "overhead" in r]
     if training:
         shares = ", ".join(f"{r['overhead']}" for r in training)
-        parts.append(f"share of PPO training {shares} (target 10%)")
+        own = ", ".join(r["in-run share"] for r in training if "in-run share" in r)
+        own = f"in-run {own}; " if own else ""
+        parts.append(f"share of PPO training {shares} ({own}target 10%)")
     figures = re.search(r"--no-figures [0-9.]+ s, ratio ([0-9.]+)", text)
     if figures:
         parts.append(f"figures {figures.group(1)}x `--no-figures`")

@@ -127,5 +127,5 @@ def test_readme_carries_the_checkpoint_bench_cell_for_cell(tmp_path, capsys):
     lines = checkpoint_lines(capsys.readouterr().out)
     (line,) = lines
     assert "MadeUpGrid 31.0 ms (1.55x limit), MadeUpEye 52.0 ms (2.60x limit)" in line
-    assert "share of PPO training 7.0% (target 10%)" in line
+    assert "share of PPO training 7.0% (in-run 5.0%; target 10%)" in line
     assert "figures 1.10x `--no-figures`" in line
