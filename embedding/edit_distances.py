@@ -273,7 +273,7 @@ def _cut_lengths(seqs: list[npt.NDArray[np.float64]], min_repeats: int) -> npt.N
         for p in range(1, width):
             eq = rows[:, : width - p] == rows[:, p:]
             z = np.where(eq.all(axis=1), width - p, eq.argmin(axis=1))
-            ok = (z >= (min_repeats - 1) * p) & (p < lengths)
+            ok = z >= (min_repeats - 1) * p  # z = 0 where p >= the length: padding
             best = np.where(ok, np.minimum(best, lengths - z), best)
         out[idx] = best
     return out

@@ -35,7 +35,7 @@ Three tables, each measured in the same run as what it is compared with:
    (the kernels are loaded already: the breakdown ran first in this process; a fresh process
    pays numba's one-off load at its first checkpoint, ``bench cold``), and the in-run share:
    the callback's own time over the rest of the same run, which does not move when the
-   machine's speed drifts between the runs with and without (seen: PPO alone 18-40 s).
+   machine's speed drifts between the runs with and without (seen: PPO alone 18-45 s).
 
 3. **Figures off the training path**: ``smembed train`` (its defaults: LSPI on GridWorld-v0)
    wall time, whole process, with figures and with ``--no-figures``, and whether every figure
