@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError, load_suite
+from smembed.benchmarks.suite.formatting import _ci, _ms, provenance
 from smembed.benchmarks.suite.runner import (
     RESULTS,
     SUITE_COPY,
@@ -49,19 +50,6 @@ def _load(folder: Path) -> tuple[Suite, list[dict[str, str]], dict[str, dict[str
             f"`{fix} --resume` runs the damaged trials again."
         )
     return suite, results.rows, {r["trial"]: r for r in trials.rows}, info
-
-
-def _ci(p: float, lo: float, hi: float) -> str:
-    if not math.isfinite(p):
-        return "-"
-    return f"{p:.3f} [{lo:.3f}, {hi:.3f}]"
-
-
-def _ms(values: list[float]) -> str:
-    v = np.array([x for x in values if math.isfinite(x)])
-    if not v.size:
-        return "-"
-    return f"{v.mean():.3f}" if v.size == 1 else f"{v.mean():.3f} ± {v.std(ddof=1):.3f}"
 
 
 def aggregate(
@@ -345,20 +333,6 @@ def _verdict(agg: dict[str, Any], learners: list[str], poi: list[dict[str, Any]]
                 f" ({sure})"
             )
     return text + "."
-
-
-def provenance(info: dict[str, Any], seeds: Any, model: bool = False) -> list[str]:
-    """Return a summary's last lines: the command, its minutes and machine, seeds, versions."""
-    from smembed.benchmarks.common.machine import machine, versions
-
-    wall, where = info.get("wall_time"), machine(model=model)
-    took = f" ({wall / 60:.0f} min on {where})" if wall else f" (on {where})"
-    v = ", ".join(f"{k} {val}" for k, val in versions().items())
-    return [
-        f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
-        f"{', '.join(map(str, seeds))}.",
-        f"- Versions: {v}.",
-    ]
 
 
 def _partial(folder: Path, info: dict[str, Any]) -> list[str]:

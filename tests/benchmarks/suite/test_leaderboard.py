@@ -222,7 +222,8 @@ def test_a_batch_learner_needs_its_whole_budget_of_samples_to_be_competent():
 def test_the_iqm_figure_says_why_a_learner_has_no_bar():
     """A learner with runs but too few competent ones, and one skipped everywhere, read apart."""
     from smembed.benchmarks.suite.definition import load_suite
-    from smembed.benchmarks.suite.leaderboard import _no_bar, aggregate, build
+    from smembed.benchmarks.suite.leaderboard import aggregate, build
+    from smembed.benchmarks.suite.leaderboard.figures import _no_bar
     from smembed.benchmarks.suite.scores import competence_table
 
     rows, trials = synthetic()
