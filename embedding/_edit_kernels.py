@@ -11,7 +11,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from smembed.embedding.edit_distances import _DTW, _ERP
+from smembed.embedding._edit_kinds import _DTW, _ERP
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

@@ -44,6 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed.embedding import dtw
+from smembed.embedding._edit_kinds import _DTW, _ERP, _TWED
 from smembed.embedding.dtw import as_sequences
 
 __all__ = [
@@ -56,7 +57,6 @@ __all__ = [
     "twed",
 ]
 
-_DTW, _ERP, _TWED = 0, 1, 2
 #: The recurrences that also run in numpy (:mod:`embedding._diagonal`), by kind.
 _NUMPY_KINDS = {_DTW: "dtw-penalty", _ERP: "erp"}
 
