@@ -1,17 +1,21 @@
 """``smembed reproduce <name>``: regenerate the paper's figures and table, with seeds and spread.
 
 Each experiment is a folder ``benchmarks/reproduce/<name>/`` (``-`` in a name is ``_`` in the
-folder's) whose module has a function ``run(config: ReproduceConfig, out: Path) -> Summary``
-(:mod:`.config`); it writes its PNG figures and CSVs into ``out`` (``results/<name>/``) and returns
-what the summary says, its run, summary and figure code side by side. This module adds what every
-experiment shares: the ``summary.md`` (tables, figures, the claim and whether it held, the exact
-command, seeds, package versions), progress and timing. ``smembed reproduce readme`` (the README's
-generated blocks) lives in :mod:`smembed.benchmarks.cli.readme`, since it also reads the suite's
-and the benches' results.
+folder's), laid out as bsuite lays out an experiment: ``run.py`` (what it runs and collects:
+``run(config: ReproduceConfig, out: Path) -> Summary``, :mod:`.config`, which writes its CSVs and
+PNG figures into ``out``, ``results/<name>/``), ``analysis.py`` (the claim, what is declared
+before any run, the verdict, the tables and notes of the summary) and ``figures.py`` (the
+figures); its ``__init__.py`` holds the experiment's documentation and re-exports ``run``,
+``CLAIM`` and what other code imports. ``analysis.py`` imports neither of the other two,
+``figures.py`` may import ``analysis.py``, and ``run.py`` imports both, ``figures.py`` inside
+``run`` (it needs matplotlib). This module adds what every experiment shares: the ``summary.md``
+(tables, figures, the claim and whether it held, the exact command, seeds, package versions),
+progress and timing. ``smembed reproduce readme`` (the README's generated blocks) lives in
+:mod:`smembed.benchmarks.cli.readme`, since it also reads the suite's and the benches' results.
 
-An experiment's module is imported when it runs, not when the parser is built: most of them
-import matplotlib at the top, which would cost ``smembed --help`` a second. :data:`EXPERIMENTS`
-names every one of them, so nothing the CLI can run is hidden.
+An experiment is imported when it runs, not when the parser is built, so that ``smembed --help``
+pays for none of them; :data:`EXPERIMENTS` names every one of them, so nothing the CLI can run is
+hidden.
 """
 
 from __future__ import annotations
@@ -176,7 +180,7 @@ def _check_layout(layout: str, names: list[str], run_all: bool) -> None:
 
         resolve_layout(layout)
     if not run_all and any(n in MAZE_EXPERIMENTS for n in names):
-        from smembed.benchmarks.reproduce.beyond_maze import resolve_maze
+        from smembed.benchmarks.reproduce._maze import resolve_maze
 
         resolve_maze(layout)
 

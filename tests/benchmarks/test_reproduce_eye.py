@@ -13,7 +13,9 @@ import torch
 from smembed import envs  # noqa: F401
 from smembed.agents import GradientPolicy, PooledEyeExtractor
 from smembed.benchmarks.cli import main as cli
-from smembed.benchmarks.reproduce import ReproduceConfig, _eye, scree, table1
+from smembed.benchmarks.reproduce import ReproduceConfig, _eye
+from smembed.benchmarks.reproduce.scree import analysis as scree
+from smembed.benchmarks.reproduce.table1 import analysis as table1
 from smembed.benchmarks.train import load_hyperparams, parse_value
 from smembed.embedding import evaluate
 

@@ -67,7 +67,7 @@ def test_named_mazes_are_the_recipe_ids():
 
 
 def test_the_oracle_and_the_geodesic_reference_work_on_a_made_up_maze(tmp_path):
-    from smembed.benchmarks.reproduce.beyond_maze import _reference, geodesic_reference
+    from smembed.benchmarks.reproduce.beyond_maze.run import _reference, geodesic_reference
 
     env = resolve_maze(_layout(tmp_path, RING)).make()
     assert env.unwrapped.max_steps == MIN_TIME_LIMIT
