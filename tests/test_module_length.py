@@ -25,8 +25,6 @@ LONGER: dict[str, tuple[int, str]] = {}
 #: leaderboard and runner of the suite, the scale benchmark): path -> its length in this branch,
 #: which it may not exceed. The lead empties this at merge, once those splits are in.
 PENDING: dict[str, int] = {
-    "benchmarks/bench/scale.py": 648,
-    "benchmarks/suite/leaderboard.py": 987,
     "benchmarks/suite/runner.py": 710,
     "benchmarks/train/__init__.py": 1010,
 }
