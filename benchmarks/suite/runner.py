@@ -53,6 +53,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from smembed.benchmarks.common.io import StopOnSignal, write_csv_atomic, write_text_atomic
 from smembed.benchmarks.suite import integrity
 from smembed.benchmarks.suite.definition import BAND, REFERENCES, Suite, SuiteError
 from smembed.benchmarks.suite.trial import TrialSpec, run_trial
@@ -129,31 +130,6 @@ class ResultsTable:
 
     def _rewrite(self) -> None:
         write_csv_atomic(self.path, self.columns, self.rows)
-
-
-def write_csv_atomic(path: Path, columns: Iterable[str], rows: Iterable[dict[str, Any]]) -> None:
-    """Write a CSV table to a temporary file, fsync it and ``os.replace`` it over ``path``.
-
-    A reader (or a crash) sees the old file or the complete new one, never half of one.
-    """
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """``path.write_text(text)`` through a temporary file and ``os.replace``."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def _cell(v: Any) -> str:
@@ -530,8 +506,6 @@ def _execute(
 
     ``connected``: :func:`_init_ray`'s answer when the cluster was joined already.
     """
-    from smembed.benchmarks.train import StopOnSignal
-
     ray: Any = None
     started = False
     with StopOnSignal(

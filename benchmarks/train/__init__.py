@@ -31,7 +31,6 @@ import difflib
 import inspect
 import os
 import signal
-import sys
 import tempfile
 import time
 import typing
@@ -42,6 +41,13 @@ from typing import Any
 
 from smembed._checks import Int, OneOf, ParameterError, Real, check
 from smembed.benchmarks.common.errors import UsageError
+from smembed.benchmarks.common.io import (
+    STATUS_FILE,  # noqa: F401  (re-exported: tests read a run's status through it)
+    StopOnSignal,
+    _yaml_safe,
+    save_atomic,
+    write_status,
+)
 from smembed.benchmarks.train.literal import parse_key_values, parse_value
 from smembed.benchmarks.train.zoo_keys import SCHEDULE_KEYS, ZOO_KEYS, ZooKeys, resolve_zoo_keys
 
@@ -676,18 +682,6 @@ def _default_policy(algo_cls: type[Any]) -> str:
     return "MlpPolicy" if "MlpPolicy" in aliases or not aliases else aliases[0]
 
 
-def _yaml_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _yaml_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_yaml_safe(v) for v in value]
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    if isinstance(value, type):
-        return f"{value.__module__}.{value.__qualname__}"
-    return repr(value)
-
-
 # -- the run -------------------------------------------------------------------------------------
 @dataclass
 class TrainingRun:
@@ -806,104 +800,6 @@ class TrainingRun:
             print(f"figures:     {self.run_dir / 'figures'}")
         if tb_dir:
             print(f"tensorboard: tensorboard --logdir {cfg.tensorboard_log}")
-
-
-# -- signals, atomic saves, the status record -----------------------------------------------------
-STATUS_FILE = "status.yml"
-
-
-class StopOnSignal:
-    """While active, SIGINT and SIGTERM ask training to stop at the next step; nothing raises.
-
-    Because the handler only records the signal, no save, CSV row or status write is ever cut
-    in half by a second Ctrl-C. Outside the main thread (where Python cannot install handlers)
-    it does nothing. :meth:`callback` is the SB3 callback that returns False once asked.
-    """
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(
-        self,
-        doing: str = "stopping at the next step and saving",
-        again: str = "already stopping; the save is not interrupted",
-    ) -> None:
-        self.signum: int | None = None
-        self._previous: dict[int, Any] = {}
-        self._doing, self._again = doing, again
-
-    def request(self, signum: int) -> None:
-        """Ask to stop (the first signal's number is kept); say so on stderr."""
-        if self.signum is None:
-            self.signum = signum
-            what = self._doing
-        else:
-            what = self._again
-        print(f"{signal.Signals(signum).name}: {what}", file=sys.stderr, flush=True)
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        self.request(signum)
-
-    def __enter__(self) -> StopOnSignal:
-        self.install()
-        return self
-
-    def install(self) -> None:
-        """Put the handlers (back) in place.
-
-        Call it again after a library that installs its own (Ray's core worker does, for
-        SIGTERM); the handlers restored on exit stay those found first.
-        """
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            for signum in self.SIGNALS:
-                previous = signal.signal(signum, self._handle)
-                self._previous.setdefault(signum, previous)
-
-    def __exit__(self, *exc: object) -> None:
-        for signum, previous in self._previous.items():
-            signal.signal(signum, previous)
-
-    def callback(self) -> Any:
-        """Return an SB3 callback whose ``_on_step`` is False once a stop was asked for."""
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        stop = self
-
-        class _Stop(BaseCallback):
-            def _on_step(self) -> bool:
-                return stop.signum is None
-
-        return _Stop()
-
-
-def save_atomic(model: Any, path: Path) -> None:
-    """``model.save`` to a temporary file in ``path``'s folder, then ``os.replace`` it.
-
-    A reader sees the old file or the complete new one, never a half-written zip.
-    """
-    # The suffix is .zip, so savers that append one to other names (SB3's) write to ``tmp``.
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.tmp.", suffix=".zip")
-    os.close(fd)
-    try:
-        model.save(tmp)
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(tmp)
-
-
-def write_status(run_dir: Path, status: str, **fields: Any) -> None:
-    """Write ``<run_dir>/status.yml`` atomically: ``status``, the time, and ``fields``."""
-    import yaml
-
-    record = {"status": status, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **fields}
-    fd, tmp = tempfile.mkstemp(dir=run_dir, prefix=".status.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        yaml.safe_dump(_yaml_safe(record), f, sort_keys=False)
-    os.replace(tmp, run_dir / STATUS_FILE)
 
 
 def main(config: TrainConfig) -> dict[str, Any]:
