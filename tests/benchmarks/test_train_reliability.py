@@ -118,12 +118,18 @@ def test_unwritable_outputs_are_errors_before_the_run_folder(tmp_path, capsys):
 )
 def test_malformed_hyperparameter_files_are_one_line_errors(tmp_path, monkeypatch, text, fragment):
     from smembed.benchmarks import train
+    from smembed.benchmarks.train import preparation
 
     folder = tmp_path / "hp"
     folder.mkdir()
     (folder / "lspi.yml").write_text(text)
     load = train.load_hyperparams
-    monkeypatch.setattr(train, "load_hyperparams", lambda a, e, **kw: load(a, e, folder, **kw))
+
+    def from_folder(algo, env_id, **kw):
+        return load(algo, env_id, folder, **kw)
+
+    # resolve reads the files through the name that preparation imported
+    monkeypatch.setattr(preparation, "load_hyperparams", from_folder)
     with pytest.raises(ValueError) as info:
         train.resolve(train.TrainConfig())
     assert fragment in str(info.value) and "\n" not in str(info.value).strip()
