@@ -5,23 +5,16 @@ no scheduler and no checkpoint to restore from (an interrupted trial is rerun fr
 Tune's machinery would only add to it. Tasks run in long-lived worker processes, so torch, SB3,
 numba's compiled DTW and RovingEye's saliency maps are loaded once per worker instead of once
 per trial (a Tune function trainable starts a fresh actor per trial); Ray's own ``max_retries``
-with ``retry_exceptions`` is the failure config; and resume is driven by this module's own
+with ``retry_exceptions`` is the failure config; and resume is driven by the run's own
 results table, which can also *add* trials (more seeds, another algorithm) to a folder, which
 restoring a Tune experiment cannot. Rows reach the driver through a Ray queue
 (``ray.util.queue.Queue``) the moment a checkpoint is measured.
 
-The output folder holds:
-
-- ``results.csv``: one row per checkpoint of every trial (``trial``, ``attempt``,
-  ``experiment``, ``algo``, ``seed``, ``budget`` and every column of the embedding
-  callback's row; the optimal-policy band's rows are its draws, numbered by ``draw``: a row's
-  key is :func:`trial.row_key`). Appended and flushed row by row, so a crash loses at most the
-  checkpoint in flight; a new column widens the file.
-- ``trials.csv``: one row per finished trial: ``done``, ``skipped`` (with the reason) or
-  ``failed`` (with the error, after Ray's retries), with how many rows it wrote, their
-  checksum (:mod:`benchmarks.suite.integrity`) and the Ray node it ran on. Rewritten
-  atomically (a temporary file, fsync, ``os.replace``) after every trial.
-- ``suite.yml`` (the suite it was made with) and ``run.json`` (its version, the command).
+The parts of a run live beside this module: :mod:`~smembed.benchmarks.suite.plan` (the
+flags, :class:`RunConfig`, and the trials, :func:`plan`, checked before Ray starts),
+:mod:`~smembed.benchmarks.suite.results` (``results.csv`` and ``trials.csv``) and
+:mod:`~smembed.benchmarks.suite.folder` (the rest of the output folder: ``suite.yml``,
+``run.json``, the copy at ``--storage``). Every public name they hold stays importable from here.
 
 ``--resume`` first checks the tables against each other (:func:`integrity.verify`): a finished
 trial whose rows are missing, extra, repeated, undecodable or differ from its checksum is
@@ -40,264 +33,68 @@ is printed and the process exits 130 or 143 (``smembed train``'s contract).
 from __future__ import annotations
 
 import contextlib
-import csv
 import json
 import os
-import shlex
-import shutil
-import socket
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from smembed.benchmarks.common.io import StopOnSignal, write_csv_atomic, write_text_atomic
 from smembed.benchmarks.suite import integrity
-from smembed.benchmarks.suite.definition import BAND, REFERENCES, Suite, SuiteError
+from smembed.benchmarks.suite.definition import SuiteError
+from smembed.benchmarks.suite.folder import (
+    _keep_damaged,
+    command_line,
+    mirror_to_storage,
+    prepare_folder,
+    read_info,
+    resume_command,
+)
+from smembed.benchmarks.suite.plan import RunConfig, _check_flags, check_address, check_envs, plan
+from smembed.benchmarks.suite.results import (
+    DONE,
+    RESULTS,
+    RUN_INFO,
+    SUITE_COPY,
+    TRIAL_COLUMNS,
+    TRIALS,
+    ResultsTable,
+    check_tables,
+    read_trials,
+    write_trials,
+)
 from smembed.benchmarks.suite.trial import TrialSpec, run_trial
 
-RESULTS, TRIALS, SUITE_COPY, RUN_INFO = "results.csv", "trials.csv", "suite.yml", "run.json"
-TRIAL_COLUMNS = (
-    "trial",
-    "experiment",
-    "algo",
-    "seed",
-    "status",
-    "reason",
-    "error",
-    "attempt",
-    "n_rows",
-    "checksum",
-    "node",
-    "wall_time",
-    "eval_time",
-    "task_time",
-    "driver_time",
-)
-DONE = ("done", "skipped")
-
-
-# -- the results table ---------------------------------------------------------------------------
-class ResultsTable:
-    """``results.csv``: rows appended and flushed one by one; columns widen when rows bring more.
-
-    Parameters
-    ----------
-    path : Path
-        The CSV file (created on the first row).
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        read = integrity.read_table(path)
-        self.read = read
-        """The table as found (its bad records and whether it was readable at all)."""
-        self.columns: list[str] = list(read.columns)
-        self.rows: list[dict[str, str]] = read.rows
-
-    def of(self, trial: str) -> list[dict[str, str]]:
-        """Return the rows of one trial."""
-        return [r for r in self.rows if r.get("trial") == trial]
-
-    def add(self, row: dict[str, Any]) -> None:
-        """Append one row (values formatted as text; None is empty)."""
-        text = {k: _cell(v) for k, v in row.items()}
-        new = [k for k in text if k not in self.columns]
-        self.rows.append(text)
-        if new or not self.path.exists():
-            self.columns += new
-            self._rewrite()
-            return
-        with open(self.path, "a", newline="") as f:
-            csv.DictWriter(f, fieldnames=self.columns).writerow(text)
-            f.flush()
-            os.fsync(f.fileno())
-
-    def drop(self, trials: Iterable[str], rewrite: bool = False) -> int:
-        """Remove every row of the given trials; return how many rows went.
-
-        The file is rewritten when rows went, or when ``rewrite`` (to leave out bad records).
-        """
-        gone = set(trials)
-        keep = [r for r in self.rows if r.get("trial") not in gone]
-        n = len(self.rows) - len(keep)
-        self.rows = keep
-        if n or (rewrite and self.path.exists()):
-            self._rewrite()
-        return n
-
-    def _rewrite(self) -> None:
-        write_csv_atomic(self.path, self.columns, self.rows)
-
-
-def _cell(v: Any) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return repr(v)
-    return str(v)
-
-
-def read_trials(folder: Path) -> dict[str, dict[str, str]]:
-    """``trials.csv`` as trial id -> row (empty when there is none; bad records left out)."""
-    return {r["trial"]: r for r in integrity.read_table(folder / TRIALS).rows}
-
-
-def write_trials(folder: Path, trials: dict[str, dict[str, Any]]) -> None:
-    """Rewrite ``trials.csv`` atomically."""
-    rows = ({k: _cell(row.get(k)) for k in TRIAL_COLUMNS} for row in trials.values())
-    write_csv_atomic(folder / TRIALS, TRIAL_COLUMNS, rows)
-
-
-def check_tables(folder: Path) -> tuple[integrity.Verdict, integrity.Table, integrity.Table]:
-    """Verify ``results.csv`` against ``trials.csv`` (see :mod:`benchmarks.suite.integrity`)."""
-    results = integrity.read_table(folder / RESULTS)
-    trials = integrity.read_table(folder / TRIALS)
-    return integrity.verify(results, trials), results, trials
-
-
-# -- the plan ------------------------------------------------------------------------------------
-@dataclass
-class RunConfig:
-    """What ``smembed suite run`` does (every field is a flag)."""
-
-    suite: Suite
-    output: Path = Path("results/suite")
-    experiments: list[str] | None = None
-    algorithms: list[str] | None = None
-    seeds: int | None = None
-    quick: bool = False
-    address: str | None = None
-    max_concurrent: int | None = None
-    resume: bool = False
-    retries: int = 1
-    """Ray retries of a trial that raises (``max_retries`` with ``retry_exceptions``)."""
-    storage: str | None = None
-    """Where the output folder is mirrored after each trial: any pyarrow filesystem URI
-    (``s3://bucket/run``, ``gs://...``, a local path), as Ray's storage; None: only ``output``."""
-    progress: bool = True
-    command: str = ""
-    specs: list[TrialSpec] = field(default_factory=list)
-
-
-def plan(config: RunConfig) -> list[TrialSpec]:
-    """Return every trial of the run, seed by seed; raise :class:`SuiteError` on bad names."""
-    from smembed.agents.registry import resolve_algorithm
-
-    suite = config.suite
-    exps, algos, seeds, scale = suite.select(
-        config.experiments, config.algorithms, config.seeds, config.quick
-    )
-    # where the names came from: the flag, or the suite file's key
-    if config.algorithms:
-        where = "--algos"
-    else:
-        key = "quick.algorithms" if config.quick else "algorithms"
-        where = f"--suite {suite.path}: {key}"
-    check_envs(suite, exps)
-    for a in algos:
-        if a in REFERENCES:
-            raise SuiteError(f"{where}: {a!r} is a reference, always run; name learners only.")
-        try:
-            resolve_algorithm(a)
-        except (ValueError, ImportError) as err:
-            raise SuiteError(f"{where}: {err}") from err
-    specs = []
-    # seed by seed: a run stopped half way has every experiment with its first seeds
-    for seed in range(seeds):
-        for exp in exps:
-            for a in [*suite.references, *algos]:
-                budget = 1 if a in REFERENCES else suite.budget(exp, a, scale)
-                n = suite.band if a == BAND else 0
-                specs.append(
-                    TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints, n)
-                )
-    return specs
-
-
-def check_envs(suite: Suite, experiments: Sequence[str]) -> None:
-    """Make each experiment's env once, here, before any trial starts.
-
-    An env a trial could not make (a missing extra such as ``maze``, a bad ``env_kwargs``) is a
-    :class:`SuiteError` naming the experiment, not one failed trial per seed and learner.
-    """
-    import gymnasium as gym
-
-    import smembed.envs  # noqa: F401  (registers the envs)
-    from smembed.embedding import recipes  # noqa: F401  (registers the recipes' ids)
-
-    for eid in experiments:
-        exp = suite.experiments[eid]
-        try:
-            gym.make(exp.env, **exp.env_kwargs).close()
-        except (ImportError, gym.error.Error, ValueError, TypeError) as e:
-            first = str(e).splitlines()[0] if str(e) else type(e).__name__
-            raise SuiteError(
-                f"--suite {suite.path}: experiments.{eid} cannot make {exp.env} here ({first}); "
-                "install what it names, or leave the experiment out with --experiments."
-            ) from e
-
-
-def check_address(address: str, timeout: float = 5.0) -> None:
-    """Raise :class:`SuiteError` unless ``host:port`` (or ``ray://...``) accepts a connection.
-
-    ``auto`` and ``local`` are left to Ray.
-    """
-    if address in ("auto", "local"):
-        return
-    target = address.split("://", 1)[-1]
-    host, sep, port = target.rpartition(":")
-    if not sep or not port.isdigit() or not host:
-        raise SuiteError(f"--address must be host:port or ray://host:port; got {address!r}.")
-    try:
-        with socket.create_connection((host, int(port)), timeout=timeout):
-            pass
-    except OSError as e:
-        raise SuiteError(f"--address {address!r} is unreachable: {e}.") from e
-
-
-def prepare_folder(config: RunConfig) -> dict[str, dict[str, Any]]:
-    """Check the output folder against the run; return the trials it has finished.
-
-    Raises
-    ------
-    SuiteError
-        A folder made with another suite version (``-o``), or one that holds results while
-        ``--resume`` is not given.
-    """
-    out = config.output
-    info_path = out / RUN_INFO
-    if info_path.exists():
-        tag = read_info(out).get("suite")
-        if tag != config.suite.tag:
-            raise SuiteError(
-                f"-o {out} holds results of suite {tag!r}, not {config.suite.tag!r}: choose "
-                "another output folder (or the --suite it was made with)."
-            )
-        if not config.resume:
-            raise SuiteError(
-                f"-o {out} already holds a run of {tag}: pass --resume to finish it, or choose "
-                "another output folder (nothing was changed)."
-            )
-    elif (out / RESULTS).exists():
-        raise SuiteError(f"-o {out} holds a results.csv without run.json; choose another folder.")
-    return read_trials(out) if config.resume else {}
-
-
-def read_info(folder: Path) -> dict[str, Any]:
-    """``run.json`` of a folder ({} when there is none); unreadable: :class:`SuiteError`."""
-    path = folder / RUN_INFO
-    if not path.exists():
-        return {}
-    try:
-        info = json.loads(path.read_bytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise SuiteError(f"{path} is not the JSON a suite run writes ({e}).") from e
-    if not isinstance(info, dict):
-        raise SuiteError(f"{path} is not the JSON a suite run writes (not a mapping).")
-    return info
+#: What ``runner`` offered as one module: the run's own names and those of the modules split
+#: from it (its tables, its plan, its folder), so that every import of them keeps working.
+__all__ = [
+    "DONE",
+    "RESULTS",
+    "RUN_INFO",
+    "SUITE_COPY",
+    "TRIALS",
+    "TRIAL_COLUMNS",
+    "Progress",
+    "ResultsTable",
+    "RunConfig",
+    "check_address",
+    "check_envs",
+    "check_tables",
+    "command_line",
+    "mirror_to_storage",
+    "plan",
+    "prepare_folder",
+    "read_info",
+    "read_trials",
+    "resume_command",
+    "run_suite",
+    "write_csv_atomic",
+    "write_text_atomic",
+    "write_trials",
+]
 
 
 def _init_ray(config: RunConfig) -> tuple[Any, bool]:
@@ -465,35 +262,6 @@ def _open_results(out: Path, finished: dict[str, dict[str, Any]]) -> ResultsTabl
     return table
 
 
-def _check_flags(config: RunConfig) -> None:
-    """Raise :class:`SuiteError` naming the flag of a bad address, concurrency, retries, storage."""
-    if config.address:
-        check_address(config.address)
-    if config.max_concurrent is not None and config.max_concurrent < 1:
-        raise SuiteError(f"--max-concurrent must be an int >= 1; got {config.max_concurrent}.")
-    r = config.retries
-    if isinstance(r, bool) or not isinstance(r, int) or r < 0:
-        raise SuiteError(f"--retries must be an int >= 0; got {r!r}.")
-    if config.storage:
-        _storage(config.storage)
-
-
-def _keep_damaged(out: Path, verdict: integrity.Verdict) -> None:
-    """Copy the damaged tables aside and say on stderr which trials run again."""
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    for name in (RESULTS, TRIALS):
-        if (out / name).exists():
-            shutil.copy2(out / name, out / f"{name}.damaged-{stamp}")
-    for line in verdict.problems:
-        print(f"resume: {line}", file=sys.stderr)
-    print(
-        "resume: the trials named run again (their rows are not intact); the tables as found "
-        f"are kept as {out / RESULTS}.damaged-{stamp} and {TRIALS}.damaged-{stamp}",
-        file=sys.stderr,
-        flush=True,
-    )
-
-
 def _execute(
     config: RunConfig,
     todo: list[TrialSpec],
@@ -630,55 +398,3 @@ def _finish(
     progress.done += 1
     progress.durations.append(time.perf_counter() - started)
     return f"{tid} done in {result['wall_time']:.1f} s"
-
-
-def _storage(uri: str) -> tuple[Any, str]:
-    """Return the pyarrow filesystem and path of ``--storage`` (Ray's storage layer)."""
-    import pyarrow.fs as pafs
-
-    try:
-        return pafs.FileSystem.from_uri(uri if "://" in uri else str(Path(uri).resolve()))
-    except Exception as e:  # pyarrow raises several types for bad URIs
-        raise SuiteError(f"--storage must be a path or a filesystem URI pyarrow knows; {e}") from e
-
-
-def mirror_to_storage(config: RunConfig, out: Path) -> None:
-    """Copy the output folder ``out`` to ``config.storage`` (nothing without one)."""
-    if not config.storage:
-        return
-    import pyarrow.fs as pafs
-
-    fs, path = _storage(config.storage)
-    fs.create_dir(path, recursive=True)
-    pafs.copy_files(str(out.resolve()), path, destination_filesystem=fs)
-
-
-# -- command line --------------------------------------------------------------------------------
-def command_line(config: RunConfig) -> str:
-    """Return the command that makes this run (for ``run.json`` and the summary)."""
-    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
-
-    parts = ["smembed", "suite", "run"]
-    if Path(config.suite.path).resolve() != DEFAULT_SUITE.resolve():
-        parts += ["--suite", config.suite.path]
-    for flag, value in (("--algos", config.algorithms), ("--experiments", config.experiments)):
-        if value:
-            parts += [flag, *value]
-    if config.seeds is not None:
-        parts += ["--seeds", str(config.seeds)]
-    if config.quick:
-        parts.append("--quick")
-    if config.max_concurrent:
-        parts += ["--max-concurrent", str(config.max_concurrent)]
-    if config.retries != 1:
-        parts += ["--retries", str(config.retries)]
-    for flag, text in (("--address", config.address), ("--storage", config.storage)):
-        if text:
-            parts += [flag, text]
-    parts += ["-o", str(config.output)]
-    return shlex.join(parts)
-
-
-def resume_command(config: RunConfig) -> str:
-    """Return the command that finishes this run."""
-    return command_line(config) + " --resume"
