@@ -24,10 +24,7 @@ LONGER: dict[str, tuple[int, str]] = {}
 #: Modules over the limit that other branches of issue 32 are splitting in parallel (train,
 #: leaderboard and runner of the suite, the scale benchmark): path -> its length in this branch,
 #: which it may not exceed. The lead empties this at merge, once those splits are in.
-PENDING: dict[str, int] = {
-    "benchmarks/suite/runner.py": 710,
-    "benchmarks/train/__init__.py": 1010,
-}
+PENDING: dict[str, int] = {}
 
 
 def lengths(root: Path = ROOT, folders: tuple[str, ...] = FOLDERS) -> dict[str, int]:
