@@ -8,10 +8,13 @@ theme:
   features:
     - navigation.sections
     - content.code.copy
+extra_css:
+  - stylesheets/api.css  # the API pages' long code lines wrap
 hooks:
   - docs/hooks.py
 exclude_docs: |
   hooks.py
+  sphinx_roles.py
 markdown_extensions:
   - admonition
   - attr_list
@@ -38,6 +41,9 @@ plugins:
             merge_init_into_class: true
             show_signature_annotations: true
             separate_signature: true
+            extensions:
+              - docs/sphinx_roles.py:SphinxRoles:  # the docstrings' :func: etc. as links
+                  packages: [smembed]
 validation:
   omitted_files: info  # pages not (yet) in the nav are built and linkable
   absolute_links: warn

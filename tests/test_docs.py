@@ -7,7 +7,9 @@ import re
 import shutil
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -74,26 +76,88 @@ def test_extending_examples_run(tmp_path, monkeypatch):
     assert namespace["summary"].verdict.startswith(("held", "did not hold"))  # type: ignore[attr-defined]
 
 
-@pytest.mark.slow
-def test_mkdocs_build_strict(tmp_path):
-    """`mkdocs build --strict`: a broken link, snippet, figure or API reference fails the build.
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The site, built once by `mkdocs build --strict` (a broken link, snippet, figure or API
+    reference fails the build).
 
     Run from another folder (``-f .../mkdocs.yml``): every path the build reads must resolve
     against the repository, not the current folder.
     """
-    site = tmp_path / "site"
+    elsewhere = tmp_path_factory.mktemp("cwd")
+    site = tmp_path_factory.mktemp("site")
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
     build = ["build", "--strict", "-f", str(ROOT / "mkdocs.yml"), "--site-dir", str(site)]
     done = subprocess.run(
         [sys.executable, "-m", "mkdocs", *build],
-        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600,
+        cwd=elsewhere, capture_output=True, text=True, env=env, timeout=600,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-3000:]
+    return site
+
+
+@pytest.mark.slow
+def test_mkdocs_build_strict(site):
     api = (site / "api" / "embedding" / "index.html").read_text()
     assert "Sensorimotor embedding of" in api  # evaluate's docstring, read through the source view
     assert "smembed.agents.lspi" in (site / "api" / "agents" / "index.html").read_text()
     assert (site / "results" / "figure1" / "figure1.png").exists()
     assert "checkpoint  timesteps" in (site / "getting-started" / "index.html").read_text()
+
+
+API_PAGES = ("envs", "agents", "embedding", "benchmarks")
+#: a Sphinx role left as text: ``:func:`x``` renders as ``:func:<code>x</code>``
+RAW_ROLE = re.compile(r":(?:py:)?[a-z]+:(?=<code>|`)")
+
+
+def _prose(html: str) -> str:
+    """The page without its code blocks and with empty inline code: what shows a role on purpose."""
+    html = re.sub(r"<pre\b.*?</pre>", "", html, flags=re.S)
+    return re.sub(r"<code>.*?</code>", "<code></code>", html, flags=re.S)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", API_PAGES)
+def test_api_pages_show_no_raw_sphinx_roles(site, page):
+    """docs/sphinx_roles.py rewrote every ``:func:``, ``:class:``, ... (there were 81, 93, 334
+    and 129 on these pages before)."""
+    prose = _prose((site / "api" / page / "index.html").read_text())
+    left = [prose[max(0, m.start() - 60) : m.end() + 20] for m in RAW_ROLE.finditer(prose)]
+    assert not left, f"{len(left)} raw roles on api/{page}: {left[:5]}"
+
+
+@pytest.mark.slow
+def test_api_roles_link_to_the_objects_they_name(site):
+    embedding = (site / "api" / "embedding" / "index.html").read_text()
+    # :func:`embedding.evaluate` (the callback's docstring): written relative to the package
+    link = r'<a class="autorefs autorefs-internal"[^>]* href="#{}"[^>]*><code>{}</code></a>'
+    evaluate = r"smembed\.embedding\.evaluate"
+    assert re.search(link.format(evaluate, r"embedding\.evaluate"), embedding)
+    # :meth:`SensorimotorEmbeddingCallback.setup`, relative to the module
+    setup = r"smembed\.embedding\.callback\.SensorimotorEmbeddingCallback\.setup"
+    assert re.search(link.format(setup, "setup"), embedding)
+    # a constant documented by a `#:` comment is rendered, so :data:`DISTANCES` has a target
+    assert 'id="smembed.embedding.distances.DISTANCES"' in embedding
+    # another library's object stays code (no link to a page that is not ours)
+    assert "<code>matplotlib.figure.Figure</code>" in embedding
+
+
+@pytest.mark.slow
+def test_api_links_point_at_anchors_that_exist(site):
+    """autorefs writes the links after mkdocs' own anchor validation: check them here."""
+    ids = {
+        page: set(re.findall(r'\bid="([^"]+)"', (site / "api" / page / "index.html").read_text()))
+        for page in API_PAGES
+    }
+    broken = []
+    for page in API_PAGES:
+        html = (site / "api" / page / "index.html").read_text()
+        for href in re.findall(r'class="autorefs autorefs-internal"[^>]*href="([^"]+)"', html):
+            where, _, anchor = href.partition("#")
+            target = Path(where).name if where else page  # "../agents/" from api/embedding/
+            if target in ids and anchor not in ids[target]:
+                broken.append(f"api/{page}: {href}")
+    assert not broken, broken[:10]
 
 
 def test_snippets_resolve_against_the_config_folder_not_the_current_one(tmp_path, monkeypatch):
@@ -130,3 +194,107 @@ def test_pages_of_other_parts_join_the_nav_when_they_exist(tmp_path):
     ]  # fmt: skip
     hooks._add_later_pages(nav, tmp_path)
     assert len(nav) == 5  # listed once
+
+
+def _sphinx_roles(tmp_path: Path, files: dict[str, str]) -> Any:
+    """Load the package ``files`` describes with griffe and docs/sphinx_roles.py, as mkdocs does."""
+    griffe = pytest.importorskip("griffe")
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(textwrap.dedent(text))
+    extension = {f"{ROOT / 'docs' / 'sphinx_roles.py'}:SphinxRoles": {"packages": ["pkg"]}}
+    loader = griffe.GriffeLoader(
+        search_paths=[str(tmp_path)],
+        docstring_parser=griffe.Parser("numpy"),
+        extensions=griffe.load_extensions(extension),
+    )
+    return loader.load("pkg")
+
+
+def _ref(identifier: str, title: str) -> str:
+    return f'<autoref identifier="{identifier}" optional><code>{title}</code></autoref>'
+
+
+def test_sphinx_roles_resolve_as_sphinx_does_with_the_package_as_outer_scope(tmp_path):
+    long_list = ", ".join(str(i) for i in range(50))
+    pkg = _sphinx_roles(tmp_path, {
+        "pkg/__init__.py": '''
+            """Pkg: :func:`mod.helper`, :class:`~pkg.mod.Thing`, :mod:`.mod`, :func:`numpy.sum`;
+            :py:func:`the helper <mod.helper>`.
+
+            >>> x = ":func:`mod.helper`"  # a doctest line is shown as written
+            """
+            from pkg.mod import Thing
+
+            __all__ = ["Thing"]
+        ''',
+        "pkg/mod.py": f'''
+            """Mod: :class:`Other` (found by its name), :class:`sub.Other` (by its parts)."""
+
+            #: The answer; see :func:`helper`.
+            #: Second line.
+            ANSWER = 42
+            #: A long one.
+            LONG = [{long_list}]
+            UNDOCUMENTED = 1
+
+
+            def helper():
+                """Help: :meth:`Thing.go`, :attr:`Thing.size`, :data:`ANSWER`."""
+
+
+            class Thing:
+                """A thing: :meth:`go`."""
+
+                def go(self):
+                    """Go: :meth:`stop` (a sibling), :func:`helper` (the module's)."""
+
+                def stop(self):
+                    """Stop."""
+        ''',
+        "pkg/sub/__init__.py": "",
+        "pkg/sub/deep.py": '''
+            class Other:
+                """Other."""
+        ''',
+    })  # fmt: skip
+    top = pkg.docstring.value
+    assert _ref("pkg.mod.helper", "mod.helper") in top  # relative to the package
+    assert _ref("pkg.mod.Thing", "Thing") in top  # ~ shows the last part
+    assert _ref("pkg.mod", "mod") in top  # a leading dot: found anywhere
+    assert _ref("pkg.mod.helper", "the helper") in top  # the py: domain; an explicit title
+    assert "`numpy.sum`" in top and ":func:" in top.split(">>>")[1]  # unresolved: code; doctest
+    mod = pkg["mod"]
+    assert _ref("pkg.sub.deep.Other", "Other") in mod.docstring.value
+    assert _ref("pkg.sub.deep.Other", "sub.Other") in mod.docstring.value
+    thing_go, answer = _ref("pkg.mod.Thing.go", "Thing.go"), _ref("pkg.mod.ANSWER", "ANSWER")
+    helper = mod["helper"].docstring.value
+    assert helper == f"Help: {thing_go}, `Thing.size`, {answer}."  # no Thing.size: code
+    assert _ref("pkg.mod.Thing.go", "go") in mod["Thing"].docstring.value  # relative to the class
+    go = mod["Thing.go"].docstring.value
+    assert _ref("pkg.mod.Thing.stop", "stop") in go and _ref("pkg.mod.helper", "helper") in go
+    # `#:` comments become docstrings (roles rewritten too); a long value is elided
+    see = _ref("pkg.mod.helper", "helper")
+    assert mod["ANSWER"].docstring.value == f"The answer; see {see}.\nSecond line."
+    assert str(mod["ANSWER"].value) == "42"
+    assert mod["LONG"].docstring.value == "A long one." and mod["LONG"].value == "..."
+    assert mod["UNDOCUMENTED"].docstring is None
+
+
+def test_sphinx_roles_leave_roles_in_fenced_code_and_two_equally_near_objects(tmp_path):
+    pkg = _sphinx_roles(tmp_path, {
+        "pkg/__init__.py": '''
+            """Pkg: :class:`Twin` is in two modules.
+
+            ```python
+            # :func:`shown` as written
+            ```
+            """
+        ''',
+        "pkg/a.py": "class Twin:\n    '''A.'''\n",
+        "pkg/b.py": "class Twin:\n    '''B.'''\n",
+    })  # fmt: skip
+    text = pkg.docstring.value
+    assert text.startswith("Pkg: `Twin` is in two modules.")
+    assert "# :func:`shown` as written" in text
+
