@@ -7,13 +7,15 @@ from smembed.agents.extractors import PooledEyeExtractor
 from smembed.agents.features import BasisFunction, RBFFeatures, TabularFeatures, make_features
 from smembed.agents.lspi import LSPI, LinearQPolicy, Samples
 
-# Scripted policies (RovingEye). The random walk is embedding.RandomPolicy.
+# Scripted policies (RovingEye; PointMaze's waypoint oracle). The random walk is
+# embedding.RandomPolicy.
 from smembed.agents.scripted import (
     BallisticPolicy,
     EpsilonGradientPolicy,
     GradientPolicy,
     HandCodedOraclePolicy,
     ShortestPathOraclePolicy,
+    WaypointOraclePolicy,
 )
 
 __all__ = [
@@ -35,4 +37,5 @@ __all__ += [
     "GradientPolicy",
     "HandCodedOraclePolicy",
     "ShortestPathOraclePolicy",
+    "WaypointOraclePolicy",
 ]

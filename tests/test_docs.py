@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import os
 import re
 import shutil
@@ -298,3 +299,68 @@ def test_sphinx_roles_leave_roles_in_fenced_code_and_two_equally_near_objects(tm
     assert text.startswith("Pkg: `Twin` is in two modules.")
     assert "# :func:`shown` as written" in text
 
+
+#: our packages, as the docs name them (``smembed.`` may lead)
+DOC_NAME = re.compile(r"(?:smembed\.)?(?:envs|agents|embedding|benchmarks)(?:\.[A-Za-z_]\w*)+")
+#: what ends a file name, not an object's: ``embedding.csv``, ``embedding.png``
+FILE_SUFFIXES = {"csv", "png", "jpg", "json", "md", "py", "txt", "yaml", "yml", "toml", "html"}
+
+
+def _doc_names() -> list[tuple[str, str]]:
+    """(file, name) for every name the docs write in inline code.
+
+    A name is an inline code span (single backticks, one line) that is a dotted name starting with
+    one of our packages (``envs.``, ``agents.``, ``embedding.``, ``benchmarks.``, ``smembed.``),
+    alone or called (``envs.default_image("flower.jpg")``); not a file name (a last part in
+    :data:`FILE_SUFFIXES`), a path (``benchmarks/...``) or a gymnasium id
+    (``smembed.envs:GridWorld-v0``), which do not match.
+    """
+    names = []
+    for path in [*sorted((ROOT / "docs").glob("*.md")), README]:
+        for span in re.findall(r"(?<!`)`([^`\n]+)`(?!`)", path.read_text()):
+            name = span.split("(", 1)[0]
+            if DOC_NAME.fullmatch(name) and (span == name or span.endswith(")")):
+                if name.rsplit(".", 1)[-1] not in FILE_SUFFIXES:
+                    names.append((path.name, name))
+    return names
+
+
+def _resolve(name: str) -> object:
+    """Import the longest module prefix of ``smembed.<name>``, then getattr the rest."""
+    import importlib
+
+    parts = (name if name.startswith("smembed.") else f"smembed.{name}").split(".")
+    for cut in range(len(parts), 1, -1):
+        module = ".".join(parts[:cut])
+        try:
+            obj: object = importlib.import_module(module)
+        except ModuleNotFoundError as error:
+            if error.name != module:  # the module exists but fails: not ours to hide
+                raise
+            continue
+        for attribute in parts[cut:]:
+            obj = getattr(obj, attribute)
+        return obj
+    raise ModuleNotFoundError(name)
+
+
+def test_every_name_the_docs_use_resolves():
+    from smembed.benchmarks import MOVED
+
+    names = _doc_names()
+    assert len(names) >= 30 and ("suite.md", "agents.WaypointOraclePolicy") in names
+    unresolved = []
+    for page, name in names:
+        full = name if name.startswith("smembed.") else f"smembed.{name}"
+        if full in MOVED:  # an old module path, named as such (it raises, naming the new one)
+            continue
+        try:
+            obj = _resolve(name)
+        except (ImportError, AttributeError) as error:
+            unresolved.append(f"{page}: `{name}` ({error})")
+            continue
+        package, _, rest = full.removeprefix("smembed.").partition(".")
+        if "." not in rest and not inspect.ismodule(obj):  # `agents.X`: exported as public
+            if rest not in _resolve(package).__all__:  # type: ignore[attr-defined]
+                unresolved.append(f"{page}: `{name}` (not in smembed.{package}.__all__)")
+    assert not unresolved, unresolved
