@@ -62,6 +62,7 @@ __all__ = [
     "bracket",
     "interpolate",
     "quality_row",
+    "read_curve",
     "search",
 ]
 
@@ -199,6 +200,38 @@ def interpolate(level: float, q_lo: float, g_lo: float, q_hi: float, g_hi: float
         return g_hi
     t = (level - q_lo) / (q_hi - q_lo)
     return g_lo + t * (g_hi - g_lo)
+
+
+def read_curve(
+    level: float,
+    qualities: Sequence[float],
+    geometries: Sequence[float],
+    ends: tuple[float, float, float, float],
+) -> float:
+    """Geometry at exactly ``level`` from a run's embedded snapshots, by a monotone cubic.
+
+    The run's embedded snapshots give points (quality, geometry); scipy's
+    ``PchipInterpolator`` through them (sorted by quality, points at one quality averaged) is
+    evaluated at ``level``. Between a bracket's two ends it follows the curve's bend (the slopes
+    at the ends come from the neighbouring points), where a straight line between the ends
+    (:func:`interpolate`) overestimates a convex curve and underestimates a concave one by an
+    amount that grows with the bracket: a learner that jumps past a level in large updates
+    would be read higher than one that creeps up to it. With fewer than three distinct
+    qualities, or a level outside the bracket, it is :func:`interpolate` of ``ends``
+    (``q_lo, g_lo, q_hi, g_hi``).
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    q_lo, g_lo, q_hi, g_hi = ends
+    line = interpolate(level, q_lo, g_lo, q_hi, g_hi)
+    q = np.asarray(qualities, dtype=float)
+    g = np.asarray(geometries, dtype=float)
+    ok = np.isfinite(q) & np.isfinite(g)
+    xs, inverse = np.unique(q[ok], return_inverse=True)
+    if xs.size < 3 or not (q_lo < level <= q_hi) or not math.isfinite(line):
+        return line
+    ys = np.bincount(inverse, weights=g[ok]) / np.bincount(inverse)
+    return float(PchipInterpolator(xs, ys)(level))
 
 
 def quality_row(

@@ -48,9 +48,13 @@ _TOP_KEYS = {
     "band",
     "quick",
     "experiments",
+    "reading",
+    "margin",
 }
 _QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
 _BAND_KEYS = {"policies"}
+_READING_KEYS = {"levels", "primary", "snapshots", "coarse"}
+_MARGIN_KEYS = {"floor", "fresh_starts"}
 _EXPERIMENT_KEYS = {
     "description",
     "env",
@@ -61,6 +65,7 @@ _EXPERIMENT_KEYS = {
     "budget",
     "hyperparams",
     "skip",
+    "levels",
 }
 #: Budget of an algorithm that no family lists.
 DEFAULT_FAMILY = "default"
@@ -93,6 +98,32 @@ class Experiment:
     competence: float | None = None
     """Threshold on ``quality``: a trial is competent from its first checkpoint at or above it
     (None in suites of the first format, which score the final checkpoint)."""
+    levels: dict[str, float] = field(default_factory=dict)
+    """Quality levels a run is read at (suites with ``reading``), in rising order; the
+    suite's ``reading.primary`` level is ``competence``."""
+
+
+@dataclass(frozen=True)
+class Reading:
+    """How a suite with ``reading`` reads its runs: at quality levels (docs/suite.md).
+
+    Each run is read where its quality first reaches each level, by interpolation between the
+    two policy snapshots around it (:mod:`embedding.reading`).
+    """
+
+    levels: dict[str, float]
+    """Default levels, name -> value (an experiment's ``levels`` and ``competence`` override)."""
+    primary: str
+    """The level whose geometry is the leaderboard's primary column and verdict."""
+    snapshots: int = 100
+    """Policy snapshots kept over a run (one every 1 % of the budget)."""
+    coarse: int = 10
+    """Quality is first evaluated on every ``coarse``-th snapshot, then bisected."""
+    floor: float = 0.01
+    """The smallest margin (geometry scale) under which two learners are within the spread."""
+    fresh_starts: int = 5
+    """Oracle measurements on fresh draws of starts per experiment and seed (the
+    measurement's own spread; 0: none)."""
 
 
 @dataclass(frozen=True)
@@ -116,6 +147,13 @@ class Suite:
     description: str = ""
     band: int = 0
     """Optimal policies with random tie-breaks per experiment and seed (0: no band)."""
+    reading: Reading | None = None
+    """Suites of the levels format (geometry-v3): how runs are read; None before."""
+
+    @property
+    def levels_format(self) -> bool:
+        """Whether runs are read at quality levels (``reading``; geometry-v3 and later)."""
+        return self.reading is not None
 
     @property
     def competence(self) -> bool:
@@ -211,13 +249,27 @@ def _names(value: Any, where: str) -> tuple[str, ...]:
 
 def _competence(t: dict[str, Any], quality: str, where: str) -> float | None:
     value = t.get("competence")
-    if value is None:
-        return None
+    return None if value is None else _level_value(value, quality, f"{where}.competence")
+
+
+def _levels(raw: Any, quality: str, where: str) -> dict[str, float]:
+    """Check a ``levels`` mapping (name -> value on the quality's scale)."""
+    if not isinstance(raw, dict) or not raw:
+        raise SuiteError(f"{where}.levels must map level names to values; got {raw!r}.")
+    out = {}
+    for name, value in raw.items():
+        if not isinstance(name, str) or not name.isidentifier():
+            raise SuiteError(f"{where}.levels: a level name must be an identifier; got {name!r}.")
+        out[name] = _level_value(value, quality, f"{where}.levels.{name}")
+    return out
+
+
+def _level_value(value: Any, quality: str, where: str) -> float:
     bounded = quality != "mean_score"  # SPL, success rate and the normalised score: (0, 1]
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if not ok or (bounded and not 0 < value <= 1):
         want = "a number in (0, 1]" if bounded else "a finite number"
-        raise SuiteError(f"{where}.competence must be {want} (on {quality}); got {value!r}.")
+        raise SuiteError(f"{where} must be {want} (on {quality}); got {value!r}.")
     return float(value)
 
 
@@ -256,6 +308,7 @@ def _experiment(eid: str, raw: Any, budget_keys: set[str], where: str) -> Experi
         skip={k.lower(): v for k, v in skip.items()},
         description=str(t.get("description", "")),
         competence=_competence(t, quality, where),
+        levels=_levels(t["levels"], quality, where) if t.get("levels") is not None else {},
     )
 
 
@@ -294,6 +347,55 @@ def _band(t: dict[str, Any], declared: list[str], where: str) -> int:
     return n_band
 
 
+def _reading(t: dict[str, Any], where: str) -> Reading | None:
+    """Return the suite's :class:`Reading` (None without a ``reading`` key), checked."""
+    if t.get("reading") is None:
+        if t.get("margin") is not None:
+            raise SuiteError(f"{where}: margin needs a reading (the key 'reading').")
+        return None
+    r = _check_keys(t["reading"], _READING_KEYS, f"{where}: reading")
+    m = _check_keys(t.get("margin") or {}, _MARGIN_KEYS, f"{where}: margin")
+    if "levels" not in r or "primary" not in r:
+        raise SuiteError(f"{where}: reading needs the keys 'levels' and 'primary'.")
+    levels = _levels(r["levels"], "normalized_score", f"{where}: reading")
+    primary = r["primary"]
+    if primary not in levels:
+        raise SuiteError(
+            f"{where}: reading.primary must name a level ({', '.join(levels)}); got {primary!r}."
+            f"{_hint(str(primary), levels)}"
+        )
+    floor = m.get("floor", 0.01)
+    if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not 0 <= floor < 1:
+        raise SuiteError(f"{where}: margin.floor must be a number in [0, 1); got {floor!r}.")
+    return Reading(
+        levels=levels,
+        primary=primary,
+        snapshots=_int(r.get("snapshots", 100), f"{where}: reading.snapshots", 2),
+        coarse=_int(r.get("coarse", 10), f"{where}: reading.coarse", 1),
+        floor=float(floor),
+        fresh_starts=_int(m.get("fresh_starts", 5), f"{where}: margin.fresh_starts", 0),
+    )
+
+
+def _with_levels(exp: Experiment, reading: Reading, where: str) -> Experiment:
+    """Return the experiment with its levels resolved: the suite's, its own, its competence.
+
+    The experiment's ``competence`` (when given) is the primary level; every level is checked
+    on the experiment's quality scale, and the levels are kept in rising order.
+    """
+    levels = {**reading.levels, **exp.levels}
+    if exp.competence is not None:
+        levels[reading.primary] = exp.competence
+    for name, value in levels.items():
+        _level_value(value, exp.quality, f"{where}: experiments[{exp.id!r}].levels.{name}")
+    ordered = dict(sorted(levels.items(), key=lambda kv: kv[1]))
+    if len(set(ordered.values())) < len(ordered):
+        raise SuiteError(
+            f"{where}: experiments[{exp.id!r}] has two levels at one value: {ordered!r}."
+        )
+    return replace(exp, levels=ordered, competence=levels[reading.primary])
+
+
 def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
     """Validate a suite mapping (the YAML's content) and return the :class:`Suite`.
 
@@ -325,6 +427,14 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         str(eid): _experiment(str(eid), e, set(fam_raw) | named, f"{where}: experiments[{eid!r}]")
         for eid, e in exps_raw.items()
     }
+    reading = _reading(t, where)
+    if reading is not None:
+        experiments = {k: _with_levels(e, reading, where) for k, e in experiments.items()}
+    elif any(e.levels for e in experiments.values()):
+        eid = next(k for k, e in experiments.items() if e.levels)
+        raise SuiteError(
+            f"{where}: experiments[{eid!r}].levels needs a reading (the key 'reading')."
+        )
     n_band = _band(t, _competence_declared(experiments, where), where)
     q_exps = _names(quick.get("experiments", list(experiments)[:2]), f"{where}: quick.experiments")
     for e in q_exps:
@@ -352,6 +462,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         path=path,
         description=str(t.get("description", "")),
         band=n_band,
+        reading=reading,
     )
 
 

@@ -1,0 +1,188 @@
+"""The boards of a levels-format suite (geometry-v3): one per quality level, and the verdicts.
+
+Each level gets a :class:`~smembed.benchmarks.suite.leaderboard.metrics.Board` of its own,
+built by the competence format's :func:`build` from the runs' reads at that level
+(:func:`benchmarks.suite.reading.at_level`: "competent" there means "reached the level"), so
+cells, ranking (5 runs that reached the level), IQMs and intervals are computed as before. What
+is new is here:
+
+- the pairs are judged at the primary level against the margin of
+  :data:`benchmarks.suite.reading.MARGIN` and kept only where they survive
+  :data:`benchmarks.suite.reading.RULE` (no reversal at the adjacent levels);
+- the same pairs on the re-read with half the snapshots (the ``_half`` reads), to show that
+  no verdict depends on the snapshot spacing;
+- diagnostics per level: Spearman's rho between where the read's nearest snapshot landed
+  (``q_hi - level``) and the geometry read, pooled over the runs that reached the level, and
+  the same for a read at the first snapshot at or above the level (``direct_``), which is what
+  a checkpoint read gives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from smembed.benchmarks.suite.definition import Suite
+from smembed.benchmarks.suite.leaderboard.metrics import Board, _finite, _iqm, aggregate, build
+from smembed.benchmarks.suite.reading import (
+    adjacent_levels,
+    at_level,
+    fresh_strata,
+    iqm_difference,
+    margin,
+    survives,
+)
+
+
+@dataclass
+class LevelBoards:
+    """Everything the v3 report shows, computed once (:func:`build_levels`)."""
+
+    suite: Suite
+    reads: list[dict[str, Any]]
+    levels: list[str]
+    """Level names in rising order of value (the suite's default values)."""
+    primary: str
+    boards: dict[str, Board]
+    half: dict[str, Board]
+    reps: int
+    pairs: list[dict[str, Any]] = field(default_factory=list)
+    half_pairs: list[dict[str, Any]] = field(default_factory=list)
+    diagnostics: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def board(self) -> Board:
+        """The primary level's board."""
+        return self.boards[self.primary]
+
+    @property
+    def measure(self) -> str:
+        """The primary measure."""
+        return self.suite.measures[0]
+
+    def margin(self, experiments: list[str], m: str | None = None) -> tuple[float, str]:
+        """Return the margin over ``experiments`` (:data:`benchmarks.suite.reading.MARGIN`)."""
+        from smembed.benchmarks.suite.stats import band_spread
+
+        m = m or self.measure
+        band = self.board.band_width(m, experiments)
+        strata = fresh_strata(self.reads, m, experiments)
+        fresh = math.nan
+        if strata:
+            _, lo, hi = band_spread(strata, reps=max(self.reps, 200))
+            fresh = hi - lo
+        assert self.suite.reading is not None
+        return margin(band, fresh, self.suite.reading.floor)
+
+
+def build_levels(
+    reads: list[dict[str, Any]], trials: dict[str, Any], suite: Suite, reps: int
+) -> LevelBoards:
+    """Build and aggregate a board per level, then judge the pairs (module docstring)."""
+    assert suite.reading is not None
+    values = suite.reading.levels
+    names = [k for k, _ in sorted(values.items(), key=lambda kv: kv[1])]
+    ms = suite.measures
+    boards, half = {}, {}
+    for name in names:
+        for target, key in ((boards, name), (half, f"{name}_half")):
+            board = build(at_level(reads, key, ms), trials, suite, reps)
+            aggregate(board)
+            target[name] = board
+    lb = LevelBoards(suite, reads, names, suite.reading.primary, boards, half, reps)
+    lb.pairs = judge(lb, boards)
+    lb.half_pairs = judge(lb, half)
+    lb.diagnostics = diagnostics(lb)
+    return lb
+
+
+def _ranked_both(board: Board, a: str, b: str, experiments: list[str] | None = None) -> list[str]:
+    pool = board.experiments if experiments is None else experiments
+    return [e for e in pool if board.cell(a, e).ranked and board.cell(b, e).ranked]
+
+
+def judge(lb: LevelBoards, boards: dict[str, Board]) -> list[dict[str, Any]]:
+    """Every pair of learners ranked together at the primary level, with :data:`RULE` applied."""
+    from smembed.benchmarks.suite.stats import probability_of_improvement
+
+    m, primary = lb.measure, boards[lb.primary]
+    order = sorted(primary.learners, key=lambda a: -_finite(primary.rows[a][m][0]))
+    near = adjacent_levels(lb.suite.reading.levels if lb.suite.reading else {}, lb.primary)
+    out = []
+    for i, a in enumerate(order):
+        for b in order[i + 1 :]:
+            common = _ranked_both(primary, a, b)
+            if not common:
+                continue
+            x, y = primary.tasks(a, m, common), primary.tasks(b, m, common)
+            p, lo, hi = probability_of_improvement(x, y, reps=lb.reps)
+            diff = iqm_difference(x, y)
+            mg, by = lb.margin(common)
+            first = _verdict(p, lo, hi, diff, mg)
+            adjacent = {}
+            for level in near:
+                shared = _ranked_both(boards[level], a, b, common)
+                adjacent[level] = (
+                    iqm_difference(
+                        boards[level].tasks(a, m, shared), boards[level].tasks(b, m, shared)
+                    )
+                    if shared
+                    else math.nan
+                )
+            verdict, reversed_at = survives(first, adjacent, first == "X knows more")
+            out.append(
+                {"x": a, "y": b, "p_x_better": p, "low": lo, "high": hi, "iqm_difference": diff,
+                 "margin": mg, "margin_by": by, "primary_verdict": first, "verdict": verdict,
+                 "reversed_at": reversed_at, "experiments": len(common),
+                 **{f"difference_{k}": v for k, v in adjacent.items()}}
+            )  # fmt: skip
+    return out
+
+
+def _verdict(p: float, lo: float, hi: float, diff: float, mg: float) -> str:
+    """Return the verdict of the first part of :data:`RULE`, at the primary level."""
+    if not math.isfinite(p):
+        return "too few runs"
+    if abs(diff) < mg:
+        return "within the spread"
+    if lo > 0.5 and diff > 0:
+        return "X knows more"
+    if hi < 0.5 and diff < 0:
+        return "Y knows more"
+    return "not told apart"
+
+
+def diagnostics(lb: LevelBoards) -> list[dict[str, Any]]:
+    """Per level: Spearman of the read against where its nearest snapshot landed (module doc)."""
+    from scipy.stats import spearmanr
+
+    m = lb.measure
+    values = lb.suite.reading.levels if lb.suite.reading else {}
+    out = []
+    for name in lb.levels:
+        runs = [
+            s for s in lb.reads
+            if s["algo"] in lb.boards[name].learners and s[f"reached_{name}"]
+        ]  # fmt: skip
+        level = {s["experiment"]: lb.suite.experiments[s["experiment"]].levels[name] for s in runs}
+        over = np.array([s[f"q_hi_{name}"] - level[s["experiment"]] for s in runs], dtype=float)
+        read = np.array([s[f"score_{m}_{name}"] for s in runs], dtype=float)
+        direct = np.array([s[f"direct_{m}_{name}"] for s in runs], dtype=float)
+
+        def rho(a: np.ndarray, b: np.ndarray) -> float:
+            ok = np.isfinite(a) & np.isfinite(b)
+            if ok.sum() < 3 or np.ptp(a[ok]) == 0 or np.ptp(b[ok]) == 0:
+                return math.nan
+            return float(spearmanr(a[ok], b[ok]).statistic)
+
+        out.append(
+            {"level": name, "value": values.get(name, math.nan), "runs": len(runs),
+             "rho_read": rho(over, read), "rho_direct": rho(over, direct),
+             "matched": float(np.mean(over <= 0.01)) if over.size else math.nan,
+             "median_overshoot": float(np.median(over)) if over.size else math.nan,
+             "iqm_read": _iqm(read), "iqm_direct": _iqm(direct)}
+        )  # fmt: skip
+    return out

@@ -1,0 +1,325 @@
+"""Per-run reads at quality levels, the margin and the verdict rule (the levels format, v3).
+
+A learner's trial in a suite with ``reading`` (geometry-v3) is measured by
+:class:`embedding.reading.LevelReadingCallback`: quality on the policy snapshots a bisection
+asks for, the embedding on each level's bracket ends, the untrained and the final policy. This
+module reads those rows back, at report time:
+
+- **a run's read at a level** (:func:`run_reads`): the bracket of its evaluated snapshots
+  (:func:`embedding.reading.bracket`: the last snapshot below the level and the first at or above
+  it), and per measure ``m`` the geometry ``1 - E / E_random`` interpolated in quality to exactly
+  the level (:func:`embedding.reading.interpolate`); ``E_random`` is the random walk's error on
+  the same experiment and seed, so on the same starts. Also on every other snapshot (``_half``
+  columns: the re-read with half the snapshots) and, for diagnostics, at the bracket's upper end
+  (``direct_``: what a read at the first snapshot at or above the level would give). A run that
+  never reaches a level is censored there (``reached_<level>`` false, ``censored_at``);
+- **the margin** (:data:`MARGIN`): the yardstick under which two learners are within the
+  spread is the largest of the optimal-policy band's 5-95 % width, the 5-95 % width of the
+  oracle's geometry over fresh draws of starts (the measurement's own spread: the same policy on
+  other starts), and a floor;
+- **the verdict rule** (:data:`RULE`).
+
+Both declared here before any geometry-v3 result was seen.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from smembed.benchmarks.suite.definition import (
+    BAND,
+    NORMALIZED,
+    ORACLE,
+    RANDOM,
+    REFERENCES,
+    Experiment,
+    Suite,
+)
+from smembed.benchmarks.suite.scores import _batch, _by_run, _float
+from smembed.embedding.reading import bracket, read_curve
+
+#: Declared before any geometry-v3 result was seen (issue 28, item 3).
+MARGIN = (
+    "Declared before any geometry-v3 result was seen: two learners are within the spread at a "
+    "level when their IQM geometry differs by less than the largest of (a) the optimal-policy "
+    "band's 5-95 % width over the experiments compared (tie-breaks), (b) the 5-95 % width of "
+    "the IQM of the oracle measured on fresh draws of starts over the same experiments (the "
+    "measurement's own spread: the same policy on other starts), and (c) the floor of the "
+    "suite's margin (0.01 on the 0 = random walk, 1 = perfect recovery scale: differences below "
+    "a hundredth of the scale are never a verdict, even where (a) and (b) have no width)."
+)
+#: Declared before any geometry-v3 result was seen (issue 28, item 4).
+RULE = (
+    "Declared before any geometry-v3 result was seen: X knows more geometry than Y when, at "
+    "the primary level, both have at least 5 runs that reached it on the experiments compared, "
+    "the 95 % interval of P(X > Y) lies above 0.5 and the IQM difference is at least the margin; "
+    "and, at each level adjacent to the primary one (the next lower and the next higher) where "
+    "both are ranked on those experiments, the IQM difference is not negative (the ordering "
+    "does not reverse), with at least one adjacent level checked. A verdict that holds at the "
+    "primary level but reverses at an adjacent level, or that no adjacent level can check, is "
+    "printed as depending on the level, never as knowing more."
+)
+#: Column suffix of a read on every ``stride``-th snapshot.
+SUFFIX = {1: "", 2: "_half"}
+
+
+def level_quality(row: dict[str, Any], kind: str, ref: dict[str, float]) -> float:
+    """Return a row's quality; ``normalized_score`` is against the random walk and the oracle.
+
+    The trial's own reference scores (``ref_random_score``, ``ref_oracle_score``, written by a
+    learner's trial: what its bisection used) come first, the reference trials' otherwise.
+    """
+    if kind != NORMALIZED:
+        return _float(row.get(kind))
+    lo = _float(row.get("ref_random_score"))
+    hi = _float(row.get("ref_oracle_score"))
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        lo, hi = ref.get("random_score", math.nan), ref.get("oracle_score", math.nan)
+    span = hi - lo
+    if not (math.isfinite(span) and abs(span) > 1e-12):
+        return math.nan
+    return (_float(row.get("mean_score")) - lo) / span
+
+
+def _score(row: dict[str, Any] | None, m: str, e_random: float) -> float:
+    """``1 - E / E_random`` of an embedded row (NaN for a quality-only or missing row)."""
+    if row is None or not int(_float(row.get("embedded", 1)) or 0):
+        return math.nan
+    e = _float(row.get(m))
+    return 1.0 - e / e_random if math.isfinite(e_random) and e_random > 1e-12 else math.nan
+
+
+def run_reads(
+    rows: list[dict[str, Any]],
+    exp: Experiment,
+    ref: dict[str, float],
+    measures: Sequence[str],
+    reference: bool = False,
+) -> dict[str, Any]:
+    """Read one run at each of the experiment's levels (module docstring).
+
+    Returns
+    -------
+    dict
+        ``experiment``, ``algo``, ``seed``, ``budget``, ``final_timesteps``, ``quality`` (final),
+        ``start_quality``; per measure ``start_score_<m>`` (the untrained policy),
+        ``final_score_<m>``; per level ``L`` and suffix ``s`` (``""``, ``"_half"``):
+        ``reached_L{s}``, ``steps_L{s}``, ``q_lo_L{s}``, ``q_hi_L{s}``, ``score_<m>_L{s}``; per
+        level ``direct_<m>_L``; ``unreadable`` (bracket ends without an embedding: a damaged or
+        foreign folder).
+    """
+    rows = sorted(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
+    by_index = {int(_float(r["checkpoint"])): r for r in rows}
+    q = {i: level_quality(r, exp.quality, ref) for i, r in by_index.items()}
+    last_i = max(by_index)
+    first, last = by_index[min(by_index)], by_index[last_i]
+    e_random = {m: ref.get(f"random_{m}", math.nan) for m in measures}
+    out: dict[str, Any] = {
+        "experiment": last["experiment"],
+        "algo": last["algo"],
+        "seed": int(_float(last["seed"])),
+        "budget": int(_float(last.get("budget")) or 0),
+        "final_timesteps": int(_float(last.get("timesteps")) or 0),
+        "quality": q[last_i],
+        "start_quality": q[min(by_index)],
+        "n_evaluated": len(rows),
+        "n_embedded": sum(1 for r in rows if int(_float(r.get("embedded", 1)) or 0)),
+        "unreadable": 0,
+    }
+    for m in measures:
+        out[f"random_{m}"] = e_random[m]
+        out[f"start_score_{m}"] = _score(first, m, e_random[m])
+        out[f"final_score_{m}"] = _score(last, m, e_random[m])
+    for name, level in exp.levels.items():
+        for stride, sfx in SUFFIX.items():
+            _read_level(out, by_index, q, (name, level, stride, sfx), e_random, reference)
+    out["censored_at"] = (
+        math.nan if all(out[f"reached_{n}"] for n in exp.levels) else float(out["final_timesteps"])
+    )
+    return out
+
+
+def _read_level(
+    out: dict[str, Any],
+    by_index: dict[int, dict[str, Any]],
+    q: dict[int, float],
+    at: tuple[str, float, int, str],
+    e_random: dict[str, float],
+    reference: bool,
+) -> None:
+    """Fill one level's columns of :func:`run_reads` (a reference: its single checkpoint)."""
+    name, level, stride, sfx = at
+    b = bracket(q, level, 1 if reference else stride, max(by_index))
+    key = f"{name}{sfx}"
+    out[f"reached_{key}"] = b.upper is not None
+    out[f"steps_{key}"] = math.nan
+    out[f"q_lo_{key}"] = out[f"q_hi_{key}"] = math.nan
+    for m in e_random:
+        out[f"score_{m}_{key}"] = math.nan
+        if not sfx:
+            out[f"direct_{m}_{name}"] = math.nan
+    if reference:  # read at its own quality, whatever the level (references are not ranked)
+        row = by_index[max(by_index)]
+        for m in e_random:
+            out[f"score_{m}_{key}"] = _score(row, m, e_random[m])
+        return
+    if b.upper is None:
+        return
+    hi = by_index[b.upper]
+    lo = by_index.get(b.lower) if b.lower is not None else None
+    out[f"steps_{key}"] = _float(hi.get("timesteps"))
+    out[f"q_hi_{key}"] = q[b.upper]
+    out[f"q_lo_{key}"] = q[b.lower] if b.lower is not None else math.nan
+    last = max(by_index)
+    grid = [i for i in by_index if i % stride == 0 or i == last]
+    for m, e_r in e_random.items():
+        g_hi = _score(hi, m, e_r)
+        if lo is None:  # the first snapshot is already at the level: read there
+            g = g_hi
+        else:
+            ends = (q[b.lower], _score(lo, m, e_r), q[b.upper], g_hi)
+            points = [(q[i], _score(by_index[i], m, e_r)) for i in grid]
+            g = read_curve(level, [p[0] for p in points], [p[1] for p in points], ends)
+        if not math.isfinite(g) and m == next(iter(e_random)):
+            out["unreadable"] += 1
+        out[f"score_{m}_{key}"] = g
+        if not sfx:
+            out[f"direct_{m}_{name}"] = g_hi
+
+
+def level_table(
+    results: Sequence[dict[str, Any]],
+    trials: dict[str, dict[str, Any]],
+    suite: Suite,
+) -> list[dict[str, Any]]:
+    """One row of reads per finished run (:func:`run_reads`); band draws are runs of their own.
+
+    The oracle's fresh-start draws (its rows with a ``draw``: the oracle on another draw of
+    starts, for the margin) are runs with ``algo`` ``oracle`` and their ``draw``.
+    """
+    runs = _by_run(results, trials)
+    batch = {a: _batch(a) for a in {rows[0]["algo"] for rows in runs.values()} - set(REFERENCES)}
+    refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    for (_, draw), rows in runs.items():
+        last = max(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
+        if last["algo"] in (RANDOM, ORACLE) and not draw:
+            key = (last["experiment"], int(_float(last["seed"])))
+            refs[key][f"{last['algo']}_score"] = _float(last.get("mean_score"))
+            for m in suite.measures:
+                refs[key][f"{last['algo']}_{m}"] = _float(last.get(m))
+    out = []
+    for (_, draw), rows in runs.items():
+        exp = suite.experiments.get(rows[0]["experiment"])
+        if exp is None:
+            continue
+        algo = rows[0]["algo"]
+        ref = refs.get((exp.id, int(_float(rows[0]["seed"]))), {})
+        s = run_reads(rows, exp, ref, suite.measures, reference=algo in REFERENCES)
+        s["draw"] = int(draw) if draw else ""
+        if batch.get(algo):  # LSPI: its timesteps count iterations; its samples are the budget
+            for key in [k for k in s if k.startswith("steps_")]:
+                if math.isfinite(s[key]):
+                    s[key] = float(s["budget"])
+        out.append(s)
+    return out
+
+
+def at_level(reads: list[dict[str, Any]], level: str, measures: Sequence[str]) -> list[dict]:
+    """Return the reads at one level as the competence format's per-run scores (for build).
+
+    ``competent`` is "reached the level", ``score_<m>`` the read there, ``steps_to_competence``
+    its steps; the fresh-start draws of the oracle are left out (they are the margin's).
+    """
+    out = []
+    for s in reads:
+        if s["algo"] == ORACLE and s["draw"] != "":
+            continue
+        row = {k: s[k] for k in ("experiment", "algo", "seed", "quality", "draw", "budget")}
+        row["competent"] = bool(s[f"reached_{level}"])
+        row["steps_to_competence"] = s[f"steps_{level}"]
+        for m in measures:
+            row[f"score_{m}"] = s[f"score_{m}_{level}"]
+            row[f"final_score_{m}"] = s[f"final_score_{m}"]
+        out.append(row)
+    return out
+
+
+def fresh_strata(
+    reads: list[dict[str, Any]], measure: str, experiments: Sequence[str]
+) -> list[list[float]]:
+    """Return the oracle's geometry on fresh draws of starts, one stratum per (experiment, seed)."""
+    strata: dict[tuple[str, int], list[float]] = defaultdict(list)
+    for s in reads:
+        if s["algo"] == ORACLE and s["draw"] != "" and s["experiment"] in experiments:
+            strata[(s["experiment"], s["seed"])].append(s[f"final_score_{measure}"])
+    return list(strata.values())
+
+
+def margin(band_width: float, fresh_width: float, floor: float) -> tuple[float, str]:
+    """Return the margin of :data:`MARGIN` and which yardstick set it."""
+    parts = {"band": band_width, "fresh starts": fresh_width, "floor": floor}
+    finite = {k: v for k, v in parts.items() if math.isfinite(v)}
+    which = max(finite, key=lambda k: finite[k])
+    return finite[which], which
+
+
+def iqm_difference(x: Sequence[Any], y: Sequence[Any]) -> float:
+    """IQM of X's runs minus Y's over the same tasks (non-finite runs dropped)."""
+    from smembed.benchmarks.suite.stats import iqm
+
+    a = np.concatenate([np.asarray(t, float) for t in x]) if x else np.array([])
+    b = np.concatenate([np.asarray(t, float) for t in y]) if y else np.array([])
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    return iqm(a) - iqm(b) if a.size and b.size else math.nan
+
+
+def survives(primary: str, adjacent: dict[str, float], x_ahead: bool) -> tuple[str, list[str]]:
+    """Apply :data:`RULE`'s second part to a verdict at the primary level.
+
+    Parameters
+    ----------
+    primary : the verdict at the primary level (``X knows more``, ``Y knows more``, ...)
+    adjacent : adjacent level name -> IQM difference X - Y there (NaN: not ranked there)
+    x_ahead : whether the primary verdict favours X
+
+    Returns
+    -------
+    verdict, reversed_at
+    """
+    if primary not in ("X knows more", "Y knows more"):
+        return primary, []
+    checked = {k: v for k, v in adjacent.items() if math.isfinite(v)}
+    sign = 1.0 if x_ahead else -1.0
+    reversed_at = [k for k, v in checked.items() if sign * v < 0]
+    if reversed_at or not checked:
+        return "depends on the level", reversed_at
+    return primary, []
+
+
+#: Levels adjacent to ``primary`` in value order (the next lower and the next higher).
+def adjacent_levels(levels: dict[str, float], primary: str) -> list[str]:
+    """Return the names of the levels next to ``primary`` in rising order of value."""
+    names = [k for k, _ in sorted(levels.items(), key=lambda kv: kv[1])]
+    i = names.index(primary)
+    return [names[j] for j in (i - 1, i + 1) if 0 <= j < len(names)]
+
+
+__all__ = [
+    "BAND",
+    "MARGIN",
+    "RULE",
+    "adjacent_levels",
+    "at_level",
+    "fresh_strata",
+    "iqm_difference",
+    "level_quality",
+    "level_table",
+    "margin",
+    "run_reads",
+    "survives",
+]
