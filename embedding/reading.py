@@ -437,6 +437,8 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
                 self._embed(i, by_index.get(i), final=i == n - 1)
             else:
                 self.rows.append(by_index[i])
+                for w in self.writers:
+                    w.write_quality(by_index[i])
 
     def _embed(self, index: int, searched: dict[str, Any] | None, final: bool) -> None:
         """Measure snapshot ``index`` as a checkpoint and hand it to the writers.

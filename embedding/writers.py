@@ -41,6 +41,7 @@ __all__ = [
     "CsvWriter",
     "FigureWriter",
     "MeaninglessMeasurementWarning",
+    "RowWriter",
     "TensorBoardWriter",
     "meaningless",
 ]
@@ -126,6 +127,13 @@ class CheckpointWriter(BaseCallback):
     def close(self) -> None:
         """Finish (training end): nothing to do by default."""
 
+    def write_quality(self, row: dict[str, Any]) -> None:
+        """Write a quality-only row (a policy snapshot whose quality alone was measured).
+
+        Only :class:`~embedding.reading.LevelReadingCallback` makes such rows; by default they
+        are not written (the CSV, TensorBoard, the figures and the console show checkpoints).
+        """
+
     def _on_step(self) -> bool:
         checkpoint = getattr(self.source, "last_checkpoint", None)
         if checkpoint is not None:
@@ -138,6 +146,29 @@ class CheckpointWriter(BaseCallback):
     def _logger(self) -> Any:
         model = getattr(self, "model", None)  # set by init_callback; a writer used alone has none
         return None if model is None else model.logger
+
+
+class RowWriter(CheckpointWriter):
+    """Hand every row, checkpoint or quality-only, to a function (the geometry suite's sink).
+
+    >>> rows = []
+    >>> w = RowWriter(rows.append)
+    >>> w.write_quality({"checkpoint": 3, "timesteps": 300})
+    >>> rows
+    [{'checkpoint': 3, 'timesteps': 300}]
+    """
+
+    def __init__(self, emit: Any) -> None:
+        super().__init__()
+        self.emit = emit
+
+    def write(self, checkpoint: Checkpoint) -> None:
+        """Hand ``checkpoint.row`` on."""
+        self.emit(checkpoint.row)
+
+    def write_quality(self, row: dict[str, Any]) -> None:
+        """Hand the quality-only row on."""
+        self.emit(row)
 
 
 class CsvWriter(CheckpointWriter):

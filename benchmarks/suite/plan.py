@@ -69,9 +69,9 @@ def plan(config: RunConfig) -> list[TrialSpec]:
             for a in [*suite.references, *algos]:
                 budget = 1 if a in REFERENCES else suite.budget(exp, a, scale)
                 n = suite.band if a == BAND else 0
-                specs.append(
-                    TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints, n)
-                )
+                e = suite.experiments[exp]
+                spec = TrialSpec(e, a, seed, budget, suite.checkpoints, n, suite.reading)
+                specs.append(spec)
     return specs
 
 

@@ -57,7 +57,9 @@ MARGIN = (
 RULE = (
     "Declared before any geometry-v3 result was seen: X knows more geometry than Y when, at "
     "the primary level, both have at least 5 runs that reached it on the experiments compared, "
-    "the 95 % interval of P(X > Y) lies above 0.5 and the IQM difference is at least the margin; "
+    "the 95 % interval of P(X > Y) lies above 0.5 and the 95 % interval of the IQM difference "
+    "lies above the margin (the difference clears the margin, not only its point estimate); "
+    "a point difference smaller than the margin is within the spread; "
     "and, at each level adjacent to the primary one (the next lower and the next higher) where "
     "both are ranked on those experiments, the IQM difference is not negative (the ordering "
     "does not reverse), with at least one adjacent level checked. A verdict that holds at the "

@@ -154,6 +154,43 @@ def probability_of_improvement(
     return float(p[0]), float(lo[0]), float(hi[0])
 
 
+def iqm_difference_interval(
+    x: Tasks, y: Tasks, reps: int = 2000, seed: int = 0, confidence: float = 0.95
+) -> tuple[float, float, float]:
+    """IQM of X's runs minus Y's over the tasks both have, with its stratified bootstrap interval.
+
+    Each task's runs of X and of Y are resampled independently (rliable's stratified bootstrap
+    of each algorithm), and the IQMs are over all runs of all tasks, as :func:`iqm_interval`.
+
+    Parameters
+    ----------
+    x, y : one array of runs per task, the same tasks in the same order (a task where either
+        has no finite score is left out)
+    """
+    pairs = [
+        (a, b)
+        for a, b in zip(
+            [np.asarray(v, float)[np.isfinite(v)] for v in x],
+            [np.asarray(v, float)[np.isfinite(v)] for v in y],
+            strict=True,
+        )
+        if a.size and b.size
+    ]
+    if not pairs:
+        return (float("nan"),) * 3
+    xs, ys = [a for a, _ in pairs], [b for _, b in pairs]
+
+    def stat(
+        a: list[npt.NDArray[np.float64]], b: list[npt.NDArray[np.float64]]
+    ) -> npt.NDArray[np.float64]:
+        ia = stats.trim_mean(np.concatenate(a, axis=-1), 0.25, axis=-1)
+        ib = stats.trim_mean(np.concatenate(b, axis=-1), 0.25, axis=-1)
+        return np.asarray([ia - ib])
+
+    p, lo, hi = _bootstrap([xs, ys], stat, reps, seed, confidence)
+    return float(p[0]), float(lo[0]), float(hi[0])
+
+
 def performance_profile(
     tasks: Tasks,
     taus: npt.ArrayLike,

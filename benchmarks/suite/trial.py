@@ -24,23 +24,33 @@ here.
 
 from __future__ import annotations
 
-import tempfile
 import time
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, Experiment
+from smembed.benchmarks.suite.definition import (
+    BAND,
+    NORMALIZED,
+    ORACLE,
+    RANDOM,
+    Experiment,
+    Reading,
+)
 from smembed.benchmarks.train.untrained import Untrained
 
 Emit = Callable[[dict[str, Any]], None]
 
-#: The column that numbers the optimal-policy band's draws (empty in every other row).
+#: The column that numbers the optimal-policy band's draws and the oracle's fresh-start draws
+#: (empty in every other row).
 DRAW = "draw"
+#: Seeds the oracle's fresh draws of starts apart from the trial's own (``[seed, FRESH_STARTS,
+#: k]``).
+FRESH_STARTS = 7001
 #: How far the RovingEye band's aim point may be from the goal, as a share of the goal radius.
 BAND_JITTER = 0.5
 #: How far a maze band draw's aim points may be from the cells' centres, as a share of the most
@@ -61,6 +71,8 @@ class TrialSpec:
     checkpoints: int
     policies: int = 0
     """Draws of the optimal-policy band (the ``optimal`` reference only)."""
+    reading: Reading | None = None
+    """How a levels-format suite reads its runs (None: at ``checkpoints`` evenly spaced)."""
 
     @property
     def trial_id(self) -> str:
@@ -175,41 +187,74 @@ def _callback(eval_env: Any, spec: TrialSpec, starts: Any, eval_freq: int = 1) -
     )
 
 
-def _reference(spec: TrialSpec, emit: Emit) -> float:
-    """Measure the random walk or the oracle once, through the callback."""
-    import gymnasium as gym
-    from stable_baselines3.common.logger import Logger
-
+def _reference_policy(env: Any, algo: str, seed: int) -> tuple[Any, Any]:
+    """Return the random walk or the oracle on this env's kind, and the env it acts in."""
     from smembed import envs
     from smembed.agents.scripted import (
         HandCodedOraclePolicy,
         ShortestPathOraclePolicy,
         WaypointOraclePolicy,
     )
-    from smembed.embedding import recipes  # noqa: F401  (registers the recipes' ids)
     from smembed.embedding.rollouts import RandomPolicy
+
+    if algo == RANDOM:
+        return RandomPolicy(env.action_space, seed=seed), env
+    if isinstance(env.unwrapped, envs.GridWorldEnv):
+        return ShortestPathOraclePolicy(env), envs.PoseObservation(env)
+    if isinstance(env.unwrapped, envs.RovingEyeEnv):
+        return HandCodedOraclePolicy(env), envs.PoseObservation(env)
+    try:  # a gymnasium-robotics maze (SensorimotorPointMaze-*): the waypoint oracle
+        return WaypointOraclePolicy(env), env
+    except TypeError:
+        raise TrialSkipped(f"no oracle is known for {type(env.unwrapped).__name__}") from None
+
+
+def _reference(spec: TrialSpec, emit: Emit) -> float:
+    """Measure the random walk or the oracle once, through the callback.
+
+    In a levels-format suite the oracle is also measured on ``reading.fresh_starts`` fresh
+    draws of starts (rows with ``draw`` 1, 2, ...: the measurement's own spread, for the
+    margin), where the experiment samples its starts (``starts`` a number).
+    """
+    import gymnasium as gym
+    from stable_baselines3.common.logger import Logger
+
+    import smembed.envs  # noqa: F401  (registers the envs)
+    from smembed.embedding import recipes  # noqa: F401  (registers the recipes' ids)
 
     exp = spec.experiment
     env = gym.make(exp.env, **exp.env_kwargs)
-    starts = evaluation_starts(env, exp.starts, spec.seed)
-    policy: Any
-    if spec.algo == RANDOM:
-        policy = RandomPolicy(env.action_space, seed=spec.seed)
-    elif isinstance(env.unwrapped, envs.GridWorldEnv):
-        policy, env = ShortestPathOraclePolicy(env), envs.PoseObservation(env)
-    elif isinstance(env.unwrapped, envs.RovingEyeEnv):
-        policy, env = HandCodedOraclePolicy(env), envs.PoseObservation(env)
-    else:
-        try:  # a gymnasium-robotics maze (SensorimotorPointMaze-*): the waypoint oracle
-            policy = WaypointOraclePolicy(env)
-        except TypeError:
-            raise TrialSkipped(f"no oracle is known for {type(env.unwrapped).__name__}") from None
-    cb = _callback(env, spec, starts)
-    cb.init_callback(Untrained(policy, Logger(None, [])))
-    cb.checkpoint()
-    emit(cb.history[-1])
+    policy, measured = _reference_policy(env, spec.algo, spec.seed)
+    fresh = spec.reading.fresh_starts if spec.reading and exp.starts is not None else 0
+    draws = [0, *range(1, fresh + 1)] if spec.algo == ORACLE else [0]
+    total = 0.0
+    for k in draws:
+        rng = np.random.default_rng(spec.seed if k == 0 else [spec.seed, FRESH_STARTS, k])
+        starts = np.asarray(env.unwrapped.evaluation_starts(exp.starts, rng=rng), dtype=float)
+        cb = _callback(measured, spec, starts)
+        cb.init_callback(Untrained(policy, Logger(None, [])))
+        cb.checkpoint()
+        emit({**cb.history[-1], DRAW: k} if k else cb.history[-1])
+        total += float(cb.total_time)
     env.close()
-    return float(cb.total_time)
+    return total
+
+
+def reference_scores(spec: TrialSpec, env: Any, starts: Any) -> dict[str, float]:
+    """Return the random walk's and the oracle's mean score on ``starts`` (the references').
+
+    Rolled out as the reference trials' callback rolls them out (same policies, seeds and step
+    cap), so the numbers are theirs; a learner's trial normalises its quality with them.
+    """
+    from smembed.embedding.pipeline import policy_quality
+    from smembed.embedding.rollouts import rollout
+
+    out = {}
+    for algo in (RANDOM, ORACLE):
+        policy, measured = _reference_policy(env, algo, spec.seed)
+        trajs = rollout(policy, measured, starts, seed=spec.seed)
+        out[algo] = policy_quality(trajs, measured)[2]
+    return out
 
 
 def _band_policy(env: Any, seed: int, draw: int) -> tuple[Any, Any]:
@@ -254,60 +299,111 @@ def _band(spec: TrialSpec, emit: Emit) -> float:
 
 
 def _learner(spec: TrialSpec, emit: Emit) -> float:
-    """Train with ``smembed train``'s code; forward every checkpoint row."""
-    from stable_baselines3.common.callbacks import BaseCallback
+    """Train with ``smembed train``'s settings and builders; every row goes to ``emit``.
 
-    from smembed.benchmarks.train import TrainConfig, prepare, resolve
+    The settings are resolved once (hyperparameter file, the experiment's overrides); the
+    envs and the model are ``smembed train``'s; no run folder is made. The embedding
+    callback's only writer is a :class:`embedding.writers.RowWriter` handing each row to
+    ``emit`` as it is measured. A levels-format suite's learner is read by
+    :class:`embedding.reading.LevelReadingCallback` at the experiment's levels; before, at
+    ``checkpoints`` evenly spaced checkpoints.
+    """
+    from stable_baselines3.common.callbacks import CallbackList
+
+    from smembed.benchmarks.train import TrainConfig, make_envs, make_model, resolve
+    from smembed.embedding.writers import RowWriter
 
     exp = spec.experiment
-    with tempfile.TemporaryDirectory(prefix="smembed-trial-") as tmp:
-        config = TrainConfig(
-            algo=spec.algo,
-            env=exp.env,
-            n_timesteps=spec.budget,
-            seed=spec.seed,
-            env_kwargs=dict(exp.env_kwargs),
-            hyperparams=dict(exp.hyperparams.get(spec.algo.lower(), {})),
-            n_eval_starts=exp.starts,
-            tensorboard_log=None,
-            log_folder=tmp,
-            figures=False,
-            num_threads=1,
-            verbose=0,
+    config = TrainConfig(
+        algo=spec.algo,
+        env=exp.env,
+        n_timesteps=spec.budget,
+        seed=spec.seed,
+        env_kwargs=dict(exp.env_kwargs),
+        hyperparams=dict(exp.hyperparams.get(spec.algo.lower(), {})),
+        n_eval_starts=exp.starts,
+        tensorboard_log=None,
+        figures=False,
+        num_threads=1,
+        verbose=0,
+    )
+    s = resolve(config)
+    train_env, eval_env = make_envs(s)
+    try:
+        model = make_model(s, train_env)
+    except ValueError as e:
+        # The algorithm cannot act in this env (train.make_model's wording of SB3's and LSPI's
+        # checks): a skip with the reason, not a failed trial.
+        train_env.close()
+        eval_env.close()
+        if "action space" in str(e):
+            raise TrialSkipped(str(e).split(":")[0]) from e
+        raise
+    cb = _learner_callback(spec, s, eval_env, RowWriter(emit))
+    cb.setup(model)
+    try:
+        model.learn(
+            s.n_timesteps, callback=CallbackList([cb, *(c(**kw) for c, kw in s.zoo.callbacks)])
         )
-        settings = resolve(config)
-        if not settings.batch:  # batch algorithms (LSPI): every iteration is a checkpoint
-            every = max(1, spec.budget // (spec.checkpoints * settings.n_envs))
-            config = replace(config, eval_freq=every)
-        try:
-            run = prepare(config)
-        except ValueError as e:
-            # The algorithm cannot act in this env (train.make_model's wording of SB3's and
-            # LSPI's checks): a skip with the reason, not a failed trial.
-            if "action space" in str(e):
-                raise TrialSkipped(str(e).split(":")[0]) from e
-            raise
-        cb = run.embedding_callback
+    finally:
+        train_env.close()
+        eval_env.close()
+    return float(cb.total_time + getattr(cb, "quality_time", 0.0))
 
-        class Forward(BaseCallback):
-            """Hand each new row of the embedding callback to ``emit`` (it runs after it)."""
 
-            sent = 0
+def _learner_callback(spec: TrialSpec, s: Any, eval_env: Any, writer: Any) -> Any:
+    """Return the learner's embedding callback: at quality levels (v3) or at checkpoints."""
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback
+    from smembed.embedding.reading import LevelReadingCallback
 
-            def _forward(self) -> None:
-                while self.sent < len(cb.history):
-                    emit(cb.history[self.sent])
-                    self.sent += 1
+    exp, cfg = spec.experiment, s.config
+    common = {
+        "n_eval_starts": exp.starts,
+        "distance": cfg.distance,
+        "max_steps": cfg.eval_max_steps,
+        "seed": spec.seed,
+        "log_figures": False,
+        "writers": [writer],
+    }
+    if spec.reading is None:
+        every = 1 if s.batch else max(1, spec.budget // (spec.checkpoints * s.n_envs))
+        return SensorimotorEmbeddingCallback(eval_env, every, **common)
+    cb = LevelReadingCallback(
+        eval_env,
+        levels=exp.levels,
+        quality=exp.quality,
+        n_snapshots=spec.reading.snapshots,
+        coarse=spec.reading.coarse,
+        **common,
+    )
+    if exp.quality == NORMALIZED:  # against the references on the same starts
+        import gymnasium as gym
 
-            def _on_step(self) -> bool:
-                self._forward()
-                return True
+        ref_env = gym.make(exp.env, **exp.env_kwargs)
+        refs = reference_scores(spec, ref_env, cb.starts)
+        ref_env.close()
+        cb.quality = _normalized(refs[RANDOM], refs[ORACLE])
+        writer.emit = _with_refs(writer.emit, refs)
+    return cb
 
-            def _on_training_end(self) -> None:
-                self._forward()
 
-        forward = Forward()
-        run.callbacks.append(forward)
-        run.train()
-        forward._forward()
-    return float(cb.total_time)
+def _normalized(lo: float, hi: float) -> Any:
+    """Return the normalised score of a row, ``(mean_score - lo) / (hi - lo)`` (NaN: no span)."""
+
+    def quality(row: dict[str, Any]) -> float:
+        span = hi - lo
+        score = row.get("mean_score")
+        if score is None or not abs(span) > 1e-12:
+            return float("nan")
+        return (float(score) - lo) / span
+
+    return quality
+
+
+def _with_refs(emit: Emit, refs: dict[str, float]) -> Emit:
+    """``emit`` with the reference scores the trial normalised by written into every row."""
+
+    def tagged(row: dict[str, Any]) -> None:
+        emit({**row, "ref_random_score": refs[RANDOM], "ref_oracle_score": refs[ORACLE]})
+
+    return tagged

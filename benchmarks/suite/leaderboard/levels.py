@@ -106,7 +106,7 @@ def _ranked_both(board: Board, a: str, b: str, experiments: list[str] | None = N
 
 def judge(lb: LevelBoards, boards: dict[str, Board]) -> list[dict[str, Any]]:
     """Every pair of learners ranked together at the primary level, with :data:`RULE` applied."""
-    from smembed.benchmarks.suite.stats import probability_of_improvement
+    from smembed.benchmarks.suite.stats import iqm_difference_interval, probability_of_improvement
 
     m, primary = lb.measure, boards[lb.primary]
     order = sorted(primary.learners, key=lambda a: -_finite(primary.rows[a][m][0]))
@@ -119,9 +119,9 @@ def judge(lb: LevelBoards, boards: dict[str, Board]) -> list[dict[str, Any]]:
                 continue
             x, y = primary.tasks(a, m, common), primary.tasks(b, m, common)
             p, lo, hi = probability_of_improvement(x, y, reps=lb.reps)
-            diff = iqm_difference(x, y)
+            diff, d_lo, d_hi = iqm_difference_interval(x, y, reps=lb.reps)
             mg, by = lb.margin(common)
-            first = _verdict(p, lo, hi, diff, mg)
+            first = _verdict((p, lo, hi), (diff, d_lo, d_hi), mg)
             adjacent = {}
             for level in near:
                 shared = _ranked_both(boards[level], a, b, common)
@@ -135,22 +135,30 @@ def judge(lb: LevelBoards, boards: dict[str, Board]) -> list[dict[str, Any]]:
             verdict, reversed_at = survives(first, adjacent, first == "X knows more")
             out.append(
                 {"x": a, "y": b, "p_x_better": p, "low": lo, "high": hi, "iqm_difference": diff,
-                 "margin": mg, "margin_by": by, "primary_verdict": first, "verdict": verdict,
+                 "difference_low": d_lo, "difference_high": d_hi, "margin": mg, "margin_by": by,
+                 "primary_verdict": first, "verdict": verdict,
                  "reversed_at": reversed_at, "experiments": len(common),
                  **{f"difference_{k}": v for k, v in adjacent.items()}}
             )  # fmt: skip
     return out
 
 
-def _verdict(p: float, lo: float, hi: float, diff: float, mg: float) -> str:
-    """Return the verdict of the first part of :data:`RULE`, at the primary level."""
+def _verdict(
+    poi: tuple[float, float, float], difference: tuple[float, float, float], mg: float
+) -> str:
+    """Return the verdict of the first part of :data:`RULE`, at the primary level.
+
+    ``poi`` is P(X > Y) with its interval, ``difference`` the IQM difference X - Y with its.
+    """
+    p, lo, hi = poi
+    diff, d_lo, d_hi = difference
     if not math.isfinite(p):
         return "too few runs"
     if abs(diff) < mg:
         return "within the spread"
-    if lo > 0.5 and diff > 0:
+    if lo > 0.5 and d_lo >= mg:
         return "X knows more"
-    if hi < 0.5 and diff < 0:
+    if hi < 0.5 and d_hi <= -mg:
         return "Y knows more"
     return "not told apart"
 

@@ -19,6 +19,13 @@ from smembed.embedding.reading import bracket, search
 
 E_RANDOM = 0.9
 N = 101
+#: Spreads of the synthetic runs, as results/suite-v2 measured them on the grids: a run's own
+#: offset (the median within-cell sd of geometry at competence was 0.084, overshoot included),
+#: a snapshot's jitter around its run, the optimal-policy band's draws (median sd per seed
+#: 0.02) and the oracle on fresh starts.
+RUN_SD, SNAPSHOT_SD, BAND_SD, FRESH_SD = 0.06, 0.01, 0.02, 0.004
+#: The known margin of the lifted learner (twice a run's own spread).
+LIFT = 0.12
 EXPERIMENTS = ("w/a", "w/b", "w/c")
 LEVELS = {"below": 0.8, "competence": 0.9, "full": 1.0}
 
@@ -92,7 +99,7 @@ def synthetic_suite(rng, lift=0.0):
                   "graded_error": E_RANDOM}])  # fmt: skip
             oracle = [{**base, "trial": f"{exp}|oracle|{seed}", "algo": "oracle",
                        "optimality": 1.0, "graded_error": 0.05}]  # fmt: skip
-            oracle += [{**oracle[0], "draw": k, "graded_error": 0.05 + rng.normal(0, 0.004)}
+            oracle += [{**oracle[0], "draw": k, "graded_error": 0.05 + rng.normal(0, FRESH_SD)}
                        for k in range(1, 4)]  # fmt: skip
             add(f"{exp}|oracle|{seed}", oracle)
             add(
@@ -111,7 +118,8 @@ def synthetic_suite(rng, lift=0.0):
             )
             for algo, midpoint, block, up in (("fast", 0.35, 1, 0.0), ("slow", 0.65, 8, lift)):
                 q = _curve(rng, midpoint + rng.normal(0, 0.03), block)
-                g = np.clip(geometry(q) + up + rng.normal(0, 0.03) + rng.normal(0, 0.01, N), 0, 1)
+                noise = rng.normal(0, RUN_SD) + rng.normal(0, SNAPSHOT_SD, N)
+                g = np.clip(geometry(q) + up + noise, 0, 1)
                 add(f"{exp}|{algo}|{seed}", _rows(f"{exp}|{algo}|{seed}", algo, exp, seed, q, g))
     return results, trials
 
@@ -163,13 +171,69 @@ def test_learners_with_one_curve_are_not_told_apart_and_a_lifted_one_knows_more(
     same, lifted = [], []
     for _ in range(200):
         results, trials = synthetic_suite(rng)
-        same.append(_verdict(build_levels(level_table(results, trials, suite), trials, suite, 100)))
-        results, trials = synthetic_suite(rng, lift=0.1)
+        same.append(_verdict(build_levels(level_table(results, trials, suite), trials, suite, 300)))
+        results, trials = synthetic_suite(rng, lift=LIFT)
         lifted.append(
-            _verdict(build_levels(level_table(results, trials, suite), trials, suite, 100))
+            _verdict(build_levels(level_table(results, trials, suite), trials, suite, 300))
         )
     told = [p["verdict"] in ("X knows more", "Y knows more") for p in same]
     assert np.mean(told) <= 0.05, [p["verdict"] for p in same]
     more = [(p["verdict"] == "X knows more") == (p["x"] == "slow") and "knows" in p["verdict"]
             for p in lifted]  # fmt: skip
     assert np.mean(more) >= 0.8, [p["verdict"] for p in lifted]
+
+
+# -- the trials of a levels-format suite (real training, no Ray) ---------------------------------
+TINY_V3 = __import__("pathlib").Path(__file__).with_name("tiny-v3.yml")
+
+
+@pytest.mark.slow
+def test_a_levels_trial_writes_quality_rows_and_embeds_the_brackets():
+    from smembed.benchmarks.suite.definition import load_suite
+    from smembed.benchmarks.suite.trial import TrialSpec, run_trial
+
+    suite = load_suite(TINY_V3)
+    exp = suite.experiments["grid/zigzag"]
+    assert list(exp.levels) == ["below", "competence", "full"] and exp.levels["competence"] == 0.9
+    rows = []
+    spec = TrialSpec(exp, "a2c", 0, suite.budget(exp.id, "a2c"), 2, 0, suite.reading)
+    result = run_trial(spec, rows.append)
+    assert result["status"] == "done" and result["n_rows"] == len(rows)
+    marks = [r["checkpoint"] for r in rows]
+    assert marks == sorted(set(marks)) and marks[0] == 0
+    embedded = [r for r in rows if r["embedded"]]
+    assert {marks[0], marks[-1]} <= {r["checkpoint"] for r in embedded} and len(embedded) < len(
+        rows
+    )
+    # the report's reading finds every bracket end embedded
+    reads = run_reads(rows, exp, {"random_graded_error": 0.9, "random_procrustes_error": 0.9},
+                      suite.measures)  # fmt: skip
+    assert reads["unreadable"] == 0
+    for name in exp.levels:
+        if reads[f"reached_{name}"]:
+            assert math.isfinite(reads[f"score_graded_error_{name}"])
+
+
+@pytest.mark.slow
+def test_an_eye_trial_normalises_with_the_references_own_scores():
+    """The learner's bisection normalises by the random walk's and the oracle's mean scores on
+    the same starts: the reference trials' own numbers, written into every row."""
+    from smembed.benchmarks.suite.definition import load_suite
+    from smembed.benchmarks.suite.trial import DRAW, TrialSpec, run_trial
+
+    suite = load_suite(TINY_V3)
+    exp = suite.experiments["eye/small"]
+    assert exp.levels == {"below": 0.5, "competence": 0.8, "full": 0.95}
+    refs = {}
+    for algo in ("random", "oracle"):
+        rows = []
+        run_trial(TrialSpec(exp, algo, 1, 1, 2, 0, suite.reading), rows.append)
+        refs[algo] = rows
+    # the oracle: its row on the trial's starts, then 2 fresh draws of starts
+    assert [r.get(DRAW) for r in refs["oracle"]] == [None, 1, 2]
+    assert len({round(r["graded_error"], 12) for r in refs["oracle"]}) == 3
+    assert len(refs["random"]) == 1
+    rows = []
+    run_trial(TrialSpec(exp, "ppo", 1, 600, 2, 0, suite.reading), rows.append)
+    assert rows and all(r["ref_random_score"] == refs["random"][0]["mean_score"] for r in rows)
+    assert all(r["ref_oracle_score"] == refs["oracle"][0]["mean_score"] for r in rows)

@@ -85,3 +85,14 @@ def test_band_spread_is_the_draws_percentiles_for_one_stratum_and_narrows_with_m
     assert 0.1 < hi20 - lo20 < 0.5 * (hi - lo) and med20 == pytest.approx(0.5, abs=0.06)
     # identical draws: no spread
     assert stats.band_spread([np.full(5, 0.3), np.full(3, 0.7)], reps=100) == (0.5, 0.5, 0.5)
+
+
+def test_the_iqm_difference_interval_covers_zero_for_one_distribution_and_not_for_two():
+    from smembed.benchmarks.suite.stats import iqm_difference_interval
+
+    rng = np.random.default_rng(0)
+    same = iqm_difference_interval([rng.normal(0, 1, 30)], [rng.normal(0, 1, 30)], reps=500)
+    assert same[1] < 0 < same[2]
+    apart = iqm_difference_interval([rng.normal(2, 1, 30)], [rng.normal(0, 1, 30)], reps=500)
+    assert 1 < apart[1] < apart[0] < apart[2]
+    assert all(np.isnan(iqm_difference_interval([[np.nan]], [[1.0]])))
