@@ -1,0 +1,239 @@
+"""Reading at quality levels on synthetic learners whose truth is known (issue 28, item 4).
+
+Each synthetic run is a quality curve over 101 policy snapshots and a geometry that is a fixed
+function of quality (the same for two learners that "know the same geometry") plus a run's own
+offset. The rows are what a v3 trial writes: the bisection of :func:`embedding.reading.search`
+picks the evaluated snapshots, the bracket ends are embedded. The suite's own reading and
+verdicts then judge them.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from smembed.benchmarks.suite.definition import parse_suite
+from smembed.benchmarks.suite.leaderboard.levels import build_levels
+from smembed.benchmarks.suite.reading import level_table, run_reads, survives
+from smembed.embedding.reading import bracket, search
+
+E_RANDOM = 0.9
+N = 101
+#: Spreads of the synthetic runs, as results/suite-v2 measured them on the grids: a run's own
+#: offset (the median within-cell sd of geometry at competence was 0.084, overshoot included),
+#: a snapshot's jitter around its run, the optimal-policy band's draws (median sd per seed
+#: 0.02) and the oracle on fresh starts.
+RUN_SD, SNAPSHOT_SD, BAND_SD, FRESH_SD = 0.06, 0.01, 0.02, 0.004
+#: The known margin of the lifted learner (twice a run's own spread).
+LIFT = 0.12
+EXPERIMENTS = ("w/a", "w/b", "w/c")
+LEVELS = {"below": 0.8, "competence": 0.9, "full": 1.0}
+
+
+def _suite():
+    exp = {
+        "env": "GridWorld-v0",
+        "quality": "optimality",
+        "competence": 0.9,
+        "budget": {"default": 100},
+    }
+    return parse_suite(
+        {"name": "synthetic", "version": 3, "seeds": 5, "algorithms": ["fast", "slow"],
+         "measures": ["graded_error"], "band": {"policies": 4},
+         "reading": {"levels": LEVELS, "primary": "competence"},
+         "margin": {"floor": 0.01, "fresh_starts": 3},
+         "experiments": {e: dict(exp) for e in EXPERIMENTS}}
+    )  # fmt: skip
+
+
+def geometry(q):
+    """Geometry against quality: steep near competence, as the v2 grids measured it."""
+    q = np.clip(q, 0, 1)
+    return 0.1 + 0.85 * q**6
+
+
+def _curve(rng, midpoint, block):
+    """Quality over the snapshots: a rising logistic, held for ``block`` snapshots at a time."""
+    t = np.arange(N) / (N - 1)
+    q = 1 / (1 + np.exp(-(t - midpoint) / 0.08))
+    q = np.clip((q - q[0]) / (q[-1] - q[0]) * 1.02, 0, 1) + rng.normal(0, 0.004, N)
+    held = q[(np.arange(N) // block) * block]
+    held[-1] = q[-1]
+    return np.clip(held, 0, 1)
+
+
+def _rows(tid, algo, exp, seed, q, g):
+    """The rows a levels trial writes for one run: evaluated snapshots, bracket ends embedded."""
+    evaluated = search(lambda i: float(q[i]), N, list(LEVELS.values()), 10)
+    embed = {0, N - 1}
+    for level in LEVELS.values():
+        for stride in (1, 2):
+            b = bracket(evaluated, level, stride, N - 1)
+            embed |= {i for i in (b.lower, b.upper) if i is not None}
+    rows = []
+    for i in sorted(evaluated.keys() | embed):
+        row = {"trial": tid, "experiment": exp, "algo": algo, "seed": seed, "budget": 100,
+               "checkpoint": i, "timesteps": i, "optimality": float(q[i]),
+               "embedded": int(i in embed)}  # fmt: skip
+        if i in embed:
+            row["graded_error"] = (1 - g[i]) * E_RANDOM
+        rows.append(row)
+    return rows
+
+
+def synthetic_suite(rng, lift=0.0):
+    """Rows and trials of a suite with learners ``fast`` and ``slow`` (``slow`` lifted)."""
+    results, trials = [], {}
+
+    def add(tid, rows):
+        results.extend(rows)
+        trials[tid] = {"trial": tid, "algo": rows[0]["algo"], "experiment": rows[0]["experiment"],
+                       "status": "done"}  # fmt: skip
+
+    for exp in EXPERIMENTS:
+        for seed in range(5):
+            base = {"experiment": exp, "seed": seed, "budget": 100, "checkpoint": 0,
+                    "timesteps": 0, "embedded": 1}  # fmt: skip
+            add(f"{exp}|random|{seed}",
+                [{**base, "trial": f"{exp}|random|{seed}", "algo": "random", "optimality": 0.05,
+                  "graded_error": E_RANDOM}])  # fmt: skip
+            oracle = [{**base, "trial": f"{exp}|oracle|{seed}", "algo": "oracle",
+                       "optimality": 1.0, "graded_error": 0.05}]  # fmt: skip
+            oracle += [{**oracle[0], "draw": k, "graded_error": 0.05 + rng.normal(0, FRESH_SD)}
+                       for k in range(1, 4)]  # fmt: skip
+            add(f"{exp}|oracle|{seed}", oracle)
+            add(
+                f"{exp}|optimal|{seed}",
+                [
+                    {
+                        **base,
+                        "trial": f"{exp}|optimal|{seed}",
+                        "algo": "optimal",
+                        "optimality": 1.0,
+                        "draw": k,
+                        "graded_error": 0.06 + rng.normal(0, 0.004),
+                    }
+                    for k in range(4)
+                ],
+            )
+            for algo, midpoint, block, up in (("fast", 0.35, 1, 0.0), ("slow", 0.65, 8, lift)):
+                q = _curve(rng, midpoint + rng.normal(0, 0.03), block)
+                noise = rng.normal(0, RUN_SD) + rng.normal(0, SNAPSHOT_SD, N)
+                g = np.clip(geometry(q) + up + noise, 0, 1)
+                add(f"{exp}|{algo}|{seed}", _rows(f"{exp}|{algo}|{seed}", algo, exp, seed, q, g))
+    return results, trials
+
+
+def _verdict(lb):
+    (pair,) = [p for p in lb.pairs if {p["x"], p["y"]} == {"fast", "slow"}]
+    return pair
+
+
+def test_a_read_is_interpolated_to_the_level_between_its_bracket():
+    suite = _suite()
+    rows = _rows("w/a|fast|0", "fast", "w/a", 0, q := np.linspace(0, 1, N), geometry(q))
+    s = run_reads(
+        rows, suite.experiments["w/a"], {"random_graded_error": E_RANDOM}, ["graded_error"]
+    )
+    assert s["reached_competence"] and s["q_lo_competence"] < 0.9 <= s["q_hi_competence"]
+    assert s["score_graded_error_competence"] == pytest.approx(geometry(0.9), abs=2e-3)
+    assert s["score_graded_error_full"] == pytest.approx(geometry(1.0))
+    # the untrained policy and the final one are read too
+    assert s["start_score_graded_error"] == pytest.approx(geometry(0.0))
+    assert s["final_score_graded_error"] == pytest.approx(geometry(1.0))
+
+
+def test_a_run_that_never_reaches_a_level_is_censored_there():
+    suite = _suite()
+    q = np.linspace(0, 0.85, N)
+    rows = _rows("w/a|fast|0", "fast", "w/a", 0, q, geometry(q))
+    s = run_reads(
+        rows, suite.experiments["w/a"], {"random_graded_error": E_RANDOM}, ["graded_error"]
+    )
+    assert s["reached_below"] and not s["reached_competence"]
+    assert math.isnan(s["score_graded_error_competence"]) and s["censored_at"] == N - 1
+
+
+def test_a_reversal_at_an_adjacent_level_is_no_verdict():
+    assert survives("X knows more", {"below": 0.02, "full": 0.01}, True) == ("X knows more", [])
+    assert (
+        survives("X knows more", {"below": 0.02, "full": -0.01}, True)[0] == "depends on the level"
+    )
+    assert survives("Y knows more", {"below": -0.02}, False) == ("Y knows more", [])
+    assert survives("X knows more", {"below": math.nan}, True)[0] == "depends on the level"
+    assert survives("within the spread", {"below": -1.0}, True)[0] == "within the spread"
+
+
+@pytest.mark.slow
+def test_learners_with_one_curve_are_not_told_apart_and_a_lifted_one_knows_more():
+    """200 synthetic suites each way (issue 28: >= 95 % not told apart, >= 80 % knows more)."""
+    suite, rng = _suite(), np.random.default_rng(0)
+    same, lifted = [], []
+    for _ in range(200):
+        results, trials = synthetic_suite(rng)
+        same.append(_verdict(build_levels(level_table(results, trials, suite), trials, suite, 300)))
+        results, trials = synthetic_suite(rng, lift=LIFT)
+        lifted.append(
+            _verdict(build_levels(level_table(results, trials, suite), trials, suite, 300))
+        )
+    told = [p["verdict"] in ("X knows more", "Y knows more") for p in same]
+    assert np.mean(told) <= 0.05, [p["verdict"] for p in same]
+    more = [(p["verdict"] == "X knows more") == (p["x"] == "slow") and "knows" in p["verdict"]
+            for p in lifted]  # fmt: skip
+    assert np.mean(more) >= 0.8, [p["verdict"] for p in lifted]
+
+
+# -- the trials of a levels-format suite (real training, no Ray) ---------------------------------
+TINY_V3 = __import__("pathlib").Path(__file__).with_name("tiny-v3.yml")
+
+
+@pytest.mark.slow
+def test_a_levels_trial_writes_quality_rows_and_embeds_the_brackets():
+    from smembed.benchmarks.suite.definition import load_suite
+    from smembed.benchmarks.suite.trial import TrialSpec, run_trial
+
+    suite = load_suite(TINY_V3)
+    exp = suite.experiments["grid/zigzag"]
+    assert list(exp.levels) == ["below", "competence", "full"] and exp.levels["competence"] == 0.9
+    rows = []
+    spec = TrialSpec(exp, "a2c", 0, suite.budget(exp.id, "a2c"), 2, 0, suite.reading)
+    result = run_trial(spec, rows.append)
+    assert result["status"] == "done" and result["n_rows"] == len(rows)
+    marks = [r["checkpoint"] for r in rows]
+    assert marks == sorted(set(marks)) and marks[0] == 0
+    embedded = [r for r in rows if r["embedded"]]
+    assert {marks[0], marks[-1]} <= {r["checkpoint"] for r in embedded} and len(embedded) < len(
+        rows
+    )
+    # the report's reading finds every bracket end embedded
+    reads = run_reads(rows, exp, {"random_graded_error": 0.9, "random_procrustes_error": 0.9},
+                      suite.measures)  # fmt: skip
+    assert reads["unreadable"] == 0
+    for name in exp.levels:
+        if reads[f"reached_{name}"]:
+            assert math.isfinite(reads[f"score_graded_error_{name}"])
+
+
+@pytest.mark.slow
+def test_an_eye_trial_normalises_with_the_references_own_scores():
+    """The learner's bisection normalises by the random walk's and the oracle's mean scores on
+    the same starts: the reference trials' own numbers, written into every row."""
+    from smembed.benchmarks.suite.definition import load_suite
+    from smembed.benchmarks.suite.trial import DRAW, TrialSpec, run_trial
+
+    suite = load_suite(TINY_V3)
+    exp = suite.experiments["eye/small"]
+    assert exp.levels == {"below": 0.5, "competence": 0.8, "full": 0.95}
+    refs = {}
+    for algo in ("random", "oracle"):
+        rows = []
+        run_trial(TrialSpec(exp, algo, 1, 1, 2, 0, suite.reading), rows.append)
+        refs[algo] = rows
+    # the oracle: its row on the trial's starts, then 2 fresh draws of starts
+    assert [r.get(DRAW) for r in refs["oracle"]] == [None, 1, 2]
+    assert len({round(r["graded_error"], 12) for r in refs["oracle"]}) == 3
+    assert len(refs["random"]) == 1
+    rows = []
+    run_trial(TrialSpec(exp, "ppo", 1, 600, 2, 0, suite.reading), rows.append)
+    assert rows and all(r["ref_random_score"] == refs["random"][0]["mean_score"] for r in rows)
+    assert all(r["ref_oracle_score"] == refs["oracle"][0]["mean_score"] for r in rows)
