@@ -42,7 +42,7 @@ from smembed._checks import Int, check
 from smembed._timing import timed
 from smembed.embedding.mds import N_SPECTRUM
 from smembed.embedding.pipeline import EmbeddingReport, embed_distances, evaluate
-from smembed.embedding.protocol import check_sensorimotor_env, motor_of
+from smembed.embedding.protocol import check_sensorimotor_env, draw_starts, motor_of
 from smembed.embedding.rollouts import RandomPolicy
 
 __all__ = [
@@ -58,11 +58,7 @@ __all__ = [
 
 
 def _default_starts(env: Any, starts: Any, n_starts: int | None, seed: int | None) -> Any:
-    if starts is not None:
-        return starts
-    base = check_sensorimotor_env(env)
-    rng = np.random.default_rng(seed) if seed is not None else None
-    return base.evaluation_starts(n=n_starts, rng=rng)
+    return draw_starts(env, n_starts, seed) if starts is None else starts
 
 
 def start_observations(
@@ -456,7 +452,7 @@ def evaluate_are(
     solver: str = "SCS",
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = 10,
+    n_spectrum: int = N_SPECTRUM,
 ) -> EmbeddingReport:
     """Embed the start poses by Action Respecting Embedding (module docstring).
 

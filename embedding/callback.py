@@ -29,10 +29,52 @@ from smembed.embedding.writers import (
     summary_line,
 )
 
-__all__ = ["CSV_COLUMNS", "N_CHECKPOINTS", "SensorimotorEmbeddingCallback", "checkpoint_row"]
+__all__ = [
+    "CSV_COLUMNS",
+    "N_CHECKPOINTS",
+    "SensorimotorEmbeddingCallback",
+    "checkpoint_every",
+    "checkpoint_row",
+]
 
 #: Checkpoints over a run when ``eval_freq`` is None (besides the one at start and the final).
 N_CHECKPOINTS = 10
+
+
+def checkpoint_every(
+    total_timesteps: int, n_envs: int = 1, n_checkpoints: int = N_CHECKPOINTS
+) -> int:
+    """Return the ``eval_freq`` that spreads ``n_checkpoints`` checkpoints over a budget.
+
+    The one checkpoint schedule: the callback's default, ``smembed train``'s, the suite's and
+    the reproductions' (a test fails if the formula is written anywhere else). An SB3 callback
+    is called once per step of the vectorised env, that is every ``n_envs`` timesteps, so
+    ``total_timesteps // (n_checkpoints * n_envs)`` calls, at least 1.
+
+    Parameters
+    ----------
+    total_timesteps : int
+        The training budget still to run (timesteps, all envs together).
+    n_envs : int, default=1
+        Envs of the vectorised training env.
+    n_checkpoints : int, default=N_CHECKPOINTS
+        Checkpoints over the budget, besides the one at start and the final one.
+
+    Returns
+    -------
+    int
+        Callback calls between checkpoints, at least 1.
+
+    Examples
+    --------
+    >>> checkpoint_every(20_000, n_envs=8)
+    250
+    >>> checkpoint_every(100, n_envs=8, n_checkpoints=20)
+    1
+    """
+    check("n_envs", n_envs, Int(low=1))
+    check("n_checkpoints", n_checkpoints, Int(low=1))
+    return max(1, int(total_timesteps) // (n_checkpoints * n_envs))
 
 
 class SensorimotorEmbeddingCallback(EventCallback):
@@ -91,12 +133,12 @@ class SensorimotorEmbeddingCallback(EventCallback):
         Checkpoint every ``eval_freq`` callback calls (LSPI: policy iterations; SB3: steps of the
         vectorised env, so ``eval_freq * n_envs`` timesteps). None (the default): every call of
         a batch algorithm (``batch_learning``, as LSPI), else :data:`N_CHECKPOINTS` (10)
-        checkpoints over the run, ``total_timesteps // (10 * n_envs)`` (as ``smembed train``):
+        checkpoints over the run, :func:`checkpoint_every` (as ``smembed train``):
         the curve a user reads, at about 5% of a 20k-step PPO run (``smembed bench
         checkpoint``). It was 1 before, a checkpoint per env step.
     starts : array-like of shape (n, d_pose), optional
-        Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
-        with ``seed`` so every checkpoint uses the same starts.
+        Start poses; default: :func:`embedding.protocol.draw_starts` ``(eval_env,
+        n_eval_starts, seed)``, drawn once so every checkpoint uses the same starts.
     n_eval_starts : int, optional
         How many default starts (None: the env's default), at least ``n_components + 1``; up
         to 100,000 and more: above
@@ -218,16 +260,13 @@ class SensorimotorEmbeddingCallback(EventCallback):
         self._measured_fingerprint: str | None = None
 
     def _draw_starts(self) -> None:
-        from smembed.embedding.protocol import check_sensorimotor_env
+        from smembed.embedding.protocol import draw_starts
 
         starts, name, k = self._starts_arg, "starts", self._n_components
         if starts is None:
             name = "n_eval_starts"
-            base = check_sensorimotor_env(self.given_env)
             try:
-                starts = base.evaluation_starts(
-                    self._n_eval_starts, rng=np.random.default_rng(self._seed)
-                )
+                starts = draw_starts(self.given_env, self._n_eval_starts, self._seed)
             except ParameterError as e:  # the env's own limit, said about our parameter
                 raise ParameterError(name, e.must, e.got) from None
         self.starts = np.asarray(starts, dtype=np.float64)
@@ -319,7 +358,7 @@ class SensorimotorEmbeddingCallback(EventCallback):
             return
         n_envs = int(getattr(model, "n_envs", 1) or 1)
         left = int(getattr(model, "_total_timesteps", 0)) - int(self.num_timesteps)
-        self.eval_freq = max(1, left // (N_CHECKPOINTS * n_envs))
+        self.eval_freq = checkpoint_every(left, n_envs)
 
     def _on_step(self) -> bool:
         if self.n_calls % (self.eval_freq or 1) == 0:

@@ -142,6 +142,34 @@ def motor_of(
     return np.asarray(out, dtype=np.float64).reshape(n, -1)
 
 
+def draw_starts(
+    env: Any, n: int | None = None, seed: int | np.random.Generator | None = None
+) -> npt.NDArray[np.float64]:
+    """Draw the env's evaluation starts with ``seed``: the one seeded start draw.
+
+    ``env.unwrapped.evaluation_starts(n, rng=np.random.default_rng(seed))``, which the callback,
+    :func:`embedding.rollouts.rollout`, the baselines, the suite and the reproductions all call,
+    so that one seed gives the same starts to every method measured on them.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        Offers the sensorimotor protocol (checked, :func:`check_sensorimotor_env`).
+    n : int, optional
+        How many starts (None: the env's default, e.g. every free cell of a GridWorld).
+    seed : int or numpy.random.Generator, optional
+        Seeds the draw; a Generator is drawn from (and advanced) as it is. None: the env's own
+        ``np_random`` draws, as ``evaluation_starts(n)`` does.
+
+    Returns
+    -------
+    ndarray of shape (n_starts, d_pose)
+    """
+    base = check_sensorimotor_env(env)
+    rng = None if seed is None else np.random.default_rng(seed)
+    return np.asarray(base.evaluation_starts(n, rng=rng), dtype=np.float64)
+
+
 def check_sensorimotor_env(env: Any) -> Any:
     """Return ``env.unwrapped`` if it offers the protocol; else say what it lacks (``ValueError``).
 

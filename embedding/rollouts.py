@@ -34,7 +34,7 @@ import numpy.typing as npt
 
 from smembed._checks import Int, check
 from smembed.embedding._threads import torch_threads
-from smembed.embedding.protocol import Policy, check_sensorimotor_env, motor_of
+from smembed.embedding.protocol import Policy, check_sensorimotor_env, draw_starts, motor_of
 from smembed.embedding.random_policy import RandomPolicy
 from smembed.embedding.trajectories import Trajectories
 
@@ -397,7 +397,7 @@ def rollout(
         It is copied, never stepped itself (``evaluation_starts`` may use its ``np_random``
         when ``starts`` is None and ``seed`` is None).
     starts : array-like of shape (n_starts, d_pose), optional
-        Start poses; default ``env.unwrapped.evaluation_starts(n=n_starts, rng=...)``.
+        Start poses; default :func:`embedding.protocol.draw_starts` ``(env, n_starts, seed)``.
     n_samples : int, default=1
         Trajectories per start (for stochastic policies or dynamics).
     deterministic : bool, default=True
@@ -432,8 +432,8 @@ def rollout(
     use_batch, transforms = _check_rollout(policy, env, base, n_samples, batch)
     cap = resolve_max_steps(env, max_steps)
     rng = np.random.default_rng(seed)
-    if starts is None:
-        starts = base.evaluation_starts(n=n_starts, rng=rng if seed is not None else None)
+    if starts is None:  # drawn from the rollout's own generator, which then seeds the resets
+        starts = draw_starts(env, n_starts, rng if seed is not None else None)
     start_poses = _check_starts(starts)
     shape = (start_poses.shape[0], int(n_samples))
     every = np.repeat(start_poses, n_samples, axis=0)

@@ -147,13 +147,14 @@ def world_trajectories(name: str, side: int | None, n_eye: int, seed: int) -> An
     from smembed import envs  # noqa: F401  (registers GridWorld-v0)
     from smembed.agents.scripted import GradientPolicy
     from smembed.embedding import rollout
+    from smembed.embedding.protocol import draw_starts
     from smembed.envs.roving_eye import RovingEyeEnv
 
     build, own = WORLDS[name]
     size = own if side is None else min(side, own)
     if name.startswith("eye"):  # its size is the number of starts, n_eye
         eye = RovingEyeEnv(image=build(own))
-        starts = eye.evaluation_starts(n=n_eye, rng=np.random.default_rng(seed))
+        starts = draw_starts(eye, n_eye, seed)
         return rollout(GradientPolicy(eye), eye, starts, seed=seed)
     layout = build(size)
     cells = len(layout) * len(layout[0])

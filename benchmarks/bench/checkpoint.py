@@ -123,13 +123,11 @@ def _policy_and_env(env_id: str, seed: int) -> tuple[Any, Any, Any]:
     from stable_baselines3 import PPO
 
     from smembed import envs  # noqa: F401  (registers the ids)
-    from smembed.embedding.protocol import check_sensorimotor_env
+    from smembed.embedding.protocol import draw_starts
 
     env = gym.make(env_id)
     model = PPO("MlpPolicy", env, seed=seed, device="cpu")
-    base = check_sensorimotor_env(env)
-    starts = base.evaluation_starts(None, rng=np.random.default_rng(seed))
-    return model, env, np.asarray(starts, dtype=np.float64)
+    return model, env, draw_starts(env, None, seed)
 
 
 def _rollout_limit(model: Any, env: Any, trajs: Any, repeats: int) -> dict[str, float]:

@@ -16,8 +16,6 @@ import argparse
 import time
 from typing import Any
 
-import numpy as np
-
 from smembed.benchmarks.common.tables import markdown_table
 from smembed.benchmarks.common.timing import plain_rate, rollout_rate
 
@@ -41,10 +39,11 @@ def rates(policy_name: str, n_starts: int, repeats: int) -> tuple[float, float, 
 
     from smembed.agents.scripted import WaypointOraclePolicy
     from smembed.embedding import recipes  # registers the recipe's id
+    from smembed.embedding.protocol import draw_starts
     from smembed.embedding.rollouts import RandomPolicy
 
     env: Any = gym.make(RECIPE)
-    starts = env.unwrapped.evaluation_starts(n_starts, rng=np.random.default_rng(0))
+    starts = draw_starts(env, n_starts, 0)
     policy: Any = (
         RandomPolicy(env.action_space, seed=0)
         if policy_name == "random walk"

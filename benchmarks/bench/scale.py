@@ -180,6 +180,7 @@ def run_eye(config: Config) -> dict[str, Any]:
     """Run the RovingEye case, end to end."""
     from smembed.agents.scripted import GradientPolicy
     from smembed.embedding import rollout
+    from smembed.embedding.protocol import draw_starts
     from smembed.envs.roving_eye import RovingEyeEnv
 
     _warm_up()
@@ -187,8 +188,7 @@ def run_eye(config: Config) -> dict[str, Any]:
     t0 = time.perf_counter()
     image = smooth_image(config.image_side, config.seed)
     env = _timed(stages, "env", lambda: RovingEyeEnv(image=image))
-    rng = np.random.default_rng(config.seed)
-    starts = _timed(stages, "starts", lambda: env.evaluation_starts(n=config.eye_n, rng=rng))
+    starts = _timed(stages, "starts", lambda: draw_starts(env, config.eye_n, config.seed))
     policy = GradientPolicy(env)
     trajs = _timed(stages, "rollout", lambda: rollout(policy, env, starts, seed=config.seed))
     seqs = trajs.sequences()
@@ -236,11 +236,12 @@ def run_accuracy(config: Config) -> dict[str, Any]:
     from smembed.embedding import rollout
     from smembed.embedding.landmark import DEFAULT_N_LANDMARKS
     from smembed.embedding.pipeline import embed_sequences
+    from smembed.embedding.protocol import draw_starts
     from smembed.envs.roving_eye import RovingEyeEnv
 
     _warm_up()
     env = RovingEyeEnv(image=smooth_image(config.image_side, config.seed))
-    starts = env.evaluation_starts(n=config.accuracy_n, rng=np.random.default_rng(config.seed))
+    starts = draw_starts(env, config.accuracy_n, config.seed)
     trajs = rollout(GradientPolicy(env), env, starts, seed=config.seed)
     seqs = trajs.sequences()
     full = _full(seqs, trajs.starts)

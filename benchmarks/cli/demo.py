@@ -92,6 +92,7 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
 
     from smembed.agents import GradientPolicy, HandCodedOraclePolicy
     from smembed.embedding import rollout
+    from smembed.embedding.protocol import draw_starts
     from smembed.envs import PoseObservation, RovingEyeEnv
 
     env = gym.make("RovingEye-v0", render_mode="rgb_array")
@@ -112,7 +113,7 @@ def _roving_eye(args: argparse.Namespace, out: Path) -> int:
         f"farther than goal_radius (in at most {reach.max()} moves); evaluation starts: "
         f"{base.eval_starts}"
     )
-    starts = base.evaluation_starts(n=args.starts, rng=np.random.default_rng(args.seed))
+    starts = draw_starts(env, args.starts, args.seed)
     k = base.render_scale
     _, _ = env.reset(options={"start": starts[np.argmax(base.distances_to_goal(starts))]})
     frame = np.ascontiguousarray(env.render())

@@ -189,9 +189,10 @@ class EyeWork:
 
     def evaluation_starts(self, seed: int) -> npt.NDArray[np.float64]:
         """Return the seed's evaluation starts (what the training callback draws with it)."""
+        from smembed.embedding.protocol import draw_starts
+
         eye, _ = self.make_envs()
-        n = self.budget.n_starts
-        return np.asarray(eye.unwrapped.evaluation_starts(n, rng=np.random.default_rng(seed)))
+        return draw_starts(eye, self.budget.n_starts, seed)
 
     def other_starts(self, seed: int, exclude: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """As many start candidates of the same region as the budget's, none in ``exclude``."""
@@ -260,8 +261,10 @@ class EyeWork:
         """Train (or reuse) the agent ``label`` of :data:`AGENTS` for ``seed``.
 
         Training is ``smembed train``'s (:func:`benchmarks.train.prepare`): the hyperparameter
-        file's entry and budget, the embedding callback at 10 checkpoints on the seed's
-        evaluation starts, no TensorBoard and no figures, in a temporary run folder.
+        file's entry and budget, the embedding callback at its default checkpoints
+        (:func:`~smembed.embedding.callback.checkpoint_every`; ``--quick``: 2) on the seed's
+        evaluation starts, trained quietly (:meth:`~smembed.benchmarks.train.TrainConfig.quiet`)
+        in a temporary run folder.
         """
         if (label, seed) not in self._agents:
             self._agents[label, seed] = self._train(label, seed)
@@ -274,7 +277,8 @@ class EyeWork:
         starts = self.evaluation_starts(seed)
         with tempfile.TemporaryDirectory(prefix="smembed-reproduce-") as folder:
             run = self._prepare(algo, env_id, seed, n_timesteps, overrides, folder)
-            run.embedding_callback.starts = starts  # the same starts as every other method
+            # The callback drew its starts with the seed, as every other method's were drawn.
+            assert np.array_equal(run.embedding_callback.starts, starts)
             run.callbacks.append(_reached_error_callback(run.embedding_callback, one_jump))
             result = run.train()
         return AgentRun(
@@ -300,13 +304,15 @@ class EyeWork:
         folder: str,
     ) -> Any:
         from smembed.benchmarks.train import TrainConfig, prepare
+        from smembed.embedding.callback import checkpoint_every
 
         eval_freq = None
         if self.budget.checkpoints is not None:
             n_envs = int(overrides.get("n_envs", 1))
-            eval_freq = max(1, int(n_timesteps or 0) // (self.budget.checkpoints * n_envs))
+            eval_freq = checkpoint_every(n_timesteps or 0, n_envs, self.budget.checkpoints)
         return prepare(
-            TrainConfig(
+            TrainConfig.quiet(
+                folder,
                 algo=algo,
                 env=env_id,
                 n_timesteps=n_timesteps,
@@ -315,10 +321,6 @@ class EyeWork:
                 hyperparams=overrides,
                 eval_freq=eval_freq,
                 n_eval_starts=self.budget.n_starts,
-                tensorboard_log=None,
-                log_folder=folder,
-                figures=False,
-                verbose=0,
             )
         )
 

@@ -116,11 +116,15 @@ def make_env(layout: str | Sequence[str] = "open") -> Any:
 
 
 def evaluation_starts(env: Any, n: int | None, seed: int) -> npt.NDArray[np.float64]:
-    """All free non-goal cells (``n=None``) or ``n`` of them drawn with ``seed``."""
-    base = env.unwrapped
-    if n is None or n >= len(base.evaluation_starts()):
-        return np.asarray(base.evaluation_starts(), dtype=np.float64)
-    return np.asarray(base.evaluation_starts(n, rng=np.random.default_rng(seed)), dtype=np.float64)
+    """All free non-goal cells (``n=None``, or ``n`` at least their number) or ``n`` of them.
+
+    The ``n`` are drawn with ``seed`` by :func:`~smembed.embedding.protocol.draw_starts`, as the
+    callback draws them.
+    """
+    from smembed.embedding.protocol import draw_starts
+
+    every = draw_starts(env)  # GridWorld's default: every free non-goal cell, nothing drawn
+    return every if n is None or n >= len(every) else draw_starts(env, n, seed)
 
 
 def train_lspi(env: Any, seed: int, n_samples: int | None = None) -> Any:

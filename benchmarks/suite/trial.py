@@ -92,8 +92,9 @@ def evaluation_starts(env: Any, n: int | None, seed: int) -> npt.NDArray[np.floa
     Drawn exactly as the callback draws them (``evaluation_starts(n, rng=default_rng(seed))``),
     so that learners and references are measured on the same starts.
     """
-    base = env.unwrapped
-    return np.asarray(base.evaluation_starts(n, rng=np.random.default_rng(seed)), dtype=float)
+    from smembed.embedding.protocol import draw_starts
+
+    return draw_starts(env, n, seed)
 
 
 def run_trial(spec: TrialSpec, emit: Emit) -> dict[str, Any]:
@@ -258,6 +259,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
     from stable_baselines3.common.callbacks import BaseCallback
 
     from smembed.benchmarks.train import TrainConfig, prepare, resolve
+    from smembed.embedding.callback import checkpoint_every
 
     exp = spec.experiment
     with tempfile.TemporaryDirectory(prefix="smembed-trial-") as tmp:
@@ -277,7 +279,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
         )
         settings = resolve(config)
         if not settings.batch:  # batch algorithms (LSPI): every iteration is a checkpoint
-            every = max(1, spec.budget // (spec.checkpoints * settings.n_envs))
+            every = checkpoint_every(spec.budget, settings.n_envs, spec.checkpoints)
             config = replace(config, eval_freq=every)
         try:
             run = prepare(config)

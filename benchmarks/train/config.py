@@ -90,6 +90,25 @@ class TrainConfig:
         short="-conf",
     )
 
+    @classmethod
+    def quiet(cls, log_folder: str, **fields: Any) -> TrainConfig:
+        """Return the configuration of a training that another command runs and reads itself.
+
+        "Quiet training", the one way the reproductions and the suite train: no TensorBoard,
+        no figures, nothing printed (``verbose=0``), the run folder in ``log_folder`` (a
+        temporary folder the caller makes and removes); ``fields`` set the rest (and may
+        override these).
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     TrainConfig.quiet(tmp, algo="ppo", n_timesteps=512).tensorboard_log is None
+        True
+        """
+        quiet: dict[str, Any] = {"tensorboard_log": None, "figures": False, "verbose": 0}
+        return cls(**{**quiet, "log_folder": log_folder, **fields})
+
 
 #: Types of the flags that argparse does not check when a script builds TrainConfig itself.
 _CONFIG_RULES: dict[str, Any] = {

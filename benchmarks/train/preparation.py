@@ -116,6 +116,7 @@ def resolve(config: TrainConfig) -> Settings:
         Unknown algorithm or env (with close matches) or a bad value, naming the setting.
     """
     from smembed.agents.registry import algorithm_name, resolve_algorithm
+    from smembed.embedding.callback import checkpoint_every
     from smembed.embedding.distances import DISTANCES
 
     _check_config(config)
@@ -139,7 +140,7 @@ def resolve(config: TrainConfig) -> Settings:
     n_envs = int(hp.pop("n_envs", 1))
     env_kwargs = {**hp.pop("env_kwargs", {}), **config.env_kwargs}
     batch = bool(getattr(algo_cls, "batch_learning", False))
-    eval_freq = config.eval_freq or (1 if batch else max(1, n_timesteps // (10 * n_envs)))
+    eval_freq = config.eval_freq or (1 if batch else checkpoint_every(n_timesteps, n_envs))
     zoo = resolve_zoo_keys(hp, batch=batch, algo=algo_label)
     _check_hyperparam_names(algo_cls, hp)
     saved_hp.update(n_timesteps=n_timesteps, policy=policy, n_envs=n_envs, env_kwargs=env_kwargs)

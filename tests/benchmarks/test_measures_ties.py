@@ -11,8 +11,7 @@ import pytest
 from smembed import envs  # noqa: F401  (registers GridWorld-v0)
 from smembed.benchmarks.cli import main as cli
 from smembed.benchmarks.reproduce import measures
-from smembed.benchmarks.reproduce._grid import TieBreakPolicy, resolve_layout
-from smembed.benchmarks.reproduce.measures.run import _starts
+from smembed.benchmarks.reproduce._grid import TieBreakPolicy, evaluation_starts, resolve_layout
 from smembed.embedding import evaluate, rollout
 from smembed.embedding.distances import DISTANCES
 
@@ -43,7 +42,7 @@ def test_score_matches_evaluate_on_the_same_trajectories():
     from tests.embedding.helpers import GreedyPolicy
 
     env = gym.make("GridWorld-v0", layout="open")
-    starts = _starts(env, 30)
+    starts = evaluation_starts(env, 30, 0)  # what the measures experiment measures on
     trajs = rollout(GreedyPolicy(env), env, starts)
     checkpoint = {
         "layout": "open", "rows": resolve_layout("open")[1], "algo": "greedy", "seed": 0,

@@ -9,9 +9,9 @@ from smembed.benchmarks.cli import main as cli
 from smembed.benchmarks.reproduce.beyond_maze import (
     ALGOS,
     CUSTOM_ID,
+    LEARNER_CHECKPOINTS,
     MAZES,
     MIN_TIME_LIMIT,
-    N_CHECKPOINTS,
     REFERENCES,
     STEPS_PER_CELL,
     resolve_maze,
@@ -94,7 +94,7 @@ def test_the_learners_budgets_are_the_hyperparameter_files(tmp_path, layout):
         assert budget == entry["n_timesteps"] and config.hyperparams == {}
         assert config.env == maze.env_id and config.env_kwargs == maze.env_kwargs
         n_envs = entry.get("n_envs", 1)
-        per = n_envs * N_CHECKPOINTS
+        per = n_envs * LEARNER_CHECKPOINTS
         assert config.eval_freq * per <= budget < (config.eval_freq + 1) * per
         _, quick = learner_config(algo, 0, maze, True, None, str(tmp_path))
         assert quick == QUICK_BUDGET

@@ -83,14 +83,14 @@ def _train(
     world: tuple[str, tuple[str, ...]],
 ) -> tuple[list[dict[str, Any]], Any]:
     from smembed.benchmarks.train import TrainConfig, load_hyperparams, prepare
+    from smembed.embedding.callback import checkpoint_every
 
     n_envs = int(load_hyperparams(algo, "GridWorld-v0").get("n_envs", 1))
-    every = max(1, n_timesteps // (n_checkpoints * n_envs))  # callback calls = vec-env steps
     prepared = prepare(
-        TrainConfig(
-            algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n_timesteps, eval_freq=every,
-            env_kwargs={"layout": list(world[1])}, n_eval_starts=n_starts, tensorboard_log=None,
-            log_folder=tmp, figures=False, verbose=0,
+        TrainConfig.quiet(
+            tmp, algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n_timesteps,
+            eval_freq=checkpoint_every(n_timesteps, n_envs, n_checkpoints),
+            env_kwargs={"layout": list(world[1])}, n_eval_starts=n_starts,
         )
     )  # fmt: skip
     result = prepared.train()

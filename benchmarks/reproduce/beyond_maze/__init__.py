@@ -18,7 +18,8 @@ that seed):
 2. SAC, TD3 and PPO trained through :func:`benchmarks.train.prepare` with the entry of
    ``benchmarks/hyperparams/{sac,td3,ppo}.yml`` for the env id, its ``n_timesteps`` the budget
    (the geometry suite's; read when the run starts, a made-up maze takes the UMaze id's), whose
-   callback measures them at :data:`N_CHECKPOINTS` evenly spaced checkpoints on the same starts;
+   callback measures them at :data:`LEARNER_CHECKPOINTS` evenly spaced checkpoints on the same
+   starts;
    ``--quick``: :data:`QUICK_BUDGET` steps and :data:`QUICK_HYPERPARAMS`;
 3. the geometric reference: Isomap (scikit-learn, 10 neighbours) on the true start positions,
    the goal and a dense grid of free positions, whose graph distances follow the free space
@@ -58,7 +59,7 @@ from smembed.benchmarks.reproduce._maze import (
 from smembed.benchmarks.reproduce.beyond_maze.analysis import (
     ALGOS,
     CLAIM,
-    N_CHECKPOINTS,
+    LEARNER_CHECKPOINTS,
     QUICK_BUDGET,
     REFERENCES,
     verdicts,
@@ -69,9 +70,9 @@ __all__ = [
     "ALGOS",
     "CLAIM",
     "CUSTOM_ID",
+    "LEARNER_CHECKPOINTS",
     "MAZES",
     "MIN_TIME_LIMIT",
-    "N_CHECKPOINTS",
     "QUICK_BUDGET",
     "REFERENCES",
     "STEPS_PER_CELL",

@@ -25,7 +25,10 @@ QUICK_HYPERPARAMS: dict[str, dict[str, Any]] = {
     "td3": {"learning_starts": 100},
     "ppo": {"n_steps": 64, "batch_size": 64},
 }
-N_CHECKPOINTS = 2
+#: Checkpoints of a learner's training (besides the start and the end), fewer than the
+#: library's :data:`~smembed.embedding.callback.N_CHECKPOINTS`: a maze checkpoint measures
+#: hundreds of long continuous-control rollouts.
+LEARNER_CHECKPOINTS = 2
 #: Declared before any run: the oracle recovers the maze when 1 - E_oracle / E_random reaches it.
 RECOVERS_SCALE = 0.5
 #: A learner's success rate at which it counts as competent (the suite's threshold).
@@ -136,7 +139,7 @@ def _summary(
         _budget_note(maze, budgets, config.quick),
         f"{config.seeds} seed(s); {n_starts} starts per seed (uniform over the free cells, "
         "at rest), the same for every policy of a seed; learners measured at "
-        f"{N_CHECKPOINTS} evenly spaced checkpoints plus the start and the end.",
+        f"{LEARNER_CHECKPOINTS} evenly spaced checkpoints plus the start and the end.",
         "Learners that did not reach the competence threshold within their budget are counted "
         "in the last column, not hidden: their geometry is that of a policy that does not yet "
         "reach the goal.",

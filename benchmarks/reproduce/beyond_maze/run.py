@@ -15,7 +15,7 @@ from smembed.benchmarks.reproduce._maze import Maze, resolve_maze
 from smembed.benchmarks.reproduce.beyond_maze.analysis import (
     ALGOS,
     COMPETENCE,
-    N_CHECKPOINTS,
+    LEARNER_CHECKPOINTS,
     QUICK_BUDGET,
     QUICK_HYPERPARAMS,
     REFERENCES,
@@ -23,6 +23,7 @@ from smembed.benchmarks.reproduce.beyond_maze.analysis import (
 )
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
 from smembed.benchmarks.train.untrained import Untrained
+from smembed.embedding.protocol import draw_starts
 
 ISOMAP_NEIGHBORS = 10
 #: Spacing (m) of the free-space grid that Isomap's graph runs over beside the starts.
@@ -48,7 +49,7 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     world = {"world": maze.label}
     with tempfile.TemporaryDirectory(prefix="beyond-maze-") as tmp:
         for seed, who in config.progress_bar(tasks, desc="beyond-maze (seeds x policies)"):
-            starts = env.unwrapped.evaluation_starts(n_starts, rng=np.random.default_rng(seed))
+            starts = draw_starts(env, n_starts, seed)
             if seed not in geo:
                 geo[seed] = geodesic_reference(env, starts)
             history: list[dict[str, Any]] = []
@@ -132,18 +133,20 @@ def learner_config(
 
     The budget and hyperparameters are the hyperparameter file's entry for the env id, read
     now by :func:`benchmarks.train.resolve` (``--quick``: :data:`QUICK_BUDGET` and
-    :data:`QUICK_HYPERPARAMS` over it); the checkpoints are :data:`N_CHECKPOINTS` evenly spaced.
+    :data:`QUICK_HYPERPARAMS` over it); the checkpoints are :data:`LEARNER_CHECKPOINTS` evenly
+    spaced.
     """
     from smembed.benchmarks.train import TrainConfig, resolve
+    from smembed.embedding.callback import checkpoint_every
 
-    config = TrainConfig(
-        algo=algo, env=maze.env_id, env_kwargs=dict(maze.env_kwargs), seed=seed,
+    config = TrainConfig.quiet(
+        tmp, algo=algo, env=maze.env_id, env_kwargs=dict(maze.env_kwargs), seed=seed,
         n_timesteps=QUICK_BUDGET if quick else None,
         hyperparams=dict(QUICK_HYPERPARAMS[algo]) if quick else {},
-        n_eval_starts=n_starts, tensorboard_log=None, log_folder=tmp, figures=False, verbose=0,
+        n_eval_starts=n_starts,
     )  # fmt: skip
     settings = resolve(config)
-    every = max(1, settings.n_timesteps // (N_CHECKPOINTS * settings.n_envs))
+    every = checkpoint_every(settings.n_timesteps, settings.n_envs, LEARNER_CHECKPOINTS)
     return replace(config, eval_freq=every), settings.n_timesteps
 
 
@@ -210,7 +213,7 @@ def rollout_speed(env: Any, maze: Maze, n_starts: int | None) -> list[dict[str, 
     from smembed.embedding.recipes import POINT_MAZES
     from smembed.embedding.rollouts import RandomPolicy
 
-    starts = env.unwrapped.evaluation_starts(n_starts, rng=np.random.default_rng(0))
+    starts = draw_starts(env, n_starts, 0)
     kwargs = {k: v for k, v in maze.env_kwargs.items() if k == "maze_map"}
     plain_env = gym.make(POINT_MAZES[maze.env_id][0], continuing_task=False, **kwargs)
     rows = []

@@ -41,11 +41,9 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     with tempfile.TemporaryDirectory() as tmp:
         for seed in config.progress_bar(range(config.seeds), desc="figure1 (LSPI seeds)"):
             prepared = prepare(
-                TrainConfig(
-                    algo="lspi", env="GridWorld-v0", seed=seed, n_timesteps=n_samples,
-                    env_kwargs={"layout": list(rows_)},
-                    n_eval_starts=n_starts, tensorboard_log=None, log_folder=tmp, figures=False,
-                    verbose=0,
+                TrainConfig.quiet(
+                    tmp, algo="lspi", env="GridWorld-v0", seed=seed, n_timesteps=n_samples,
+                    env_kwargs={"layout": list(rows_)}, n_eval_starts=n_starts,
                 )
             )  # fmt: skip
             result = prepared.train()

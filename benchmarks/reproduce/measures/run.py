@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.common.tables import write_csv
-from smembed.benchmarks.reproduce._grid import resolve_layout
+from smembed.benchmarks.reproduce._grid import evaluation_starts, resolve_layout
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
 from smembed.benchmarks.reproduce.measures.analysis import ALGOS, _summary, judge
 
@@ -76,15 +76,6 @@ def _layouts(config: ReproduceConfig) -> list[tuple[str, tuple[str, ...]]]:
     return [resolve_layout(s) for s in specs]
 
 
-def _starts(env: Any, n: int) -> np.ndarray:
-    """``n`` starts of the layout, the same for every algorithm and seed (drawn with seed 0)."""
-    base = env.unwrapped
-    every = np.asarray(base.evaluation_starts(), dtype=np.float64)
-    if n >= len(every):
-        return every
-    return np.asarray(base.evaluation_starts(n, rng=np.random.default_rng(0)), dtype=np.float64)
-
-
 def _train(
     algo: str, rows: tuple[str, ...], seed: int, budget: dict[str, Any]
 ) -> list[dict[str, Any]]:
@@ -96,21 +87,22 @@ def _train(
     import gymnasium as gym
 
     from smembed.benchmarks.train import TrainConfig, load_hyperparams, prepare
+    from smembed.embedding.callback import checkpoint_every
 
     lspi = algo == "lspi"
     n = budget["lspi_samples"] if lspi else budget["n_timesteps"]
     n_envs = 1 if lspi else int(load_hyperparams(algo, "GridWorld-v0").get("n_envs", 1))
-    every = 1 if lspi else max(1, n // (budget["n_checkpoints"] * n_envs))
+    every = 1 if lspi else checkpoint_every(n, n_envs, budget["n_checkpoints"])
     with tempfile.TemporaryDirectory() as tmp:
         prepared = prepare(
-            TrainConfig(
-                algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n, eval_freq=10**9,
-                env_kwargs={"layout": list(rows)}, tensorboard_log=None, log_folder=tmp,
-                figures=False, verbose=0, num_threads=1,
+            TrainConfig.quiet(
+                tmp, algo=algo, env="GridWorld-v0", seed=seed, n_timesteps=n, eval_freq=10**9,
+                env_kwargs={"layout": list(rows)}, num_threads=1,
             )
         )  # fmt: skip
         env = gym.make("GridWorld-v0", layout=list(rows))
-        starts = _starts(env, budget["n_starts"])
+        # the same starts for every algorithm and seed (drawn with seed 0)
+        starts = evaluation_starts(env, budget["n_starts"], 0)
         recorder = _Recorder.make(env, starts, every)
         prepared.callbacks.append(recorder)
         prepared.train()
@@ -178,7 +170,7 @@ def score(checkpoints: list[dict[str, Any]], candidates: list[str]) -> list[dict
     for c in checkpoints:
         if c["rows"] not in worlds:
             env = gym.make("GridWorld-v0", layout=list(c["rows"]))
-            starts = _starts(env, c["n_starts"])
+            starts = evaluation_starts(env, c["n_starts"], 0)  # the starts collect measured
             base: Any = env.unwrapped
             worlds[c["rows"]] = (base, starts, base.shortest_path_lengths(starts))
         env, starts, shortest = worlds[c["rows"]]
