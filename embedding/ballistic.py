@@ -13,13 +13,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from smembed._checks import OneOf, check
 from smembed._timing import timed
 from smembed.embedding.mds import N_SPECTRUM
 from smembed.embedding.procrustes import procrustes
 from smembed.embedding.protocol import Policy
-from smembed.embedding.quality import AGGREGATES, _finish, _rollout_head, policy_quality
+from smembed.embedding.quality import _finish, _rollout_head, policy_quality
 from smembed.embedding.report import EmbeddingReport, MeasureInput, compute_measures
+from smembed.embedding.settings import DEFAULTS, MeasurementSettings
 
 __all__ = ["evaluate_ballistic"]
 
@@ -29,9 +29,9 @@ def evaluate_ballistic(
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
-    n_samples: int = 1,
-    aggregate: str = "best",
-    deterministic: bool = True,
+    n_samples: int = DEFAULTS.n_samples,
+    aggregate: str = DEFAULTS.aggregate,
+    deterministic: bool = DEFAULTS.deterministic,
     seed: int | None = None,
     n_starts: int | None = None,
     n_spectrum: int = N_SPECTRUM,
@@ -61,7 +61,8 @@ def evaluate_ballistic(
         ``method="ballistic"``; ``success_rate`` tells how many jumps landed on the goal.
     """
     t_start = time.perf_counter()
-    check("aggregate", aggregate, OneOf(AGGREGATES))
+    # the checks of every measurement (embedding.settings); a jump has no distance or MDS
+    MeasurementSettings(n_samples=n_samples, aggregate=aggregate, deterministic=deterministic)
     timings: dict[str, float] = {}
     trajs = _rollout_head(
         policy, env, starts, timings, 1, n_samples=n_samples, deterministic=deterministic,

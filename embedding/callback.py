@@ -15,10 +15,10 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EventCallback
 
-from smembed._checks import Int, OneOf, ParameterError, check
-from smembed.embedding.landmark import LANDMARK_METHODS
+from smembed._checks import Int, ParameterError, check
 from smembed.embedding.mds import N_SPECTRUM
-from smembed.embedding.pipeline import METHODS, EmbeddingReport, _check_distance, evaluate
+from smembed.embedding.pipeline import EmbeddingReport, evaluate
+from smembed.embedding.settings import DEFAULTS, MeasurementSettings
 from smembed.embedding.writers import (
     CSV_COLUMNS,
     Checkpoint,
@@ -89,7 +89,7 @@ class SensorimotorEmbeddingCallback(EventCallback):
       ``embedding/weight_1..k`` (scree), ``policy/success_rate``, ``policy/mean_length``,
       ``policy/mean_score``, ``policy/optimality`` (where the env knows shortest paths),
       ``embedding/eval_time`` (seconds), ``embedding/n_warnings`` and what the error is made of
-      (:data:`embedding.pipeline.MEASURES`): ``policy/coverage``, ``embedding/error_reached``,
+      (:data:`embedding.report.MEASURES`): ``policy/coverage``, ``embedding/error_reached``,
       ``embedding/aliased_share``, ``embedding/graded_error``;
     - figures, as TensorBoard images and as PNG files under ``<log_path>/figures/``: the
       embedding aligned on the ground truth with a segment to each true pose (the paper's Fig. 6),
@@ -146,6 +146,9 @@ class SensorimotorEmbeddingCallback(EventCallback):
         MDS (``method="auto"``), and the warnings column says so.
     method : {"auto", "full", "landmark"}, default="auto"
         Passed to :func:`embedding.evaluate`, as are ``n_landmarks`` and ``landmark_method``.
+        These and the measurement settings below (``distance`` to ``max_steps``) have
+        :func:`embedding.evaluate`'s defaults and checks, from one place
+        (:class:`embedding.settings.MeasurementSettings`), checked at construction.
     n_landmarks : int, optional
     landmark_method : {"maxmin", "random"}, default="maxmin"
     distance : str or callable, default="dtw"
@@ -196,15 +199,15 @@ class SensorimotorEmbeddingCallback(EventCallback):
         eval_env_kwargs: dict[str, Any] | None = None,
         starts: npt.ArrayLike | None = None,
         n_eval_starts: int | None = None,
-        distance: Any = "dtw",
-        n_components: int = 2,
-        n_samples: int = 1,
-        aggregate: str = "best",
-        deterministic: bool = True,
-        max_steps: int | None = None,
-        method: str = "auto",
-        n_landmarks: int | None = None,
-        landmark_method: str = "maxmin",
+        distance: Any = DEFAULTS.distance,
+        n_components: int = DEFAULTS.n_components,
+        n_samples: int = DEFAULTS.n_samples,
+        aggregate: str = DEFAULTS.aggregate,
+        deterministic: bool = DEFAULTS.deterministic,
+        max_steps: int | None = DEFAULTS.max_steps,
+        method: str = DEFAULTS.method,
+        n_landmarks: int | None = DEFAULTS.n_landmarks,
+        landmark_method: str = DEFAULTS.landmark_method,
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
@@ -217,10 +220,14 @@ class SensorimotorEmbeddingCallback(EventCallback):
     ) -> None:
         check("eval_freq", eval_freq, Int(low=1, none=True))
         check("figure_freq", figure_freq, Int(low=1))
-        self.eval_kwargs = _eval_kwargs(
-            distance, n_components, n_samples, aggregate, deterministic, max_steps, seed,
-            method, n_landmarks, landmark_method,
+        self.measurement = MeasurementSettings(
+            distance=distance, n_components=n_components, n_samples=n_samples,
+            aggregate=aggregate, deterministic=deterministic, max_steps=max_steps,
+            method=method, n_landmarks=n_landmarks, landmark_method=landmark_method,
         )  # fmt: skip
+        """The measurement's settings, checked (:class:`embedding.settings.MeasurementSettings`)."""
+        self.eval_kwargs = {**self.measurement.kwargs(), "seed": seed}
+        """The keyword arguments of every checkpoint's :func:`embedding.evaluate`."""
         if starts is None:
             check("n_eval_starts", n_eval_starts, Int(low=n_components + 1, none=True))
         self.given_env = self.eval_env = _given_env(eval_env, eval_env_kwargs)
@@ -461,37 +468,6 @@ def _given_env(eval_env: Any, eval_env_kwargs: dict[str, Any] | None) -> Any:
     if eval_env is not None:
         check_sensorimotor_env(eval_env)
     return eval_env
-
-
-def _eval_kwargs(
-    distance: Any,
-    n_components: int,
-    n_samples: int,
-    aggregate: str,
-    deterministic: bool,
-    max_steps: int | None,
-    seed: int | None,
-    method: str,
-    n_landmarks: int | None,
-    landmark_method: str,
-) -> dict[str, Any]:
-    """Check and return the keyword arguments of every checkpoint's :func:`evaluate`."""
-    _check_distance(distance)
-    check("method", method, OneOf(METHODS))
-    check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
-    check("max_steps", max_steps, Int(low=1, none=True))
-    return {
-        "max_steps": max_steps,
-        "distance": distance,
-        "n_components": n_components,
-        "n_samples": n_samples,
-        "aggregate": aggregate,
-        "deterministic": deterministic,
-        "seed": seed,
-        "method": method,
-        "n_landmarks": n_landmarks,
-        "landmark_method": landmark_method,
-    }
 
 
 def checkpoint_row(

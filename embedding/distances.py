@@ -26,14 +26,17 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.distance import pdist, squareform
 
+from smembed._checks import OneOf, ParameterError, check
 from smembed.embedding.dtw import as_sequences, pairwise_dtw
 
 # The edit distances' numba kernels are imported when one is first used (not with this module), so
 # `import smembed.embedding` stays free of numba and the paper's DTW keeps its cold-start path.
 
 __all__ = [
+    "DEFAULT_DISTANCE",
     "DISTANCES",
     "GRADED",
+    "check_distance",
     "cut_capped",
     "dtw_distances",
     "goal_aligned_distances",
@@ -182,11 +185,33 @@ DISTANCES: dict[str, Callable[..., npt.NDArray[np.float64]]] = {
 
 #: The graded measure reported beside the paper's error (``graded_error``).
 GRADED = "erp-cut"
+#: The paper's distance, the default of every measurement (:data:`embedding.settings.DEFAULTS`).
+DEFAULT_DISTANCE = "dtw"
+
+
+def check_distance(distance: Any, name: str = "distance") -> str:
+    """Return the name of a distance (a callable's ``__name__``), or raise naming ``name``.
+
+    The one check of a trajectory distance: a name in :data:`DISTANCES` or a callable. The
+    measurement's settings (:class:`embedding.settings.MeasurementSettings`) and
+    :func:`trajectory_distances` call it.
+
+    Raises
+    ------
+    ParameterError
+        ``"distance must be one of 'dtw', ...; got 'x'."`` for an unknown name; a value that is
+        neither a string nor a callable is told both choices.
+    """
+    if callable(distance):
+        return str(getattr(distance, "__name__", "callable"))
+    if isinstance(distance, str):
+        return str(check(name, distance, OneOf(tuple(DISTANCES))))
+    raise ParameterError(name, "a name in embedding.distances.DISTANCES or a callable", distance)
 
 
 def trajectory_distances(
     sequences: Sequence[npt.ArrayLike],
-    distance: str | DistanceFn = "dtw",
+    distance: str | DistanceFn = DEFAULT_DISTANCE,
     reached: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float64]:
     """Distance matrix between motor-vector sequences.
@@ -243,15 +268,5 @@ def trajectory_distances(
 
 def _distance_function(distance: str | DistanceFn) -> Callable[..., Any]:
     """Return the function of a name in :data:`DISTANCES`, or the callable itself."""
-    if isinstance(distance, str):
-        if distance not in DISTANCES:
-            raise ValueError(
-                f"distance must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
-            )
-        return DISTANCES[distance]
-    if callable(distance):
-        return distance
-    raise TypeError(
-        f"distance must be a name in {sorted(DISTANCES)} or a callable; "
-        f"got {type(distance).__name__}."
-    )
+    check_distance(distance)
+    return DISTANCES[distance] if isinstance(distance, str) else distance

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from smembed._timing import timed
+from smembed.embedding.distances import DEFAULT_DISTANCE
 from smembed.embedding.landmark import DEFAULT_DRAWS, LandmarkMDS
 from smembed.embedding.mds import N_SPECTRUM, ClassicalMDS, check_distance_matrix
 from smembed.embedding.procrustes import procrustes
@@ -190,7 +191,7 @@ def embed_sequences(
     poses: npt.ArrayLike,
     *,
     method: str,
-    distance: str = "dtw",
+    distance: str = DEFAULT_DISTANCE,
     n_components: int = 2,
     n_spectrum: int = N_SPECTRUM,
     n_landmarks: int | None = None,
@@ -205,7 +206,7 @@ def embed_sequences(
     Parameters
     ----------
     sequences : list of ndarray of shape (length_i, d_motor)
-        One per start (:meth:`embedding.rollouts.Trajectories.sequences`).
+        One per start (:meth:`embedding.trajectories.Trajectories.sequences`).
     poses : array-like of shape (n, d_pose)
     method : str
         Stored in the report.

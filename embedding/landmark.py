@@ -85,6 +85,8 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from smembed._checks import OneOf, check
+from smembed.embedding.distances import DEFAULT_DISTANCE
 from smembed.embedding.dtw import BlockedSequences, as_sequences
 from smembed.embedding.mds import (
     N_SPECTRUM,
@@ -188,8 +190,7 @@ def select_landmarks(
     to_landmarks : ndarray of shape (n, n_landmarks)
         Column ``j`` holds the distances to point ``indices[j]``.
     """
-    if method not in LANDMARK_METHODS:
-        raise ValueError(f"landmark_method must be one of {LANDMARK_METHODS}; got {method!r}.")
+    check("landmark_method", method, OneOf(LANDMARK_METHODS))
     big_l = _check_int("n_landmarks", n_landmarks, 1, n)
     rng = np.random.default_rng() if rng is None else rng
     if method == "random":
@@ -384,7 +385,7 @@ class LandmarkMDS:
         *,
         n_landmarks: int | None = None,
         landmark_method: str = "maxmin",
-        distance: str = "dtw",
+        distance: str = DEFAULT_DISTANCE,
         n_spectrum: int | None = N_SPECTRUM,
         seed: int | None = None,
         weighting: str = "voronoi",
@@ -401,10 +402,7 @@ class LandmarkMDS:
 
     def _check(self, n: int) -> int:
         """Validate the parameters for ``n`` points; return ``L``."""
-        if self.landmark_method not in LANDMARK_METHODS:
-            raise ValueError(
-                f"landmark_method must be one of {LANDMARK_METHODS}; got {self.landmark_method!r}."
-            )
+        check("landmark_method", self.landmark_method, OneOf(LANDMARK_METHODS))
         if self.weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {WEIGHTINGS}; got {self.weighting!r}.")
         _check_int("n_draws", self.n_draws, 1)

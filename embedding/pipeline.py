@@ -25,26 +25,17 @@ it is made of live by what they do, and this module re-exports their names:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from smembed._checks import OneOf, check
 from smembed._timing import timed
 from smembed.embedding.ballistic import evaluate_ballistic
-from smembed.embedding.distances import DISTANCES, GRADED, DistanceFn, trajectory_distances
+from smembed.embedding.distances import DistanceFn, trajectory_distances
 from smembed.embedding.embed import MDS_METHODS as MDS_METHODS
 from smembed.embedding.embed import embed_distances, embed_sequences
-from smembed.embedding.landmark import (
-    DEFAULT_DRAWS,
-    LANDMARK_ABOVE,
-    LANDMARK_DISTANCES,
-    LANDMARK_METHODS,
-    _check_int,
-)
-from smembed.embedding.mds import N_SPECTRUM
+from smembed.embedding.landmark import LANDMARK_ABOVE
 from smembed.embedding.protocol import Policy, check_sensorimotor_env
 from smembed.embedding.quality import AGGREGATES, _finish, policy_quality
 from smembed.embedding.quality import _rollout_head as _rollout_head
@@ -57,6 +48,8 @@ from smembed.embedding.report import (
 )
 from smembed.embedding.report import aliased_share as aliased_share
 from smembed.embedding.rollouts import Trajectories
+from smembed.embedding.settings import DEFAULTS, MeasurementSettings
+from smembed.embedding.settings import METHODS as METHODS
 
 __all__ = [
     "AGGREGATES",
@@ -70,43 +63,32 @@ __all__ = [
     "policy_quality",
 ]
 
-#: ``evaluate(method=...)``: ``"auto"`` is ``"landmark"`` above :data:`LANDMARK_ABOVE` starts
-#: (with a landmark-capable distance), else ``"full"`` (all pairs and classical MDS).
-METHODS = ("auto", "full", "landmark")
-
-
-def _check_distance(distance: Any, name: str = "distance") -> str:
-    if callable(distance):
-        return getattr(distance, "__name__", "callable")
-    if not isinstance(distance, str) or distance not in DISTANCES:
-        raise ValueError(
-            f"{name} must be one of {sorted(DISTANCES)} or a callable; got {distance!r}."
-        )
-    return distance
-
 
 def evaluate(
     policy: Policy,
     env: Any,
     starts: npt.ArrayLike | None = None,
     *,
-    distance: str | DistanceFn = "dtw",
-    n_components: int = 2,
-    n_samples: int = 1,
-    aggregate: str = "best",
-    deterministic: bool = True,
-    max_steps: int | None = None,
+    distance: str | DistanceFn = DEFAULTS.distance,
+    n_components: int = DEFAULTS.n_components,
+    n_samples: int = DEFAULTS.n_samples,
+    aggregate: str = DEFAULTS.aggregate,
+    deterministic: bool = DEFAULTS.deterministic,
+    max_steps: int | None = DEFAULTS.max_steps,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int = N_SPECTRUM,
-    solver: str = "auto",
-    method: str = "auto",
-    n_landmarks: int | None = None,
-    landmark_method: str = "maxmin",
-    graded: str | DistanceFn | None = GRADED,
-    landmark_draws: int = DEFAULT_DRAWS,
+    n_spectrum: int | None = DEFAULTS.n_spectrum,
+    solver: str = DEFAULTS.solver,
+    method: str = DEFAULTS.method,
+    n_landmarks: int | None = DEFAULTS.n_landmarks,
+    landmark_method: str = DEFAULTS.landmark_method,
+    graded: str | DistanceFn | None = DEFAULTS.graded,
+    landmark_draws: int = DEFAULTS.landmark_draws,
 ) -> EmbeddingReport:
     """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
+
+    The settings' defaults and checks are :class:`embedding.settings.MeasurementSettings`'s
+    (:data:`embedding.settings.DEFAULTS`), shared with the callback and ``smembed train``.
 
     Parameters
     ----------
@@ -116,8 +98,8 @@ def evaluate(
         Offers the sensorimotor protocol; copied, not stepped (:func:`embedding.rollouts.rollout`).
     starts, n_samples, deterministic, max_steps, seed, n_starts
         How trajectories are rolled out, as in :func:`embedding.rollouts.rollout` (default: the
-        starts ``env.unwrapped.evaluation_starts(n=n_starts)``, one sample, deterministic, the
-        env's step cap). ``seed`` also seeds the choice of landmarks.
+        starts :func:`embedding.protocol.draw_starts` ``(env, n_starts, seed)``, one sample,
+        deterministic, the env's step cap). ``seed`` also seeds the choice of landmarks.
     distance : str or callable, default="dtw"
         A name in :data:`embedding.distances.DISTANCES` (``"dtw"``, the paper's;
         ``"dtw-remaining"``; ``"goal-aligned"``) or a function from the sequences (each ending
@@ -155,166 +137,91 @@ def evaluate(
         An env without the protocol, fewer than two starts, ``n_components >= n``, a bad option.
     """
     t_start = time.perf_counter()
-    spec = _Spec(distance, n_components, n_spectrum, solver, graded)
-    landmarks = (n_landmarks, landmark_method, seed, landmark_draws)
-    landmark_ok = _check_evaluate(env, spec, aggregate, method, landmarks, n_samples)
+    m = MeasurementSettings(
+        distance=distance, n_components=n_components, n_samples=n_samples, aggregate=aggregate,
+        deterministic=deterministic, max_steps=max_steps, method=method, n_landmarks=n_landmarks,
+        landmark_method=landmark_method, landmark_draws=landmark_draws, n_spectrum=n_spectrum,
+        solver=solver, graded=graded,
+    )  # fmt: skip
+    check_sensorimotor_env(env)
     timings: dict[str, float] = {}
     trajs = _rollout_head(
-        policy, env, starts, timings, n_components, n_samples=n_samples,
-        deterministic=deterministic, max_steps=max_steps, seed=seed, n_starts=n_starts,
+        policy, env, starts, timings, m.n_components, n_samples=m.n_samples,
+        deterministic=m.deterministic, max_steps=m.max_steps, seed=seed, n_starts=n_starts,
     )  # fmt: skip
-    report, used = _embed(trajs, spec, method, landmark_ok, aggregate, landmarks, timings)
+    report, used = _embed(trajs, m, seed, timings)
     return _finish(report, policy_quality(used, env), trajs, t_start)
 
 
-def _check_evaluate(
-    env: Any,
-    spec: _Spec,
-    aggregate: str,
-    method: str,
-    landmarks: tuple[int | None, str, int | None, int],
-    n_samples: int,
-) -> bool:
-    """Validate :func:`evaluate`'s arguments; return whether landmark MDS applies.
-
-    ``landmarks`` is ``(n_landmarks, landmark_method, seed, landmark_draws)``.
-    """
-    _, landmark_method, _, landmark_draws = landmarks
-    check_sensorimotor_env(env)
-    _check_distance(spec.distance)
-    if spec.graded is not None:
-        _check_distance(spec.graded, "graded")
-    check("aggregate", aggregate, OneOf(AGGREGATES))
-    landmark_ok = _check_method(method, landmark_method, spec.distance, aggregate, n_samples)
-    if method != "full":
-        _check_int("landmark_draws", landmark_draws, 1)
-    return landmark_ok
-
-
 def _embed(
-    trajs: Trajectories,
-    spec: _Spec,
-    method: str,
-    landmark_ok: bool,
-    aggregate: str,
-    landmarks: tuple[int | None, str, int | None, int],
-    timings: dict[str, float],
+    trajs: Trajectories, m: MeasurementSettings, seed: int | None, timings: dict[str, float]
 ) -> tuple[EmbeddingReport, Trajectories]:
-    """:func:`evaluate`'s MDS (``method``; ``"auto"`` by size); the report and what it embeds.
-
-    ``landmarks`` is ``(n_landmarks, landmark_method, seed, landmark_draws)``.
-    """
-    auto = method == "auto" and landmark_ok and trajs.n_starts > LANDMARK_ABOVE
-    if method == "landmark" or auto:
-        n_landmarks, landmark_method, seed, draws = landmarks
-        return _embed_by_landmarks(
-            trajs, spec, (n_landmarks, landmark_method, seed, auto, draws), timings
-        )
-    return _embed_all_pairs(trajs, spec, aggregate, timings)
-
-
-@dataclass(frozen=True)
-class _Spec:
-    """What :func:`evaluate` measures with: the distance, the MDS, the graded distance."""
-
-    distance: str | DistanceFn
-    n_components: int
-    n_spectrum: int
-    solver: str
-    graded: str | DistanceFn | None
-
-    def measure_options(self) -> tuple[str | DistanceFn, int, str, str | DistanceFn | None]:
-        """Return the last four fields of :class:`MeasureInput`."""
-        return self.distance, self.n_components, self.solver, self.graded
-
-    @property
-    def label(self) -> str:
-        """The distance's name (a callable's ``__name__``), as the report's ``method`` says it."""
-        return _check_distance(self.distance)
+    """:func:`evaluate`'s MDS (``m.method``; ``"auto"`` by size); the report and what it embeds."""
+    auto = m.method == "auto" and m.landmark_ok and trajs.n_starts > LANDMARK_ABOVE
+    if m.method == "landmark" or auto:
+        return _embed_by_landmarks(trajs, m, seed, auto, timings)
+    return _embed_all_pairs(trajs, m, timings)
 
 
 def _embed_by_landmarks(
     trajs: Trajectories,
-    spec: _Spec,
-    landmarks: tuple[int | None, str, int | None, bool, int],
+    m: MeasurementSettings,
+    seed: int | None,
+    auto: bool,
     timings: dict[str, float],
 ) -> tuple[EmbeddingReport, Trajectories]:
-    """``method="landmark"``: landmark MDS of the best samples; the report and what it embeds.
-
-    ``landmarks`` is ``(n_landmarks, landmark_method, seed, auto, landmark_draws)``.
-    """
-    n_landmarks, landmark_method, seed, auto, draws = landmarks
+    """``method="landmark"``: landmark MDS of the best samples; the report and what it embeds."""
     used = trajs.best()
     report = embed_sequences(
         used.sequences(0),
         trajs.starts,
-        method=f"sensorimotor:{spec.label}",
-        distance=str(spec.distance),
-        n_components=spec.n_components,
-        n_spectrum=spec.n_spectrum,
-        n_landmarks=n_landmarks,
-        landmark_method=landmark_method,
+        method=f"sensorimotor:{m.label}",
+        distance=str(m.distance),
+        n_components=m.n_components,
+        n_spectrum=m.n_spectrum,
+        n_landmarks=m.n_landmarks,
+        landmark_method=m.landmark_method,
         seed=seed,
         timings=timings,
-        landmark_draws=draws,
+        landmark_draws=m.landmark_draws,
     )
-    _say_landmarks(report, auto, landmark_method)
+    _say_landmarks(report, auto, m.landmark_method)
     reached = np.asarray(used.reached.all(axis=1), dtype=bool)
-    _, n_components, solver, _ = spec.measure_options()
     report.measures = compute_measures(
-        MeasureInput(report, reached, None, spec.distance, n_components, solver, None)
+        MeasureInput(report, reached, None, m.distance, m.n_components, m.solver, None)
     )
     return report, used
 
 
 def _embed_all_pairs(
-    trajs: Trajectories, spec: _Spec, aggregate: str, timings: dict[str, float]
+    trajs: Trajectories, m: MeasurementSettings, timings: dict[str, float]
 ) -> tuple[EmbeddingReport, Trajectories]:
     """``method="full"``: all-pairs distances and classical MDS; the report and what it embeds."""
     t0 = time.perf_counter()
-    used = trajs.best() if aggregate == "best" else trajs
+    used = trajs.best() if m.aggregate == "best" else trajs
     # A start counts as reached when its embedded trajectory did: the best sample, or every
     # sample whose distances are averaged.
     reached: npt.NDArray[np.bool_] = np.asarray(used.reached.all(axis=1), dtype=bool)
     sequences = [used.sequences(s) for s in range(used.n_samples)]
     d = np.mean(
-        [trajectory_distances(seqs, distance=spec.distance, reached=reached) for seqs in sequences],
+        [trajectory_distances(seqs, distance=m.distance, reached=reached) for seqs in sequences],
         axis=0,
     )
     timings["distances"] = time.perf_counter() - t0
     report = embed_distances(
         d,
         trajs.starts,
-        method=f"sensorimotor:{spec.label}",
-        n_components=spec.n_components,
-        n_spectrum=spec.n_spectrum,
-        solver=spec.solver,
+        method=f"sensorimotor:{m.label}",
+        n_components=m.n_components,
+        n_spectrum=m.n_spectrum,
+        solver=m.solver,
         timings=timings,
     )
     with timed(timings, "measures"):
         report.measures = compute_measures(
-            MeasureInput(report, reached, sequences, *spec.measure_options())
+            MeasureInput(report, reached, sequences, m.distance, m.n_components, m.solver, m.graded)
         )
     return report, used
-
-
-def _check_method(
-    method: str, landmark_method: str, distance: Any, aggregate: str, n_samples: int
-) -> bool:
-    """Validate ``method`` and ``landmark_method``; return whether landmark MDS applies."""
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}; got {method!r}.")
-    if landmark_method not in LANDMARK_METHODS:
-        raise ValueError(
-            f"landmark_method must be one of {LANDMARK_METHODS}; got {landmark_method!r}."
-        )
-    landmark_ok = distance in LANDMARK_DISTANCES and (aggregate == "best" or n_samples == 1)
-    if method == "landmark" and not landmark_ok:
-        raise ValueError(
-            f"method='landmark' needs distance in {LANDMARK_DISTANCES} and aggregate='best' (or "
-            f"n_samples=1); got distance={_check_distance(distance)!r}, aggregate={aggregate!r}."
-        )
-    return landmark_ok
 
 
 def _say_landmarks(report: EmbeddingReport, auto: bool, landmark_method: str) -> None:

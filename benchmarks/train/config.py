@@ -61,10 +61,10 @@ class TrainConfig:
         "(default: every iteration of a batch algorithm such as LSPI; 10 per run otherwise)",
     )
     n_eval_starts: int | None = _flag(None, "evaluation starts (default: the env's)")
-    distance: str = _flag(
-        "dtw",
-        "trajectory distance of the embedding: dtw is the paper's, erp-cut the graded one "
-        "(docs/measures.md)",
+    distance: str | None = _flag(
+        None,
+        "trajectory distance of the embedding (default: the measurement's, dtw, the paper's; "
+        "erp-cut is the graded one, docs/measures.md)",
     )
     eval_max_steps: int | None = _flag(
         None, "step cap of the evaluation rollouts (default: the env's max_episode_steps)"

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from smembed._checks import OneOf, ParameterError, check
+from smembed._checks import ParameterError
 from smembed.benchmarks.common.io import _yaml_safe
 from smembed.benchmarks.train.config import TrainConfig, _check_config
 from smembed.benchmarks.train.hyperparams import (
@@ -117,16 +117,13 @@ def resolve(config: TrainConfig) -> Settings:
     """
     from smembed.agents.registry import algorithm_name, resolve_algorithm
     from smembed.embedding.callback import checkpoint_every
-    from smembed.embedding.distances import DISTANCES
 
     _check_config(config)
-    check("distance", config.distance, OneOf(tuple(DISTANCES)))
+    measurement = _measurement(config)
     algo_cls = resolve_algorithm(config.algo)
     algo = algorithm_name(algo_cls)
     algo_label = algo if ":" not in algo else algo_cls.__name__.lower()
     env_id = check_env_id(config.env)
-    if config.eval_max_steps is not None and config.eval_max_steps < 1:
-        raise ValueError(f"--eval-max-steps must be an int >= 1; got {config.eval_max_steps}.")
 
     hp = load_hyperparams(algo_label, env_id, conf_file=config.conf_file)
     saved_hp = raw_hyperparams(algo_label, env_id, conf_file=config.conf_file)
@@ -145,7 +142,7 @@ def resolve(config: TrainConfig) -> Settings:
     _check_hyperparam_names(algo_cls, hp)
     saved_hp.update(n_timesteps=n_timesteps, policy=policy, n_envs=n_envs, env_kwargs=env_kwargs)
     return Settings(
-        config=replace(config, env=env_id),
+        config=replace(config, env=env_id, distance=measurement.distance),
         algo_cls=algo_cls,
         algo=algo,
         algo_label=algo_label,
@@ -160,6 +157,31 @@ def resolve(config: TrainConfig) -> Settings:
         saved_hyperparams=dict(sorted(saved_hp.items())),
         env_module=config.env.rpartition(":")[0] or None,
     )
+
+
+#: The fields of :class:`TrainConfig` that are settings of the measurement: field -> setting.
+_MEASUREMENT_FIELDS = {"distance": "distance", "eval_max_steps": "max_steps"}
+
+
+def _measurement(config: TrainConfig) -> Any:
+    """Default and check the measurement's fields with the measurement's own checks.
+
+    Returns the :class:`embedding.settings.MeasurementSettings` (which the callback and
+    :func:`embedding.evaluate` check with too). An error names the field, which the command line
+    words as its flag (``--eval-max-steps``, not the setting's ``max_steps``).
+    """
+    from smembed.embedding.settings import MeasurementSettings
+
+    given = {
+        setting: getattr(config, name)
+        for name, setting in _MEASUREMENT_FIELDS.items()
+        if getattr(config, name) is not None  # None: the measurement's default
+    }
+    try:
+        return MeasurementSettings(**given)
+    except ParameterError as e:
+        name = {s: f for f, s in _MEASUREMENT_FIELDS.items()}.get(e.parameter or "", e.parameter)
+        raise ParameterError(str(name), e.must, e.got) from None
 
 
 def check_outputs_and_device(config: TrainConfig) -> None:

@@ -55,7 +55,7 @@ CASES = [
     (["-n", "0"], "--n-timesteps must be an int >= 1 or None; got 0"),
     (["-params", "gamma"], "takes key:value pairs"),
     (["--distance", "frechet"], "'erp-cut', 'twed-cut'; got 'frechet'"),
-    (["--eval-max-steps", "0"], "--eval-max-steps must be an int >= 1; got 0"),
+    (["--eval-max-steps", "0"], "--eval-max-steps must be an int >= 1 or None; got 0"),
     (["-conf", "/"], "-conf must be an existing YAML file; got '/' (a directory)"),
     (
         ["--env", "RovingEye-v0", "--env-kwargs", "image:/"],

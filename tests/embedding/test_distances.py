@@ -1,4 +1,5 @@
 import math
+import re
 
 import numpy as np
 import pytest
@@ -94,8 +95,10 @@ def test_callable_distance(seqs):
 
 
 def test_unknown_name_lists_valid_names(seqs):
+    # the measurement's one check (embedding.distances.check_distance): every name, in order
+    names = ", ".join(repr(name) for name in DISTANCES)
     with pytest.raises(
-        ValueError, match=r"distance must be one of \['dtw', 'dtw-cut', .*'erp', .*\]"
+        ValueError, match=re.escape(f"distance must be one of {names}; got 'frechet'.")
     ):
         trajectory_distances(seqs, "frechet")
 
@@ -113,7 +116,9 @@ def test_cut_distances_need_reached(seqs):
 
 
 def test_distance_of_wrong_type(seqs):
-    with pytest.raises(TypeError, match=r"distance must be a name in .* or a callable; got int"):
+    with pytest.raises(
+        TypeError, match=r"distance must be a name in .*DISTANCES or a callable; got 3"
+    ):
         trajectory_distances(seqs, 3)  # type: ignore[arg-type]
 
 

@@ -213,7 +213,7 @@ def test_embed_distances_with_landmarks():
         ({"n_landmarks": 500}, r"n_landmarks \(for 103 points, n_components=2\) must be an int"),
         ({"n_landmarks": 2}, r"n_landmarks .* must be an int \[3, 103\]; got 2"),
         ({"n_landmarks": 2.5}, "n_landmarks"),
-        ({"landmark_method": "kmeans"}, r"landmark_method must be one of \('maxmin', 'random'\)"),
+        ({"landmark_method": "kmeans"}, "landmark_method must be 'maxmin' or 'random'; got 'km"),
     ],
 )
 def test_bad_landmark_parameters_are_named(grid, kwargs, match):
@@ -223,7 +223,7 @@ def test_bad_landmark_parameters_are_named(grid, kwargs, match):
 
 def test_bad_method_and_unsupported_combinations(grid):
     policy = GreedyPolicy(grid)
-    with pytest.raises(ValueError, match=r"method must be one of \('auto', 'full', 'landmark'\)"):
+    with pytest.raises(ValueError, match="method must be one of 'auto', 'full', 'landmark'; got"):
         evaluate(policy, grid, method="lmds")
     with pytest.raises(ValueError, match="method='landmark' needs distance"):
         evaluate(policy, grid, method="landmark", distance="goal-aligned")

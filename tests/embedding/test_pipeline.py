@@ -211,7 +211,7 @@ def test_bad_input_raises(open_env):
         evaluate(greedy, open_env, np.zeros((0, 2)))
     with pytest.raises(ValueError, match=r"n_components must be an int in \[1, n - 1\] = \[1, 2\]"):
         evaluate(greedy, open_env, [[3.0, 3.0], [1.0, 1.0], [2.0, 5.0]], n_components=3)
-    with pytest.raises(ValueError, match=r"distance must be one of \[.*'dtw'"):
+    with pytest.raises(ValueError, match=r"distance must be one of 'dtw', .*; got 'euclid'"):
         evaluate(greedy, open_env, distance="euclid")
     with pytest.raises(ValueError, match="aggregate must be 'best' or 'mean'; got 'median'"):
         evaluate(greedy, open_env, aggregate="median")
