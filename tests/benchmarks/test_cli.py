@@ -22,19 +22,43 @@ def test_bench_env_prints_ratio(capsys, monkeypatch):
     assert main(["bench", "env", "--steps", "500", "--repeats", "1", "--no-goals"]) == 0
     out = capsys.readouterr().out
     assert "FrozenLake-v1 (peer)" in out and "GridWorld-v0 open" in out
-    ratio = float(out.strip().splitlines()[-1].split("|")[3])
-    assert ratio > 0
+    cells = {}
+    for line in out.splitlines():
+        parts = [p.strip() for p in line.split("|")[1:-1]]
+        if len(parts) == 3 and parts[1].replace(",", "").isdigit():
+            cells[parts[0]] = (float(parts[1].replace(",", "")), float(parts[2]))
+    peer, _ = cells["FrozenLake-v1 (peer)"]
+    assert cells["FrozenLake-v1 (peer)"][1] == 1.0
+    rate, ratio = cells["GridWorld-v0 open"]
+    # The ratio is ours over the peer's rate, as printed (to the rounding of the printed rates):
+    # the peer's over ours, or a ratio of other rows, would be off by far more.
+    assert rate > 0 and ratio == pytest.approx(rate / peer, abs=0.006)
 
 
 def test_demo_writes_png(tmp_path):
+    import cv2
+    import numpy as np
+
+    from smembed.envs import GridWorldEnv
+    from smembed.envs.grid_world import _COLORS
+
     out = tmp_path / "g.png"
     code = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "demo", "--layout", "open", "-o", str(out)],
+        [sys.executable, "-m", "benchmarks", "demo", "--layout", "barrier", "-o", str(out)],
         capture_output=True,
         text=True,
     )
     assert code.returncode == 0, code.stderr
-    assert out.stat().st_size > 100 and "random rollout" in code.stdout
+    assert "random rollout" in code.stdout
+    picture = cv2.imread(str(out))[..., ::-1]  # RGB
+    env = GridWorldEnv(layout="barrier")
+    k = env.cell_size
+    # The picture is the layout asked for: its walls are exactly the layout's, cell by cell (a
+    # blank picture, another layout or a wrong scale fails), and the rollout's path is drawn.
+    assert picture.shape == (env.free.shape[0] * k, env.free.shape[1] * k, 3)
+    walls = np.all(picture == _COLORS["wall"], axis=-1)
+    np.testing.assert_array_equal(walls, np.kron(~env.free, np.ones((k, k), bool)))
+    assert walls.any() and np.all(picture == (40, 90, 220), axis=-1).sum() >= k
 
 
 @pytest.mark.parametrize(

@@ -4,12 +4,18 @@ import csv
 import sys
 import textwrap
 
+import gymnasium as gym
 import pytest
 import yaml
 
+from smembed import envs  # noqa: F401  (registers GridWorld-v0)
+from smembed.agents import LSPI
 from smembed.benchmarks.cli import main as cli
 from smembed.benchmarks.cli import zoo
 from smembed.benchmarks.train import TrainConfig, prepare, resolve
+from smembed.embedding import evaluate
+from smembed.embedding.callback import checkpoint_every
+from smembed.embedding.protocol import draw_starts
 
 # A world made up for these tests, not a default layout.
 LAYOUT = ["......", ".##...", "......", "...#G.", "......"]
@@ -90,7 +96,12 @@ def test_lspi_trains_and_enjoys_through_the_entry_point(tmp_path, capsys):
               "--no-render"])  # fmt: skip
     out = capsys.readouterr().out
     rate = float(out.split("Success rate:")[1].split("%")[0])
-    assert rate > 0.0  # LSPI's greedy policy reaches the goal in the zoo's own rollouts
+    # The saved greedy policy reaches the goal from every start (measured here), so every
+    # episode of the zoo's rollouts must reach it too: an enjoy that loaded another (say, an
+    # untrained) policy, or rollouts cut at the step cap, would fall below 100%.
+    model = LSPI.load(tmp_path / "logs" / "lspi" / "GridWorld-v0_1" / "GridWorld-v0.zip")
+    assert evaluate(model, gym.make("GridWorld-v0")).success_rate == 1.0
+    assert rate == 100.0
 
 
 def test_the_default_lspi_conf_is_ours_unless_given():
@@ -162,7 +173,16 @@ def test_minigrid_recipe_trains_with_ppo_and_no_user_code(tmp_path):
         "-params", "n_steps:32", "batch_size:32", "n_epochs:1", "--n-eval-starts", "4",
     )  # fmt: skip
     rows = _rows(logs / "ppo" / "SensorimotorMiniGrid-Empty-8x8-v0_1" / "embedding.csv")
-    assert rows and all(r["procrustes_error"] for r in rows)
+    # Every checkpoint of the schedule is a measurement of the recipe's starts (all its free
+    # cells: it does not draw --n-eval-starts of them). A failed one is also a row with a
+    # procrustes_error (1.0), but with no n_points and "embedding failed" in its warnings.
+    assert [int(r["timesteps"]) for r in rows] == [*range(0, 64, checkpoint_every(64)), 64]
+    from smembed.embedding import recipes  # noqa: F401  (registers the recipes' ids)
+
+    n_starts = len(draw_starts(gym.make("SensorimotorMiniGrid-Empty-8x8-v0")))
+    for r in rows:
+        assert int(r["n_points"]) == n_starts and "embedding failed" not in r["warnings"]
+        assert 0.0 <= float(r["procrustes_error"]) <= 1.0
 
 
 def test_a_plugin_is_found_in_the_current_folder(tmp_path, monkeypatch):
@@ -173,13 +193,35 @@ def test_a_plugin_is_found_in_the_current_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
     logs = _train(tmp_path, "--algo", "my_plugin_algo:MyQ", "-n", "2000")
-    assert (logs / "myq" / "GridWorld-v0_1" / "embedding.csv").is_file()
+    run = logs / "myq" / "GridWorld-v0_1"
+    # The plug-in (not a registry name) trained, and was measured on the schedule over its
+    # budget on every start of the default world: a run that stopped early, measured another
+    # world or recorded another algorithm fails here (an existing file alone would not).
+    assert yaml.safe_load((run / "config.yml").read_text())["algo"] == "my_plugin_algo:MyQ"
+    rows = _rows(run / "embedding.csv")
+    every = checkpoint_every(2000)
+    assert [int(r["timesteps"]) for r in rows] == list(range(0, 2001, every))
+    n_starts = len(draw_starts(gym.make("GridWorld-v0")))
+    assert {int(r["n_points"]) for r in rows} == {n_starts}
 
 
 def test_the_readme_plugin_command_works_from_any_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # no examples/ here: the example ships inside the package
+    from smembed.examples.tabular_q import TabularQLearning
+
     logs = _train(tmp_path, "--algo", "smembed.examples.tabular_q:TabularQLearning", "-n", "2000")
-    assert (logs / "tabularqlearning" / "GridWorld-v0_1" / "GridWorld-v0.zip").is_file()
+    run = logs / "tabularqlearning" / "GridWorld-v0_1"
+    # The saved model is the policy the last checkpoint measured: measured again on the same
+    # starts it gives the same numbers. A model saved before training (an all-zero table, one
+    # action everywhere) or another run's would not.
+    model = TabularQLearning.load(run / "GridWorld-v0.zip", device="cpu")
+    assert model.policy.q.abs().sum() > 0
+    env = gym.make("GridWorld-v0")
+    report = evaluate(model, env, draw_starts(env, None, 0), seed=0)
+    last = _rows(run / "embedding.csv")[-1]
+    assert int(last["timesteps"]) == 2000
+    assert report.procrustes_error == pytest.approx(float(last["procrustes_error"]), abs=1e-9)
+    assert report.success_rate == pytest.approx(float(last["success_rate"]), abs=1e-12)
 
 
 def _doc_blocks(lang):

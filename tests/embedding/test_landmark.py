@@ -246,9 +246,15 @@ def test_the_out_of_sample_example_of_docs_scale_runs():
     code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
     namespace: dict = {}
     exec(compile(code, "docs/scale.md", "exec"), namespace)
-    assert namespace["points"].shape == (100, 2)
-    assert namespace["outside"].shape == (100, 2)
-    assert namespace["report"].mds == "landmark"
+    report, points, outside = namespace["report"], namespace["points"], namespace["outside"]
+    assert report.mds == "landmark" and points.shape == outside.shape == (100, 2)
+    # Two fits (the report's three draws, the estimator's one) place the 100 new starts where
+    # the other does (measured: 0.0003) and embed the map's 500 starts alike (0.0007). A
+    # transform that lost the rows' order (disparity ~1), embedded the wrong sequences or
+    # returned the fitted points would fail; shapes alone would not.
+    assert procrustes(points, outside).error < 0.01
+    assert procrustes(report.points, namespace["inside"]).error < 0.01
+    assert procrustes(points, outside[::-1]).error > 0.5  # the check tells rows apart
 
 
 # -- accuracy against the full method, and the spread over draws --------------------------------
