@@ -206,15 +206,7 @@ def evaluate_isomap(
         graph, method="D", directed=False, indices=start_nodes
     )[:, start_nodes]
     timings["distances"] = time.perf_counter() - t0
-    report = embed_distances(
-        geodesic,
-        poses,
-        method="isomap" if n_components == 2 else f"isomap-{n_components}d",
-        n_components=n_components,
-        n_spectrum=n_spectrum,
-        timings=timings,
-        warnings=warnings,
-    )
+    report = _embed_graph(geodesic, poses, "isomap", n_components, n_spectrum, timings, warnings)
     timings["total"] = time.perf_counter() - t_start
     return report
 
@@ -266,7 +258,7 @@ def evaluate_sensor_mds(
 def evaluate_random_walk(
     env: Any, starts: npt.ArrayLike | None = None, *, seed: int | None = None, **kwargs: Any
 ) -> EmbeddingReport:
-    """:func:`evaluate` of a :class:`~embedding.rollouts.RandomPolicy` (``method="random-walk"``).
+    """:func:`evaluate` of a :class:`~embedding.RandomPolicy` (``method="random-walk"``).
 
     Parameters
     ----------
@@ -490,17 +482,30 @@ def evaluate_are(
     rows = np.array([index[int(v)] for v in start_nodes])
     d = _gram_distances(gram[np.ix_(rows, rows)])
     timings = {"distances": time.perf_counter() - t0}
-    report = embed_distances(
+    report = _embed_graph(d, poses, "are", n_components, n_spectrum, timings, warnings)
+    timings["total"] = time.perf_counter() - t_start
+    return report
+
+
+def _embed_graph(
+    d: npt.NDArray[np.float64],
+    poses: npt.NDArray[np.float64],
+    name: str,
+    n_components: int,
+    n_spectrum: int,
+    timings: dict[str, float],
+    warnings: list[str],
+) -> EmbeddingReport:
+    """Classical MDS of a graph baseline's distances (Isomap, ARE): ``name``, or ``name-<k>d``."""
+    return embed_distances(
         d,
         poses,
-        method="are" if n_components == 2 else f"are-{n_components}d",
+        method=name if n_components == 2 else f"{name}-{n_components}d",
         n_components=n_components,
         n_spectrum=n_spectrum,
         timings=timings,
         warnings=warnings,
     )
-    timings["total"] = time.perf_counter() - t_start
-    return report
 
 
 def _component_of(

@@ -424,7 +424,7 @@ class LandmarkMDS:
         Parameters
         ----------
         sequences : sequence of array-like, each of shape (length_i, d)
-            Motor-vector sequences (:meth:`embedding.rollouts.Trajectories.sequences`).
+            Motor-vector sequences (:meth:`embedding.trajectories.Trajectories.sequences`).
         y : ignored
 
         Returns

@@ -36,7 +36,7 @@ from smembed.embedding.distances import DistanceFn, trajectory_distances
 from smembed.embedding.embed import MDS_METHODS as MDS_METHODS
 from smembed.embedding.embed import embed_distances, embed_sequences
 from smembed.embedding.landmark import LANDMARK_ABOVE
-from smembed.embedding.protocol import Policy, check_sensorimotor_env
+from smembed.embedding.protocol import Policy
 from smembed.embedding.quality import AGGREGATES, _finish, policy_quality
 from smembed.embedding.quality import _rollout_head as _rollout_head
 from smembed.embedding.report import (
@@ -87,9 +87,6 @@ def evaluate(
 ) -> EmbeddingReport:
     """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
 
-    The settings' defaults and checks are :class:`embedding.settings.MeasurementSettings`'s
-    (:data:`embedding.settings.DEFAULTS`), shared with the callback and ``smembed train``.
-
     Parameters
     ----------
     policy : Policy
@@ -134,7 +131,8 @@ def evaluate(
     Raises
     ------
     ValueError
-        An env without the protocol, fewer than two starts, ``n_components >= n``, a bad option.
+        An env without the protocol, fewer than two starts, ``n_components >= n``, a bad option
+        (the options' defaults and checks: :class:`embedding.settings.MeasurementSettings`).
     """
     t_start = time.perf_counter()
     m = MeasurementSettings(
@@ -143,7 +141,22 @@ def evaluate(
         landmark_method=landmark_method, landmark_draws=landmark_draws, n_spectrum=n_spectrum,
         solver=solver, graded=graded,
     )  # fmt: skip
-    check_sensorimotor_env(env)
+    return _measure(policy, env, starts, m, seed, n_starts, t_start)
+
+
+def _measure(
+    policy: Policy,
+    env: Any,
+    starts: npt.ArrayLike | None,
+    m: MeasurementSettings,
+    seed: int | None,
+    n_starts: int | None,
+    t_start: float,
+) -> EmbeddingReport:
+    """:func:`evaluate` once its settings are checked: roll out, embed, add the policy's quality.
+
+    The rollout checks the env (the protocol).
+    """
     timings: dict[str, float] = {}
     trajs = _rollout_head(
         policy, env, starts, timings, m.n_components, n_samples=m.n_samples,

@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 #: Columns of ``embedding.csv``, in order (``weight_1`` .. ``weight_<N_SPECTRUM>`` follow): the
-#: paper's error, then every :data:`embedding.pipeline.MEASURES` entry (coverage,
+#: paper's error, then every :data:`embedding.report.MEASURES` entry (coverage,
 #: error_reached, aliased_share, graded_error), then policy quality.
 CSV_COLUMNS = (
     "checkpoint",

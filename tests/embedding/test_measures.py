@@ -1,4 +1,4 @@
-"""The measures beside the paper's error (pipeline.MEASURES), on cases with known answers."""
+"""The measures beside the paper's error (embedding.report.MEASURES), on known answers."""
 
 import gymnasium as gym
 import numpy as np
