@@ -77,7 +77,7 @@ def evaluate(
     max_steps: int | None = DEFAULTS.max_steps,
     seed: int | None = None,
     n_starts: int | None = None,
-    n_spectrum: int | None = DEFAULTS.n_spectrum,
+    n_spectrum: int = DEFAULTS.n_spectrum,
     solver: str = DEFAULTS.solver,
     method: str = DEFAULTS.method,
     n_landmarks: int | None = DEFAULTS.n_landmarks,

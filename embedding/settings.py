@@ -58,7 +58,7 @@ class MeasurementSettings:
     landmark_method : {"maxmin", "random"}, default="maxmin"
     landmark_draws : int, default=3
         Draws of the landmark MDS; checked when ``method`` is not ``"full"``.
-    n_spectrum : int or None, default=10
+    n_spectrum : int, default=10
         Eigenvalues kept for the scree.
     solver : {"auto", "eigh", "eigsh"}, default="auto"
         The eigen-solver of classical MDS.
@@ -83,7 +83,7 @@ class MeasurementSettings:
     n_landmarks: int | None = None
     landmark_method: str = "maxmin"
     landmark_draws: int = DEFAULT_DRAWS
-    n_spectrum: int | None = N_SPECTRUM
+    n_spectrum: int = N_SPECTRUM
     solver: str = "auto"
     graded: str | DistanceFn | None = GRADED
 
@@ -101,7 +101,7 @@ class MeasurementSettings:
         if self.method != "full":
             check("n_landmarks", self.n_landmarks, Int(low=1, none=True))
             check("landmark_draws", self.landmark_draws, Int(low=1))
-        check("n_spectrum", self.n_spectrum, Int(low=1, none=True))
+        check("n_spectrum", self.n_spectrum, Int(low=1))
         check("solver", self.solver, OneOf(SOLVERS))
         if self.method == "landmark" and not self.landmark_ok:
             raise ValueError(
