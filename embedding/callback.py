@@ -15,10 +15,10 @@ import numpy as np
 import numpy.typing as npt
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EventCallback
 
-from smembed._checks import Int, OneOf, ParameterError, check
-from smembed.embedding.landmark import LANDMARK_METHODS
+from smembed._checks import Int, ParameterError, check
 from smembed.embedding.mds import N_SPECTRUM
-from smembed.embedding.pipeline import METHODS, EmbeddingReport, _check_distance, evaluate
+from smembed.embedding.pipeline import EmbeddingReport, evaluate
+from smembed.embedding.settings import DEFAULTS, MeasurementSettings
 from smembed.embedding.writers import (
     CSV_COLUMNS,
     Checkpoint,
@@ -29,10 +29,52 @@ from smembed.embedding.writers import (
     summary_line,
 )
 
-__all__ = ["CSV_COLUMNS", "N_CHECKPOINTS", "SensorimotorEmbeddingCallback", "checkpoint_row"]
+__all__ = [
+    "CSV_COLUMNS",
+    "N_CHECKPOINTS",
+    "SensorimotorEmbeddingCallback",
+    "checkpoint_every",
+    "checkpoint_row",
+]
 
 #: Checkpoints over a run when ``eval_freq`` is None (besides the one at start and the final).
 N_CHECKPOINTS = 10
+
+
+def checkpoint_every(
+    total_timesteps: int, n_envs: int = 1, n_checkpoints: int = N_CHECKPOINTS
+) -> int:
+    """Return the ``eval_freq`` that spreads ``n_checkpoints`` checkpoints over a budget.
+
+    The one checkpoint schedule: the callback's default, ``smembed train``'s, the suite's and
+    the reproductions' (a test fails if the formula is written anywhere else). An SB3 callback
+    is called once per step of the vectorised env, that is every ``n_envs`` timesteps, so
+    ``total_timesteps // (n_checkpoints * n_envs)`` calls, at least 1.
+
+    Parameters
+    ----------
+    total_timesteps : int
+        The training budget still to run (timesteps, all envs together).
+    n_envs : int, default=1
+        Envs of the vectorised training env.
+    n_checkpoints : int, default=N_CHECKPOINTS
+        Checkpoints over the budget, besides the one at start and the final one.
+
+    Returns
+    -------
+    int
+        Callback calls between checkpoints, at least 1.
+
+    Examples
+    --------
+    >>> checkpoint_every(20_000, n_envs=8)
+    250
+    >>> checkpoint_every(100, n_envs=8, n_checkpoints=20)
+    1
+    """
+    check("n_envs", n_envs, Int(low=1))
+    check("n_checkpoints", n_checkpoints, Int(low=1))
+    return max(1, int(total_timesteps) // (n_checkpoints * n_envs))
 
 
 class SensorimotorEmbeddingCallback(EventCallback):
@@ -47,7 +89,7 @@ class SensorimotorEmbeddingCallback(EventCallback):
       ``embedding/weight_1..k`` (scree), ``policy/success_rate``, ``policy/mean_length``,
       ``policy/mean_score``, ``policy/optimality`` (where the env knows shortest paths),
       ``embedding/eval_time`` (seconds), ``embedding/n_warnings`` and what the error is made of
-      (:data:`embedding.pipeline.MEASURES`): ``policy/coverage``, ``embedding/error_reached``,
+      (:data:`embedding.report.MEASURES`): ``policy/coverage``, ``embedding/error_reached``,
       ``embedding/aliased_share``, ``embedding/graded_error``;
     - figures, as TensorBoard images and as PNG files under ``<log_path>/figures/``: the
       embedding aligned on the ground truth with a segment to each true pose (the paper's Fig. 6),
@@ -91,12 +133,12 @@ class SensorimotorEmbeddingCallback(EventCallback):
         Checkpoint every ``eval_freq`` callback calls (LSPI: policy iterations; SB3: steps of the
         vectorised env, so ``eval_freq * n_envs`` timesteps). None (the default): every call of
         a batch algorithm (``batch_learning``, as LSPI), else :data:`N_CHECKPOINTS` (10)
-        checkpoints over the run, ``total_timesteps // (10 * n_envs)`` (as ``smembed train``):
+        checkpoints over the run, :func:`checkpoint_every` (as ``smembed train``):
         the curve a user reads, at about 5% of a 20k-step PPO run (``smembed bench
         checkpoint``). It was 1 before, a checkpoint per env step.
     starts : array-like of shape (n, d_pose), optional
-        Start poses; default: ``eval_env.unwrapped.evaluation_starts(n_eval_starts)``, drawn once
-        with ``seed`` so every checkpoint uses the same starts.
+        Start poses; default: :func:`embedding.protocol.draw_starts` ``(eval_env,
+        n_eval_starts, seed)``, drawn once so every checkpoint uses the same starts.
     n_eval_starts : int, optional
         How many default starts (None: the env's default), at least ``n_components + 1``; up
         to 100,000 and more: above
@@ -104,6 +146,9 @@ class SensorimotorEmbeddingCallback(EventCallback):
         MDS (``method="auto"``), and the warnings column says so.
     method : {"auto", "full", "landmark"}, default="auto"
         Passed to :func:`embedding.evaluate`, as are ``n_landmarks`` and ``landmark_method``.
+        These and the measurement settings below (``distance`` to ``max_steps``) have
+        :func:`embedding.evaluate`'s defaults and checks, from one place
+        (:class:`embedding.settings.MeasurementSettings`), checked at construction.
     n_landmarks : int, optional
     landmark_method : {"maxmin", "random"}, default="maxmin"
     distance : str or callable, default="dtw"
@@ -154,15 +199,15 @@ class SensorimotorEmbeddingCallback(EventCallback):
         eval_env_kwargs: dict[str, Any] | None = None,
         starts: npt.ArrayLike | None = None,
         n_eval_starts: int | None = None,
-        distance: Any = "dtw",
-        n_components: int = 2,
-        n_samples: int = 1,
-        aggregate: str = "best",
-        deterministic: bool = True,
-        max_steps: int | None = None,
-        method: str = "auto",
-        n_landmarks: int | None = None,
-        landmark_method: str = "maxmin",
+        distance: Any = DEFAULTS.distance,
+        n_components: int = DEFAULTS.n_components,
+        n_samples: int = DEFAULTS.n_samples,
+        aggregate: str = DEFAULTS.aggregate,
+        deterministic: bool = DEFAULTS.deterministic,
+        max_steps: int | None = DEFAULTS.max_steps,
+        method: str = DEFAULTS.method,
+        n_landmarks: int | None = DEFAULTS.n_landmarks,
+        landmark_method: str = DEFAULTS.landmark_method,
         log_path: str | Path | None = None,
         log_figures: bool = True,
         figure_freq: int = 5,
@@ -175,10 +220,14 @@ class SensorimotorEmbeddingCallback(EventCallback):
     ) -> None:
         check("eval_freq", eval_freq, Int(low=1, none=True))
         check("figure_freq", figure_freq, Int(low=1))
-        self.eval_kwargs = _eval_kwargs(
-            distance, n_components, n_samples, aggregate, deterministic, max_steps, seed,
-            method, n_landmarks, landmark_method,
+        self.measurement = MeasurementSettings(
+            distance=distance, n_components=n_components, n_samples=n_samples,
+            aggregate=aggregate, deterministic=deterministic, max_steps=max_steps,
+            method=method, n_landmarks=n_landmarks, landmark_method=landmark_method,
         )  # fmt: skip
+        """The measurement's settings, checked (:class:`embedding.settings.MeasurementSettings`)."""
+        self.eval_kwargs = {**self.measurement.kwargs(), "seed": seed}
+        """The keyword arguments of every checkpoint's :func:`embedding.evaluate`."""
         if starts is None:
             check("n_eval_starts", n_eval_starts, Int(low=n_components + 1, none=True))
         self.given_env = self.eval_env = _given_env(eval_env, eval_env_kwargs)
@@ -218,16 +267,13 @@ class SensorimotorEmbeddingCallback(EventCallback):
         self._measured_fingerprint: str | None = None
 
     def _draw_starts(self) -> None:
-        from smembed.embedding.protocol import check_sensorimotor_env
+        from smembed.embedding.protocol import draw_starts
 
         starts, name, k = self._starts_arg, "starts", self._n_components
         if starts is None:
             name = "n_eval_starts"
-            base = check_sensorimotor_env(self.given_env)
             try:
-                starts = base.evaluation_starts(
-                    self._n_eval_starts, rng=np.random.default_rng(self._seed)
-                )
+                starts = draw_starts(self.given_env, self._n_eval_starts, self._seed)
             except ParameterError as e:  # the env's own limit, said about our parameter
                 raise ParameterError(name, e.must, e.got) from None
         self.starts = np.asarray(starts, dtype=np.float64)
@@ -319,7 +365,7 @@ class SensorimotorEmbeddingCallback(EventCallback):
             return
         n_envs = int(getattr(model, "n_envs", 1) or 1)
         left = int(getattr(model, "_total_timesteps", 0)) - int(self.num_timesteps)
-        self.eval_freq = max(1, left // (N_CHECKPOINTS * n_envs))
+        self.eval_freq = checkpoint_every(left, n_envs)
 
     def _on_step(self) -> bool:
         if self.n_calls % (self.eval_freq or 1) == 0:
@@ -422,37 +468,6 @@ def _given_env(eval_env: Any, eval_env_kwargs: dict[str, Any] | None) -> Any:
     if eval_env is not None:
         check_sensorimotor_env(eval_env)
     return eval_env
-
-
-def _eval_kwargs(
-    distance: Any,
-    n_components: int,
-    n_samples: int,
-    aggregate: str,
-    deterministic: bool,
-    max_steps: int | None,
-    seed: int | None,
-    method: str,
-    n_landmarks: int | None,
-    landmark_method: str,
-) -> dict[str, Any]:
-    """Check and return the keyword arguments of every checkpoint's :func:`evaluate`."""
-    _check_distance(distance)
-    check("method", method, OneOf(METHODS))
-    check("landmark_method", landmark_method, OneOf(LANDMARK_METHODS))
-    check("max_steps", max_steps, Int(low=1, none=True))
-    return {
-        "max_steps": max_steps,
-        "distance": distance,
-        "n_components": n_components,
-        "n_samples": n_samples,
-        "aggregate": aggregate,
-        "deterministic": deterministic,
-        "seed": seed,
-        "method": method,
-        "n_landmarks": n_landmarks,
-        "landmark_method": landmark_method,
-    }
 
 
 def checkpoint_row(

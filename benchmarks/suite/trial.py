@@ -98,14 +98,17 @@ class TrialSkipped(Exception):
     """The algorithm cannot run on this experiment (the message says why); not retried."""
 
 
-def evaluation_starts(env: Any, n: int | None, seed: int) -> npt.NDArray[np.float64]:
+def evaluation_starts(
+    env: Any, n: int | None, seed: int | np.random.Generator
+) -> npt.NDArray[np.float64]:
     """Return the starts of a trial: the same for every algorithm of an (experiment, seed).
 
     Drawn exactly as the callback draws them (``evaluation_starts(n, rng=default_rng(seed))``),
     so that learners and references are measured on the same starts.
     """
-    base = env.unwrapped
-    return np.asarray(base.evaluation_starts(n, rng=np.random.default_rng(seed)), dtype=float)
+    from smembed.embedding.protocol import draw_starts
+
+    return draw_starts(env, n, seed)
 
 
 def run_trial(spec: TrialSpec, emit: Emit) -> dict[str, Any]:
@@ -229,8 +232,8 @@ def _reference(spec: TrialSpec, emit: Emit) -> float:
     draws = [0, *range(1, fresh + 1)] if spec.algo == ORACLE else [0]
     total = 0.0
     for k in draws:
-        rng = np.random.default_rng(spec.seed if k == 0 else [spec.seed, FRESH_STARTS, k])
-        starts = np.asarray(env.unwrapped.evaluation_starts(exp.starts, rng=rng), dtype=float)
+        draw = spec.seed if k == 0 else np.random.default_rng([spec.seed, FRESH_STARTS, k])
+        starts = evaluation_starts(env, exp.starts, draw)
         cb = _callback(measured, spec, starts)
         cb.init_callback(Untrained(policy, Logger(None, [])))
         cb.checkpoint()
@@ -314,7 +317,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
     from smembed.embedding.writers import RowWriter
 
     exp = spec.experiment
-    config = TrainConfig(
+    config = TrainConfig.quiet(
         algo=spec.algo,
         env=exp.env,
         n_timesteps=spec.budget,
@@ -322,10 +325,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
         env_kwargs=dict(exp.env_kwargs),
         hyperparams=dict(exp.hyperparams.get(spec.algo.lower(), {})),
         n_eval_starts=exp.starts,
-        tensorboard_log=None,
-        figures=False,
         num_threads=1,
-        verbose=0,
     )
     s = resolve(config)
     train_env, eval_env = make_envs(s)
@@ -353,7 +353,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
 
 def _learner_callback(spec: TrialSpec, s: Any, eval_env: Any, writer: Any) -> Any:
     """Return the learner's embedding callback: at quality levels (v3) or at checkpoints."""
-    from smembed.embedding.callback import SensorimotorEmbeddingCallback
+    from smembed.embedding.callback import SensorimotorEmbeddingCallback, checkpoint_every
     from smembed.embedding.reading import LevelReadingCallback
 
     exp, cfg = spec.experiment, s.config
@@ -366,7 +366,7 @@ def _learner_callback(spec: TrialSpec, s: Any, eval_env: Any, writer: Any) -> An
         "writers": [writer],
     }
     if spec.reading is None:
-        every = 1 if s.batch else max(1, spec.budget // (spec.checkpoints * s.n_envs))
+        every = 1 if s.batch else checkpoint_every(spec.budget, s.n_envs, spec.checkpoints)
         return SensorimotorEmbeddingCallback(eval_env, every, **common)
     cb = LevelReadingCallback(
         eval_env,

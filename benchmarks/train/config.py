@@ -61,10 +61,10 @@ class TrainConfig:
         "(default: every iteration of a batch algorithm such as LSPI; 10 per run otherwise)",
     )
     n_eval_starts: int | None = _flag(None, "evaluation starts (default: the env's)")
-    distance: str = _flag(
-        "dtw",
-        "trajectory distance of the embedding: dtw is the paper's, erp-cut the graded one "
-        "(docs/measures.md)",
+    distance: str | None = _flag(
+        None,
+        "trajectory distance of the embedding (default: the measurement's, dtw, the paper's; "
+        "erp-cut is the graded one, docs/measures.md)",
     )
     eval_max_steps: int | None = _flag(
         None, "step cap of the evaluation rollouts (default: the env's max_episode_steps)"
@@ -89,6 +89,28 @@ class TrainConfig:
         "hyperparameter YAML in the zoo's format (default: ours, hyperparams/<algo>.yml)",
         short="-conf",
     )
+
+    @classmethod
+    def quiet(cls, log_folder: str | None = None, **fields: Any) -> TrainConfig:
+        """Return the configuration of a training that another command runs and reads itself.
+
+        "Quiet training", the one way the reproductions and the suite train: no TensorBoard,
+        no figures, nothing printed (``verbose=0``), the run folder in ``log_folder`` (a
+        temporary folder the caller makes and removes; None: the default, for a caller that
+        builds the envs and the model without :func:`prepare`, which makes no folder, as the
+        suite's trial); ``fields`` set the rest (and may override these).
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     TrainConfig.quiet(tmp, algo="ppo", n_timesteps=512).tensorboard_log is None
+        True
+        """
+        quiet: dict[str, Any] = {"tensorboard_log": None, "figures": False, "verbose": 0}
+        if log_folder is not None:
+            quiet["log_folder"] = log_folder
+        return cls(**{**quiet, **fields})
 
 
 #: Types of the flags that argparse does not check when a script builds TrainConfig itself.

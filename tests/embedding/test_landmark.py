@@ -213,7 +213,7 @@ def test_embed_distances_with_landmarks():
         ({"n_landmarks": 500}, r"n_landmarks \(for 103 points, n_components=2\) must be an int"),
         ({"n_landmarks": 2}, r"n_landmarks .* must be an int \[3, 103\]; got 2"),
         ({"n_landmarks": 2.5}, "n_landmarks"),
-        ({"landmark_method": "kmeans"}, r"landmark_method must be one of \('maxmin', 'random'\)"),
+        ({"landmark_method": "kmeans"}, "landmark_method must be 'maxmin' or 'random'; got 'km"),
     ],
 )
 def test_bad_landmark_parameters_are_named(grid, kwargs, match):
@@ -223,7 +223,7 @@ def test_bad_landmark_parameters_are_named(grid, kwargs, match):
 
 def test_bad_method_and_unsupported_combinations(grid):
     policy = GreedyPolicy(grid)
-    with pytest.raises(ValueError, match=r"method must be one of \('auto', 'full', 'landmark'\)"):
+    with pytest.raises(ValueError, match="method must be one of 'auto', 'full', 'landmark'; got"):
         evaluate(policy, grid, method="lmds")
     with pytest.raises(ValueError, match="method='landmark' needs distance"):
         evaluate(policy, grid, method="landmark", distance="goal-aligned")
@@ -246,9 +246,15 @@ def test_the_out_of_sample_example_of_docs_scale_runs():
     code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
     namespace: dict = {}
     exec(compile(code, "docs/scale.md", "exec"), namespace)
-    assert namespace["points"].shape == (100, 2)
-    assert namespace["outside"].shape == (100, 2)
-    assert namespace["report"].mds == "landmark"
+    report, points, outside = namespace["report"], namespace["points"], namespace["outside"]
+    assert report.mds == "landmark" and points.shape == outside.shape == (100, 2)
+    # Two fits (the report's three draws, the estimator's one) place the 100 new starts where
+    # the other does (measured: 0.0003) and embed the map's 500 starts alike (0.0007). A
+    # transform that lost the rows' order (disparity ~1), embedded the wrong sequences or
+    # returned the fitted points would fail; shapes alone would not.
+    assert procrustes(points, outside).error < 0.01
+    assert procrustes(report.points, namespace["inside"]).error < 0.01
+    assert procrustes(points, outside[::-1]).error > 0.5  # the check tells rows apart
 
 
 # -- accuracy against the full method, and the spread over draws --------------------------------
