@@ -20,9 +20,10 @@ land on, and where geometry rises steeply with quality that landing point decide
    writes every evaluated snapshot as a row (``embedded`` 1 for the embedded ones, 0 for the
    quality-only rows).
 
-A run's geometry at a level is then read by linear interpolation in quality between its
-bracket's two ends (:func:`interpolate`): the estimate at exactly the level, whatever the
-learner's update size. A learner whose quality jumps past a level in one update (PPO's rollout,
+A run's geometry at a level is then read at exactly the level, in quality, from its embedded
+snapshots: a monotone cubic through them (:func:`read_curve`), which between the bracket's two
+ends follows the curve's bend (a straight line between the ends, :func:`interpolate`, reads a
+learner that jumps past a level in large updates higher on a convex curve). A learner whose quality jumps past a level in one update (PPO's rollout,
 LSPI's iteration) has no policy at the level; the bracket's width says how far the estimate
 reaches. A run that never reaches a level is censored there; one whose first snapshot is already
 at the level is read there.
@@ -275,9 +276,8 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
 
     Parameters
     ----------
-    eval_env, starts, n_eval_starts, seed, ...
-        As :class:`~embedding.callback.SensorimotorEmbeddingCallback` (``eval_freq`` and
-        ``eval_at_start`` do not apply: the schedule is the snapshots').
+    eval_env : gymnasium.Env or str, optional
+        As :class:`~embedding.callback.SensorimotorEmbeddingCallback`'s.
     levels : mapping of str to float
         The quality levels (``{"below": 0.8, "competence": 0.9, "full": 1.0}``).
     quality : str or callable, default="success_rate"
@@ -290,6 +290,10 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         The quality is first evaluated on every ``coarse``-th snapshot.
     strides : sequence of int, default=(1, 2)
         Snapshot grids on which the brackets are found (2: every other snapshot).
+    **kwargs
+        Passed to :class:`~embedding.callback.SensorimotorEmbeddingCallback` (``starts``,
+        ``n_eval_starts``, ``seed``, ``distance``, ``writers``, ...; ``eval_freq`` and
+        ``eval_at_start`` do not apply: the schedule is the snapshots').
     """
 
     def __init__(
