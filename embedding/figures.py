@@ -8,6 +8,8 @@ figures into TensorBoard images.
 
 from __future__ import annotations
 
+import errno
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -210,13 +212,25 @@ def save_figure(
     rgb = render_rgb(fig) if isinstance(fig, Figure) else fig
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    if palette:
-        from PIL import Image
+    # a whole PNG or none: written beside it, then moved over it (a full disk leaves no part)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        if palette:
+            from PIL import Image
 
-        Image.fromarray(np.ascontiguousarray(rgb)).quantize(256).save(path, optimize=True)
-        return path
-    if not cv2.imwrite(str(path), np.ascontiguousarray(rgb[..., ::-1])):
-        raise OSError(f"could not write {path}")
+            Image.fromarray(np.ascontiguousarray(rgb)).quantize(256).save(tmp, optimize=True)
+        else:  # encoded in memory, written by Python: a refused write says why (no libpng error)
+            ok, png = cv2.imencode(path.suffix or ".png", np.ascontiguousarray(rgb[..., ::-1]))
+            if not ok:
+                raise OSError(errno.EINVAL, "OpenCV could not encode the image", str(path))
+            tmp.write_bytes(png.tobytes())
+        os.replace(tmp, path)
+    except OSError as e:
+        if e.filename is None or str(e.filename) == str(tmp):
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from e
+        raise
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 

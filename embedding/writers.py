@@ -21,7 +21,9 @@ TensorBoard as text, whatever the verbosity.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -154,7 +156,11 @@ class CsvWriter(CheckpointWriter):
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if checkpoint.replaces:  # one row per timestep: write the history anew, atomically
             tmp = self.path.with_name(f".{self.path.name}.tmp")
-            self._write_rows(tmp, checkpoint.history, "w")
+            try:
+                self._write_rows(tmp, checkpoint.history, "w")
+            except OSError as e:
+                tmp.unlink(missing_ok=True)
+                raise type(e)(e.errno, e.strerror or str(e), str(self.path)) from e
             os.replace(tmp, self.path)
             return
         self._write_rows(self.path, [checkpoint.row], "a")
@@ -167,12 +173,23 @@ class CsvWriter(CheckpointWriter):
             CSV_COLUMNS[-1],
         ]
         new = mode == "w" or not path.exists()
-        with open(path, mode, newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-            if new:
-                writer.writeheader()
-            for row in rows:
-                writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+        text = io.StringIO(newline="")
+        writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
+        if new:
+            writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+        # whole rows or none: a write the disk refuses is cut off again, and names the file
+        data = memoryview(text.getvalue().encode("utf-8"))
+        with open(path, mode + "b", buffering=0) as f:
+            end = os.fstat(f.fileno()).st_size
+            try:
+                while data:
+                    data = data[f.write(data) :]
+            except OSError as e:
+                with contextlib.suppress(OSError):
+                    f.truncate(end)
+                raise type(e)(e.errno, e.strerror or str(e), str(path)) from e
 
 
 class TensorBoardWriter(CheckpointWriter):
@@ -277,6 +294,8 @@ class FigureWriter(CheckpointWriter):
         self._drawn_step: int | None = None
         self.drawn: list[int] = []
         """Steps whose figures were written (in the order they were finished)."""
+        self.failed: list[tuple[int, BaseException]] = []
+        """Steps whose figures could not be drawn or written (a full disk), with the error."""
 
     def _logger(self) -> Any:
         return self._given_logger if self._given_logger is not None else super()._logger()
@@ -356,6 +375,7 @@ class FigureWriter(CheckpointWriter):
         for step, figures in results:
             if isinstance(figures, BaseException):
                 warnings.warn(f"figures of step {step} not drawn: {figures}", stacklevel=2)
+                self.failed.append((step, figures))
                 continue
             self.drawn.append(step)
             if logger is not None:

@@ -10,12 +10,23 @@ the top).
 
 Errors: a subcommand raises :class:`~smembed.benchmarks.common.errors.UsageError` for a user's
 mistake; ``main`` prints ``smembed: error: <one line>`` and returns 2 (``--debug`` shows the
-traceback instead). Any other exception is a bug of ours and keeps its traceback.
+traceback instead). A write the machine refused (a full disk, a read-only folder:
+:class:`~smembed.benchmarks.common.errors.OutputError`, or such an ``OSError``) is one line
+naming the file and exit status 1. Any other exception is a bug of ours and keeps its traceback.
+
+Signals: every command of :data:`STOPPABLE` runs inside a stop-now scope
+(:class:`~smembed.benchmarks.common.signals.StopOnSignal`), from the moment its arguments are
+parsed: a SIGINT or SIGTERM during its start-up, or anywhere its own code does not handle it
+(training and the suite's trial loop stop at their next step and save), ends it with one line
+(``smembed: stopped by SIGTERM; <what was kept>``) and exit status 130 or 143. The commands of
+:data:`WHOLE` stop as a whole: a training or a suite run inside them that a signal stopped ends
+the command too, so no next seed runs and no summary of the part that ran is written.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 from types import ModuleType
@@ -25,10 +36,12 @@ from smembed.benchmarks import reproduce, train
 from smembed.benchmarks.bench import checkpoint, cold, dtw, env, lspi, maze, mds, scale
 from smembed.benchmarks.bench import suite as bench_suite
 from smembed.benchmarks.cli import demo, readme, zoo
-from smembed.benchmarks.common.errors import UsageError
+from smembed.benchmarks.common.errors import OutputError, UsageError
+from smembed.benchmarks.common.io import is_output_error, output_error
+from smembed.benchmarks.common.signals import Interrupted, StopOnSignal
 from smembed.benchmarks.suite import cli as suite_cli
 
-__all__ = ["BENCHES", "COMMANDS", "UsageError", "build_parser", "main"]
+__all__ = ["BENCHES", "COMMANDS", "STOPPABLE", "WHOLE", "UsageError", "build_parser", "main"]
 
 #: subcommand -> (module, one-line help)
 COMMANDS: dict[str, tuple[ModuleType, str]] = {
@@ -41,6 +54,12 @@ COMMANDS: dict[str, tuple[ModuleType, str]] = {
     "demo": (demo, "render a GridWorld layout and a random rollout"),
     "zoo": (zoo, "rl-baselines3-zoo's train or enjoy, with LSPI registered"),
 }
+
+#: Commands that stop on SIGINT/SIGTERM with one line and 130/143, start-up included (``zoo``
+#: hands the signals to rl-baselines3-zoo, which saves on Ctrl-C; ``demo`` is a second long).
+STOPPABLE = ("train", "reproduce", "suite", "bench")
+#: Of those, the commands that a stopped training or suite run inside them ends as a whole.
+WHOLE = ("reproduce", "bench")
 
 #: ``smembed bench <target>`` -> (module, one-line help)
 BENCHES: dict[str, tuple[ModuleType, str]] = {
@@ -90,13 +109,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     module = args._module
     if module is reproduce and list(args.name) == ["readme"]:
         module = readme  # the README reads every part's results, so it lives with the CLI
+    command = args.command
+    scope: Any = contextlib.nullcontext()
+    if command in STOPPABLE:
+        scope = StopOnSignal(raises=True, whole=command in WHOLE)
     try:
-        return int(module.run(args) or 0)
+        with scope:
+            return int(module.run(args) or 0)
     except UsageError as e:
         if args.debug:
             raise
-        print(f"smembed: error: {' '.join(str(e).split())}", file=sys.stderr)
+        _say(f"smembed: error: {e}")
         return 2
+    except Interrupted as e:
+        if args.debug:
+            raise
+        _say(f"smembed: {e.line()}")
+        return e.exit_code
+    except (OutputError, OSError) as e:
+        if args.debug or not (isinstance(e, OutputError) or is_output_error(e)):
+            raise
+        _say(f"smembed: error: {e if isinstance(e, OutputError) else output_error(e)}")
+        return 1
+
+
+def _say(line: str) -> None:
+    """Print one line on stderr (the message's own line breaks become spaces)."""
+    print(" ".join(line.split()), file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -1,110 +1,122 @@
-"""Writes that a signal or a crash cannot cut in half, shared by ``train`` and ``suite``.
+"""Writes that a signal, a crash or a full disk cannot cut in half, shared by every command.
 
-:class:`StopOnSignal` turns SIGINT and SIGTERM into a request to stop at the next step (the
-handler only records the signal, so no save or table write is cut in half). :func:`save_atomic`,
-:func:`write_status`, :func:`write_csv_atomic` and :func:`write_text_atomic` write a temporary
-file in the target's folder and ``os.replace`` it over the target (the model and the tables are
-fsynced first): a reader, or a crash, sees the old file or the complete new one.
-:data:`STATUS_FILE` is the name of a run's status record (``docs/reliability.md``).
+:func:`save_atomic`, :func:`write_status`, :func:`write_csv_atomic` and :func:`write_text_atomic`
+write a temporary file in the target's folder and ``os.replace`` it over the target (fsynced
+first): a reader, or a crash, sees the old file or the complete new one. When the write fails
+(a full disk, a read-only folder) the temporary file is removed and the ``OSError`` names the
+target (:func:`naming`); :func:`output_error` turns one into the one line the CLI prints.
+:func:`replacing_outputs` makes a *set* of files one write: the old set stays until the new one
+is whole. :class:`FolderLock` keeps a second writer out of a folder. :data:`STATUS_FILE` is the
+name of a run's status record (``docs/reliability.md``).
+
+Stopping on SIGINT/SIGTERM (:class:`StopOnSignal`) is :mod:`~smembed.benchmarks.common.signals`'s,
+importable from here too.
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import errno
+import json
 import os
-import signal
-import sys
+import shutil
+import socket
 import tempfile
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from smembed.benchmarks.common.errors import OutputError
+from smembed.benchmarks.common.signals import Interrupted, StopOnSignal, hold_signals
+
+__all__ = [
+    "STATUS_FILE",
+    "FolderLock",
+    "Interrupted",
+    "StopOnSignal",
+    "hold_signals",
+    "is_output_error",
+    "naming",
+    "output_error",
+    "replacing_outputs",
+    "save_atomic",
+    "writable_problem",
+    "write_csv_atomic",
+    "write_status",
+    "write_text_atomic",
+]
+
 STATUS_FILE = "status.yml"
+#: errno values of a write that the machine refused (not a bug of ours): a full disk or quota,
+#: a read-only file system, a file too large. (A folder without write permission is found
+#: before a run starts, by :func:`writable_problem`.)
+OUTPUT_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG)
 
 
-class StopOnSignal:
-    """While active, SIGINT and SIGTERM ask training to stop at the next step; nothing raises.
+def is_output_error(error: BaseException) -> bool:
+    """Whether ``error`` is a write the machine refused (a full disk, a read-only folder)."""
+    return isinstance(error, OSError) and error.errno in OUTPUT_ERRNOS
 
-    Because the handler only records the signal, no save, CSV row or status write is ever cut
-    in half by a second Ctrl-C. Outside the main thread (where Python cannot install handlers)
-    it does nothing. :meth:`callback` is the SB3 callback that returns False once asked.
+
+def naming(error: OSError, path: str | Path, instead_of: str | Path | None = None) -> OSError:
+    """Return ``error`` naming ``path`` (``f.write`` errors name no file).
+
+    An error that names a file already keeps it, unless that is ``instead_of`` (a temporary
+    name the user never sees).
     """
+    if error.filename and (instead_of is None or str(error.filename) != str(instead_of)):
+        return error
+    named = type(error)(error.errno, error.strerror or str(error), str(path))
+    named.__cause__ = error
+    return named
 
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(
-        self,
-        doing: str = "stopping at the next step and saving",
-        again: str = "already stopping; the save is not interrupted",
-    ) -> None:
-        self.signum: int | None = None
-        self._previous: dict[int, Any] = {}
-        self._doing, self._again = doing, again
+def output_error(error: OSError, then: str = "") -> OutputError:
+    """One line for a refused write: the file, the reason, and ``then`` (what was kept...)."""
+    what = error.strerror or str(error)
+    code = errno.errorcode.get(error.errno or 0, "")
+    where = f"cannot write {error.filename}" if error.filename else "cannot write"
+    text = f"{where}: {what}" + (f" ({code})" if code else "")
+    return OutputError(text + (f"; {then}" if then else ""))
 
-    def request(self, signum: int) -> None:
-        """Ask to stop (the first signal's number is kept); say so on stderr."""
-        if self.signum is None:
-            self.signum = signum
-            what = self._doing
-        else:
-            what = self._again
-        print(f"{signal.Signals(signum).name}: {what}", file=sys.stderr, flush=True)
 
-    def _handle(self, signum: int, frame: Any) -> None:
-        self.request(signum)
+@contextlib.contextmanager
+def _temporary(path: Path, suffix: str = ".tmp") -> Iterator[Path]:
+    """Yield a temporary name beside ``path``; remove it unless it was moved over ``path``.
 
-    def __enter__(self) -> StopOnSignal:
-        self.install()
-        return self
+    An ``OSError`` inside names ``path``.
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}{suffix}")
+    try:
+        yield tmp
+    except OSError as e:
+        named = naming(e, path, instead_of=tmp)
+        if named is e:
+            raise
+        raise named from e
+    finally:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
 
-    def install(self) -> None:
-        """Put the handlers (back) in place.
 
-        Call it again after a library that installs its own (Ray's core worker does, for
-        SIGTERM); the handlers restored on exit stay those found first.
-        """
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            for signum in self.SIGNALS:
-                previous = signal.signal(signum, self._handle)
-                self._previous.setdefault(signum, previous)
-
-    def __exit__(self, *exc: object) -> None:
-        for signum, previous in self._previous.items():
-            signal.signal(signum, previous)
-
-    def callback(self) -> Any:
-        """Return an SB3 callback whose ``_on_step`` is False once a stop was asked for."""
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        stop = self
-
-        class _Stop(BaseCallback):
-            def _on_step(self) -> bool:
-                return stop.signum is None
-
-        return _Stop()
+def _fsync(path: Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
 
 
 def save_atomic(model: Any, path: Path) -> None:
     """``model.save`` to a temporary file in ``path``'s folder, then ``os.replace`` it.
 
-    A reader sees the old file or the complete new one, never a half-written zip.
+    A reader sees the old file or the complete new one, never a half-written zip; a save
+    that fails leaves no temporary file, and its ``OSError`` names ``path``.
     """
     # The suffix is .zip, so savers that append one to other names (SB3's) write to ``tmp``.
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.tmp.", suffix=".zip")
-    os.close(fd)
-    try:
+    with _temporary(path, suffix=".zip") as tmp:
         model.save(tmp)
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
+        _fsync(tmp)
         os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(tmp)
 
 
 def write_status(run_dir: Path, status: str, **fields: Any) -> None:
@@ -112,10 +124,7 @@ def write_status(run_dir: Path, status: str, **fields: Any) -> None:
     import yaml
 
     record = {"status": status, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **fields}
-    fd, tmp = tempfile.mkstemp(dir=run_dir, prefix=".status.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        yaml.safe_dump(_yaml_safe(record), f, sort_keys=False)
-    os.replace(tmp, run_dir / STATUS_FILE)
+    write_text_atomic(run_dir / STATUS_FILE, yaml.safe_dump(_yaml_safe(record), sort_keys=False))
 
 
 def _yaml_safe(value: Any) -> Any:
@@ -135,21 +144,240 @@ def write_csv_atomic(path: Path, columns: Iterable[str], rows: Iterable[dict[str
 
     A reader (or a crash) sees the old file or the complete new one, never half of one.
     """
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    with _temporary(path) as tmp:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(rows)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
 
 
 def write_text_atomic(path: Path, text: str) -> None:
     """``path.write_text(text)`` through a temporary file and ``os.replace``."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    with _temporary(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+
+
+def writable_problem(folder: str | Path) -> str | None:
+    """Why ``folder`` cannot be made and written (None when it can); writes nothing that stays.
+
+    A temporary file in the nearest existing folder tells (``os.access`` says yes to root on
+    a read-only mount).
+    """
+    path = Path(folder).absolute()
+    existing = path
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is a file"
+    try:
+        tempfile.TemporaryFile(dir=existing).close()
+    except OSError as e:
+        return f"{existing} cannot be written: {e.strerror}"
+    return None
+
+
+# -- a set of files as one write -------------------------------------------------------------
+#: The hidden folder that holds a folder's previous outputs while new ones are written.
+PREVIOUS = ".previous"
+
+
+def _entries(folder: Path, keep: Callable[[str], bool]) -> list[Path]:
+    return [p for p in folder.iterdir() if not p.name.startswith(".") and not keep(p.name)]
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+
+
+def _put_back(folder: Path, backup: Path, keep: Callable[[str], bool]) -> None:
+    """Delete what was written since the backup was made; move the backup's entries back."""
+    for p in _entries(folder, keep):
+        _remove(p)
+    for p in backup.iterdir():
+        os.replace(p, folder / p.name)
+    backup.rmdir()
+
+
+@contextlib.contextmanager
+def replacing_outputs(
+    folder: Path, keep: Callable[[str], bool] = lambda name: False
+) -> Iterator[None]:
+    """Write a new set of outputs into ``folder``: the old set stays until the block ends whole.
+
+    Before the block, every entry of ``folder`` (but hidden ones and those ``keep`` accepts:
+    the inputs, a cache) moves into ``folder/.previous``. When the block ends, the old entries
+    go (those it did not write again come back: a file of the user's stays). When it raises (a
+    signal's :class:`Interrupted`, a full disk), what it wrote is deleted and the old entries
+    come back, so no mix of old and new files, and no half-written one, is left. Moves are
+    renames in one folder: no byte is copied, so this works on a full disk too. Signals are
+    held while entries move. A ``.previous`` left by a process that was killed is put back
+    first.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    backup = folder / PREVIOUS
+    with hold_signals():
+        if backup.is_dir():
+            _put_back(folder, backup, keep)
+        backup.mkdir()
+        for p in _entries(folder, keep):
+            os.replace(p, backup / p.name)
+    try:
+        yield
+    except BaseException:
+        with hold_signals():
+            _put_back(folder, backup, keep)
+        raise
+    with hold_signals():
+        for p in backup.iterdir():
+            if (folder / p.name).exists():
+                _remove(p)
+            else:
+                os.replace(p, folder / p.name)
+        backup.rmdir()
+
+
+# -- one writer per folder -------------------------------------------------------------------
+class FolderLock:
+    """``<folder>/.lock`` while a process writes the folder: its pid, host, time and command.
+
+    :meth:`acquire` makes the file at once and whole (written to a temporary file, then
+    hard-linked to its name, which fails if it exists), so two processes never both hold it.
+    A lock whose process is gone (a dead pid on this host) is taken over, and :meth:`acquire`
+    returns a note saying so; a live one, or one of another host, raises ``error`` with one
+    line naming the holder.
+
+    Parameters
+    ----------
+    folder : Path
+        The folder (it must exist).
+    command : str
+        What the holder runs (shown to a second writer).
+    flag : str
+        How the folder was named to the user (``-o results/suite``), for the messages.
+    error : type of Exception
+        Raised for a held lock (a ``SuiteError`` in the suite).
+    """
+
+    NAME = ".lock"
+
+    def __init__(
+        self, folder: Path, command: str, flag: str, error: type[Exception] = OutputError
+    ) -> None:
+        self.path = Path(folder) / self.NAME
+        self.command, self.flag, self.error = command, flag, error
+        self.held = False
+
+    def _record(self) -> dict[str, Any]:
+        return {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "since": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "command": self.command,
+        }
+
+    def _create(self) -> bool:
+        """Make the lock file whole; False when it exists."""
+        with _temporary(self.path) as tmp:
+            tmp.write_text(json.dumps(self._record()) + "\n")
+            try:
+                os.link(tmp, self.path)
+            except FileExistsError:
+                return False
+            except OSError as e:
+                if e.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EXDEV):
+                    raise
+                try:  # no hard links here: exclusive creation, then the record
+                    fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL)
+                except FileExistsError:
+                    return False
+                with os.fdopen(fd, "w") as f:
+                    f.write(tmp.read_text())
+        self.held = True
+        return True
+
+    def holder(self) -> dict[str, Any]:
+        """Return the lock's record ({} when it cannot be read)."""
+        try:
+            record = json.loads(self.path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
+        return record if isinstance(record, dict) else {}
+
+    def acquire(self) -> str | None:
+        """Take the lock; return a note when a stale one was taken over."""
+        note = None
+        for _ in range(5):
+            if self._create():
+                return note
+            record = self.holder()
+            pid, host = record.get("pid"), record.get("host")
+            if host != socket.gethostname() or not isinstance(pid, int) or _alive(pid):
+                raise self.error(self._held_by(record))
+            note = (
+                f"{self.flag}: took over the lock of pid {pid} on {host}, which is gone "
+                f"(since {record.get('since', '?')}: {record.get('command', '?')})"
+            )
+            with contextlib.suppress(FileNotFoundError):  # another taker may be first
+                os.replace(self.path, self.path.with_name(f"{self.NAME}.stale-{pid}"))
+                os.remove(self.path.with_name(f"{self.NAME}.stale-{pid}"))
+        raise self.error(self._held_by(self.holder()))
+
+    def _held_by(self, record: dict[str, Any]) -> str:
+        if not record:
+            return (
+                f"{self.flag} is locked by {self.path}, which names no process; if no other "
+                "process writes the folder, delete that file."
+            )
+        other = record.get("host") != socket.gethostname()
+        gone = (
+            f" if it is gone (the lock cannot tell from here), delete {self.path};" if other else ""
+        )
+        return (
+            f"{self.flag} is being written by pid {record.get('pid')} on {record.get('host')} "
+            f"(since {record.get('since', '?')}: {record.get('command', '?')}): wait for it to "
+            f"end,{gone} or choose another output folder."
+        )
+
+    def release(self) -> None:
+        """Remove the lock if this process holds it."""
+        if self.held and self.holder().get("pid") == os.getpid():
+            with contextlib.suppress(FileNotFoundError):
+                self.path.unlink()
+        self.held = False
+
+    def __enter__(self) -> FolderLock:
+        note = self.acquire()
+        if note:
+            import sys
+
+            print(note, file=sys.stderr, flush=True)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        with hold_signals():
+            self.release()
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (a zombie counts as gone)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    with contextlib.suppress(OSError):
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return fields[0] != "Z"
+    return True

@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from smembed.benchmarks.common.io import write_csv_atomic
+
 
 def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> Path:
-    """Write dict rows (columns: the union of keys, in first-seen order)."""
+    """Write dict rows (columns: the union of keys, in first-seen order), atomically.
+
+    Through :func:`~smembed.benchmarks.common.io.write_csv_atomic`: the old file or the whole
+    new one, never a 0-byte or half file (a full disk raises, naming ``path``).
+    """
     columns: list[str] = []
     for row in rows:
         columns += [k for k in row if k not in columns]
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _fmt_csv(row.get(k)) for k in columns})
+    write_csv_atomic(path, columns, ({k: _fmt_csv(row.get(k)) for k in columns} for row in rows))
     return path
 
 

@@ -16,6 +16,15 @@ progress and timing. ``smembed reproduce readme`` (the README's generated blocks
 An experiment is imported when it runs, not when the parser is built, so that ``smembed --help``
 pays for none of them; :data:`EXPERIMENTS` names every one of them, so nothing the CLI can run is
 hidden.
+
+An experiment's outputs are one write (:func:`~smembed.benchmarks.common.io.replacing_outputs`):
+its folder keeps the previous complete results until the new ones, ``summary.md`` last, are all
+written. A SIGINT or SIGTERM stops it as a whole (its trainings stop at their next step and the
+experiment ends there: no further seed runs), and an experiment that is stopped, or whose disk
+is full, writes nothing: what it had written is deleted and the previous results come back.
+Nothing is kept aside: the part that ran is not a result (fewer seeds, fewer iterations, and
+its verdict would read as a different finding), and an experiment's reusable work is its
+``cache/`` folder (``measures``' trainings, each whole), which stays.
 """
 
 from __future__ import annotations
@@ -28,7 +37,9 @@ from pathlib import Path
 from typing import Any
 
 from smembed.benchmarks.common.errors import UsageError
+from smembed.benchmarks.common.io import replacing_outputs, write_text_atomic
 from smembed.benchmarks.common.machine import machine, versions
+from smembed.benchmarks.common.signals import Interrupted, StopOnSignal
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary, check_image
 
 __all__ = ["EXPERIMENTS", "ReproduceConfig", "Summary", "check_image", "run_experiment"]
@@ -51,6 +62,8 @@ EXPERIMENTS: dict[str, str] = {
 GRID_EXPERIMENTS = ("figure1", "figure2", "beyond-grid", "measures", "ties")
 #: The experiments on PointMaze, whose ``--layout`` is ``umaze``, ``medium`` or a file of rows.
 MAZE_EXPERIMENTS = ("beyond-maze",)
+#: What an experiment keeps in its folder across runs, stopped ones too (whole by construction).
+KEPT = ("cache",)
 
 
 def command_line(name: str, config: ReproduceConfig) -> str:
@@ -98,17 +111,27 @@ def run_experiment(
             f"--image and --eval-starts apply to the RovingEye experiments; {name} takes neither."
         )
     out = config.folder(name)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    work_cls = getattr(module, "SHARED_WORK", None)
-    if work_cls is None:
-        summary: Summary = module.run(config, out)
-    else:
-        shared = {} if shared is None else shared
-        if work_cls not in shared:
-            shared[work_cls] = work_cls(config)
-        summary = module.run(config, out, shared[work_cls])
-    elapsed = time.perf_counter() - t0
+    # stopped as a whole (no further seed trains), into a folder that keeps its previous
+    # results until these are all written (the module docstring)
+    with StopOnSignal(whole=True), replacing_outputs(out, keep=lambda n: n in KEPT):
+        t0 = time.perf_counter()
+        work_cls = getattr(module, "SHARED_WORK", None)
+        if work_cls is None:
+            summary: Summary = module.run(config, out)
+        else:
+            shared = {} if shared is None else shared
+            if work_cls not in shared:
+                shared[work_cls] = work_cls(config)
+            summary = module.run(config, out, shared[work_cls])
+        elapsed = time.perf_counter() - t0
+        write_text_atomic(out / "command.txt", command_line(name, config) + "\n")
+        write_text_atomic(out / "summary.md", _summary_text(name, config, summary, elapsed))
+    return summary
+
+
+def _summary_text(name: str, config: ReproduceConfig, summary: Summary, elapsed: float) -> str:
+    """``summary.md`` of a finished experiment: claim, verdict, tables, figures, command."""
+    out = config.folder(name)
     lines = [f"### {summary.title}", "", f"*Claim (paper):* {summary.claim}", ""]
     lines += [f"**Here:** {summary.verdict}", ""]
     for table in summary.tables:
@@ -123,9 +146,7 @@ def run_experiment(
         f"- Versions: {v}.",
         "",
     ]
-    (out / "summary.md").write_text("\n".join(lines))
-    (out / "command.txt").write_text(command_line(name, config) + "\n")
-    return summary
+    return "\n".join(lines)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -219,10 +240,25 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from e
     t0 = time.perf_counter()
     shared: dict[Any, Any] = {}  # work the experiments share (``SHARED_WORK``)
-    for name in names:
+    for i, name in enumerate(names):
         t = time.perf_counter()
-        summary = run_experiment(name, config, shared)
+        try:
+            summary = run_experiment(name, config, shared)
+        except Interrupted as e:
+            e.notes.append(_stopped_note(names, i, config))
+            raise
         seconds = time.perf_counter() - t
         print(f"{name}: {summary.verdict} ({seconds:.0f} s) -> {config.folder(name)}")
     print(f"done in {time.perf_counter() - t0:.0f} s; `smembed reproduce readme` updates the docs")
     return 0
+
+
+def _stopped_note(names: list[str], i: int, config: ReproduceConfig) -> str:
+    """Say what a signal during experiment ``names[i]`` left: the finished ones, the rest."""
+    name = names[i]
+    note = f"reproduce {name} wrote nothing ({config.folder(name)} holds its previous results)"
+    if i:
+        note += f"; finished: {', '.join(names[:i])}"
+    if names[i + 1 :]:
+        note += f"; not run: {', '.join(names[i + 1 :])}"
+    return note

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 from pathlib import Path
 
 
@@ -42,10 +43,13 @@ def run(args: argparse.Namespace) -> int:
     """Dispatch ``list``, ``run`` or ``report``; bad input exits with one line."""
     from smembed.benchmarks.common.errors import UsageError
     from smembed.benchmarks.suite.definition import SuiteError, describe, load_suite
+    from smembed.benchmarks.suite.plan import check_names
 
     try:
         if args.action == "list":
-            print(describe(load_suite(args.suite)))
+            suite = load_suite(args.suite)
+            check_names(suite)
+            print(describe(suite))
             return 0
         if args.action == "report":
             return _report(Path(args.folder), args.reps)
@@ -55,9 +59,24 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report(folder: Path, reps: int) -> int:
+    """Write the report; a signal or a refused write leaves the previous report whole."""
+    from smembed.benchmarks.common.io import Interrupted, is_output_error, output_error
     from smembed.benchmarks.suite.report import write_report
 
-    paths = write_report(folder, reps=reps)
+    again = f"the run's tables in {folder} are complete; write the report with: " + shlex.join(
+        ["smembed", "suite", "report", str(folder)]
+    )
+    try:
+        paths = write_report(folder, reps=reps)
+    except Interrupted as e:
+        e.notes.append(f"the report was not written (its previous files are as they were); {again}")
+        raise
+    except OSError as e:
+        if not is_output_error(e):
+            raise
+        raise output_error(
+            e, f"the report was not written (its previous files are as they were); {again}"
+        ) from e
     print(f"report: {', '.join(str(p) for p in paths)}")
     return 0
 
@@ -92,8 +111,9 @@ def _run(args: argparse.Namespace, suite: object) -> int:
         done = sum(t["status"] in ("done", "skipped") for t in result["trials"].values())
         name = signal.Signals(result["signal"]).name
         print(
-            f"stopped by {name}: {done} of {result['planned']} trials finished and kept in "
-            f"{result['output']}; {len(result['dropped'])} in flight dropped (they run again).\n"
+            f"smembed: stopped by {name}: {done} of {result['planned']} trials finished and kept "
+            f"in {result['output']}; {len(result['dropped'])} in flight dropped (they run "
+            "again).\n"
             f"resume with: {resume_command(config)}",
             file=sys.stderr,
             flush=True,
@@ -112,38 +132,28 @@ def _run(args: argparse.Namespace, suite: object) -> int:
     return 1 if n_failed else 0
 
 
-class _Stopped(Exception):
-    """A SIGINT or SIGTERM while the report of a finished run is written."""
-
-
-def _raise_stopped(signum: int, frame: object) -> None:
-    raise _Stopped(signum)
-
-
 def report_after_run(folder: Path, reps: int = 2000) -> int | None:
     """Write the report of a finished run; on SIGINT or SIGTERM stop with one line.
 
     The run's tables are complete (written after every trial) and the report is derived from
-    them, so a signal here loses nothing: it ends the report with the command that writes it
-    again, and exit status 128 + the signal (130, 143). Returns None when the report is written.
+    them, so a signal here loses nothing: it ends the report (its previous files stay as they
+    were) with the command that writes it again, and exit status 128 + the signal (130, 143).
+    Returns None when the report is written.
     """
-    import signal
     import sys
 
-    old = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGINT, signal.SIGTERM)}
+    from smembed.benchmarks.common.signals import Interrupted, StopOnSignal
+
     try:
-        _report(folder, reps)
-    except _Stopped as e:
-        signum = int(e.args[0])
+        with StopOnSignal(raises=True):
+            _report(folder, reps)
+    except Interrupted as e:
+        command = shlex.join(["smembed", "suite", "report", str(folder)])
         print(
-            f"stopped by {signal.Signals(signum).name} while writing the report; the run's "
-            f"tables in {folder} are complete. Write the report with: smembed suite report "
-            f"{folder}",
+            f"stopped by {e.name} while writing the report; the run's tables in {folder} are "
+            f"complete. Write the report with: {command}",
             file=sys.stderr,
             flush=True,
         )
-        return 128 + signum
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
+        return e.exit_code
     return None

@@ -367,11 +367,16 @@ def load_suite(path: str | Path | None = None) -> Suite:
 
     p = DEFAULT_SUITE if path is None else Path(path)
     if not p.is_file():
-        raise SuiteError(f"--suite must be a suite YAML file; {str(p)!r} does not exist.")
+        what = "is a directory" if p.is_dir() else "does not exist"
+        raise SuiteError(f"--suite must be a suite YAML file; {str(p)!r} {what}.")
     try:
-        raw = yaml.safe_load(p.read_text())
+        raw = yaml.safe_load(p.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise SuiteError(
+            f"--suite {p} must be a YAML file; byte {e.start} is not UTF-8 text."
+        ) from e
     except yaml.YAMLError as e:
-        raise SuiteError(f"--suite {p}: not valid YAML: {e}") from e
+        raise SuiteError(f"--suite {p}: not valid YAML: {' '.join(str(e).split())}") from e
     return parse_suite(raw, str(p))
 
 

@@ -38,3 +38,17 @@ def provenance(info: dict[str, Any], seeds: Any, model: bool = False) -> list[st
         f"{', '.join(map(str, seeds))}.",
         f"- Versions: {v}.",
     ]
+
+
+def first_errors(trials: Any) -> dict[str, str]:
+    """Algorithm -> the error of its first failed trial (``trials.csv``'s ``error``), one line.
+
+    Both reports show a learner whose trials failed as failed, with this reason.
+    """
+    out: dict[str, str] = {}
+    for t in trials.values():
+        if t.get("status") == "failed":
+            text = " ".join(str(t.get("error") or "no error recorded").split())
+            text = text.replace("|", "/")  # a cell of a markdown table
+            out.setdefault(t["algo"], text if len(text) <= 100 else text[:97] + "...")
+    return out

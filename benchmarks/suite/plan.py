@@ -1,8 +1,11 @@
 """What ``smembed suite run`` runs: :class:`RunConfig` (its flags) and :func:`plan` (its trials).
 
-Everything here is checked before Ray starts or a file is written: the algorithm names
-(:func:`plan`), that each experiment's env can be made (:func:`check_envs`), the cluster's
-address (:func:`check_address`) and the other flags (:func:`_check_flags`, :func:`_storage`).
+Everything here is checked before Ray starts or a file is written: every name of the suite
+file against what exists (:func:`check_names`: its measures, algorithms, families and the
+algorithms its experiments' ``hyperparams`` and ``skip`` name), the algorithm names and
+hyperparameters of the run (:func:`plan`), that each experiment's env can be made
+(:func:`check_envs`), the cluster's address (:func:`check_address`), that ``-o`` can be written
+and the other flags (:func:`_check_flags`, :func:`_storage`).
 """
 
 from __future__ import annotations
@@ -13,8 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from smembed.benchmarks.suite.definition import BAND, REFERENCES, Suite, SuiteError
+from smembed.benchmarks.common.io import writable_problem
+from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError, _hint
+from smembed.benchmarks.suite.fingerprint import spec_of
 from smembed.benchmarks.suite.trial import TrialSpec
+
+#: Columns of the callback's row that are not measurements of the policy (no ``measures``).
+NOT_MEASURES = ("checkpoint", "timesteps", "n_points", "eval_time", "warnings")
 
 
 @dataclass
@@ -54,6 +62,7 @@ def plan(config: RunConfig) -> list[TrialSpec]:
     else:
         key = "quick.algorithms" if config.quick else "algorithms"
         where = f"--suite {suite.path}: {key}"
+    check_names(suite)
     check_envs(suite, exps)
     for a in algos:
         if a in REFERENCES:
@@ -62,17 +71,100 @@ def plan(config: RunConfig) -> list[TrialSpec]:
             resolve_algorithm(a)
         except (ValueError, ImportError) as err:
             raise SuiteError(f"{where}: {err}") from err
-    specs = []
+    check_hyperparams(suite, exps, algos)
     # seed by seed: a run stopped half way has every experiment with its first seeds
-    for seed in range(seeds):
-        for exp in exps:
-            for a in [*suite.references, *algos]:
-                budget = 1 if a in REFERENCES else suite.budget(exp, a, scale)
-                n = suite.band if a == BAND else 0
-                specs.append(
-                    TrialSpec(suite.experiments[exp], a, seed, budget, suite.checkpoints, n)
+    return [
+        spec_of(suite, exp, a, seed, scale)
+        for seed in range(seeds)
+        for exp in exps
+        for a in [*suite.references, *algos]
+    ]
+
+
+def valid_measures() -> tuple[str, ...]:
+    """Return the names ``measures`` may hold: the callback's measurement columns, measures."""
+    from smembed.embedding.report import MEASURES
+    from smembed.embedding.writers import CSV_COLUMNS
+
+    names = [c for c in CSV_COLUMNS if c not in NOT_MEASURES]
+    return tuple(dict.fromkeys([*names, *(m.name for m in MEASURES)]))
+
+
+def _known_algorithm(name: str) -> bool:
+    from smembed.agents.registry import ALGOS
+
+    return name.lower() in ALGOS or ":" in name
+
+
+def check_names(suite: Suite) -> None:
+    """Raise :class:`SuiteError` for a name of the suite file that names nothing that exists.
+
+    Its ``measures`` (columns the embedding callback writes), its ``algorithms``,
+    ``quick.algorithms`` and the members of its ``families`` (registry names or
+    ``module:Class``; plug-ins are imported when they run), and the keys of each experiment's
+    ``hyperparams`` and ``skip`` (algorithms the suite or the registry knows, or references):
+    a misspelled one would otherwise empty a column, or change nothing, without a word.
+    """
+    where = f"--suite {suite.path}"
+    measures = valid_measures()
+    for m in suite.measures:
+        if m not in measures:
+            raise SuiteError(
+                f"{where}: measures must name columns the embedding callback writes "
+                f"({', '.join(measures)}); got {m!r}.{_hint(m, measures)}"
+            )
+    for key, names in (
+        ("algorithms", suite.algorithms),
+        ("quick.algorithms", suite.quick_algorithms),
+        *((f"families.{f}", [a for a, g in suite.families.items() if g == f])
+          for f in dict.fromkeys(suite.families.values())),
+    ):  # fmt: skip
+        for a in names:
+            if a in REFERENCES and not key.startswith("families"):
+                raise SuiteError(
+                    f"{where}: {key}: {a!r} is a reference, always run; name learners only."
                 )
-    return specs
+            if not _known_algorithm(a):
+                _unknown_algorithm(where, key, a)
+    named = {a.lower() for a in (*suite.algorithms, *suite.quick_algorithms, *suite.families)}
+    for e in suite.experiments.values():
+        for key in ("hyperparams", "skip"):
+            for a in getattr(e, key):
+                if a not in named and a not in REFERENCES and not _known_algorithm(a):
+                    _unknown_algorithm(where, f"experiments[{e.id!r}].{key}", a)
+
+
+def _unknown_algorithm(where: str, key: str, name: str) -> None:
+    from smembed.agents.registry import ALGOS
+
+    raise SuiteError(
+        f"{where}: {key}: algo must be one of {sorted(ALGOS)} or 'package.module:ClassName'; "
+        f"got {name!r}.{_hint(name.lower(), ALGOS)}"
+    )
+
+
+def check_hyperparams(suite: Suite, experiments: Sequence[str], algos: Sequence[str]) -> None:
+    """Check each run experiment's ``hyperparams`` of a run learner as ``smembed train`` does.
+
+    A misspelled hyperparameter is one line naming the experiment's key, not a failed trial
+    per seed.
+    """
+    from smembed.benchmarks.train import TrainConfig, describe_error, resolve
+
+    for eid in experiments:
+        exp = suite.experiments[eid]
+        for a in algos:
+            given = exp.hyperparams.get(a.lower())
+            if not given or a.lower() in exp.skip:
+                continue
+            config = TrainConfig(algo=a, env=exp.env, hyperparams=dict(given))
+            try:
+                resolve(config)
+            except (ValueError, TypeError) as e:
+                raise SuiteError(
+                    f"--suite {suite.path}: experiments[{eid!r}].hyperparams.{a}: "
+                    f"{describe_error(e, config)}"
+                ) from e
 
 
 def check_envs(suite: Suite, experiments: Sequence[str]) -> None:
@@ -125,8 +217,30 @@ def _check_flags(config: RunConfig) -> None:
     r = config.retries
     if isinstance(r, bool) or not isinstance(r, int) or r < 0:
         raise SuiteError(f"--retries must be an int >= 0; got {r!r}.")
+    problem = writable_problem(config.output)
+    if problem:
+        raise SuiteError(
+            f"-o must be a folder that can be written; got {str(config.output)!r} ({problem})."
+        )
     if config.storage:
-        _storage(config.storage)
+        _check_storage(config.storage)
+
+
+def _check_storage(uri: str) -> None:
+    """Raise :class:`SuiteError` unless ``--storage`` can be written (a local path) or reached."""
+    fs, path = _storage(uri)
+    if type(fs).__name__ == "LocalFileSystem":
+        problem = writable_problem(path)
+        if problem:
+            raise SuiteError(
+                f"--storage must be a folder that can be written or a filesystem URI; got "
+                f"{uri!r} ({problem})."
+            )
+        return
+    try:
+        fs.get_file_info(path)
+    except Exception as e:  # pyarrow raises several types for a storage it cannot reach
+        raise SuiteError(f"--storage {uri!r} cannot be reached: {e}") from e
 
 
 def _storage(uri: str) -> tuple[Any, str]:

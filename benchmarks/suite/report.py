@@ -7,23 +7,40 @@ intervals, probability of improvement between every pair, performance profiles. 
 the folder: ``scores.csv`` (one row per trial), ``leaderboard.md``, ``experiments.md``,
 ``improvement.csv``, ``iqm.png``, ``profiles.png``, ``heatmap.png`` and ``summary.md`` (the form
 of ``results/*/summary.md``). The references (random walk 0, oracle 1 by construction) are
-listed apart and kept out of ranks, orderings and the verdict.
+listed apart and kept out of ranks, orderings and the verdict. A learner whose trials failed is
+listed as failed, with the first error, in the leaderboard and in ``summary.md``.
+
+Before anything is scored, the tables are checked against each other and every finished
+trial's recorded definition against the folder's ``suite.yml`` (a trial that ran with another
+definition: one line naming the field, the value it ran with and the one ``suite.yml`` gives).
+The report's files are one write (:func:`~smembed.benchmarks.common.io.replacing_outputs`): the
+previous report stays until the new one is whole, so a signal or a full disk leaves the
+previous files, never half of them; the folder is locked meanwhile.
 """
 
 from __future__ import annotations
 
 import math
+import shlex
+import sys
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from smembed.benchmarks.common.io import FolderLock, replacing_outputs, write_text_atomic
+from smembed.benchmarks.suite import fingerprint
 from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError, load_suite
-from smembed.benchmarks.suite.formatting import _ci, _ms, provenance
+from smembed.benchmarks.suite.folder import scale_of
+from smembed.benchmarks.suite.formatting import _ci, _ms, first_errors, provenance
+from smembed.benchmarks.suite.plan import check_names
 from smembed.benchmarks.suite.runner import (
+    DONE,
     RESULTS,
+    RUN_INFO,
     SUITE_COPY,
+    TRIALS,
     check_tables,
     read_info,
     read_trials,
@@ -34,22 +51,76 @@ from smembed.benchmarks.suite.scores import score_table
 TAUS = np.linspace(-0.25, 1.25, 61)
 
 
-def _load(folder: Path) -> tuple[Suite, list[dict[str, str]], dict[str, dict[str, str]], dict]:
-    """Read a run folder; a table that is not intact is a :class:`SuiteError` naming it."""
+#: The files of a run folder that the run writes (the report's inputs, never moved by it).
+INPUTS = (RESULTS, TRIALS, SUITE_COPY, RUN_INFO, fingerprint.DEFINITIONS)
+
+
+def _is_input(name: str) -> bool:
+    return name in INPUTS or ".damaged-" in name
+
+
+def _holds_a_run(folder: Path) -> None:
     if not (folder / RESULTS).exists() or not (folder / SUITE_COPY).exists():
         raise SuiteError(f"folder {folder} holds no suite run (no {RESULTS} and {SUITE_COPY}).")
+
+
+def _load(folder: Path) -> tuple[Suite, list[dict[str, str]], dict[str, dict[str, str]], dict]:
+    """Read a run folder, checked.
+
+    A table that is not intact, or a trial whose recorded definition is not the folder's
+    ``suite.yml``, is a :class:`SuiteError` naming it.
+    """
+    _holds_a_run(folder)
     suite = load_suite(folder / SUITE_COPY)
+    check_names(suite)
     info = read_info(folder)
     verdict, results, trials = check_tables(folder)
     if not verdict.ok:
         more = len(verdict.problems) - 1
         also = f" (and {more} more problem{'s' * (more > 1)})" if more else ""
-        fix = info.get("command", "smembed suite run ... -o " + str(folder))
         raise SuiteError(
             f"{folder}/{verdict.problems[0]}{also}; nothing is reported from a damaged run. "
-            f"`{fix} --resume` runs the damaged trials again."
+            f"`{_resume_command(info, folder)}` runs the damaged trials again."
         )
-    return suite, results.rows, {r["trial"]: r for r in trials.rows}, info
+    by_id = {r["trial"]: r for r in trials.rows}
+    _check_definitions(folder, suite, info, by_id)
+    return suite, results.rows, by_id, info
+
+
+def _resume_command(info: dict[str, Any], folder: Path) -> str:
+    """Return the run's command with ``-o`` the folder given (a copy resumes itself), resumed."""
+    parts = shlex.split(info.get("command") or "smembed suite run")
+    for i, part in enumerate(parts[:-1]):
+        if part in ("-o", "--output"):
+            parts[i + 1] = str(folder)
+            break
+    else:
+        parts += ["-o", str(folder)]
+    return shlex.join([*parts, "--resume"])
+
+
+def _check_definitions(
+    folder: Path, suite: Suite, info: dict[str, Any], trials: dict[str, dict[str, str]]
+) -> None:
+    """Refuse a folder whose ``suite.yml`` defines a finished trial otherwise than it ran."""
+    done = {k: v for k, v in trials.items() if v.get("status") in DONE}
+    printed = {k: v for k, v in done.items() if v.get(fingerprint.COLUMN)}
+    problem = fingerprint.compare(
+        suite, printed, fingerprint.read_definitions(folder),
+        scale_of(suite, bool(info.get("quick"))), "ran with", f"{folder / SUITE_COPY} gives",
+    )  # fmt: skip
+    if problem:
+        raise SuiteError(
+            f"{folder}: {problem}; nothing is reported from a folder whose {SUITE_COPY} is not "
+            "the definition its trials ran with (put back the one it was made with)."
+        )
+    if len(printed) < len(done):
+        print(
+            f"report: {len(done) - len(printed)} trials of {folder} predate definition "
+            f"fingerprints: its {SUITE_COPY} is taken as the definition they ran with",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def aggregate(
@@ -90,8 +161,19 @@ def aggregate(
 
 
 def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
-    """Write the report files into ``folder``; return their paths."""
+    """Write the report files into ``folder``; return their paths.
+
+    The folder is locked while the report is written (a driver writing it: one line naming
+    it); the previous report stays until the new one is whole (the module docstring).
+    """
     folder = Path(folder)
+    _holds_a_run(folder)
+    lock = FolderLock(folder, "smembed suite report", f"folder {folder}", SuiteError)
+    with lock, replacing_outputs(folder, keep=_is_input):
+        return _write_report(folder, reps)
+
+
+def _write_report(folder: Path, reps: int) -> list[Path]:
     suite, rows, trials, info = _load(folder)
     if suite.competence:  # the geometry-v1 format: geometry at matched competence
         from smembed.benchmarks.suite.leaderboard import write_competence_report
@@ -110,11 +192,11 @@ def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
     status = defaultdict(lambda: defaultdict(int))  # type: ignore[var-annotated]
     for t in trials.values():
         status[t["algo"]][t["status"]] += 1
-    board = _leaderboard(agg, learners, status)
-    (folder / "leaderboard.md").write_text(board + "\n")
+    board = _leaderboard(agg, learners, status, first_errors(trials))
+    write_text_atomic(folder / "leaderboard.md", board + "\n")
     paths.append(folder / "leaderboard.md")
     exp_md = _experiment_tables(scores, suite, experiments, learners)
-    (folder / "experiments.md").write_text(exp_md + "\n")
+    write_text_atomic(folder / "experiments.md", exp_md + "\n")
     paths.append(folder / "experiments.md")
     poi = _improvement(agg, learners, experiments, reps)
     paths.append(_write_poi(folder, poi))
@@ -129,18 +211,25 @@ def _write_scores(folder: Path, scores: list[dict[str, Any]]) -> Path:
     return write_csv(folder / "scores.csv", scores)
 
 
-def _leaderboard(agg: dict[str, Any], learners: list[str], status: Any) -> str:
+def _leaderboard(
+    agg: dict[str, Any], learners: list[str], status: Any, errors: dict[str, str]
+) -> str:
+    """Return the leaderboard; a learner whose trials all failed is a row with the error."""
     from smembed.benchmarks.common.tables import markdown_table
+
+    def trials(a: str) -> str:
+        s = status.get(a, {})
+        return f"{s.get('done', 0)} done" + "".join(
+            f", {s[k]} {k}" + (f" ({errors[a]})" if k == "failed" and a in errors else "")
+            for k in ("skipped", "failed")
+            if s.get(k)
+        )
 
     def row(a: str, label: str) -> list[Any]:
         g, q = agg[a]["geometry"], agg[a]["quality"]
-        s = status.get(a, {})
-        trials = f"{s.get('done', 0)} done" + "".join(
-            f", {s[k]} {k}" for k in ("skipped", "failed") if s.get(k)
-        )
         rank = agg[a]["mean_rank"]
         ranked = "-" if not math.isfinite(rank) else f"{rank:.2f}"
-        return [label, _ci(*g), _ci(*q), ranked, len(agg[a]["tasks"]), trials]
+        return [label, _ci(*g), _ci(*q), ranked, len(agg[a]["tasks"]), trials(a)]
 
     header = [
         "algorithm",
@@ -151,6 +240,11 @@ def _leaderboard(agg: dict[str, Any], learners: list[str], status: Any) -> str:
         "trials",
     ]
     body = [row(a, a) for a in learners]
+    body += [
+        [f"{a} (failed: {errors[a]})", "-", "-", "-", 0, trials(a)]
+        for a in errors
+        if a not in agg and a not in REFERENCES
+    ]
     body += [
         row(a, f"{a} (reference: {0 if a == 'random' else 1} by construction)")
         for a in REFERENCES
@@ -396,7 +490,7 @@ def _summary(
         "",
     ]
     path = folder / "summary.md"
-    path.write_text("\n".join(lines))
+    write_text_atomic(path, "\n".join(lines))
     return path
 
 

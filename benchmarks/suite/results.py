@@ -7,7 +7,8 @@
   crash loses at most the checkpoint in flight; a new column widens the file.
 - ``trials.csv``: one row per finished trial (:data:`TRIAL_COLUMNS`): ``done``, ``skipped``
   (with the reason) or ``failed`` (with the error, after Ray's retries), with how many rows it
-  wrote, their checksum (:mod:`benchmarks.suite.integrity`) and the Ray node it ran on.
+  wrote, their checksum (:mod:`benchmarks.suite.integrity`), the Ray node it ran on and the
+  fingerprint of the suite definition it ran with (:mod:`benchmarks.suite.fingerprint`).
   :func:`write_trials` rewrites it atomically (a temporary file, fsync, ``os.replace``) after
   every trial.
 
@@ -16,13 +17,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import os
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from smembed.benchmarks.common.io import write_csv_atomic
+from smembed.benchmarks.common.io import naming, write_csv_atomic
 from smembed.benchmarks.suite import integrity
 
 RESULTS, TRIALS, SUITE_COPY, RUN_INFO = "results.csv", "trials.csv", "suite.yml", "run.json"
@@ -42,6 +45,7 @@ TRIAL_COLUMNS = (
     "eval_time",
     "task_time",
     "driver_time",
+    "definition",
 )
 DONE = ("done", "skipped")
 
@@ -76,10 +80,23 @@ class ResultsTable:
             self.columns += new
             self._rewrite()
             return
-        with open(self.path, "a", newline="") as f:
-            csv.DictWriter(f, fieldnames=self.columns).writerow(text)
-            f.flush()
-            os.fsync(f.fileno())
+        line = io.StringIO(newline="")
+        csv.DictWriter(line, fieldnames=self.columns).writerow(text)
+        data = memoryview(line.getvalue().encode("utf-8"))
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        try:
+            end = os.lseek(fd, 0, os.SEEK_END)
+            try:
+                while data:
+                    data = data[os.write(fd, data) :]
+                os.fsync(fd)
+            except OSError as e:  # a full disk: no half row is left at the end of the file
+                self.rows.pop()
+                with contextlib.suppress(OSError):
+                    os.ftruncate(fd, end)
+                raise naming(e, self.path) from e
+        finally:
+            os.close(fd)
 
     def drop(self, trials: Iterable[str], rewrite: bool = False) -> int:
         """Remove every row of the given trials; return how many rows went.

@@ -42,12 +42,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from smembed.benchmarks.common.io import StopOnSignal, write_csv_atomic, write_text_atomic
-from smembed.benchmarks.suite import integrity
+from smembed.benchmarks.common.io import (
+    StopOnSignal,
+    is_output_error,
+    output_error,
+    write_csv_atomic,
+    write_text_atomic,
+)
+from smembed.benchmarks.common.signals import init_ray
+from smembed.benchmarks.suite import fingerprint, integrity
 from smembed.benchmarks.suite.definition import SuiteError
 from smembed.benchmarks.suite.folder import (
     _keep_damaged,
+    check_definitions,
     command_line,
+    lock,
     mirror_to_storage,
     prepare_folder,
     read_info,
@@ -111,7 +120,7 @@ def _init_ray(config: RunConfig) -> tuple[Any, bool]:
     if config.address:
         refused = getattr(ray.exceptions, "AuthenticationError", ())  # Ray >= 2.52
         try:
-            ray.init(address=config.address, runtime_env=env, log_to_driver=False)
+            init_ray(address=config.address, runtime_env=env, log_to_driver=False)
         except refused as e:
             raise SuiteError(
                 f"--address {config.address!r} refused this driver (Ray's token "
@@ -120,7 +129,7 @@ def _init_ray(config: RunConfig) -> tuple[Any, bool]:
                 f"cluster'); Ray said: {str(e).split('. ')[0]}."
             ) from e
     else:
-        ray.init(runtime_env=env, log_to_driver=False, include_dashboard=False)
+        init_ray(runtime_env=env, log_to_driver=False, include_dashboard=False)
     return ray, True
 
 
@@ -176,7 +185,12 @@ class Progress:
 def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the missing trials of ``config`` on Ray; write the tables as trials report.
 
-    Everything is checked (names, address, folder) before Ray starts or a file is written.
+    Everything is checked (names, address, folder, the definitions of the finished trials)
+    before Ray starts or a file is written. The folder is locked while the run writes it
+    (:func:`folder.lock`); SIGINT and SIGTERM, from the moment the lock is taken, stop the
+    run at the next trial event (the module docstring). A write the machine refuses (a full
+    disk) stops it too: an :class:`OutputError` naming the file, the tables left as they were
+    before that write.
 
     Returns
     -------
@@ -189,35 +203,98 @@ def run_suite(config: RunConfig, on_event: Callable[[str], None] | None = None) 
     specs = plan(config)
     _check_flags(config)
     finished = prepare_folder(config)
-    out = config.output
-    verdict = check_tables(out)[0] if config.resume else integrity.Verdict()
-    for tid in verdict.damaged:
-        finished.pop(tid, None)  # its rows are not intact: it runs again
+    check_definitions(config, dict(finished))
     todo = [s for s in specs if finished.get(s.trial_id, {}).get("status") not in DONE]
     # a cluster is joined before a file is written: one that refuses us leaves -o as it was
     connected = _init_ray(config) if todo and config.address else None
     try:
-        return _write_and_run(config, specs, finished, verdict, todo, connected)
+        with StopOnSignal(
+            doing="no new trial starts; the trials in flight are dropped, the tables written",
+            again="already stopping; the tables are being written",
+        ) as stop:
+            with lock(config):
+                return _write_and_run(config, specs, stop, connected)
+    except OSError as e:
+        if connected is not None and connected[1]:
+            connected[0].shutdown()
+        if not is_output_error(e):
+            raise
+        raise _stopped_by(e, config, len(specs)) from e
     except BaseException:
         if connected is not None and connected[1]:
             connected[0].shutdown()
         raise
 
 
+def _stopped_by(error: OSError, config: RunConfig, planned: int) -> Exception:
+    """Word a run a refused write stopped: the file, what is kept, the command that goes on."""
+    out = config.output
+    kept = sum(t.get("status") in DONE for t in read_trials(out).values())
+    again = resume_command(config) if (out / RUN_INFO).exists() else command_line(config)
+    return output_error(
+        error,
+        f"the run stopped: {kept} of {planned} trials finished and kept in {out}; make room "
+        f"(or make it writable), then: {again}",
+    )
+
+
 def _write_and_run(
+    config: RunConfig, specs: list[TrialSpec], stop: StopOnSignal, connected: Any
+) -> dict[str, Any]:
+    """Run :func:`run_suite`'s part under the lock: checks, the folder's files, the trials.
+
+    The checks run again: another driver may have written the folder meanwhile.
+    """
+    out = config.output
+    finished = prepare_folder(config)
+    definitions, legacy = check_definitions(config, finished)
+    verdict = check_tables(out)[0] if config.resume else integrity.Verdict()
+    for tid in verdict.damaged:
+        finished.pop(tid, None)  # its rows are not intact: it runs again
+    todo = [s for s in specs if finished.get(s.trial_id, {}).get("status") not in DONE]
+    trials: dict[str, dict[str, Any]] = {k: v for k, v in finished.items() if v["status"] in DONE}
+    prints = {}
+    for spec in specs:
+        fields = fingerprint.definition(config.suite, spec)
+        prints[spec.trial_id] = fingerprint.fingerprint(fields)
+        definitions.setdefault(prints[spec.trial_id], fields)
+    result: dict[str, Any] = {"output": out, "trials": trials, "ran": [], "wall_time": 0.0,
+                              "failed": [], "signal": None, "dropped": [], "planned": len(specs),
+                              "repaired": sorted(verdict.damaged)}  # fmt: skip
+    info = _write_folder(config, specs, verdict, trials, definitions, legacy)
+    table = _open_results(out, finished)
+    t_start = time.perf_counter()
+    if todo:
+        result["ran"] = _execute(config, todo, table, trials, prints, result, stop, connected)
+    result["wall_time"] = time.perf_counter() - t_start
+    info["wall_time"] += result["wall_time"]  # over every invocation (resumes too)
+    write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
+    mirror_to_storage(config, out)
+    result["failed"] = [k for k, v in trials.items() if v["status"] == "failed"]
+    return result
+
+
+def _write_folder(
     config: RunConfig,
     specs: list[TrialSpec],
-    finished: dict[str, dict[str, Any]],
     verdict: integrity.Verdict,
-    todo: list[TrialSpec],
-    connected: tuple[Any, bool] | None,
+    trials: dict[str, dict[str, Any]],
+    definitions: dict[str, dict[str, Any]],
+    legacy: int,
 ) -> dict[str, Any]:
-    """:func:`run_suite` once everything is checked: the folder's files, then the trials."""
+    """Write the folder's files before any trial: ``suite.yml``, ``run.json``, the tables."""
     out = config.output
-    out.mkdir(parents=True, exist_ok=True)
     if not verdict.ok:
         _keep_damaged(out, verdict)
+    if legacy:
+        print(
+            f"resume: {legacy} finished trials of -o {out} predate definition fingerprints: "
+            f"checked against, and recorded as run with, its {SUITE_COPY}",
+            file=sys.stderr,
+            flush=True,
+        )
     write_text_atomic(out / SUITE_COPY, Path(config.suite.path).read_text())
+    fingerprint.write_definitions(out, definitions)
     info: dict[str, Any] = {
         "suite": config.suite.tag,
         "command": config.command or command_line(config),
@@ -227,29 +304,8 @@ def _write_and_run(
         "planned": len(specs),
     }
     write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
-    table = _open_results(out, finished)
-    trials: dict[str, dict[str, Any]] = {k: v for k, v in finished.items() if v["status"] in DONE}
     write_trials(out, trials)
-
-    t_start = time.perf_counter()
-    ran: list[str] = []
-    stopped: dict[str, Any] = {}
-    if todo:
-        ran = _execute(config, todo, table, trials, stopped, connected)
-    info["wall_time"] += time.perf_counter() - t_start  # over every invocation (resumes too)
-    write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
-    mirror_to_storage(config, out)
-    return {
-        "output": out,
-        "trials": trials,
-        "ran": ran,
-        "wall_time": time.perf_counter() - t_start,
-        "failed": [k for k, v in trials.items() if v["status"] == "failed"],
-        "signal": stopped.get("signal"),
-        "dropped": stopped.get("dropped", []),
-        "planned": len(specs),
-        "repaired": sorted(verdict.damaged),
-    }
+    return info
 
 
 def _open_results(out: Path, finished: dict[str, dict[str, Any]]) -> ResultsTable:
@@ -267,31 +323,31 @@ def _execute(
     todo: list[TrialSpec],
     table: ResultsTable,
     trials: dict[str, dict[str, Any]],
-    stopped: dict[str, Any],
+    prints: dict[str, str],
+    result: dict[str, Any],
+    stop: StopOnSignal,
     connected: tuple[Any, bool] | None = None,
 ) -> list[str]:
-    """Run ``todo`` on Ray; on SIGINT/SIGTERM, fill ``stopped`` (``signal``, ``dropped``).
+    """Run ``todo`` on Ray; on SIGINT/SIGTERM, fill ``result``'s ``signal`` and ``dropped``.
 
-    ``connected``: :func:`_init_ray`'s answer when the cluster was joined already.
+    ``connected``: :func:`_init_ray`'s answer when the cluster was joined already. A signal
+    before Ray is up starts no trial; one while Ray starts is acted on once it is up (it is
+    then shut down).
     """
     ray: Any = None
     started = False
-    with StopOnSignal(
-        doing="no new trial starts; the trials in flight are dropped, the tables written",
-        again="already stopping; the tables are being written",
-    ) as stop:
-        try:
+    ran: list[str] = []
+    try:
+        if stop.signum is None:
             ray, started = connected if connected is not None else _init_ray(config)
-            stop.install()  # again: Ray's core worker puts its own (aborting) SIGTERM handler
-            ran: list[str] = []
-            if stop.signum is None:  # a signal during ray.init: no trial starts
-                ran = _loop(ray, config, todo, table, trials, stop, stopped)
-        finally:
-            if started:
-                ray.shutdown()
-        if stop.signum is not None:
-            stopped.setdefault("dropped", [])
-            stopped["signal"] = stop.signum
+            stop.install()  # again, in case Ray put its own (aborting) SIGTERM handler
+        if stop.signum is None:  # a signal during ray.init: no trial starts
+            ran = _loop(ray, config, todo, table, trials, prints, stop, result)
+    finally:
+        if started:
+            ray.shutdown()
+    if stop.signum is not None:
+        result["signal"] = stop.signum
     return ran
 
 
@@ -301,6 +357,7 @@ def _loop(
     todo: list[TrialSpec],
     table: ResultsTable,
     trials: dict[str, dict[str, Any]],
+    prints: dict[str, str],
     stop: Any,
     stopped: dict[str, Any],
 ) -> list[str]:
@@ -337,6 +394,7 @@ def _loop(
         for ref in ready:
             spec, started = pending.pop(ref)
             event = _finish(ray, ref, spec, started, table, trials, progress, drain)
+            trials[spec.trial_id][fingerprint.COLUMN] = prints[spec.trial_id]
             ran.append(spec.trial_id)
             write_trials(config.output, trials)
             mirror_to_storage(config, config.output)

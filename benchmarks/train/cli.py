@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import typing
 from dataclasses import Field, fields
 from typing import Any
@@ -91,13 +92,33 @@ def flag_of(parameter: str, config: TrainConfig | None) -> str:
 
 
 def describe_error(error: BaseException, config: TrainConfig | None) -> str:
-    """One line: a :class:`ParameterError` in ``error``'s chain said about the user's flag."""
+    """One line: a :class:`ParameterError` in ``error``'s chain said about the user's flag.
+
+    Too few evaluation starts when ``--n-eval-starts`` was not given are the env's doing (a
+    layout of one or two free cells): the error names ``--env-kwargs`` (or ``--env``).
+    """
     cause: BaseException | None = error
     while cause is not None:
         if isinstance(cause, ParameterError) and cause.parameter is not None:
+            if cause.parameter == "n_eval_starts" and config and config.n_eval_starts is None:
+                return _too_few_starts(cause, config)
             return cause.message(flag_of(cause.parameter, config))
         cause = cause.__cause__ or cause.__context__
     return str(error)
+
+
+def _too_few_starts(cause: ParameterError, config: TrainConfig) -> str:
+    """Word an env (as the flags make it) with fewer evaluation starts than a measure needs."""
+    got = cause.got
+    n = got[0] if isinstance(got, tuple) and got else got
+    need = str(cause.must).replace("an int ", "").replace(" that the env can supply", "")
+    if config.env_kwargs:
+        flag = "--env-kwargs " + " ".join(config.env_kwargs)
+        what = f"give {config.env} evaluation starts {need} (a 2-D embedding needs them)"
+    else:
+        flag = "--env"
+        what = f"be an env with evaluation starts {need} (a 2-D embedding needs them)"
+    return f"{flag} must {what}; got {n} starts (--n-eval-starts was not given)."
 
 
 def main(config: TrainConfig) -> dict[str, Any]:
@@ -113,10 +134,19 @@ def run(args: argparse.Namespace) -> int:
     """
     import gymnasium
 
+    from smembed.benchmarks.common.io import is_output_error
+
     config = None
     try:
         config = config_from_args(args)
         prepared = prepare(config)
-    except (ValueError, TypeError, ImportError, OSError, gymnasium.error.Error) as e:
+    except OSError as e:
+        if is_output_error(e):  # the run folder could not be written: exit 1, one line
+            raise
         raise UsageError(describe_error(e, config)) from e
-    return int(prepared.train()["exit_code"])
+    except (ValueError, TypeError, ImportError, gymnasium.error.Error) as e:
+        raise UsageError(describe_error(e, config)) from e
+    result = prepared.train()
+    if result["status"] == "failed":  # trained and saved, but something it owes is missing
+        print(f"smembed: error: {result['reason']}", file=sys.stderr, flush=True)
+    return int(result["exit_code"])

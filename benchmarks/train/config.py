@@ -94,7 +94,7 @@ class TrainConfig:
 #: Types of the flags that argparse does not check when a script builds TrainConfig itself.
 _CONFIG_RULES: dict[str, Any] = {
     "n_timesteps": Int(low=1, none=True),
-    "seed": Int(),
+    "seed": Int(low=0),
     "eval_freq": Int(low=1, none=True),
     "n_eval_starts": Int(low=1, none=True),
     "save_freq": Int(),

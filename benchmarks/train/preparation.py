@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from smembed._checks import OneOf, ParameterError, check
-from smembed.benchmarks.common.io import _yaml_safe
+from smembed.benchmarks.common.io import _yaml_safe, write_text_atomic
 from smembed.benchmarks.train.config import TrainConfig, _check_config
 from smembed.benchmarks.train.hyperparams import (
     _check_hyperparam_names,
@@ -29,7 +29,7 @@ from smembed.benchmarks.train.hyperparams import (
     load_hyperparams,
     raw_hyperparams,
 )
-from smembed.benchmarks.train.training import TrainingRun, zoo_params_dir
+from smembed.benchmarks.train.training import TrainingRun, record_stop, zoo_params_dir
 from smembed.benchmarks.train.zoo_keys import ZooKeys, resolve_zoo_keys
 
 
@@ -371,13 +371,12 @@ def write_config(s: Settings, run_dir: Path) -> None:
         "env_kwargs": s.env_kwargs,
         "hyperparams": s.hyperparams,
     }
-    with open(run_dir / "config.yml", "w") as f:
-        yaml.safe_dump(_yaml_safe(saved), f, sort_keys=False)
+    # each file whole or absent (a full disk leaves no 0-byte file; the error names it)
+    write_text_atomic(run_dir / "config.yml", yaml.safe_dump(_yaml_safe(saved), sort_keys=False))
     # rl-baselines3-zoo's layout, so that `python -m rl_zoo3.enjoy` loads the run with its kwargs.
     zoo_dir = zoo_params_dir(run_dir, s.config.env)
     zoo_dir.mkdir(exist_ok=True)
-    with open(zoo_dir / "config.yml", "w") as f:
-        yaml.safe_dump(_yaml_safe(s.saved_hyperparams), f)
+    write_text_atomic(zoo_dir / "config.yml", yaml.safe_dump(_yaml_safe(s.saved_hyperparams)))
     zoo_args = {
         **{k: v for k, v in asdict(s.config).items() if k != "hyperparams"},
         "algo": s.algo_label,
@@ -385,8 +384,9 @@ def write_config(s: Settings, run_dir: Path) -> None:
         "hyperparams": s.config.hyperparams or None,
         "n_timesteps": s.n_timesteps,
     }
-    with open(zoo_dir / "args.yml", "w") as f:
-        yaml.safe_dump(_yaml_safe(dict(sorted(zoo_args.items()))), f)
+    write_text_atomic(
+        zoo_dir / "args.yml", yaml.safe_dump(_yaml_safe(dict(sorted(zoo_args.items()))))
+    )
 
 
 def prepare(config: TrainConfig) -> TrainingRun:
@@ -408,8 +408,12 @@ def prepare(config: TrainConfig) -> TrainingRun:
     embedding_cb.setup(model)  # the eval env's spaces against the model's, before any folder
     # Only now, with everything valid, is the run folder made.
     run_dir = next_run_folder(s.config.log_folder, s.algo_label, s.config.env)
-    embedding_cb.set_log_path(run_dir)
-    write_config(s, run_dir)
+    try:
+        embedding_cb.set_log_path(run_dir)
+        write_config(s, run_dir)
+    except BaseException as e:  # a full disk, a signal: the folder says what happened
+        record_stop(run_dir, e, before="training started")
+        raise
     callbacks: list[Any] = [embedding_cb, *(cls(**kw) for cls, kw in s.zoo.callbacks)]
     if s.config.save_freq > 0:
         checkpoints = str(run_dir / "checkpoints")

@@ -11,14 +11,22 @@ why); a run that crashed saves no model, and a run in which no checkpoint could 
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shlex
 import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from smembed.benchmarks.common.io import StopOnSignal, save_atomic, write_status
+from smembed.benchmarks.common.io import (
+    STATUS_FILE,
+    Interrupted,
+    StopOnSignal,
+    save_atomic,
+    write_status,
+)
 from smembed.benchmarks.train.config import TrainConfig
 
 
@@ -52,39 +60,44 @@ class TrainingRun:
 
         A signal stops training at the next step (also a ``KeyboardInterrupt`` raised inside
         training, for scripts); further signals only say that it is stopping. Signals never
-        interrupt a save. A training error saves no model, records ``failed`` and is raised.
+        interrupt a save. A training error saves no model, records ``failed`` and is raised; so
+        does a model that cannot be saved (a full disk: the error names the file). A figure
+        that could not be written makes the run ``failed`` (exit code 1), with the model saved.
 
         Returns
         -------
         dict
             ``run_dir``, ``model_path``, ``csv_path``, ``tensorboard_log``, ``interrupted``,
-            ``status`` (``completed``, ``interrupted`` or ``failed``), ``exit_code`` (0, 128 +
-            the signal number, or 1 when no checkpoint could be measured), ``history`` (the
-            callback's rows), ``wall_time`` and ``embedding_time`` (seconds).
+            ``status`` (``completed``, ``interrupted`` or ``failed``), ``reason`` (what
+            ``status.yml`` says of a stopped or failed run, else None), ``exit_code`` (0, 128 +
+            the signal number, or 1 when no checkpoint could be measured or a figure was not
+            written), ``history`` (the callback's rows), ``wall_time`` and ``embedding_time``
+            (seconds).
         """
         from stable_baselines3.common.callbacks import CallbackList
 
         cfg, cb = self.config, self.embedding_callback
         if cfg.verbose:
             print(self._announcement())
-        write_status(self.run_dir, "running", pid=os.getpid())
         t0 = time.perf_counter()
         with StopOnSignal() as stop:
             try:
-                self.model.learn(
-                    self.n_timesteps,
-                    callback=CallbackList([*self.callbacks, stop.callback()]),
-                    progress_bar=cfg.progress,
-                    tb_log_name=self.tb_log_name,
-                )
-            except KeyboardInterrupt:
-                stop.request(signal.SIGINT)
+                write_status(self.run_dir, "running", pid=os.getpid())
+                try:
+                    self.model.learn(
+                        self.n_timesteps,
+                        callback=CallbackList([*self.callbacks, stop.callback()]),
+                        progress_bar=cfg.progress,
+                        tb_log_name=self.tb_log_name,
+                    )
+                except KeyboardInterrupt:
+                    stop.request(signal.SIGINT)
+                wall = time.perf_counter() - t0
+                self._save()
             except BaseException as e:
                 self._close()
-                write_status(self.run_dir, "failed", reason=f"{type(e).__name__}: {e}")
+                record_stop(self.run_dir, e)
                 raise
-            wall = time.perf_counter() - t0
-            self._save()
             self._close()
             status, exit_code, reason = self._outcome(stop.signum)
             write_status(self.run_dir, status, reason=reason, model=self.model_path.name)
@@ -100,6 +113,7 @@ class TrainingRun:
             "tensorboard_log": tb_dir,
             "interrupted": stop.signum is not None,
             "status": status,
+            "reason": reason,
             "exit_code": exit_code,
             "history": cb.history,
             "wall_time": wall,
@@ -132,15 +146,56 @@ class TrainingRun:
         if not cb.history or cb.n_failed == len(cb.history):
             first = next((r["warnings"] for r in cb.history if r["warnings"]), "no checkpoint ran")
             return "failed", 1, f"no checkpoint could be measured: {first}"
+        unwritten = self._figure_failures()
+        if unwritten:
+            step, error = unwritten[0]
+            more = f" (and {len(unwritten) - 1} more)" if len(unwritten) > 1 else ""
+            return "failed", 1, f"cannot write the figures of step {step}{more}: {error}"
         return "completed", 0, None
 
+    def _figure_failures(self) -> list[tuple[int, Any]]:
+        """``(step, error)`` of every checkpoint whose figures could not be written."""
+        writers = getattr(self.embedding_callback, "writers", [])
+        return [f for w in writers for f in getattr(w, "failed", [])]
+
     def _print_summary(self, wall: float, tb_dir: str | None) -> None:
+        """Print the closing lines: only files that exist are listed."""
         cfg, cb = self.config, self.embedding_callback
         share = 100 * cb.total_time / wall if wall > 0 else 0.0
         print(f"done in {wall:.1f} s, of which {cb.total_time:.1f} s ({share:.0f}%) embedding")
-        print(f"model:       {self.model_path}")
-        print(f"checkpoints: {cb.csv_path} ({len(cb.history)} rows)")
-        if cfg.figures:
-            print(f"figures:     {self.run_dir / 'figures'}")
-        if tb_dir:
-            print(f"tensorboard: tensorboard --logdir {cfg.tensorboard_log}")
+        if self.model_path.is_file():
+            print(f"model:       {self.model_path}")
+        if cb.csv_path is not None and Path(cb.csv_path).is_file():
+            print(f"checkpoints: {cb.csv_path} ({len(cb.history)} rows)")
+        figures = self.run_dir / "figures"
+        drawn = sorted(figures.glob("*.png")) if cfg.figures and figures.is_dir() else []
+        if drawn:
+            print(f"figures:     {figures} ({len(drawn)} files)")
+        elif cfg.figures:
+            print("figures:     none written")
+        if tb_dir and Path(tb_dir).is_dir():
+            print(f"tensorboard: tensorboard --logdir {shlex.quote(str(cfg.tensorboard_log))}")
+
+
+def _reason(error: BaseException) -> str:
+    """``status.yml``'s reason for a run that raised (a refused write names its file)."""
+    if isinstance(error, OSError) and error.filename:
+        return f"cannot write {error.filename}: {error.strerror or error}"
+    return f"{type(error).__name__}: {error}"
+
+
+def record_stop(run_dir: Path, error: BaseException, before: str | None = None) -> None:
+    """Write ``status.yml`` for a run that ``error`` ended (``interrupted`` or ``failed``).
+
+    A signal's :class:`Interrupted` gets a note saying where the record is. Best effort: on a
+    full disk the record itself may not fit, and the error that ended the run is what is said.
+    """
+    if isinstance(error, Interrupted):
+        status, reason = "interrupted", f"stopped by {error.name}"
+        if before:
+            reason += f" before {before}"
+        error.notes.append(f"{reason}; {run_dir / STATUS_FILE} records it")
+    else:
+        status, reason = "failed", _reason(error)
+    with contextlib.suppress(OSError):
+        write_status(run_dir, status, reason=reason)

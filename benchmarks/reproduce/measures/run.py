@@ -7,6 +7,7 @@ import hashlib
 import json
 import multiprocessing
 import pickle
+import signal
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -117,6 +118,11 @@ def _train(
     return list(recorder.rows)
 
 
+def _ignore_sigint() -> None:
+    """Ignore Ctrl-C in a training process (the group gets it; the parent stops the process)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _save(path: Path, run: list[dict[str, Any]]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     part = path.with_suffix(".tmp")
@@ -143,14 +149,22 @@ def collect(config: ReproduceConfig, cache: Path) -> list[dict[str, Any]]:
     missing = [i for i, p in enumerate(paths) if not p.exists()]
     if config.jobs > 1 and len(missing) > 1:
         ctx = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(config.jobs, mp_context=ctx) as pool:
+        with concurrent.futures.ProcessPoolExecutor(
+            config.jobs, mp_context=ctx, initializer=_ignore_sigint
+        ) as pool:
             futures = {
                 pool.submit(_train, tasks[i][2], tasks[i][1], tasks[i][3], budget): i
                 for i in missing
             }
-            done = concurrent.futures.as_completed(futures)
-            for future in config.progress_bar(done, "measures (training)", total=len(futures)):
-                _save(paths[futures[future]], future.result())
+            try:
+                done = concurrent.futures.as_completed(futures)
+                for future in config.progress_bar(done, "measures (training)", total=len(futures)):
+                    _save(paths[futures[future]], future.result())
+            except BaseException:  # a signal: the trainings in flight stop now, not at their end
+                pool.shutdown(wait=False, cancel_futures=True)
+                for child in multiprocessing.active_children():
+                    child.terminate()
+                raise
     else:
         for i in config.progress_bar(missing, desc="measures (training)"):
             _save(paths[i], _train(tasks[i][2], tasks[i][1], tasks[i][3], budget))

@@ -31,7 +31,11 @@ def _no_bar(board: Board, algo: str, geometry: bool) -> str:
     """Why a learner has no bar in a panel of ``iqm.png``."""
     if not geometry:  # a quality panel: no done run on the worlds of that quality
         return "not run on these worlds"
-    return "not ranked (too few runs)" if board.rows[algo]["n"] else "not run (skipped everywhere)"
+    if board.rows[algo]["n"]:
+        return "not ranked (too few runs)"
+    return (
+        "failed (see the leaderboard)" if algo in board.failed else "not run (skipped everywhere)"
+    )
 
 
 def _iqm_figure(folder: Path, board: Board) -> Path:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, REFERENCES, Suite
+from smembed.benchmarks.suite.formatting import first_errors
 from smembed.benchmarks.suite.scores import MIN_RUNS
 
 CRITERION = (
@@ -73,6 +74,8 @@ class Board:
     reps: int
     status: dict[str, dict[str, int]] = field(default_factory=dict)
     """Algorithm -> trials per status (done, skipped, failed)."""
+    failed: dict[str, str] = field(default_factory=dict)
+    """Algorithm -> the error of its first failed trial (learners with a failed trial)."""
     rows: dict[str, dict[str, Any]] = field(default_factory=dict)
     pairs: list[dict[str, Any]] = field(default_factory=list)
     worlds: list[dict[str, Any]] = field(default_factory=list)
@@ -146,7 +149,8 @@ def build(scores: list[dict[str, Any]], trials: dict[str, Any], suite: Suite, re
     status: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     for t in trials.values():
         status[t["algo"]][t.get("status", "")] += 1
-    return Board(suite, scores, experiments, learners, cells, band, refs, skipped, reps, status)
+    return Board(suite, scores, experiments, learners, cells, band, refs, skipped, reps, status,
+                 first_errors(trials))  # fmt: skip
 
 
 # -- aggregates ----------------------------------------------------------------------------------

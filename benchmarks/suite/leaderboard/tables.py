@@ -63,7 +63,7 @@ def leaderboard(board: Board) -> str:
             ranked,
             rank,
             *(_ci(*r[f"quality_{k}"]) for k in kinds),
-            _trials(board.status.get(algo, {})),
+            _trials(board.status.get(algo, {}), board.failed.get(algo) if r["n"] else None),
         ]
 
     body = []
@@ -72,6 +72,8 @@ def leaderboard(board: Board) -> str:
         ranked = ranked_on(board, a)
         rank = f"{r['mean_rank']:.2f}" if math.isfinite(r["mean_rank"]) else "-"
         why = "not ranked: too few runs" if r["n"] else "not run: skipped everywhere"
+        if not r["n"] and a in board.failed:
+            why = f"failed: {board.failed[a]}"
         body.append(line(a if r["ranked"] else f"{a} ({why})", a, ranked, rank))
     for ref in (RANDOM, ORACLE, BAND):
         if ref in board.rows:
@@ -125,9 +127,14 @@ def ranked_on(board: Board, algo: str, of: str = " of ", short: bool = False) ->
     return ", ".join(f"{d} {k}{of}{n}" for d, (k, n) in groups.items()) or "-"
 
 
-def _trials(status: dict[str, int]) -> str:
+def _trials(status: dict[str, int], error: str | None = None) -> str:
     done = f"{status.get('done', 0)} done"
-    return done + "".join(f", {status[k]} {k}" for k in ("skipped", "failed") if status.get(k))
+    why = f" ({error})" if error else ""
+    return done + "".join(
+        f", {status[k]} {k}" + (why if k == "failed" else "")
+        for k in ("skipped", "failed")
+        if status.get(k)
+    )
 
 
 def competence_rates(board: Board) -> str:
