@@ -112,7 +112,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = args.command
     scope: Any = contextlib.nullcontext()
     if command in STOPPABLE:
-        scope = StopOnSignal(raises=True, whole=command in WHOLE)
+        scope = StopOnSignal("stopping", "already stopping", raises=True, whole=command in WHOLE)
     try:
         with scope:
             return int(module.run(args) or 0)

@@ -124,7 +124,21 @@ def write_status(run_dir: Path, status: str, **fields: Any) -> None:
     import yaml
 
     record = {"status": status, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **fields}
-    write_text_atomic(run_dir / STATUS_FILE, yaml.safe_dump(_yaml_safe(record), sort_keys=False))
+    path = run_dir / STATUS_FILE
+    text = yaml.safe_dump(_yaml_safe(record), sort_keys=False)
+    try:
+        write_text_atomic(path, text)
+    except OSError as e:
+        if e.errno not in (errno.ENOSPC, errno.EDQUOT) or not path.is_file():
+            raise
+        # A full disk has no room for a second copy: the record is rewritten in place, in the
+        # room it holds already (a stale ``running`` would say the run is still going).
+        data = text.encode("utf-8")
+        with open(path, "r+b", buffering=0) as f:
+            if f.write(data) != len(data):
+                raise naming(OSError(errno.ENOSPC, "No space left on device"), path) from e
+            f.truncate(len(data))
+            os.fsync(f.fileno())
 
 
 def _yaml_safe(value: Any) -> Any:

@@ -113,7 +113,8 @@ def run_experiment(
     out = config.folder(name)
     # stopped as a whole (no further seed trains), into a folder that keeps its previous
     # results until these are all written (the module docstring)
-    with StopOnSignal(whole=True), replacing_outputs(out, keep=lambda n: n in KEPT):
+    stop = StopOnSignal("stopping", "already stopping; the previous results come back", whole=True)
+    with stop, replacing_outputs(out, keep=lambda n: n in KEPT):
         t0 = time.perf_counter()
         work_cls = getattr(module, "SHARED_WORK", None)
         if work_cls is None:

@@ -145,7 +145,7 @@ def report_after_run(folder: Path, reps: int = 2000) -> int | None:
     from smembed.benchmarks.common.signals import Interrupted, StopOnSignal
 
     try:
-        with StopOnSignal(raises=True):
+        with StopOnSignal("stopping", "already stopping", raises=True):
             _report(folder, reps)
     except Interrupted as e:
         command = shlex.join(["smembed", "suite", "report", str(folder)])

@@ -228,8 +228,10 @@ def _check_flags(config: RunConfig) -> None:
 
 def _check_storage(uri: str) -> None:
     """Raise :class:`SuiteError` unless ``--storage`` can be written (a local path) or reached."""
+    import pyarrow.fs as pafs
+
     fs, path = _storage(uri)
-    if type(fs).__name__ == "LocalFileSystem":
+    if isinstance(fs, pafs.LocalFileSystem):
         problem = writable_problem(path)
         if problem:
             raise SuiteError(

@@ -334,12 +334,11 @@ def _execute(
     before Ray is up starts no trial; one while Ray starts is acted on once it is up (it is
     then shut down).
     """
-    ray: Any = None
-    started = False
+    ray, started = connected if connected is not None else (None, False)
     ran: list[str] = []
     try:
-        if stop.signum is None:
-            ray, started = connected if connected is not None else _init_ray(config)
+        if ray is None and stop.signum is None:
+            ray, started = _init_ray(config)
             stop.install()  # again, in case Ray put its own (aborting) SIGTERM handler
         if stop.signum is None:  # a signal during ray.init: no trial starts
             ran = _loop(ray, config, todo, table, trials, prints, stop, result)

@@ -191,10 +191,9 @@ def record_stop(run_dir: Path, error: BaseException, before: str | None = None) 
     full disk the record itself may not fit, and the error that ended the run is what is said.
     """
     if isinstance(error, Interrupted):
-        status, reason = "interrupted", f"stopped by {error.name}"
-        if before:
-            reason += f" before {before}"
-        error.notes.append(f"{reason}; {run_dir / STATUS_FILE} records it")
+        when = f" before {before}" if before else ""
+        status, reason = "interrupted", f"stopped by {error.name}{when}"
+        error.notes.append(f"{when.strip() or 'while training'}: {run_dir / STATUS_FILE} says so")
     else:
         status, reason = "failed", _reason(error)
     with contextlib.suppress(OSError):

@@ -113,7 +113,7 @@ def test_train_on_a_full_disk_names_the_file_and_records_the_failure(disk, tmp_p
     assert done.returncode == 1, done.stderr[-3000:]
     last = _error_line(done)
     assert str(logs) in last, last  # the file that could not be written
-    assert status.get("status") != "running", status  # never a stale "running"
+    assert status.get("status") != "running", (status, last)  # never a stale "running"
     if status:
         assert status["status"] == "failed" and "cannot write" in status["reason"], status
 
@@ -126,6 +126,14 @@ def _synthetic_run(folder):
     return write_folder(folder, rows, trials)
 
 
+def _last_line(err):
+    """The one error line; besides it only the note on a folder from before fingerprints."""
+    lines = err.splitlines()
+    assert lines and all(ln.startswith("report: ") for ln in lines[:-1]), err
+    assert "Traceback" not in err
+    return lines[-1]
+
+
 def _tree(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
 
@@ -133,12 +141,13 @@ def _tree(folder):
 def test_report_on_a_full_disk_leaves_the_previous_report_whole(disk, tmp_path, capsys):
     folder = _synthetic_run(disk.path / "run")
     assert main(["suite", "report", str(folder), "--reps", "50"]) == 0
+    capsys.readouterr()  # the note that a folder from before fingerprints is taken as it is
     before = _tree(folder)
     for free in (0, 8 * 1024, 64 * 1024):
         disk.leave(free)
         assert main(["suite", "report", str(folder), "--reps", "50"]) == 1
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1 and err.startswith("smembed: error: cannot write "), err
+        err = _last_line(capsys.readouterr().err)
+        assert err.startswith("smembed: error: cannot write "), err
         assert "the report was not written (its previous files are as they were)" in err
         assert _tree(folder) == before  # no 0-byte scores.csv, no half figure, nothing new
         assert not (folder / ".previous").exists() and not (folder / ".lock").exists()
@@ -151,8 +160,8 @@ def test_read_only_output_is_one_line_for_run_report_and_train(disk, tmp_path, c
     before = _tree(folder)
     disk.read_only()
     assert main(["suite", "report", str(folder), "--reps", "50"]) == 1
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "Read-only file system (EROFS)" in err, err
+    err = _last_line(capsys.readouterr().err)
+    assert "Read-only file system (EROFS)" in err, err
     assert _tree(folder) == before
     out = disk.path / "new-run"
     assert main(["suite", "run", "--suite", str(TINY), "-o", str(out)]) == 2
@@ -204,6 +213,7 @@ def test_a_simulated_full_disk_during_a_report_leaves_the_previous_one(
 
     folder = _synthetic_run(tmp_path / "run")
     assert main(["suite", "report", str(folder), "--reps", "50"]) == 0
+    capsys.readouterr()  # the note that a folder from before fingerprints is taken as it is
     before = _tree(folder)
 
     def full(fig, path, **kwargs):  # half a PNG gets out, then the disk is full
@@ -212,9 +222,9 @@ def test_a_simulated_full_disk_during_a_report_leaves_the_previous_one(
 
     monkeypatch.setattr(figures, "save_figure", full)
     assert main(["suite", "report", str(folder), "--reps", "50"]) == 1
-    err = capsys.readouterr().err
+    err = _last_line(capsys.readouterr().err)
     assert err.startswith(f"smembed: error: cannot write {folder / 'iqm.png'}: No space left")
-    assert err.count("\n") == 1 and _tree(folder) == before
+    assert _tree(folder) == before
 
 
 def test_a_simulated_full_disk_while_appending_a_row_cuts_nothing(tmp_path):

@@ -172,7 +172,8 @@ def test_sigterm_while_ray_starts_leaves_no_ray_process(tmp_path):
     key, value = mark.split("=")
     argv = ["suite", "run", "--suite", str(TINY), "--experiments", "grid/l-room", "--algos",
             "lspi", "--seeds", "1", "-o", "run", "--no-report"]  # fmt: skip
-    proc = _start(argv, tmp_path, env={key: value})
+    # Ray's sockets live under TMPDIR, and a socket's path has at most 107 bytes
+    proc = _start(argv, tmp_path, env={key: value, "TMPDIR": "/tmp"})
 
     def ray_starting():
         return any(b"gcs_server" in cmd or b"raylet" in cmd for _, cmd in _marked(mark))

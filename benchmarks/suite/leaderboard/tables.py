@@ -94,7 +94,8 @@ def compact(board: Board) -> str:
     m = board.measures[0]
     order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][m][0]))
     body = [
-        [a, _ci(*board.rows[a][m]), f"{board.rows[a]['k']}/{board.rows[a]['n']}",
+        [a if board.rows[a]["n"] or a not in board.failed else f"{a} (failed: {board.failed[a]})",
+         _ci(*board.rows[a][m]), f"{board.rows[a]['k']}/{board.rows[a]['n']}",
          ranked_on(board, a, "/", short=True)]
         for a in order
     ]  # fmt: skip

@@ -388,3 +388,5 @@ def test_a_failed_learner_is_shown_failed_with_its_reason_in_the_competence_repo
     name = f"exploding (failed: {BOOM})"
     assert name in board and "not run: skipped everywhere" not in board[name], board
     assert board[name].rstrip().endswith("0 done, 5 failed |")
+    short = (folder / "leaderboard-readme.md").read_text()  # the README's form says it too
+    assert f"| {name} |" in short, short
