@@ -27,7 +27,7 @@ from typing import Any
 
 from smembed.benchmarks.common.io import FolderLock, naming
 from smembed.benchmarks.suite import fingerprint, integrity
-from smembed.benchmarks.suite.definition import SuiteError, load_suite
+from smembed.benchmarks.suite.definition import Suite, SuiteError, load_suite
 from smembed.benchmarks.suite.plan import RunConfig, _storage
 from smembed.benchmarks.suite.results import (
     DONE,
@@ -67,7 +67,7 @@ def prepare_folder(config: RunConfig) -> dict[str, dict[str, Any]]:
     return read_trials(out) if config.resume else {}
 
 
-def scale_of(suite: Any, quick: bool) -> float:
+def scale_of(suite: Suite, quick: bool) -> float:
     """Return a run's budget scale: the suite's ``quick.budget_scale`` with ``--quick``, else 1."""
     return float(suite.quick_budget_scale) if quick else 1.0
 
