@@ -99,25 +99,25 @@ def test_a_field_added_to_the_dataclasses_is_in_the_definition_without_a_change(
     exp = suite.experiments["grid/l-room"]
 
     @dataclasses.dataclass(frozen=True)
-    class Later(Experiment):
-        reading_margin: float = 0.05
+    class Later(Experiment):  # made-up names, of no field the dataclasses have or will have
+        made_up_margin: float = 0.05
 
     @dataclasses.dataclass(frozen=True)
-    class Levels:
-        competence: float = 0.9
+    class MadeUp:
+        threshold: float = 0.9
 
     @dataclasses.dataclass(frozen=True)
     class LaterSuite(Suite):
-        reading: Levels = dataclasses.field(default_factory=Levels)
+        made_up_rule: MadeUp = dataclasses.field(default_factory=MadeUp)
 
     later = Later(**{f.name: getattr(exp, f.name) for f in dataclasses.fields(exp)})
     new_suite = LaterSuite(**{f.name: getattr(suite, f.name) for f in dataclasses.fields(suite)})
     spec = fingerprint.spec_of(suite, "grid/l-room", "lspi", 0, 1.0)
     base = fingerprint.definition(suite, spec)
     grown = fingerprint.definition(new_suite, dataclasses.replace(spec, experiment=later))
-    assert set(grown) - set(base) == {f"{L_ROOM}.reading_margin", "reading.competence"}
+    assert set(grown) - set(base) == {f"{L_ROOM}.made_up_margin", "made_up_rule.threshold"}
     assert fingerprint.fingerprint(grown) != fingerprint.fingerprint(base)
-    assert fingerprint.difference(base, grown) == (f"{L_ROOM}.reading_margin", "<not set>", 0.05)
+    assert fingerprint.difference(base, grown) == (f"{L_ROOM}.made_up_margin", "<not set>", 0.05)
 
 
 # -- resume and report refuse a definition that differs ------------------------------------------
