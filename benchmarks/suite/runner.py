@@ -343,7 +343,7 @@ def _execute(
         if stop.signum is None:  # a signal during ray.init: no trial starts
             ran = _loop(ray, config, todo, table, trials, prints, stop, result)
     finally:
-        if started:
+        if started and ray is not None:
             ray.shutdown()
     if stop.signum is not None:
         result["signal"] = stop.signum
