@@ -74,8 +74,6 @@ class TrainingRun:
             written), ``history`` (the callback's rows), ``wall_time`` and ``embedding_time``
             (seconds).
         """
-        from stable_baselines3.common.callbacks import CallbackList
-
         cfg, cb = self.config, self.embedding_callback
         if cfg.verbose:
             print(self._announcement())
@@ -83,15 +81,7 @@ class TrainingRun:
         with StopOnSignal() as stop:
             try:
                 write_status(self.run_dir, "running", pid=os.getpid())
-                try:
-                    self.model.learn(
-                        self.n_timesteps,
-                        callback=CallbackList([*self.callbacks, stop.callback()]),
-                        progress_bar=cfg.progress,
-                        tb_log_name=self.tb_log_name,
-                    )
-                except KeyboardInterrupt:
-                    stop.request(signal.SIGINT)
+                self._learn(stop)
                 wall = time.perf_counter() - t0
                 self._save()
             except BaseException as e:
@@ -119,6 +109,20 @@ class TrainingRun:
             "wall_time": wall,
             "embedding_time": cb.total_time,
         }
+
+    def _learn(self, stop: StopOnSignal) -> None:
+        """Run ``model.learn`` until done or stopped (a ``KeyboardInterrupt`` in it is SIGINT)."""
+        from stable_baselines3.common.callbacks import CallbackList
+
+        try:
+            self.model.learn(
+                self.n_timesteps,
+                callback=CallbackList([*self.callbacks, stop.callback()]),
+                progress_bar=self.config.progress,
+                tb_log_name=self.tb_log_name,
+            )
+        except KeyboardInterrupt:
+            stop.request(signal.SIGINT)
 
     def _announcement(self) -> str:
         return (
