@@ -104,10 +104,21 @@ def fingerprint(fields: dict[str, Any]) -> str:
 
 
 def spec_of(suite: Suite, experiment: str, algo: str, seed: int, scale: float) -> TrialSpec:
-    """Return the trial (experiment, algo, seed) as the suite defines it (``scale``: quick's)."""
+    """Return the trial (experiment, algo, seed) as the suite defines it (``scale``: quick's).
+
+    The trial carries the suite's own value of every field the two dataclasses name alike
+    (``checkpoints``, and ``reading`` where the suite has it), so a setting added to both
+    reaches the trial, and its definition, with nothing changed here.
+    """
     budget = 1 if algo in REFERENCES else suite.budget(experiment, algo, scale)
     policies = suite.band if algo == BAND else 0
-    return TrialSpec(suite.experiments[experiment], algo, seed, budget, suite.checkpoints, policies)
+    named = {f.name for f in dataclasses.fields(suite)} - {"experiments"}
+    carried = {
+        f.name: getattr(suite, f.name) for f in dataclasses.fields(TrialSpec) if f.name in named
+    }
+    return TrialSpec(
+        suite.experiments[experiment], algo, seed, budget, policies=policies, **carried
+    )
 
 
 def read_definitions(folder: Path) -> dict[str, dict[str, Any]]:
