@@ -23,10 +23,10 @@ land on, and where geometry rises steeply with quality that landing point decide
 A run's geometry at a level is then read at exactly the level, in quality, from its embedded
 snapshots: a monotone cubic through them (:func:`read_curve`), which between the bracket's two
 ends follows the curve's bend (a straight line between the ends, :func:`interpolate`, reads a
-learner that jumps past a level in large updates higher on a convex curve). A learner whose quality jumps past a level in one update (PPO's rollout,
-LSPI's iteration) has no policy at the level; the bracket's width says how far the estimate
-reaches. A run that never reaches a level is censored there; one whose first snapshot is already
-at the level is read there.
+learner that jumps past a level in large updates higher on a convex curve). A learner whose
+quality jumps past a level in one update (PPO's rollout, LSPI's iteration) has no policy at the
+level; the bracket's width says how far the estimate reaches. A run that never reaches a level
+is censored there; one whose first snapshot is already at the level is read there.
 
 Limits, by construction: the first crossing is the first *seen* on the coarse grid and then
 refined: a run whose quality rises above a level and falls back between two coarse snapshots is
