@@ -22,6 +22,7 @@ from smembed.embedding.baselines import (
 from smembed.embedding.distances import DISTANCES, trajectory_distances
 from smembed.embedding.landmark import LandmarkMDS
 from smembed.embedding.mds import ClassicalMDS, classical_mds
+from smembed.embedding.nulls import PoseEchoPolicy
 from smembed.embedding.pipeline import (
     EmbeddingReport,
     embed_distances,
@@ -40,6 +41,7 @@ __all__ = [
     "EmbeddingReport",
     "LandmarkMDS",
     "Policy",
+    "PoseEchoPolicy",
     "ProcrustesResult",
     "RandomPolicy",
     "SensorimotorAdapter",
