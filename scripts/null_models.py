@@ -360,6 +360,9 @@ def measure_world(
         )
     for algo in untrained:
         extra = (extra_of or {}).get(algo, {})
+        skipped = folder / f"untrained-{algo}.skipped"  # holds why, e.g. a Box for DQN
+        if skipped.exists():
+            continue
         try:
             out[f"untrained {algo}"] = cache.one(
                 folder / f"untrained-{algo}.npz", measure_untrained,
@@ -368,6 +371,7 @@ def measure_world(
         except ValueError as e:  # the algorithm cannot act in this action space
             if "action space" not in str(e):
                 raise
+            skipped.write_text(f"{e}\n")
     return out
 
 
@@ -505,13 +509,15 @@ def _error(reference: npt.NDArray[np.float64], points: npt.NDArray[np.float64]) 
     return float(procrustes(reference, points).error)
 
 
-def candidates(record: dict[str, Any], layout: npt.NDArray[np.float64] | None) -> dict[str, float]:
+def candidates(record: dict[str, Any], layout: npt.NDArray[np.float64] | None) -> dict[str, Any]:
     """M0-M5 of DECLARED.md from one record (M2, M3, M5 only with a geodesic ``layout``).
 
     The embeddings are the suite's (2-D classical MDS of the DTW and of the graded matrix);
     M4 and M5 embed the reached starts' block of the DTW matrix alone, as ``error_reached``
     does, and count 1 for the starts not reached (and 1 in all when fewer than
-    ``n_components + 2`` starts reached the goal).
+    ``n_components + 2`` starts reached the goal). Besides: ``E_reached`` and ``E_reached_geo``,
+    that block's error alone against the true positions and the geodesic layout (None with
+    fewer reached starts), to tell M4's and M5's reach term from their geometry.
     """
     poses = np.asarray(record["starts"], dtype=float)
     reached = np.asarray(record["reached"], dtype=bool)
@@ -520,12 +526,16 @@ def candidates(record: dict[str, Any], layout: npt.NDArray[np.float64] | None) -
     c = float(reached.mean())
     enough = int(reached.sum()) >= N_COMPONENTS + 2
     sub = _mds(record["dtw"][np.ix_(reached, reached)]) if enough else None
-    out["M4"] = c * (1.0 if sub is None else _error(poses[reached], sub)) + (1 - c)
+    e_reached = None if sub is None else _error(poses[reached], sub)
+    out["M4"] = c * (1.0 if e_reached is None else e_reached) + (1 - c)
+    extra: dict[str, Any] = {"E_reached": e_reached}
     if layout is not None:
         out["M2"] = _error(layout, emb_dtw)
         out["M3"] = _error(layout, emb_graded)
-        out["M5"] = c * (1.0 if sub is None else _error(layout[reached], sub)) + (1 - c)
-    return {m: out[m] for m in CANDIDATES if m in out}
+        e_geo = None if sub is None else _error(layout[reached], sub)
+        out["M5"] = c * (1.0 if e_geo is None else e_geo) + (1 - c)
+        extra["E_reached_geo"] = e_geo
+    return {**{m: out[m] for m in CANDIDATES if m in out}, **extra}
 
 
 def rows_of(measured: list[Measured]) -> list[dict[str, Any]]:
@@ -582,7 +592,9 @@ def separation(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
     The knowers are the oracle and every learner checkpoint with success >= :data:`COMPETENCE`;
     the nulls the untrained learners and the pose echoes. ``margin`` is best null minus worst
-    knower (> 0: every knower below every null).
+    knower (> 0: every knower below every null). For M4 and M5, ``reached_*`` compare the
+    reached starts' geometry alone (``E_reached``, ``E_reached_geo``) of the knowers with that
+    of the nulls that reached at least ``n_components + 2`` starts (None: no null did).
     """
     out = []
     for (world, seed), group in _groups(rows, ("world", "seed")).items():
@@ -608,9 +620,34 @@ def separation(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                         r["coverage"] * r["n_starts"] >= N_COMPONENTS + 2 for r in nulls
                     ),
                     "n_nulls": len(nulls),
+                    **_reached_geometry(m, knowers, nulls),
                 }
             )  # fmt: skip
     return out
+
+
+#: The reached starts' own error behind M4 and M5.
+REACHED_KEY = {"M4": "E_reached", "M5": "E_reached_geo"}
+
+
+def _reached_geometry(
+    m: str, knowers: list[dict[str, Any]], nulls: list[dict[str, Any]]
+) -> dict[str, Any]:
+    """Compare M4's or M5's reached-starts error alone: worst knower against the best null."""
+    key = REACHED_KEY.get(m)
+    if key is None:
+        return {}
+    reaching = [r for r in nulls if r.get(key) is not None]
+    worst = max(r[key] for r in knowers if r.get(key) is not None)
+    if not reaching:
+        return {"reached_worst_knower": worst, "reached_best_null": None, "reached_held": None}
+    best = min(reaching, key=lambda r: r[key])
+    return {
+        "reached_worst_knower": worst,
+        "reached_best_null": best[key],
+        "reached_best_null_is": _who(best),
+        "reached_held": best[key] > worst,
+    }
 
 
 def verdict(rows: list[dict[str, Any]], per_seed: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -626,7 +663,9 @@ def verdict(rows: list[dict[str, Any]], per_seed: list[dict[str, Any]]) -> list[
         rho, n = spearman([r["success_rate"] for r in failing], [r[m] for r in failing])
         held = sum(g["held"] for g in group)
         margin = min(g["margin"] for g in group)
-        by_construction = m in BY_CONSTRUCTION and all(g["nulls_reaching"] == 0 for g in group)
+        constructed = sum(bool(g["held"]) and g["nulls_reaching"] == 0 for g in group)
+        by_construction = m in BY_CONSTRUCTION and held > 0 and constructed == held
+        tested = [g["reached_held"] for g in group if g.get("reached_held") is not None]
         out.append(
             {
                 "world": world, "candidate": m, "measure": CANDIDATES[m],
@@ -636,6 +675,9 @@ def verdict(rows: list[dict[str, Any]], per_seed: list[dict[str, Any]]) -> list[
                 "criterion2_held": rho is not None and rho <= RHO_MAX,
                 "passes": held == len(group) and rho is not None and rho <= RHO_MAX,
                 "by_construction": by_construction,
+                "seeds_held_by_construction": constructed if m in BY_CONSTRUCTION else None,
+                "reached_alone_held": sum(tested) if m in BY_CONSTRUCTION else None,
+                "reached_alone_seeds": len(tested) if m in BY_CONSTRUCTION else None,
             }
         )  # fmt: skip
     return out
@@ -695,19 +737,27 @@ def _f(x: Any, digits: int = 3) -> str:
     return "-" if x is None else f"{x:.{digits}f}"
 
 
+def _of(k: int | None, n: int | None) -> str:
+    return "-" if k is None or n is None else f"{k}/{n}"
+
+
 def _verdict_section(verdicts: list[dict[str, Any]], rows: list[dict[str, Any]]) -> str:
     from smembed.benchmarks.common.tables import markdown_table
 
     table = markdown_table(
         ["candidate", "measure", "maze", "criterion 1: seeds held",
          "margin: best null - worst knower (min; max over seeds)",
-         "criterion 2: Spearman rho (failing checkpoints)", "credits knowledge"],
+         "criterion 2: Spearman rho (failing checkpoints)", "credits knowledge",
+         "M4/M5: seeds held only by construction",
+         "M4/M5: reached starts alone, knowers below reaching nulls (seeds)"],
         [
             [v["candidate"], v["measure"], v["world"], f"{v['criterion1_held']}/{v['n_seeds']}",
              f"{_f(v['margin_min'])}; {_f(v['margin_max'])}",
              f"{_f(v['criterion2_rho'], 2)} (n = {v['criterion2_n']})",
              ("yes" if v["passes"] else "no")
-             + (" (by construction: no null reaches the goal)" if v["by_construction"] else "")]
+             + (" (by construction: no null reaches the goal)" if v["by_construction"] else ""),
+             _of(v["seeds_held_by_construction"], v["criterion1_held"]),
+             _of(v["reached_alone_held"], v["reached_alone_seeds"])]
             for v in sorted(verdicts, key=lambda v: (v["candidate"], v["world"]))
         ],
     )  # fmt: skip
@@ -727,6 +777,35 @@ def _verdict_section(verdicts: list[dict[str, Any]], rows: list[dict[str, Any]])
         f"**Winner** (the first of {', '.join(WINNER_ORDER)} that passes on every maze, not by "
         f"construction): **{overall or 'none'}**. First passing candidate per maze: {said}.",
     ]
+    for v in verdicts:
+        if v["candidate"] in BY_CONSTRUCTION and v["passes"]:
+            lines += [
+                "",
+                f"{v['candidate']} passes on {v['world']}, but its criterion 1 held only by "
+                f"construction (no null reached the goal from {N_COMPONENTS + 2} starts or more) "
+                "in "
+                f"{_of(v['seeds_held_by_construction'], v['criterion1_held'])} of the seeds where "
+                "it held; on the reached starts alone (the error behind its reach term), the "
+                "oracle and the competent learners were below every null that reached the goal in "
+                f"{_of(v['reached_alone_held'], v['reached_alone_seeds'])} of the seeds that had "
+                "such a null.",
+            ]
+    if overall in BY_CONSTRUCTION:
+        mine = [v for v in verdicts if v["candidate"] == overall]
+        tested = sum(v["reached_alone_seeds"] for v in mine)
+        failed = tested - sum(v["reached_alone_held"] for v in mine)
+        lines += [
+            "",
+            f"So {overall} credits knowledge as DECLARED.md's criterion reads it, "
+            + (
+                "and the reached starts' geometry alone separates too."
+                if not failed
+                else f"but through its reach term: in {failed}/{tested} maze-seeds with a null "
+                "that reaches the goal, that null's error over the starts it reaches is at or "
+                "below the worst knower's. It supports no claim about geometry beyond "
+                '"reaches the goal" (DECLARED.md).'
+            ),
+        ]
     if overall is None:
         lines += [
             "",
@@ -908,6 +987,16 @@ def _checks_section(rows: list[dict[str, Any]]) -> str:
                 if null:
                     diffs.append(max(abs(r[m] - null[0][m]) for m in ("M0", "M1")))
     same = f"{max(diffs):.2g} (over {len(diffs)} runs)" if diffs else "- (no run trained)"
+    twins: dict[tuple[str, str, str], list[bool]] = {}
+    for (world, _), group in _groups(rows, ("world", "seed")).items():
+        nulls = [r for r in group if r["kind"] in NULL_KINDS]
+        for i, a in enumerate(nulls):
+            for b in nulls[i + 1 :]:
+                equal = all(a[m] == b[m] for m in ("M0", "M1", "success_rate"))
+                twins.setdefault((world, _who(a), _who(b)), []).append(equal)
+    alike = [
+        f"{a} = {b} on {w} ({sum(v)}/{len(v)} seeds)" for (w, a, b), v in twins.items() if any(v)
+    ]
     return "\n".join(
         [
             "## Checks",
@@ -916,6 +1005,10 @@ def _checks_section(rows: list[dict[str, Any]]) -> str:
             f"`procrustes_error` and `graded_error`: largest difference {gap:.2g}.",
             f"- Checkpoint 0 of each training run against the same learner built and measured "
             f"without training (the untrained null): largest difference in M0 or M1 {same}.",
+            "- Null models that measured exactly alike (the same M0, M1 and success: the same "
+            "network, built from the same seed with the same layers): "
+            + ("; ".join(alike) if alike else "none")
+            + ".",
         ]
     )
 
