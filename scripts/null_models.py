@@ -75,6 +75,9 @@ CANDIDATES = {
 WINNER_ORDER = ("M2", "M3", "M4", "M5")
 BY_CONSTRUCTION = ("M4", "M5")
 NULL_KINDS = ("untrained", "echo")
+#: PPO's Medium entry (100k) ended at coverage 0.82 in issue 33's run; with 300k, seed 0 first
+#: reached success 1.0 at 120k (chosen on success alone). SAC keeps its entry's 100k.
+MEDIUM_PPO = {"medium:ppo": 300_000}
 
 
 @dataclass
@@ -90,7 +93,7 @@ class Config:
     """Per maze, the learners trained with checkpoints."""
     untrained: tuple[str, ...] = ("ppo", "a2c", "sac", "td3")
     """The learners whose freshly built model is a null model on the mazes."""
-    budgets: dict[str, int] = field(default_factory=dict)
+    budgets: dict[str, int] = field(default_factory=lambda: dict(MEDIUM_PPO))
     """``maze:algo`` -> timesteps, instead of the hyperparameter entry's ``n_timesteps``."""
     echo_draws: int = 3
     n_checkpoints: int = 10
@@ -1072,7 +1075,23 @@ NOTES = """## How DECLARED.md was read
   (a null inside the band, or above it, is at least as good as some optimal policy).
 - The budgets are the hyperparameter entries' `n_timesteps` unless the command gives
   `--budget maze:algo:N`; they were chosen on the learners' success alone, never on a null's or
-  a candidate's number."""
+  a candidate's number.
+- DECLARED.md counts each learner's untrained policy as a null of its own; built from the same
+  seed with the same layers, some are the same network (the Checks list them), so the nulls
+  per seed are fewer distinct policies than their count.
+
+## What the suite would need for each candidate
+
+- M4 is `coverage * error_reached + (1 - coverage)` from two columns every report already
+  carries (`EmbeddingReport.measures`: `coverage`, `error_reached`; only the threshold differs:
+  `error_reached` needs 3 reached starts, M4 counts fewer than 4 as 1): no env support and no
+  extra cost per checkpoint. M5 is the same with the reached block's Procrustes against the
+  geodesic layout.
+- M2, M3 and M5 need a geodesic layout of every experiment's starts: on the mazes
+  `geodesic_reference` (Isomap over the starts and a 0.1 m grid of free positions), once per
+  experiment and seed, not per checkpoint; per checkpoint one more Procrustes fit of an
+  embedding the measurement already has. Worlds without walls have no layout to add (it is the
+  true positions)."""
 
 
 def readme(config: Config, rows: list[dict[str, Any]], per_seed: list[dict[str, Any]],
@@ -1187,7 +1206,8 @@ def _parse(argv: list[str] | None = None) -> tuple[Config, bool]:
         default=[f"{m}={','.join(a)}" for m, a in d.learners.items()],
     )
     p.add_argument("--untrained", nargs="*", default=list(d.untrained))
-    p.add_argument("--budget", nargs="*", default=[], metavar="MAZE:ALGO:N")
+    given = [f"{k}:{v}" for k, v in d.budgets.items()]
+    p.add_argument("--budget", nargs="*", default=given, metavar="MAZE:ALGO:N")
     p.add_argument("--echo-draws", type=int, default=d.echo_draws)
     p.add_argument("--checkpoints", type=int, default=d.n_checkpoints)
     p.add_argument("--band", type=int, default=d.band)
