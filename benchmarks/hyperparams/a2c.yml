@@ -16,6 +16,13 @@ RovingEye-v0:
   gamma: 0.9
   ent_coef: 0.01
   policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=PooledEyeExtractor)"
+# RovingEyeBallistic-v0: PPO's 16 envs, pooled eye and initial spread (ppo.yml); tuned for v3 (results/tuning-eye/README.md).
+RovingEyeBallistic-v0:
+  n_timesteps: 50000
+  policy: MlpPolicy
+  n_envs: 16
+  n_steps: 8
+  policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-2, features_extractor_class=PooledEyeExtractor, features_extractor_kwargs=dict(pool=4))"
 # SensorimotorPointMaze-* (the maze extra): the env's goal-conditioned Dict observation, hence
 # MultiInputPolicy; 4 envs as PPO's maze entry, the rest A2C's defaults but for the entropy bonus.
 SensorimotorPointMaze-UMaze-v3: &a2c-maze

@@ -30,7 +30,10 @@ DEFAULT_SUITE = _newest_shipped()
 #: Reference policies measured on every experiment: the random walk (the scale's 0), the
 #: oracle, and (suites with a ``band``) the optimal policies with random tie-breaks.
 RANDOM, ORACLE, BAND = "random", "oracle", "optimal"
-REFERENCES = (RANDOM, ORACLE, BAND)
+#: The pose echo (:class:`smembed.embedding.nulls.PoseEchoPolicy`): a null model a levels-format
+#: suite measures on every experiment and seed, beside each learner's untrained policy.
+ECHO = "echo"
+REFERENCES = (RANDOM, ORACLE, BAND, ECHO)
 #: Quality columns an experiment may score policies by. ``normalized_score`` is computed at
 #: report time: ``(mean_score - random) / (oracle - random)`` on the same experiment and seed.
 QUALITIES = ("optimality", "mean_score", "success_rate", "normalized_score")
@@ -166,7 +169,8 @@ class Suite:
     @property
     def references(self) -> tuple[str, ...]:
         """The reference policies a run measures on every experiment and seed."""
-        return (RANDOM, ORACLE, BAND) if self.band else (RANDOM, ORACLE)
+        refs = (RANDOM, ORACLE, BAND) if self.band else (RANDOM, ORACLE)
+        return (*refs, ECHO) if self.levels_format else refs
 
     @property
     def tag(self) -> str:

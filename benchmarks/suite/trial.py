@@ -35,6 +35,7 @@ import numpy.typing as npt
 
 from smembed.benchmarks.suite.definition import (
     BAND,
+    ECHO,
     NORMALIZED,
     ORACLE,
     RANDOM,
@@ -177,7 +178,7 @@ def _dispatch(spec: TrialSpec, tagged: Emit) -> float:
         raise TrialSkipped(reason)
     if spec.algo == BAND:
         return _band(spec, tagged)
-    if spec.algo in (RANDOM, ORACLE):
+    if spec.algo in (RANDOM, ORACLE, ECHO):
         return _reference(spec, tagged)
     return _learner(spec, tagged)
 
@@ -191,7 +192,7 @@ def _callback(eval_env: Any, spec: TrialSpec, starts: Any, eval_freq: int = 1) -
 
 
 def _reference_policy(env: Any, algo: str, seed: int) -> tuple[Any, Any]:
-    """Return the random walk or the oracle on this env's kind, and the env it acts in."""
+    """Return the random walk, the pose echo or the oracle on this env's kind, and its env."""
     from smembed import envs
     from smembed.agents.scripted import (
         HandCodedOraclePolicy,
@@ -202,6 +203,10 @@ def _reference_policy(env: Any, algo: str, seed: int) -> tuple[Any, Any]:
 
     if algo == RANDOM:
         return RandomPolicy(env.action_space, seed=seed), env
+    if algo == ECHO:  # a null model: it sees what the learners see (issue 33)
+        from smembed.embedding.nulls import PoseEchoPolicy
+
+        return PoseEchoPolicy(env.observation_space, env.action_space, seed=seed), env
     if isinstance(env.unwrapped, envs.GridWorldEnv):
         return ShortestPathOraclePolicy(env), envs.PoseObservation(env)
     if isinstance(env.unwrapped, envs.RovingEyeEnv):
