@@ -237,3 +237,38 @@ def test_an_eye_trial_normalises_with_the_references_own_scores():
     run_trial(TrialSpec(exp, "ppo", 1, 600, 2, 0, suite.reading), rows.append)
     assert rows and all(r["ref_random_score"] == refs["random"][0]["mean_score"] for r in rows)
     assert all(r["ref_oracle_score"] == refs["oracle"][0]["mean_score"] for r in rows)
+
+
+# -- the pose echo: a null-model reference trial of a levels-format suite (issue 33) -------------
+def test_a_levels_suite_measures_the_pose_echo_and_an_older_one_does_not():
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE, ECHO, load_suite
+    from smembed.benchmarks.suite.plan import RunConfig, plan
+
+    v3 = load_suite(TINY_V3)
+    v2 = load_suite(DEFAULT_SUITE.with_name("geometry-v2.yml"))
+    assert v3.levels_format and not v2.levels_format
+    algos = lambda suite: {s.algo for s in plan(RunConfig(suite=suite, seeds=1))}  # noqa: E731
+    assert ECHO in algos(v3) and ECHO not in algos(v2)
+
+
+def test_an_echo_trial_acts_on_the_learners_observation_and_differs_by_seed():
+    from smembed.benchmarks.suite.definition import ECHO, load_suite
+    from smembed.benchmarks.suite.trial import TrialSpec, run_trial
+
+    suite = load_suite(TINY_V3)
+    exp = suite.experiments["grid/zigzag"]
+    runs = []
+    for seed in (0, 1):
+        rows = []
+        assert (
+            run_trial(TrialSpec(exp, ECHO, seed, 1, 2, 0, suite.reading), rows.append)["status"]
+            == "done"
+        )
+        assert len(rows) == 1 and rows[0]["algo"] == ECHO  # one draw a seed, no fresh starts
+        runs.append(rows[0])
+    assert all(0.0 <= r["graded_error"] <= 1.0 for r in runs)
+    # another seed, another map (and other starts are not drawn: the grid uses every cell)
+    assert runs[0]["graded_error"] != runs[1]["graded_error"]
+    done = {r["trial"]: {"status": "done"} for r in runs}
+    reads = level_table(runs, done, suite)
+    assert [r["algo"] for r in reads] == [ECHO, ECHO]  # read as a reference: its final policy
