@@ -98,7 +98,8 @@ experiments:
     competence: 0.9
     levels: {full: 0.95}
     # 100k steps (v2: 16k): in tuning (2 seeds a learner, results/tuning-eye/) DQN, QR-DQN,
-    # PPO and TRPO first reached 0.9 at 40-90k; A2C in 1 of 2 seeds (seed 1 ended at 0.86).
+    # PPO and TRPO first reached 0.9 at 40-90k; A2C with learning rate 1e-3 in 2 of 2 (7 of 10
+    # over all its china-16 variants: expect some seeds to fail).
     budget: {value: 100000, policy: 100000}
     hyperparams:
       a2c: {learning_rate: 0.001}
@@ -112,7 +113,8 @@ experiments:
     quality: normalized_score
     competence: 0.9
     levels: {full: 0.95}
-    # PPO and TRPO first at 0.9 at 30-90k in tuning; A2C in 3 of 4 seeds with these settings.
+    # PPO and TRPO first at 0.9 at 30-90k in tuning; A2C with these settings in 3 of 4 seeds
+    # (over two poolings of the eye; 5 of 12 over all its continuous variants).
     budget: {policy: 100000}
     hyperparams:
       a2c: {normalize_advantage: true, ent_coef: 0.0}
@@ -127,7 +129,9 @@ experiments:
     quality: normalized_score
     competence: 0.9
     levels: {full: 0.95}
-    # PPO first at 0.9 at 17k, TRPO at 25k in tuning; A2C at 70k in 1 of 2 seeds, hence its 100k.
+    # PPO first at 0.9 at 17k, TRPO at 25k (both seeds by 30k; tuned at 100k) in tuning; A2C at
+    # 70k in 1 of 2 seeds, hence its 100k. Normalised score 0.9 here is an average miss of about
+    # 13 px (2.7 goal radii): success stayed at 0.02-0.40 (results/tuning-eye/README.md).
     budget: {policy: 50000, a2c: 100000}
     hyperparams:
       a2c: {learning_rate: 0.001}
