@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -53,11 +54,15 @@ _TOP_KEYS = {
     "experiments",
     "reading",
     "margin",
+    "learners",
 }
 _QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
 _BAND_KEYS = {"policies"}
 _READING_KEYS = {"levels", "primary", "snapshots", "coarse"}
 _MARGIN_KEYS = {"floor", "fresh_starts"}
+_LEARNER_KEYS = {"class", "family", "budget"}
+#: What a learner's name in the tables may be (a suite file's ``learners``, ``suite add --name``).
+LEARNER_NAME = re.compile(r"[a-z][a-z0-9_.+-]*\Z")
 _EXPERIMENT_KEYS = {
     "description",
     "env",
@@ -152,6 +157,9 @@ class Suite:
     """Optimal policies with random tie-breaks per experiment and seed (0: no band)."""
     reading: Reading | None = None
     """Suites of the levels format (geometry-v3): how runs are read; None before."""
+    learners: dict[str, str] = field(default_factory=dict)
+    """Plug-in learners by their name in the tables -> the class each is built from
+    (``package.module:ClassName``; the file's ``learners``)."""
 
     @property
     def levels_format(self) -> bool:
@@ -227,11 +235,13 @@ def _hint(name: str, options: Any) -> str:
     return f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
 
 
-def _check_keys(table: Any, allowed: set[str], where: str) -> dict[str, Any]:
+def _check_keys(table: Any, allowed: set[str], where: str, fold: bool = False) -> dict[str, Any]:
+    """Return ``table`` if it is a mapping whose keys are all ``allowed`` (case-blind: ``fold``)."""
     if not isinstance(table, dict):
         raise SuiteError(f"{where} must be a mapping; got {type(table).__name__}.")
+    known = {str(a).lower() for a in allowed} if fold else allowed
     for key in table:
-        if key not in allowed:
+        if (str(key).lower() if fold else key) not in known:
             raise SuiteError(
                 f"{where} has an unknown key {key!r}; valid keys: {', '.join(sorted(allowed))}."
                 f"{_hint(key, allowed)}"
@@ -293,7 +303,7 @@ def _experiment(eid: str, raw: Any, budget_keys: set[str], where: str) -> Experi
     quality = t["quality"]
     if quality not in QUALITIES:
         raise SuiteError(f"{where}.quality must be one of {QUALITIES}; got {quality!r}.")
-    budget = _check_keys(t["budget"], budget_keys | {DEFAULT_FAMILY}, f"{where}.budget")
+    budget = _check_keys(t["budget"], budget_keys | {DEFAULT_FAMILY}, f"{where}.budget", fold=True)
     budget = {k.lower(): _int(v, f"{where}.budget.{k}", 1) for k, v in budget.items()}
     hyper = t.get("hyperparams") or {}
     if not isinstance(hyper, dict) or not all(isinstance(v, dict) for v in hyper.values()):
@@ -314,6 +324,55 @@ def _experiment(eid: str, raw: Any, budget_keys: set[str], where: str) -> Experi
         competence=_competence(t, quality, where),
         levels=_levels(t["levels"], quality, where) if t.get("levels") is not None else {},
     )
+
+
+def _learners(raw: Any, families: set[str], where: str) -> dict[str, dict[str, Any]]:
+    """Check a ``learners`` mapping: name -> ``class``, optional ``family`` and ``budget``."""
+    out: dict[str, dict[str, Any]] = {}
+    names = set(raw) if isinstance(raw, dict) else set()
+    for name, entry in _check_keys(raw or {}, names, f"{where}: learners").items():
+        w = f"{where}: learners.{name}"
+        if not isinstance(name, str) or not LEARNER_NAME.match(name):
+            raise SuiteError(
+                f"{where}: learners: a learner's name must be lower case letters, digits and "
+                f"'_.+-', starting with a letter (it is its key in the tables); got {name!r}."
+            )
+        if name in REFERENCES or name in families or name == DEFAULT_FAMILY:
+            what = "a reference" if name in REFERENCES else "a budget family"
+            raise SuiteError(f"{w}: {name!r} is {what}; choose another name.")
+        e = _check_keys(entry, _LEARNER_KEYS, w)
+        cls = e.get("class")
+        if not isinstance(cls, str) or cls.count(":") != 1 or not all(cls.split(":")):
+            raise SuiteError(f"{w}.class must be 'package.module:ClassName'; got {cls!r}.")
+        family = e.get("family")
+        if family is not None and family not in families | {DEFAULT_FAMILY}:
+            valid = ", ".join(sorted(families | {DEFAULT_FAMILY}))
+            raise SuiteError(
+                f"{w}.family must be a family of the file ({valid}); got {family!r}."
+                f"{_hint(str(family), families)}"
+            )
+        budget = _int(e["budget"], f"{w}.budget", 1) if e.get("budget") is not None else None
+        out[name] = {"class": cls, "family": family, "budget": budget}
+    return out
+
+
+def _with_learners(exp: Experiment, learners: dict[str, dict[str, Any]]) -> Experiment:
+    """Return ``exp`` with each learner's entries under its name.
+
+    Its budget: the experiment's key for its name, else for its class, else the learner's
+    ``budget`` (else its family's, as any algorithm's). Its hyperparameters and skip: those
+    for its name, else for its class.
+    """
+    budget, hyper, skip = dict(exp.budget), dict(exp.hyperparams), dict(exp.skip)
+    for name, entry in learners.items():
+        cls = entry["class"].lower()
+        own = budget.get(name, budget.get(cls, entry["budget"]))
+        if own is not None:
+            budget[name] = own
+        for table in (hyper, skip):
+            if name not in table and cls in table:
+                table[name] = table[cls]
+    return replace(exp, budget=budget, hyperparams=hyper, skip=skip)
 
 
 def _families(fam_raw: dict[str, Any], where: str) -> dict[str, str]:
@@ -423,14 +482,22 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         raise SuiteError(f"{where}: experiments must be a non-empty mapping of id -> experiment.")
     quick = _check_keys(t.get("quick") or {}, _QUICK_KEYS, f"{where}: quick")
     algorithms = _names(t.get("algorithms", ["lspi", "ppo"]), f"{where}: algorithms")
-    # budget keys: a family, or an algorithm the file names (its own key wins)
-    named = {*families, *(a.lower() for a in algorithms)}
+    learners = _learners(t.get("learners"), set(fam_raw), where)
+    # budget keys: a family, or an algorithm the file names (its own key wins), as it spells
+    # them (compared case-blind: a plug-in's class keeps its capitals)
+    named = {*(a for members in fam_raw.values() for a in members), *algorithms, *learners,
+             *(e["class"] for e in learners.values())}  # fmt: skip
     if isinstance(quick.get("algorithms"), list):
-        named |= {str(a).lower() for a in quick["algorithms"]}
+        named |= {str(a) for a in quick["algorithms"]}
     experiments = {
         str(eid): _experiment(str(eid), e, set(fam_raw) | named, f"{where}: experiments[{eid!r}]")
         for eid, e in exps_raw.items()
     }
+    experiments = {k: _with_learners(e, learners) for k, e in experiments.items()}
+    for name, entry in learners.items():
+        family = entry["family"] or families.get(entry["class"].lower())
+        if family:
+            families[name] = family
     reading = _reading(t, where)
     if reading is not None:
         experiments = {k: _with_levels(e, reading, where) for k, e in experiments.items()}
@@ -467,6 +534,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         description=str(t.get("description", "")),
         band=n_band,
         reading=reading,
+        learners={name: entry["class"] for name, entry in learners.items()},
     )
 
 
@@ -512,10 +580,12 @@ def describe(suite: Suite) -> str:
         starts = "all" if e.starts is None else str(e.starts)
         quality = e.quality if e.competence is None else f"{e.quality} >= {e.competence:g}"
         rows.append([e.id, e.env, kw, starts, quality, budget, skip])
+    plugins = suite.learners.items()
     head = (
         f"{suite.tag} ({suite.path})\n"
         f"learners: {', '.join(suite.algorithms)}; references: {', '.join(suite.references)}"
         + (f" ({suite.band} optimal policies per experiment and seed)" if suite.band else "")
+        + "".join(f"\nplug-in {n}: {c} (family {suite.family(n)})" for n, c in plugins)
         + "\n"
         f"seeds: {suite.seeds}; checkpoints: {suite.checkpoints} + start + end; "
         f"measures: {', '.join(suite.measures)}\n"

@@ -40,13 +40,14 @@ COLUMN = "definition"
 SUITE_OUT = frozenset(
     {"name", "version", "description", "path", "seeds", "algorithms", "families",
      "experiments", "quick_experiments", "quick_algorithms", "quick_seeds",
-     "quick_budget_scale"}
+     "quick_budget_scale", "learners"}
 )  # fmt: skip
 #: Experiment fields that change no result: its id (part of the trial's key) and its text.
 EXPERIMENT_OUT = frozenset({"id", "description"})
 #: Trial fields that are its key (the experiment's fields are listed apart; the budget is
-#: the experiment's ``budget`` entry).
-SPEC_OUT = frozenset({"experiment", "algo", "seed", "budget"})
+#: the experiment's ``budget`` entry); a plug-in's class (``learner``, the suite's
+#: ``learners``) is ``trial.learner`` where it is set, so other trials' definitions lack it.
+SPEC_OUT = frozenset({"experiment", "algo", "seed", "budget", "learner"})
 #: Experiment fields keyed by algorithm or family: a trial's definition holds its own entry.
 PER_ALGORITHM = frozenset({"budget", "hyperparams", "skip"})
 
@@ -94,6 +95,8 @@ def definition(suite: Suite, spec: TrialSpec) -> dict[str, Any]:
     for f in dataclasses.fields(spec):
         if f.name not in SPEC_OUT:
             _put(out, f"trial.{f.name}", getattr(spec, f.name))
+    if spec.learner:
+        out["trial.learner"] = spec.learner
     return out
 
 
@@ -116,9 +119,11 @@ def spec_of(suite: Suite, experiment: str, algo: str, seed: int, scale: float) -
     carried = {
         f.name: getattr(suite, f.name) for f in dataclasses.fields(TrialSpec) if f.name in named
     }
+    learner = suite.learners.get(algo)
     return TrialSpec(
-        suite.experiments[experiment], algo, seed, budget, policies=policies, **carried
-    )
+        suite.experiments[experiment], algo, seed, budget, policies=policies, learner=learner,
+        **carried,
+    )  # fmt: skip
 
 
 def read_definitions(folder: Path) -> dict[str, dict[str, Any]]:

@@ -45,6 +45,10 @@ class RunConfig:
     (``s3://bucket/run``, ``gs://...``, a local path), as Ray's storage; None: only ``output``."""
     progress: bool = True
     command: str = ""
+    """The command that makes the folder (``run.json``'s ``command``; default: this run's)."""
+    invocation: str = ""
+    """The command as given this time, for ``run.json``'s invocations (default: ``command``,
+    with ``--resume`` when resuming)."""
     specs: list[TrialSpec] = field(default_factory=list)
 
 
@@ -68,7 +72,7 @@ def plan(config: RunConfig) -> list[TrialSpec]:
         if a in REFERENCES:
             raise SuiteError(f"{where}: {a!r} is a reference, always run; name learners only.")
         try:
-            resolve_algorithm(a)
+            resolve_algorithm(suite.learners.get(a, a))
         except (ValueError, ImportError) as err:
             raise SuiteError(f"{where}: {err}") from err
     check_hyperparams(suite, exps, algos)
@@ -90,10 +94,10 @@ def valid_measures() -> tuple[str, ...]:
     return tuple(dict.fromkeys([*names, *(m.name for m in MEASURES)]))
 
 
-def _known_algorithm(name: str) -> bool:
+def _known_algorithm(name: str, suite: Suite | None = None) -> bool:
     from smembed.agents.registry import ALGOS
 
-    return name.lower() in ALGOS or ":" in name
+    return name.lower() in ALGOS or ":" in name or (suite is not None and name in suite.learners)
 
 
 def check_names(suite: Suite) -> None:
@@ -101,11 +105,20 @@ def check_names(suite: Suite) -> None:
 
     Its ``measures`` (columns the embedding callback writes), its ``algorithms``,
     ``quick.algorithms`` and the members of its ``families`` (registry names or
-    ``module:Class``; plug-ins are imported when they run), and the keys of each experiment's
-    ``hyperparams`` and ``skip`` (algorithms the suite or the registry knows, or references):
-    a misspelled one would otherwise empty a column, or change nothing, without a word.
+    ``module:Class``, or names of its ``learners``; plug-ins are imported when they run), and
+    the keys of each experiment's ``hyperparams`` and ``skip`` (algorithms the suite or the
+    registry knows, or references): a misspelled one would otherwise empty a column, or change
+    nothing, without a word. A learner's name may not be a registry name.
     """
+    from smembed.agents.registry import ALGOS
+
     where = f"--suite {suite.path}"
+    for name, cls in suite.learners.items():
+        if name in ALGOS:
+            raise SuiteError(
+                f"{where}: learners.{name}: a learner's name must not be a registry name "
+                f"({name!r} is {ALGOS[name]}); choose another for {cls}."
+            )
     measures = valid_measures()
     for m in suite.measures:
         if m not in measures:
@@ -124,9 +137,10 @@ def check_names(suite: Suite) -> None:
                 raise SuiteError(
                     f"{where}: {key}: {a!r} is a reference, always run; name learners only."
                 )
-            if not _known_algorithm(a):
+            if not _known_algorithm(a, suite):
                 _unknown_algorithm(where, key, a)
     named = {a.lower() for a in (*suite.algorithms, *suite.quick_algorithms, *suite.families)}
+    named |= set(suite.learners)
     for e in suite.experiments.values():
         for key in ("hyperparams", "skip"):
             for a in getattr(e, key):
@@ -157,7 +171,9 @@ def check_hyperparams(suite: Suite, experiments: Sequence[str], algos: Sequence[
             given = exp.hyperparams.get(a.lower())
             if not given or a.lower() in exp.skip:
                 continue
-            config = TrainConfig(algo=a, env=exp.env, hyperparams=dict(given))
+            config = TrainConfig(
+                algo=suite.learners.get(a, a), env=exp.env, hyperparams=dict(given)
+            )
             try:
                 resolve(config)
             except (ValueError, TypeError) as e:

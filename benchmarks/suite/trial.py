@@ -74,6 +74,9 @@ class TrialSpec:
     """Draws of the optimal-policy band (the ``optimal`` reference only)."""
     reading: Reading | None = None
     """How a levels-format suite reads its runs (None: at ``checkpoints`` evenly spaced)."""
+    learner: str | None = None
+    """The class a plug-in is built from (``package.module:ClassName``) when ``algo`` is its
+    name in the tables (a suite file's ``learners``); None: ``algo`` names the class."""
 
     @property
     def trial_id(self) -> str:
@@ -323,7 +326,7 @@ def _learner(spec: TrialSpec, emit: Emit) -> float:
 
     exp = spec.experiment
     config = TrainConfig.quiet(
-        algo=spec.algo,
+        algo=spec.learner or spec.algo,
         env=exp.env,
         n_timesteps=spec.budget,
         seed=spec.seed,
