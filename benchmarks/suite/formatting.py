@@ -27,16 +27,73 @@ def _ms(values: list[float]) -> str:
 
 
 def provenance(info: dict[str, Any], seeds: Any, model: bool = False) -> list[str]:
-    """Return a summary's last lines: the command, its minutes and machine, seeds, versions."""
+    """Return a summary's last lines: the commands, their times and machines, seeds, versions.
+
+    ``run.json`` records every invocation (:func:`~smembed.benchmarks.suite.folder.invocations`):
+    each is a line with its command as given, its start, its own wall time and machine and
+    the trials it ran; those carried over from the folder a ``suite add`` copied say so. A
+    ``run.json`` from before (one command) gives the one line it always gave. The versions are
+    those the invocations recorded (of this report's environment where none did).
+    """
     from smembed.benchmarks.common.machine import machine, versions
 
-    wall, where = info.get("wall_time"), machine(model=model)
-    took = f" ({wall / 60:.0f} min on {where})" if wall else f" (on {where})"
-    v = ", ".join(f"{k} {val}" for k, val in versions().items())
+    seeds_s = ", ".join(map(str, seeds))
+    if not isinstance(info.get("invocations"), list):  # one command, from before invocations
+        wall, where = info.get("wall_time"), machine(model=model)
+        took = f" ({wall / 60:.0f} min on {where})" if wall else f" (on {where})"
+        v = ", ".join(f"{k} {val}" for k, val in versions().items())
+        return [
+            f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds {seeds_s}.",
+            f"- Versions: {v}.",
+        ]
+    invs = [i for i in info["invocations"] if isinstance(i, dict)]
+    lines = [f"- Seeds {seeds_s}; {len(invs)} invocation{'s' * (len(invs) != 1)}, each with "
+             "its own time (its start, wall time, machine and the trials it ran):"]  # fmt: skip
+    lines += [f"  {k}. {_invocation(i)}" for k, i in enumerate(invs, 1)]
+    for name, learner in (info.get("learners") or {}).items():
+        lines.append(
+            f"- Plug-in `{name}`: `{learner.get('class')}`, budget family "
+            f"`{learner.get('family')}`."
+        )
+    return lines + _versions(invs, versions())
+
+
+def _took(seconds: Any) -> str:
+    if seconds is None:
+        return "did not end (its driver was stopped or lost)"
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+
+
+def _invocation(inv: dict[str, Any]) -> str:
+    """One invocation as a line: command, where it came from, start, wall time, trials run."""
+    start = str(inv.get("start") or "")
+    when = f"started {start.replace('T', ' ').replace('+00:00', ' UTC')}, " if start else ""
+    ran = inv.get("trials_run")
+    ran_s = "" if ran is None else f", {ran} trial{'s' * (ran != 1)} run"
+    failed = f" ({inv['failed']} failed)" if inv.get("failed") else ""
+    stopped = f", stopped by {inv['stopped_by']}" if inv.get("stopped_by") else ""
+    source = f" (carried over from `{inv['source']}`)" if inv.get("source") else ""
+    on = f" on {inv['machine']}" if inv.get("machine") else ""
+    command = inv.get("command") or "smembed suite run"
+    return f"`{command}`{source}: {when}{_took(inv.get('wall_time'))}{on}{ran_s}{failed}{stopped}."
+
+
+def _versions(invs: list[dict[str, Any]], here: dict[str, str]) -> list[str]:
+    """Return the Versions lines: one per set the invocations recorded (else this report's)."""
+    groups: dict[str, list[int]] = {}
+    for k, inv in enumerate(invs, 1):
+        if isinstance(inv.get("versions"), dict):
+            text = ", ".join(f"{p} {v}" for p, v in inv["versions"].items())
+            groups.setdefault(text, []).append(k)
+    if not groups:
+        return [f"- Versions: {', '.join(f'{k} {v}' for k, v in here.items())} (of this report)."]
+    none = [k for k, inv in enumerate(invs, 1) if not isinstance(inv.get("versions"), dict)]
+    unknown = f"; invocation {', '.join(map(str, none))} recorded none" if none else ""
+    if len(groups) == 1 and not none:
+        return [f"- Versions: {next(iter(groups))}."]
     return [
-        f"- Command: `{info.get('command') or 'smembed suite run'}`{took}; seeds "
-        f"{', '.join(map(str, seeds))}.",
-        f"- Versions: {v}.",
+        f"- Versions (invocation {', '.join(map(str, ks))}{unknown}): {text}."
+        for text, ks in groups.items()
     ]
 
 

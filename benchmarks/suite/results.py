@@ -8,7 +8,9 @@
 - ``trials.csv``: one row per finished trial (:data:`TRIAL_COLUMNS`): ``done``, ``skipped``
   (with the reason) or ``failed`` (with the error, after Ray's retries), with how many rows it
   wrote, their checksum (:mod:`benchmarks.suite.integrity`), the Ray node it ran on and the
-  fingerprint of the suite definition it ran with (:mod:`benchmarks.suite.fingerprint`).
+  fingerprint of the suite definition it ran with (:mod:`benchmarks.suite.fingerprint`);
+  for a learner, the class it was built from (``class``: a registry name's class, or a
+  plug-in's ``package.module:ClassName``) and its budget ``family``.
   :func:`write_trials` rewrites it atomically (a temporary file, fsync, ``os.replace``) after
   every trial.
 
@@ -46,6 +48,8 @@ TRIAL_COLUMNS = (
     "task_time",
     "driver_time",
     "definition",
+    "class",
+    "family",
 )
 DONE = ("done", "skipped")
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -51,11 +50,13 @@ from smembed.benchmarks.common.io import (
 )
 from smembed.benchmarks.common.signals import init_ray
 from smembed.benchmarks.suite import fingerprint, integrity
-from smembed.benchmarks.suite.definition import SuiteError
+from smembed.benchmarks.suite.definition import REFERENCES, SuiteError
 from smembed.benchmarks.suite.folder import (
     _keep_damaged,
+    begin_invocation,
     check_definitions,
     command_line,
+    end_invocation,
     lock,
     mirror_to_storage,
     prepare_folder,
@@ -252,7 +253,11 @@ def _write_and_run(
     for tid in verdict.damaged:
         finished.pop(tid, None)  # its rows are not intact: it runs again
     todo = [s for s in specs if finished.get(s.trial_id, {}).get("status") not in DONE]
-    trials: dict[str, dict[str, Any]] = {k: v for k, v in finished.items() if v["status"] in DONE}
+    planned = {s.trial_id for s in specs}
+    # finished trials stay, and failed ones this run does not plan again (they are a record)
+    trials: dict[str, dict[str, Any]] = {
+        k: v for k, v in finished.items() if v["status"] in DONE or k not in planned
+    }
     prints = {}
     for spec in specs:
         fields = fingerprint.definition(config.suite, spec)
@@ -267,10 +272,10 @@ def _write_and_run(
     if todo:
         result["ran"] = _execute(config, todo, table, trials, prints, result, stop, connected)
     result["wall_time"] = time.perf_counter() - t_start
-    info["wall_time"] += result["wall_time"]  # over every invocation (resumes too)
+    result["failed"] = [k for k, v in trials.items() if v["status"] == "failed" and k in planned]
+    info = end_invocation(info, result)  # its wall time; the folder's sums its invocations'
     write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
     mirror_to_storage(config, out)
-    result["failed"] = [k for k, v in trials.items() if v["status"] == "failed"]
     return result
 
 
@@ -295,14 +300,7 @@ def _write_folder(
         )
     write_text_atomic(out / SUITE_COPY, Path(config.suite.path).read_text())
     fingerprint.write_definitions(out, definitions)
-    info: dict[str, Any] = {
-        "suite": config.suite.tag,
-        "command": config.command or command_line(config),
-        "quick": config.quick,
-        "machine": f"{os.cpu_count()} CPU cores",
-        "wall_time": float(read_info(out).get("wall_time", 0.0)),
-        "planned": len(specs),
-    }
+    info = begin_invocation(config, specs, list(trials))  # appended to the folder's record
     write_text_atomic(out / RUN_INFO, json.dumps(info, indent=1) + "\n")
     write_trials(out, trials)
     return info
@@ -394,6 +392,7 @@ def _loop(
             spec, started = pending.pop(ref)
             event = _finish(ray, ref, spec, started, table, trials, progress, drain)
             trials[spec.trial_id][fingerprint.COLUMN] = prints[spec.trial_id]
+            trials[spec.trial_id].update(_learner_columns(config, spec))
             ran.append(spec.trial_id)
             write_trials(config.output, trials)
             mirror_to_storage(config, config.output)
@@ -410,6 +409,16 @@ def _loop(
         write_trials(config.output, trials)
         stopped.update(signal=stop.signum, dropped=dropped)
     return ran
+
+
+def _learner_columns(config: RunConfig, spec: TrialSpec) -> dict[str, str]:
+    """``trials.csv``'s ``class`` and ``family`` of a learner's trial (none for a reference)."""
+    from smembed.agents.registry import ALGOS
+
+    if spec.algo in REFERENCES:
+        return {}
+    cls = spec.learner or ALGOS.get(spec.algo.lower(), spec.algo)
+    return {"class": cls, "family": config.suite.family(spec.algo)}
 
 
 def _finish(
