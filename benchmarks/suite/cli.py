@@ -1,14 +1,19 @@
-"""``smembed suite list|run|report``: the geometry suite from the command line (docs/suite.md)."""
+"""``smembed suite list|run|add|report``: the geometry suite from the command line (docs/suite.md).
+
+``add`` puts learners beside a finished run's, into a new folder
+(:mod:`~smembed.benchmarks.suite.add`): the run added to is only read.
+"""
 
 from __future__ import annotations
 
 import argparse
 import shlex
 from pathlib import Path
+from typing import Any
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the ``list``, ``run`` and ``report`` subcommands."""
+    """Add the ``list``, ``run``, ``add`` and ``report`` subcommands."""
     sub = parser.add_subparsers(dest="action", metavar="ACTION")
     sub.required = True
     ls = sub.add_parser("list", help="print the suite's experiments")
@@ -33,14 +38,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     a("-o", "--output", default="results/suite", help="output folder (default: results/suite)")
     a("--no-report", action="store_true", help="do not write the report after the run")
     a("--no-progress", action="store_true", help="no progress lines")
+    _add_arguments(sub)
 
     rep = sub.add_parser("report", help="leaderboard, tables and figures of a run folder")
     rep.add_argument("folder", nargs="?", default="results/suite", help="a run folder")
     rep.add_argument("--reps", type=int, default=2000, help="bootstrap resamples (default 2000)")
 
 
+def _add_arguments(sub: Any) -> None:
+    """Add the ``add`` subcommand: learners beside a finished run's, into a new folder."""
+    add = sub.add_parser("add", help="add learners to a finished run, into a new folder")
+    a = add.add_argument
+    a("--from", dest="source", required=True, help="the finished run folder (only read)")
+    a("-o", "--output", required=True, help="the new folder (a copy of --from, plus the trials)")
+    a("--algos", nargs="+", required=True, help="plug-ins (package.module:Class) or registry names")
+    a("--name", nargs="+", default=None, help="each learner's name in the tables")
+    a("--family", default=None, help="a plug-in's budget: that of this family of the suite")
+    a("--budget", type=int, default=None, help="a plug-in's own budget on every experiment")
+    a("--suite", default=None, help="the suite file to run (default: --from's suite.yml)")
+    a("--experiments", nargs="+", default=None, help="of --from's (default: all of them)")
+    a("--seeds", type=int, default=None, help="seeds 0..N-1 (default: --from's)")
+    a("--address", default=None, help="an existing Ray cluster (default: Ray on this machine)")
+    a("--max-concurrent", type=int, default=None, help="trials at once (default: CPUs)")
+    a("--resume", action="store_true", help="finish the missing trials of -o DIR")
+    a("--retries", type=int, default=1, help="Ray retries of a trial that raises (default 1)")
+    a("--storage", default=None, help="also mirror DIR here (a path or s3://, gs://, ... URI)")
+    a("--no-report", action="store_true", help="do not write the report after the run")
+    a("--no-progress", action="store_true", help="no progress lines")
+
+
 def run(args: argparse.Namespace) -> int:
-    """Dispatch ``list``, ``run`` or ``report``; bad input exits with one line."""
+    """Dispatch ``list``, ``run``, ``add`` or ``report``; bad input exits with one line."""
     from smembed.benchmarks.common.errors import UsageError
     from smembed.benchmarks.suite.definition import SuiteError, describe, load_suite
     from smembed.benchmarks.suite.plan import check_names
@@ -53,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
             return 0
         if args.action == "report":
             return _report(Path(args.folder), args.reps)
+        if args.action == "add":
+            return _add(args)
         return _run(args, load_suite(args.suite))
     except SuiteError as e:
         raise UsageError(f"suite {args.action}: {e}") from e
@@ -81,13 +111,23 @@ def _report(folder: Path, reps: int) -> int:
     return 0
 
 
+def _add(args: argparse.Namespace) -> int:
+    from smembed.benchmarks.suite import add
+
+    config = add.prepare(
+        add.AddConfig(
+            source=Path(args.source), output=Path(args.output), algorithms=args.algos,
+            names=args.name, family=args.family, budget=args.budget, suite=args.suite,
+            experiments=args.experiments, seeds=args.seeds, resume=args.resume,
+            address=args.address, max_concurrent=args.max_concurrent, retries=args.retries,
+            storage=args.storage, progress=not args.no_progress,
+        )
+    )  # fmt: skip
+    return _execute(args, config)
+
+
 def _run(args: argparse.Namespace, suite: object) -> int:
-    from smembed.benchmarks.suite.runner import (
-        RunConfig,
-        mirror_to_storage,
-        resume_command,
-        run_suite,
-    )
+    from smembed.benchmarks.suite.runner import RunConfig
 
     config = RunConfig(
         suite=suite,  # type: ignore[arg-type]
@@ -103,6 +143,13 @@ def _run(args: argparse.Namespace, suite: object) -> int:
         storage=args.storage,
         progress=not args.no_progress,
     )
+    return _execute(args, config)
+
+
+def _execute(args: argparse.Namespace, config: Any) -> int:
+    """Run ``config``'s trials, then the report (``suite run`` and ``suite add``)."""
+    from smembed.benchmarks.suite.runner import mirror_to_storage, resume_command, run_suite
+
     result = run_suite(config)
     if result["signal"] is not None:  # SIGINT or SIGTERM: the tables are written, Ray is down
         import signal

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import ORACLE, RANDOM, Suite
+from smembed.benchmarks.suite.folder import not_run_lines
 from smembed.benchmarks.suite.formatting import _ci, provenance
 from smembed.benchmarks.suite.leaderboard.figures import (
     _heatmap_figure,
@@ -154,6 +155,7 @@ def summary(folder: Path, board: Board, info: dict[str, Any], trials: dict[str, 
             f"- **Partial run: {finished} of {planned} planned trials finished**; `--resume` "
             "with the same command finishes the others."
         )
+    lines += not_run_lines(folder)  # a learner added on fewer experiments or seeds
     lines += [
         "- IQM: interquartile mean over experiments x competent runs; 95 % stratified bootstrap "
         "intervals (experiments are the strata). Quality is aggregated per kind (each "
