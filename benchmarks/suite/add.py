@@ -17,8 +17,11 @@ the learners' trials run.
 A plug-in (``package.module:ClassName``, or a registry name under another ``--name``) becomes
 a learner of the suite's ``learners``: its name is its key in the tables (trial ids, the rows'
 ``algo``); its class and budget family are recorded in ``trials.csv`` and ``run.json``. Its
-budget: ``--budget N``, else the suite file's key for its name or class, else the budget the
-suite gives its ``--family`` on each experiment.
+budget: the suite file's key for its name or class, else ``--budget N`` on every experiment,
+else, per experiment, the largest budget the suite gives a learner of its ``--family`` there
+(geometry-v3 keys PPO, A2C and TRPO apart, with no ``policy`` key: ``--family policy`` takes
+the largest of the three). The budgets are written into the new folder's ``suite.yml``, so it
+says what the plug-in got; a ``--quick`` run scales them as it scales every budget.
 """
 
 from __future__ import annotations
@@ -277,7 +280,8 @@ def _learners(
         names.append(name)
         if not plain:
             cls = algo if ":" in algo else ALGOS[algo.lower()]
-            entries[name] = {"class": cls, "family": cfg.family, "budget": cfg.budget}
+            budget = cfg.budget if cfg.budget is not None else _family_budget(suite, cfg.family)
+            entries[name] = {"class": cls, "family": cfg.family, "budget": budget}
             _check_budget(cfg, suite, name, cls)
     if (cfg.family is not None or cfg.budget is not None) and not entries:
         raise SuiteError(
@@ -329,6 +333,18 @@ def _check_family_and_budget(cfg: AddConfig, suite: Suite) -> None:
         raise SuiteError(f"--budget must be an int >= 1; got {b!r}.")
 
 
+def _family_budget(suite: Suite, family: str | None) -> dict[str, int] | None:
+    """Per experiment, the largest budget ``suite`` gives a learner of ``family``.
+
+    None when the family has no learner (``default``): the plug-in then takes the experiment's
+    ``default`` budget, as any algorithm no family lists.
+    """
+    members = [a for a, f in suite.families.items() if f == family and a not in suite.learners]
+    if family is None or not members:
+        return None
+    return {e: max(suite.budget(e, m) for m in members) for e in suite.experiments}
+
+
 def _check_budget(cfg: AddConfig, suite: Suite, name: str, cls: str) -> None:
     """Refuse a plug-in that would get no budget of its own (the suite's default, silently)."""
     families = sorted({*suite.families.values(), DEFAULT_FAMILY})
@@ -340,9 +356,9 @@ def _check_budget(cfg: AddConfig, suite: Suite, name: str, cls: str) -> None:
         and cls.lower() not in suite.families
     ):
         raise SuiteError(
-            f"--family or --budget: {name} ({cls}) needs a budget: --family F takes the budget "
-            f"the suite gives a family on each experiment ({', '.join(families)}), --budget N "
-            "its own (without either it would get the suite's default silently)."
+            f"--family or --budget: {name} ({cls}) needs a budget: --family F takes, on each "
+            f"experiment, the largest the suite gives a learner of F ({', '.join(families)}), "
+            "--budget N its own (without either it would get the suite's default silently)."
         )
 
 

@@ -326,11 +326,12 @@ def _experiment(eid: str, raw: Any, budget_keys: set[str], where: str) -> Experi
     )
 
 
-def _learners(raw: Any, families: set[str], where: str) -> dict[str, dict[str, Any]]:
-    """Check a ``learners`` mapping: name -> ``class``, optional ``family`` and ``budget``."""
+def _learners(
+    raw: Any, families: set[str], experiments: set[str], where: str
+) -> dict[str, dict[str, Any]]:
+    """Check ``learners``: name -> ``class``, ``family``, ``budget`` (int, or experiment -> int)."""
     out: dict[str, dict[str, Any]] = {}
-    names = set(raw) if isinstance(raw, dict) else set()
-    for name, entry in _check_keys(raw or {}, names, f"{where}: learners").items():
+    for name, entry in _check_keys(raw or {}, set(raw or {}), f"{where}: learners").items():
         w = f"{where}: learners.{name}"
         if not isinstance(name, str) or not LEARNER_NAME.match(name):
             raise SuiteError(
@@ -338,20 +339,21 @@ def _learners(raw: Any, families: set[str], where: str) -> dict[str, dict[str, A
                 f"'_.+-', starting with a letter (it is its key in the tables); got {name!r}."
             )
         if name in REFERENCES or name in families or name == DEFAULT_FAMILY:
-            what = "a reference" if name in REFERENCES else "a budget family"
-            raise SuiteError(f"{w}: {name!r} is {what}; choose another name.")
+            raise SuiteError(f"{w}: {name!r} is a reference or budget family; choose another.")
         e = _check_keys(entry, _LEARNER_KEYS, w)
         cls = e.get("class")
         if not isinstance(cls, str) or cls.count(":") != 1 or not all(cls.split(":")):
             raise SuiteError(f"{w}.class must be 'package.module:ClassName'; got {cls!r}.")
         family = e.get("family")
-        if family is not None and family not in families | {DEFAULT_FAMILY}:
-            valid = ", ".join(sorted(families | {DEFAULT_FAMILY}))
-            raise SuiteError(
-                f"{w}.family must be a family of the file ({valid}); got {family!r}."
-                f"{_hint(str(family), families)}"
-            )
-        budget = _int(e["budget"], f"{w}.budget", 1) if e.get("budget") is not None else None
+        if family is not None and family not in (valid := families | {DEFAULT_FAMILY}):
+            raise SuiteError(f"{w}.family must be a family of the file ({', '.join(sorted(valid))})"
+                             f"; got {family!r}.{_hint(str(family), families)}")  # fmt: skip
+        budget = e.get("budget")
+        if isinstance(budget, dict):
+            budget = _check_keys(budget, experiments, f"{w}.budget")
+            budget = {str(k): _int(v, f"{w}.budget.{k}", 1) for k, v in budget.items()}
+        elif budget is not None:
+            budget = _int(budget, f"{w}.budget", 1)
         out[name] = {"class": cls, "family": family, "budget": budget}
     return out
 
@@ -360,13 +362,13 @@ def _with_learners(exp: Experiment, learners: dict[str, dict[str, Any]]) -> Expe
     """Return ``exp`` with each learner's entries under its name.
 
     Its budget: the experiment's key for its name, else for its class, else the learner's
-    ``budget`` (else its family's, as any algorithm's). Its hyperparameters and skip: those
-    for its name, else for its class.
+    ``budget`` (else its family's). Its hyperparameters and skip: its name's, else its class's.
     """
     budget, hyper, skip = dict(exp.budget), dict(exp.hyperparams), dict(exp.skip)
     for name, entry in learners.items():
-        cls = entry["class"].lower()
-        own = budget.get(name, budget.get(cls, entry["budget"]))
+        cls, given = entry["class"].lower(), entry["budget"]
+        given = given.get(exp.id) if isinstance(given, dict) else given
+        own = budget.get(name, budget.get(cls, given))
         if own is not None:
             budget[name] = own
         for table in (hyper, skip):
@@ -482,7 +484,7 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         raise SuiteError(f"{where}: experiments must be a non-empty mapping of id -> experiment.")
     quick = _check_keys(t.get("quick") or {}, _QUICK_KEYS, f"{where}: quick")
     algorithms = _names(t.get("algorithms", ["lspi", "ppo"]), f"{where}: algorithms")
-    learners = _learners(t.get("learners"), set(fam_raw), where)
+    learners = _learners(t.get("learners"), set(fam_raw), set(map(str, exps_raw)), where)
     # budget keys: a family, or an algorithm the file names (its own key wins), as it spells
     # them (compared case-blind: a plug-in's class keeps its capitals)
     named = {*(a for members in fam_raw.values() for a in members), *algorithms, *learners,
@@ -494,10 +496,8 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
         for eid, e in exps_raw.items()
     }
     experiments = {k: _with_learners(e, learners) for k, e in experiments.items()}
-    for name, entry in learners.items():
-        family = entry["family"] or families.get(entry["class"].lower())
-        if family:
-            families[name] = family
+    for name, entry in learners.items():  # a learner's family: its own, else its class's
+        families[name] = entry["family"] or families.get(entry["class"].lower(), DEFAULT_FAMILY)
     reading = _reading(t, where)
     if reading is not None:
         experiments = {k: _with_levels(e, reading, where) for k, e in experiments.items()}
@@ -555,9 +555,7 @@ def load_suite(path: str | Path | None = None) -> Suite:
     try:
         raw = yaml.safe_load(p.read_bytes().decode("utf-8"))
     except UnicodeDecodeError as e:
-        raise SuiteError(
-            f"--suite {p} must be a YAML file; byte {e.start} is not UTF-8 text."
-        ) from e
+        raise SuiteError(f"--suite {p} must be a YAML file; byte {e.start} is not UTF-8.") from e
     except yaml.YAMLError as e:
         raise SuiteError(f"--suite {p}: not valid YAML: {' '.join(str(e).split())}") from e
     return parse_suite(raw, str(p))
@@ -580,12 +578,14 @@ def describe(suite: Suite) -> str:
         starts = "all" if e.starts is None else str(e.starts)
         quality = e.quality if e.competence is None else f"{e.quality} >= {e.competence:g}"
         rows.append([e.id, e.env, kw, starts, quality, budget, skip])
-    plugins = suite.learners.items()
+    plugins = "".join(
+        f"\nplug-in {n}: {c}, family {suite.family(n)}" for n, c in suite.learners.items()
+    )
     head = (
         f"{suite.tag} ({suite.path})\n"
         f"learners: {', '.join(suite.algorithms)}; references: {', '.join(suite.references)}"
         + (f" ({suite.band} optimal policies per experiment and seed)" if suite.band else "")
-        + "".join(f"\nplug-in {n}: {c} (family {suite.family(n)})" for n, c in plugins)
+        + plugins
         + "\n"
         f"seeds: {suite.seeds}; checkpoints: {suite.checkpoints} + start + end; "
         f"measures: {', '.join(suite.measures)}\n"

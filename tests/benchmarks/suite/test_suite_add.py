@@ -56,6 +56,11 @@ def test_a_suite_file_learner_has_a_name_a_class_and_a_family():
     assert suite.family("my-ppo") == "policy"
     assert suite.budget("grid/corridor", "my-ppo", 1.0) == 600  # the policy family's
     assert suite.budget("grid/l-room", "my-ppo", 1.0) == 500  # its own key
+    raw["learners"]["my-ppo"]["budget"] = {"grid/corridor": 450}  # per experiment
+    assert parse_suite(raw).budget("grid/corridor", "my-ppo", 1.0) == 450
+    raw["learners"]["my-ppo"]["budget"] = {"grid/coridor": 450}
+    with pytest.raises(ValueError, match=r"learners.my-ppo.budget has an unknown key 'grid/cor"):
+        parse_suite(raw)
     raw["learners"] = {"my-ppo": {"class": "myalgo:MyPPO", "family": "polcy"}}
     with pytest.raises(ValueError, match=r"learners.my-ppo.family must be a family"):
         parse_suite(raw)
@@ -211,16 +216,26 @@ def test_a_plug_in_joins_a_levels_format_run(plugin_ray, tmp_path_factory, tmp_p
     # 1 experiment x (a2c + random + oracle + optimal + echo) x 1 seed
     src, before = _source(tmp_path_factory, TINY_V3, ["grid/zigzag"], 1)
     out = tmp_path / "mine"
-    flags = ["--algos", "mymod:MyPPO", "--name", "my-ppo", "--budget", "256"]
-    assert _add(src, out, *flags) == 0
+    assert _add(src, out, "--algos", "mymod:MyPPO", "--name", "my-ppo", "--family", "policy") == 0
     assert _snapshot(src) == before
     assert "my-ppo" in (out / "summary.md").read_text()
     old, new = _trials(src), _trials(out)
     assert {"grid/zigzag|echo|0", "grid/zigzag|optimal|0"} <= set(old)
     assert set(new) - set(old) == {"grid/zigzag|my-ppo|0"}
     mine = new["grid/zigzag|my-ppo|0"]
-    assert (mine["status"], mine["class"], mine["family"]) == ("done", "mymod:MyPPO", "default")
+    assert (mine["status"], mine["class"], mine["family"]) == ("done", "mymod:MyPPO", "policy")
     info = json.loads((out / "run.json").read_text())
-    # --budget is the plug-in's budget in the suite, so a --quick run scales it (0.1) as the rest
-    assert info["learners"]["my-ppo"]["budget"] == {"grid/zigzag": 26, "eye/small": 26}
+    # --family policy: per experiment the largest budget of a policy learner (a2c's own 1200 on
+    # the zigzag, over the family's 800; the family's 2000 on the eye), scaled by --quick (0.1)
+    assert info["learners"]["my-ppo"]["budget"] == {"grid/zigzag": 120, "eye/small": 200}
     assert [i.get("trials_run") for i in info["invocations"]] == [5, 1]
+    learners = yaml.safe_load((out / "suite.yml").read_text())["learners"]
+    assert learners["my-ppo"]["budget"] == {"grid/zigzag": 1200, "eye/small": 2000}
+    # --budget N: its own on every experiment (scaled by --quick as every budget)
+    other = tmp_path / "short"
+    flags = ["--algos", "mymod:MyPPO", "--name", "my-ppo-short", "--budget", "256"]
+    assert _add(src, other, *flags, "--no-report") == 0
+    info = json.loads((other / "run.json").read_text())
+    assert info["learners"]["my-ppo-short"]["budget"] == {"grid/zigzag": 26, "eye/small": 26}
+    assert info["learners"]["my-ppo-short"]["family"] == "default"
+    assert _snapshot(src) == before
