@@ -63,6 +63,7 @@ nav:
   - Reproduction results: results.md
   - Benchmarks: benchmarks.md
   - The geometry suite: suite.md
+  - Your algorithm on the leaderboard: your-algorithm.md
   - Extending: extending.md
   - Development: development.md
   - API reference:
