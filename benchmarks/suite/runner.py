@@ -391,8 +391,7 @@ def _loop(
         for ref in ready:
             spec, started = pending.pop(ref)
             event = _finish(ray, ref, spec, started, table, trials, progress, drain)
-            trials[spec.trial_id][fingerprint.COLUMN] = prints[spec.trial_id]
-            trials[spec.trial_id].update(_learner_columns(config, spec))
+            trials[spec.trial_id].update(_learner_columns(config, spec, prints[spec.trial_id]))
             ran.append(spec.trial_id)
             write_trials(config.output, trials)
             mirror_to_storage(config, config.output)
@@ -411,14 +410,14 @@ def _loop(
     return ran
 
 
-def _learner_columns(config: RunConfig, spec: TrialSpec) -> dict[str, str]:
-    """``trials.csv``'s ``class`` and ``family`` of a learner's trial (none for a reference)."""
+def _learner_columns(config: RunConfig, spec: TrialSpec, definition: str) -> dict[str, str]:
+    """``trials.csv``'s fingerprint of a trial; a learner's also its ``class`` and ``family``."""
     from smembed.agents.registry import ALGOS
 
     if spec.algo in REFERENCES:
-        return {}
+        return {fingerprint.COLUMN: definition}
     cls = spec.learner or ALGOS.get(spec.algo.lower(), spec.algo)
-    return {"class": cls, "family": config.suite.family(spec.algo)}
+    return {fingerprint.COLUMN: definition, "class": cls, "family": config.suite.family(spec.algo)}
 
 
 def _finish(
