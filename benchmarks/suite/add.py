@@ -266,7 +266,8 @@ def _learners(
             f"--name must give one name per --algos entry ({len(algos)}); got {len(cfg.names)}."
         )
     _check_family_and_budget(cfg, suite)
-    names, entries = [], {}
+    names: list[str] = []
+    entries: dict[str, dict[str, Any]] = {}
     for i, algo in enumerate(algos):
         given = cfg.names[i] if cfg.names else None
         if ":" not in algo and algo.lower() not in ALGOS:

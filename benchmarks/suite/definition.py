@@ -364,7 +364,7 @@ def _with_learners(exp: Experiment, learners: dict[str, dict[str, Any]]) -> Expe
     Its budget: the experiment's key for its name, else for its class, else the learner's
     ``budget`` (else its family's). Its hyperparameters and skip: its name's, else its class's.
     """
-    budget, hyper, skip = dict(exp.budget), dict(exp.hyperparams), dict(exp.skip)
+    budget, hyper, skip = {**exp.budget}, dict[str, Any](exp.hyperparams), dict[str, Any](exp.skip)
     for name, entry in learners.items():
         cls, given = entry["class"].lower(), entry["budget"]
         given = given.get(exp.id) if isinstance(given, dict) else given
