@@ -93,6 +93,10 @@ def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
     """Write the report files into ``folder``; return their paths."""
     folder = Path(folder)
     suite, rows, trials, info = _load(folder)
+    if suite.levels_format:  # the geometry-v3 format: geometry read at quality levels
+        from smembed.benchmarks.suite.leaderboard import write_levels_report
+
+        return write_levels_report(folder, suite, rows, trials, info, reps)
     if suite.competence:  # the geometry-v1 format: geometry at matched competence
         from smembed.benchmarks.suite.leaderboard import write_competence_report
 
@@ -406,6 +410,10 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     ``smembed reproduce readme`` puts it between the README's ``leaderboard`` markers; ``link``
     is ``folder`` as the README reaches it (default: ``folder`` itself).
     """
+    if (folder / SUITE_COPY).exists() and load_suite(folder / SUITE_COPY).levels_format:
+        from smembed.benchmarks.suite.leaderboard import levels_readme_section
+
+        return levels_readme_section(folder, link)
     short = folder / "leaderboard-readme.md"  # the v1 report's short form (the README is short)
     board = (short if short.exists() else folder / "leaderboard.md").read_text().strip()
     where = (folder if link is None else link).as_posix()

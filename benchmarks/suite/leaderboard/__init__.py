@@ -35,11 +35,31 @@ The parts, each reading the one before:
 - :mod:`~smembed.benchmarks.suite.leaderboard.summary`: the verdict, ``summary.md``, the worked
   example and :func:`write_competence_report`, which writes every file.
 
+**The levels format** (geometry-v3: runs read at quality levels, :mod:`benchmarks.suite.reading`)
+builds one such board per level and writes its own report,
+:func:`~smembed.benchmarks.suite.leaderboard.levels_summary.write_levels_report`:
+
+- :mod:`~smembed.benchmarks.suite.leaderboard.levels`: :class:`LevelBoards`, the boards per
+  level and the pairs judged by :data:`reading.RULE` with the margin of :data:`reading.MARGIN`;
+- :mod:`~smembed.benchmarks.suite.leaderboard.verdicts`: the null models and the flag of
+  :data:`CREDIT`, the pairs per scope (every unflagged experiment, each domain), the headline
+  drawn from shared pairs, the saturated domains and the re-read with half the snapshots;
+- :mod:`~smembed.benchmarks.suite.leaderboard.levels_tables`: ``leaderboard.md``, its README
+  form, ``experiments.md`` and ``diagnostics.md``;
+- :mod:`~smembed.benchmarks.suite.leaderboard.levels_figures`: ``profiles.png``, ``iqm.png``,
+  ``poi.png``, ``curves.png``, ``heatmap.png``, ``steps.png``;
+- :mod:`~smembed.benchmarks.suite.leaderboard.levels_summary`: ``summary.md`` and
+  :func:`write_levels_report`.
+
 The formatting it shares with the geometry-v0 report (:mod:`~smembed.benchmarks.suite.report`)
 is :mod:`~smembed.benchmarks.suite.formatting`.
 """
 
 from smembed.benchmarks.suite.leaderboard.figures import TAUS
+from smembed.benchmarks.suite.leaderboard.levels_summary import (
+    readme_section as levels_readme_section,
+)
+from smembed.benchmarks.suite.leaderboard.levels_summary import write_levels_report
 from smembed.benchmarks.suite.leaderboard.metrics import (
     CRITERION,
     QUALITY_NAMES,
@@ -56,8 +76,10 @@ from smembed.benchmarks.suite.leaderboard.tables import (
     leaderboard,
     ranked_on,
 )
+from smembed.benchmarks.suite.leaderboard.verdicts import CREDIT, cannot_credit
 
 __all__ = [
+    "CREDIT",
     "CRITERION",
     "QUALITY_NAMES",
     "TAUS",
@@ -65,12 +87,15 @@ __all__ = [
     "Cell",
     "aggregate",
     "build",
+    "cannot_credit",
     "compact",
     "competence_rates",
     "example",
     "experiment_tables",
     "leaderboard",
+    "levels_readme_section",
     "ranked_on",
     "verdict",
     "write_competence_report",
+    "write_levels_report",
 ]

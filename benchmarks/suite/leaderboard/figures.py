@@ -25,6 +25,8 @@ from smembed.benchmarks.suite.scores import MIN_RUNS
 
 #: Thresholds of the performance profiles.
 TAUS = np.linspace(-0.25, 1.05, 53)
+#: The x label of a geometry panel: the scale.
+GEOMETRY_AXIS = "IQM geometry, 95 % CI\n(0 = random walk, 1 = perfect recovery)"
 
 
 def _no_bar(board: Board, algo: str, geometry: bool) -> str:
@@ -34,19 +36,22 @@ def _no_bar(board: Board, algo: str, geometry: bool) -> str:
     return "not ranked (too few runs)" if board.rows[algo]["n"] else "not run (skipped everywhere)"
 
 
-def _iqm_figure(folder: Path, board: Board) -> Path:
+def iqm_figure(board: Board) -> Any:
+    """IQM with 95 % intervals per measure and per quality kind, the band as a grey span."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
-    from smembed.embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI
 
     ms, kinds = board.measures, _kinds(board)
     order = sorted(board.learners, key=lambda a: -_finite(board.rows[a][ms[0]][0]))
     names = [*order, *(r for r in (RANDOM, ORACLE, BAND) if r in board.rows)]
-    panels = [(m, f"geometry at competence\n({m})") for m in ms]
-    panels += [(f"quality_{k}", f"quality: {QUALITY_NAMES.get(k, k)}") for k in kinds]
-    fig = Figure(figsize=(3.2 * len(panels) + 1.5, 0.42 * len(names) + 2.0), dpi=DPI)
+    panels = [(m, f"geometry at competence\n({m})", GEOMETRY_AXIS) for m in ms]
+    panels += [(f"quality_{k}", f"quality: {QUALITY_NAMES.get(k, k)}",
+                f"IQM {QUALITY_NAMES.get(k, k)}, 95 % CI") for k in kinds]  # fmt: skip
+    fig = Figure(figsize=(4.4 * len(panels) + 2.0, 0.45 * len(names) + 2.6), dpi=DPI)
     axes = np.atleast_1d(fig.subplots(1, len(panels), sharey=True))
-    for ax, (key, title) in zip(axes, panels, strict=True):
+    for ax, (key, title, label) in zip(axes, panels, strict=True):
         values = [board.rows[a][key] for a in names]
         ends = [v for t in values for v in t if math.isfinite(v)]
         lo_x, hi_x = min([0.0, *ends]), max([1.0, *ends])
@@ -58,22 +63,24 @@ def _iqm_figure(folder: Path, board: Board) -> Path:
                 ax.axvspan(blo, bhi, color="0.5", alpha=0.18, lw=0)
         for y, (a, (p, lo, hi)) in enumerate(zip(names, values, strict=True)):
             if not math.isfinite(p):
-                why = _no_bar(board, a, key in ms)
-                ax.text(lo_x, y, f" {why}", va="center", fontsize="x-small")
+                ax.text(lo_x, y, f" {_no_bar(board, a, key in ms)}", va="center")
                 continue
             color = "0.55" if a in REFERENCES else "tab:blue"
             ax.barh(y, max(hi - lo, 1e-3), left=lo, height=0.6, color=color, alpha=0.55)
             ax.plot([p, p], [y - 0.3, y + 0.3], color="k")
         ax.set_yticks(range(len(names)), [_short(a, board) for a in names])
-        ax.set_title(title, fontsize="small")
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.set_title(title)
+        ax.set_xlabel(label)
     axes[0].invert_yaxis()
-    fig.suptitle(
-        f"{board.suite.tag}: IQM over competent runs (95 % CI); grey span: optimal-policy band "
-        "(5-95 %)",
-        fontsize="medium",
-    )
+    fig.suptitle(f"{board.suite.tag}: IQM over competent runs (95 % CI); grey span: "
+                 "optimal-policy band (5-95 %)")  # fmt: skip
     fig.tight_layout()
-    return save_figure(fig, folder / "iqm.png", palette=True)
+    return fig
+
+
+def _iqm_figure(folder: Path, board: Board) -> Path:
+    return save(iqm_figure(board), folder / "iqm.png")
 
 
 def _short(a: str, board: Board) -> str:
@@ -84,40 +91,57 @@ def _short(a: str, board: Board) -> str:
     return a if board.rows[a]["ranked"] else f"{a} (not ranked)"
 
 
-def _profiles_figure(folder: Path, board: Board) -> Path:
+def profiles_figure(board: Board) -> Any:
+    """Draw performance profiles, one panel per learner (the others thin and grey behind it).
+
+    One panel each, rather than every band over the others: seven overlapping bands could not
+    be told apart. The optimal-policy band's profile is dashed in every panel.
+    """
     from matplotlib.figure import Figure
 
     from smembed.benchmarks.suite.stats import performance_profile
-    from smembed.embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI
 
     m = board.measures[0]
-    fig = Figure(figsize=(6.5, 4.2), dpi=DPI)
-    ax = fig.subplots()
-    for a in board.learners:
-        ranked = board.ranked(a)
-        if not ranked:
-            continue
-        prof, lo, hi = performance_profile(board.tasks(a, m, ranked), TAUS, reps=300)
-        (line,) = ax.plot(TAUS, prof, label=a)
-        ax.fill_between(TAUS, lo, hi, color=line.get_color(), alpha=0.15)
+    profiles = {a: performance_profile(board.tasks(a, m, board.ranked(a)), TAUS, reps=300)
+                for a in board.learners if board.ranked(a)}  # fmt: skip
     band = [np.concatenate([np.array(v) for v in board.band[e][m].values()]) for e in board.band]
-    if band:
-        prof, lo, hi = performance_profile(band, TAUS, reps=300)
-        ax.plot(TAUS, prof, color="0.4", ls="--", label="optimal-policy band")
-        ax.fill_between(TAUS, lo, hi, color="0.5", alpha=0.15)
-    ax.set_xlabel(rf"geometry at competence $\tau$ ({m}; 0 random walk, 1 perfect)")
-    ax.set_ylabel(r"fraction of competent runs with score $> \tau$")
-    ax.set_title(f"{board.suite.tag}: performance profiles (ranked cells)", fontsize="medium")
-    ax.legend(fontsize="small")
+    optimal = performance_profile(band, TAUS, reps=300) if band else None
+    cols = min(4, max(len(profiles), 1))
+    rows = max(math.ceil(len(profiles) / cols), 1)
+    fig = Figure(figsize=(3.9 * cols + 0.6, 3.3 * rows + 1.2), dpi=DPI)
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax, (a, (prof, lo, hi)) in zip(axes, profiles.items(), strict=False):
+        for other, (p2, _, _) in profiles.items():
+            if other != a:
+                ax.plot(TAUS, p2, color="0.75", lw=1)
+        if optimal is not None:
+            ax.plot(TAUS, optimal[0], color="0.3", ls="--", label="optimal-policy band")
+        ax.plot(TAUS, prof, color="tab:blue", lw=2, label=a)
+        ax.fill_between(TAUS, lo, hi, color="tab:blue", alpha=0.2, lw=0)
+        ax.set_title(f"{a} ({len(board.ranked(a))} exp.)")
+        ax.set_xlabel(rf"geometry $\tau$ ({m})" + "\n(0 = random walk, 1 = perfect)")
+        ax.set_ylabel(r"runs with score $> \tau$")
+    if not profiles:
+        say(axes[0], "no learner ranked (too few competent runs)")
+    for ax in axes[max(len(profiles), 1) :]:
+        ax.set_visible(False)
+    fig.suptitle(f"{board.suite.tag}: performance profiles at competence, 95 % bands (grey: "
+                 "the other learners; dashed: optimal-policy band)")  # fmt: skip
     fig.tight_layout()
-    return save_figure(fig, folder / "profiles.png", palette=True)
+    return fig
 
 
-def _heatmap_figure(folder: Path, board: Board) -> Path:
+def _profiles_figure(folder: Path, board: Board) -> Path:
+    return save(profiles_figure(board), folder / "profiles.png")
+
+
+def heatmap_figure(board: Board) -> Any:
+    """Geometry at competence per learner and experiment, unranked cells grey and labelled."""
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch, Rectangle
 
-    from smembed.embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI
 
     m, exps = board.measures[0], board.experiments
     names = [*board.learners, *([BAND] if board.band else [])]
@@ -141,7 +165,7 @@ def _heatmap_figure(folder: Path, board: Board) -> Path:
                 text[i][j] = f"too few\n{c.rate()}"
             else:
                 text[i][j] = "not run"
-    fig = Figure(figsize=(1.15 * len(exps) + 3.5, 0.55 * len(names) + 2.2), dpi=DPI)
+    fig = Figure(figsize=(1.5 * len(exps) + 4.0, 0.72 * len(names) + 3.2), dpi=DPI)
     ax = fig.subplots()
     im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1, aspect="auto")
     for i in range(len(names)):
@@ -150,47 +174,67 @@ def _heatmap_figure(folder: Path, board: Board) -> Path:
             if not math.isfinite(v):  # not ranked or skipped: grey, hatched, labelled
                 ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor="0.85",
                                        hatch="//", edgecolor="0.6", lw=0))  # fmt: skip
-            ax.text(j, i, text[i][j], ha="center", va="center", fontsize="x-small",
+            ax.text(j, i, text[i][j], ha="center", va="center",
                     color="k" if not math.isfinite(v) or v >= 0.5 else "w")  # fmt: skip
     ax.set_xticks(range(len(exps)), exps, rotation=35, ha="right")
     ax.set_yticks(range(len(names)), [_short(a, board) if a == BAND else a for a in names])
-    fig.colorbar(im, ax=ax, label=f"IQM geometry at competence ({m})")
+    ax.set_xlabel("experiment")
+    ax.set_ylabel("learner")
+    fig.colorbar(
+        im, ax=ax, label=f"IQM geometry at competence ({m})\n(0 = random walk, 1 = perfect)"
+    )
     grey = Patch(facecolor="0.85", hatch="//", edgecolor="0.6",
                  label=f"no score: skipped, or fewer than {MIN_RUNS} competent runs")  # fmt: skip
-    ax.legend(handles=[grey], loc="upper center", bbox_to_anchor=(0.5, -0.35), fontsize="x-small",
-              frameon=False)  # fmt: skip
-    ax.set_title(f"{board.suite.tag}: geometry at competence per cell", fontsize="medium")
-    fig.tight_layout()
-    return save_figure(fig, folder / "heatmap.png", palette=True)
+    fig.legend(handles=[grey], loc="lower center", frameon=False)
+    ax.set_title(f"{board.suite.tag}: geometry at competence per cell")
+    fig.tight_layout(rect=(0, 0.4 / fig.get_figheight(), 1, 1))
+    return fig
 
 
-def _steps_figure(folder: Path, board: Board) -> Path:
+def _heatmap_figure(folder: Path, board: Board) -> Path:
+    return save(heatmap_figure(board), folder / "heatmap.png")
+
+
+def _steps_panel(ax: Any, board: Board, e: str, colors: dict[str, str]) -> None:
+    from matplotlib.ticker import EngFormatter, MaxNLocator
+
+    m = board.measures[0]
+    found = [a for a in board.learners if board.cell(a, e).steps]
+    if not found:
+        ran = any(board.cell(a, e).n for a in board.learners)
+        say(ax, "no run became competent" if ran else "not run")
+        return
+    band = [x for d in board.band.get(e, {}).get(m, {}).values() for x in d]
+    if band:
+        lo, hi = np.percentile(band, [5, 95])
+        ax.axhspan(lo, hi, color="0.5", alpha=0.2, lw=0)
+    for a in found:
+        c = board.cell(a, e)
+        ax.scatter(c.steps, c.scores[m], s=18, color=colors[a],
+                   marker="o" if c.ranked else "x", label=a)  # fmt: skip
+    ax.xaxis.set_major_locator(MaxNLocator(3))
+    ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 12k: no merged tick labels
+    ax.set_xlabel("steps to competence")
+    ax.set_ylabel("geometry at competence\n(0 = random, 1 = perfect)")
+
+
+def steps_figure(board: Board) -> Any:
+    """Draw steps to competence against geometry at competence, per experiment."""
     from matplotlib.figure import Figure
 
-    from smembed.embedding.figures import DPI, save_figure
+    from smembed.embedding.figures import DPI
 
-    m, exps = board.measures[0], board.experiments
+    exps = board.experiments
     cols = min(4, len(exps))
     rows = math.ceil(len(exps) / cols)
-    fig = Figure(figsize=(max(3.3 * cols, 6.5), 2.9 * rows + 1.0), dpi=DPI)
+    fig = Figure(figsize=(4.3 * cols + 0.6, 3.4 * rows + 1.6), dpi=DPI)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     colors = {a: f"C{i % 10}" for i, a in enumerate(board.learners)}
     for ax, e in zip(axes, exps, strict=False):
-        band = [x for d in board.band.get(e, {}).get(m, {}).values() for x in d]
-        if band:
-            lo, hi = np.percentile(band, [5, 95])
-            ax.axhspan(lo, hi, color="0.5", alpha=0.2, lw=0)
-        for a in board.learners:
-            c = board.cell(a, e)
-            if c.steps:
-                ax.scatter(c.steps, c.scores[m], s=16, color=colors[a],
-                           marker="o" if c.ranked else "x", label=a)  # fmt: skip
-        ax.set_title(e, fontsize="small")
-        ax.set_xlabel("steps to competence", fontsize="x-small")
-        ax.tick_params(labelsize="x-small")
+        ax.set_title(e)
+        _steps_panel(ax, board, e, colors)
     for ax in axes[len(exps) :]:
-        ax.set_axis_off()
-    axes[0].set_ylabel(f"geometry at competence ({m})", fontsize="x-small")
+        ax.set_visible(False)
     handles: dict[str, Any] = {}
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
@@ -198,11 +242,27 @@ def _steps_figure(folder: Path, board: Board) -> Path:
     found = [(handles[a], a) for a in board.learners if a in handles]
     if found:
         fig.legend([h for h, _ in found], [a for _, a in found], loc="lower center",
-                   ncols=len(found), fontsize="small", frameon=False)  # fmt: skip
-    fig.suptitle(
-        f"{board.suite.tag}: sample efficiency vs geometry at competence\n(x: fewer than "
-        f"{MIN_RUNS} competent runs; grey: the optimal-policy band's draws, 5-95 %)",
-        fontsize="small",
-    )
-    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
-    return save_figure(fig, folder / "steps.png", palette=True)
+                   ncols=min(len(found), 8), frameon=False)  # fmt: skip
+    fig.suptitle(f"{board.suite.tag}: sample efficiency vs geometry at competence (x: fewer "
+                 f"than {MIN_RUNS} competent runs; grey: the optimal-policy band's draws, 5-95 %)",
+                 wrap=True)  # fmt: skip
+    fig.tight_layout(rect=(0, 0.5 / fig.get_figheight(), 1, 1))
+    return fig
+
+
+def _steps_figure(folder: Path, board: Board) -> Path:
+    return save(steps_figure(board), folder / "steps.png")
+
+
+def say(ax: Any, text: str) -> None:
+    """Write why a panel has nothing to draw in its middle, and hide its ticks."""
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, wrap=True)
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def save(fig: Any, path: Path) -> Path:
+    """Write ``fig`` as a 256-colour PNG (:func:`embedding.figures.save_figure`)."""
+    from smembed.embedding.figures import save_figure
+
+    return save_figure(fig, path, palette=True)

@@ -1,0 +1,318 @@
+"""The levels report's summary and its entry: :func:`write_levels_report`.
+
+``summary.md`` states the claim, the verdicts per domain with their intervals, which differences
+are within the spread, which verdicts depend on the level, whether the answer is the same on
+every domain, what each domain can and cannot tell apart, and the provenance;
+:func:`write_levels_report` builds the boards and the judgments once and writes every file of a
+levels-format folder (geometry-v3).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from smembed.benchmarks.suite.definition import Suite
+from smembed.benchmarks.suite.formatting import _ci, provenance
+from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, build_levels
+from smembed.benchmarks.suite.leaderboard.levels_figures import write_figures
+from smembed.benchmarks.suite.leaderboard.levels_tables import (
+    SCALE,
+    compact,
+    diagnostics_md,
+    experiments_md,
+    leaderboard,
+    levels_line,
+)
+from smembed.benchmarks.suite.leaderboard.verdicts import (
+    ALL,
+    CREDIT,
+    KNOWS,
+    NULLS,
+    SATURATED,
+    Scope,
+    conflicts,
+    credit_flags,
+    flag_text,
+    headline,
+    judge_scopes,
+    pair_rows,
+    pair_sentence,
+    reread,
+    winner,
+)
+from smembed.benchmarks.suite.reading import MARGIN, RULE, adjacent_levels
+
+#: Figures of the levels report, in the summary's order (``poi.png`` sits by the pairs).
+FIGURES = ("profiles.png", "iqm.png", "curves.png", "heatmap.png", "steps.png")
+DOMAIN_NAMES = {"grid": "on the grids", "eye": "on the eye", "maze": "in the mazes"}
+
+
+def _where(name: str) -> str:
+    return DOMAIN_NAMES.get(name, f"on {name}")
+
+
+def scope_lines(scope: Scope, level: str) -> list[str]:
+    """One domain's verdicts: who knows more (with intervals), the spread, the level's say."""
+    if not scope.pairs:
+        why = "every experiment is flagged" if scope.flagged and not scope.experiments else (
+            f"no two learners have {level} reads enough on a shared experiment")  # fmt: skip
+        return [f"no verdict ({why})"]
+    if scope.saturated.get(level):
+        return [f"cannot separate learners at {level} ({scope.saturated[level]})"]
+    if not scope.experiments:
+        return [f"not judged: a null model embeds {', '.join(scope.flagged)} as well as the "
+                "oracle"]  # fmt: skip
+    out = [pair_sentence(p) for p in scope.pairs if winner(p) is not None]
+    within = [f"{p['x']}-{p['y']} ({p['iqm_difference']:+.3f} < {p['margin']:.3f})"
+              for p in scope.pairs if p["verdict"] == "within the spread"]  # fmt: skip
+    if within:
+        out.append("within the spread: " + ", ".join(within))
+    depends = [_depends(p) for p in scope.pairs if p["verdict"] == "depends on the level"]
+    if depends:
+        out.append("depends on the level: " + "; ".join(depends))
+    apart = [f"{p['x']}-{p['y']}" for p in scope.pairs if p["verdict"] == "not told apart"]
+    if apart:
+        out.append("not told apart: " + ", ".join(apart))
+    if not any(winner(p) for p in scope.pairs):
+        out.insert(0, "no learner knows more geometry than another here")
+    return out
+
+
+def _depends(p: dict[str, Any]) -> str:
+    at = p.get("reversed_at") or []
+    won = "X" if p["primary_verdict"] == "X knows more" else "Y"
+    a = p["x"] if won == "X" else p["y"]
+    b = p["y"] if won == "X" else p["x"]
+    how = f"reverses at {', '.join(at)}" if at else "no adjacent level checks it"
+    return f"{a} above {b} at the primary level, {how}"
+
+
+def _domain_section(lb: LevelBoards, scopes: Sequence[Scope]) -> list[str]:
+    lines = []
+    for s in scopes:
+        if s.name == ALL:
+            continue
+        mg = lb.margin(s.experiments)[0] if s.experiments else float("nan")
+        head = (
+            f"- **{_where(s.name).capitalize()}** ({len(s.experiments)} experiment(s) judged"
+            + (f", {len(s.flagged)} flagged" if s.flagged else "")
+            + (f"; margin {mg:.3f}" if s.experiments else "")
+            + "): "
+        )
+        lines.append(head + "; ".join(scope_lines(s, lb.primary)) + ".")
+    return lines
+
+
+def _can_tell(lb: LevelBoards, scopes: Sequence[Scope], flags: Mapping[str, Any]) -> list[str]:
+    """Return what each domain can and cannot tell apart, one line each."""
+    lines = []
+    for s in scopes:
+        if s.name == ALL:
+            continue
+        parts = []
+        told = sum(1 for p in s.pairs if p["verdict"] in KNOWS)
+        if s.experiments:
+            parts.append(f"{told} of {len(s.pairs)} pair(s) told apart at {lb.primary}")
+        for level, why in s.saturated.items():
+            parts.append(f"cannot separate learners at {level} ({why})")
+        for e in s.flagged:
+            parts.append(flag_text(e, flags[e]))
+        lines.append(f"- {s.name}: " + ("; ".join(parts) or "nothing to judge") + ".")
+    return lines
+
+
+def _same_answer(scopes: Sequence[Scope]) -> str:
+    clash = conflicts(scopes)
+    if clash:
+        return "**Not the same answer on every domain:** " + "; ".join(clash) + "."
+    judged = [s for s in scopes if s.name != ALL and s.experiments and s.pairs]
+    if len(judged) < 2:
+        return (
+            "**The same answer on every domain?** Fewer than two domains have pairs to judge: "
+            "the question cannot be asked of this run."
+        )
+    return (
+        "**The same answer on every domain?** No learner knows more geometry than another on "
+        "one domain and less on another; a verdict on one domain with no verdict on another "
+        "is listed per domain above."
+    )
+
+
+def _pairs_table(scope: Scope, near: Sequence[str]) -> str:
+    from smembed.benchmarks.common.tables import markdown_table
+
+    body = [
+        [p["x"], p["y"], _ci(p["p_x_better"], p["low"], p["high"]),
+         _ci(p["iqm_difference"], p["difference_low"], p["difference_high"]),
+         f"{p['margin']:.3f} ({p['margin_by']})", p["primary_verdict"],
+         *(_signed(p.get(f"difference_{k}", math.nan)) for k in near), p["verdict"],
+         p["experiments"]]
+        for p in scope.pairs
+    ]  # fmt: skip
+    header = ["X", "Y", "P(X > Y) [95% CI]", "IQM X - Y [95% CI]", "margin (set by)",
+              "at the primary level", *(f"X - Y at {k}" for k in near), "verdict",
+              "experiments"]  # fmt: skip
+    return markdown_table(header, body) if body else "(no two learners ranked together)"
+
+
+def _signed(v: float) -> str:
+    return f"{v:+.3f}" if math.isfinite(v) else "-"
+
+
+def summary_md(
+    lb: LevelBoards,
+    scopes: Sequence[Scope],
+    flags: Mapping[str, Any],
+    board_md: str,
+    context: tuple[dict[str, Any], Mapping[str, Any], list[dict[str, Any]]],
+) -> str:
+    """Return ``summary.md`` (module docstring); ``context`` is (info, trials, reread rows)."""
+    info, trials, rows = context
+    every = next(s for s in scopes if s.name == ALL)
+    near = adjacent_levels(lb.suite.reading.levels if lb.suite.reading else {}, lb.primary)
+    changed = sum(1 for r in rows if r["scope"] == ALL and r["reversed"])
+    lines = [
+        f"### The geometry suite ({lb.suite.tag}): at matched quality, whose policies know more "
+        "geometry on the grids, on the eye, in the mazes?", "",
+        "*Claim (beyond the paper):* a policy that knows more geometry embeds its world closer "
+        "to the truth. Each run is read where its quality first reaches each level "
+        f"({levels_line(lb)}), on the scale {SCALE}, primary measure `{lb.measure}`; learners "
+        "are compared at the same quality, never at a checkpoint.", "",
+        "**Here:** " + headline(every, lb.primary)[0].upper() + headline(every, lb.primary)[1:]
+        + ".", "",
+        "**Per domain** (pairs on each domain's experiments, at the primary level):", "",
+        *_domain_section(lb, scopes), "",
+        _same_answer(scopes), "",
+        "**What each domain can and cannot tell apart:**", "",
+        *_can_tell(lb, scopes, flags), "",
+        f"*Margin:* {MARGIN}", "", f"*Rule:* {RULE}", "", f"*Null models:* {CREDIT}", "",
+        f"*Saturation:* {SATURATED}", "",
+        board_md, "",
+        "**Pairs** (every experiment that can credit knowledge, at the primary level; per "
+        "domain in `pairs.csv`):", "",
+        _pairs_table(every, near), "",
+        "![poi](poi.png)", "",
+        *(line for fig in FIGURES for line in (f"![{fig[:-4]}]({fig})", "")),
+        f"- Re-read with half the snapshots: {changed} verdict(s) of {len(every.pairs)} "
+        "pair(s) reversed (target 0; `diagnostics.md`, `reread.csv`).",
+        *_partial(info, trials),
+        "- Per-experiment tables: `experiments.md`; per-run reads: `scores.csv`; pairs: "
+        "`pairs.csv`; the re-read: `reread.csv`; diagnostics of the reading and the "
+        "measurement's cost: `diagnostics.md`.",
+        *provenance(info, sorted({int(t["seed"]) for t in trials.values()}), model=True),
+        *_invocations(info), "",
+    ]  # fmt: skip
+    return "\n".join(lines)
+
+
+def _partial(info: dict[str, Any], trials: Mapping[str, Any]) -> list[str]:
+    finished = sum(1 for t in trials.values() if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    if planned > finished:
+        return [f"- **Partial run: {finished} of {planned} planned trials finished**; "
+                "`--resume` with the same command finishes the others."]  # fmt: skip
+    return []
+
+
+def _invocations(info: dict[str, Any]) -> list[str]:
+    """One line per recorded invocation of the run (``run.json``'s ``invocations``, if any)."""
+    out = []
+    for i, inv in enumerate(info.get("invocations") or [], 1):
+        wall = inv.get("wall_time")
+        took = f", {wall / 60:.0f} min" if isinstance(wall, (int, float)) else ""
+        ran = f", {inv['trials_run']} trials run" if "trials_run" in inv else ""
+        out.append(f"- Invocation {i}: `{inv.get('command', '?')}` (started "
+                   f"{inv.get('start', '?')}{took}{ran}).")  # fmt: skip
+    return out
+
+
+def write_levels_report(
+    folder: Path,
+    suite: Suite,
+    results: list[dict[str, Any]],
+    trials: dict[str, Any],
+    info: dict[str, Any],
+    reps: int = 2000,
+) -> list[Path]:
+    """Write the levels report into ``folder``; return the paths written.
+
+    Files: ``scores.csv`` (every run's reads), ``pairs.csv``, ``reread.csv``,
+    ``leaderboard.md``, ``leaderboard-readme.md``, ``experiments.md``, ``diagnostics.md``,
+    ``summary.md`` and the figures of :mod:`levels_figures`.
+    """
+    from smembed.benchmarks.common.tables import write_csv
+    from smembed.benchmarks.suite.definition import SuiteError
+    from smembed.benchmarks.suite.reading import level_table
+
+    reads = level_table(results, trials, suite)
+    if not reads:
+        raise SuiteError(f"folder {folder} has no finished trial to report.")
+    lb = build_levels(*_without_nulls(reads, trials), suite, reps)
+    lb.reads = reads  # the null models' reads too: references, never learners
+    flags = credit_flags(lb)
+    scopes = judge_scopes(lb, flags)
+    near = adjacent_levels(suite.reading.levels if suite.reading else {}, lb.primary)
+    rows = [r for s in scopes for r in reread(s)]
+    paths = [
+        write_csv(folder / "scores.csv", reads),
+        write_csv(folder / "pairs.csv", pair_rows(scopes, near) or [{"scope": ""}]),
+        write_csv(folder / "reread.csv", rows or [{"scope": ""}]),
+    ]
+    board_md = leaderboard(lb, scopes, flags)
+    texts = {
+        "leaderboard.md": board_md,
+        "leaderboard-readme.md": compact(lb, scopes),
+        "experiments.md": experiments_md(lb, flags),
+        "diagnostics.md": diagnostics_md(lb, scopes, rows, trials, results),
+    }
+    for name, text in texts.items():
+        (folder / name).write_text(text + "\n")
+        paths.append(folder / name)
+    paths += write_figures(folder, lb, scopes, flags, (results, trials))
+    summary = summary_md(lb, scopes, flags, board_md, (info, trials, rows))
+    (folder / "summary.md").write_text(summary)
+    return [*paths, folder / "summary.md"]
+
+
+def _without_nulls(
+    reads: list[dict[str, Any]], trials: Mapping[str, Any]
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Return the reads and trials without the null models' (references, not learners)."""
+    return (
+        [s for s in reads if s["algo"] not in NULLS],
+        {k: t for k, t in trials.items() if t.get("algo") not in NULLS},
+    )
+
+
+def readme_section(folder: Path, link: Path | None = None) -> str:
+    """Return the README's Leaderboard section of a levels-format folder.
+
+    As :func:`benchmarks.suite.report.readme_section`: the short table
+    (``leaderboard-readme.md``), the command, suite, seeds and machine.
+    """
+    from smembed.benchmarks.suite.definition import load_suite
+    from smembed.benchmarks.suite.runner import SUITE_COPY, read_info, read_trials
+
+    suite = load_suite(folder / SUITE_COPY)
+    board = (folder / "leaderboard-readme.md").read_text().strip()
+    where = (folder if link is None else link).as_posix()
+    info, trials = read_info(folder), read_trials(folder).values()
+    seeds = sorted({int(t["seed"]) for t in trials})
+    seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""
+    wall = info.get("wall_time")
+    took = f", {wall / 60:.0f} min on {info.get('machine', '?')}" if wall else ""
+    finished = sum(1 for t in trials if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    partial = f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished \
+        else ""  # fmt: skip
+    primary = suite.reading.primary if suite.reading else "competence"
+    return (
+        "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM geometry "
+        f"at matched quality ({primary} level; 0 = random walk, 1 = perfect recovery), over "
+        f"the runs that reached it.{partial}\n\n{board}\n\nSuite `{info.get('suite', '?')}`"
+        f"{seeds_s}{took}: `{info.get('command') or 'smembed suite run'}`. Details: "
+        f"[`{where}/summary.md`]({where}/summary.md)."
+    )

@@ -1,0 +1,253 @@
+"""The report of a levels-format folder (geometry-v3) on synthetic learners whose truth is known.
+
+The runs are made as in ``test_reading_levels.py`` (rows a levels trial writes, no training), on
+four experiments of three domains:
+
+- ``fast`` and ``slow`` run everywhere with one geometry-quality curve, except that ``slow``'s is
+  higher by :data:`LIFT` on the grids and lower by it on the eye (a learner that wins on one
+  domain and loses on another);
+- ``late`` runs on ``grid/a`` only, with the highest geometry of all: ranked on one experiment,
+  it must not be put above the learners ranked on four;
+- on ``maze/a`` a pose echo embeds the world better than the oracle: the experiment cannot
+  credit knowledge and gets no verdict.
+"""
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from smembed.benchmarks.suite.leaderboard.verdicts import NOT_JUDGED, cannot_credit
+from smembed.benchmarks.suite.report import write_report
+from tests.benchmarks.suite.test_reading_levels import (
+    BAND_SD,
+    E_RANDOM,
+    FRESH_SD,
+    LEVELS,
+    RUN_SD,
+    SNAPSHOT_SD,
+    N,
+    _curve,
+    _rows,
+    geometry,
+)
+
+EXPERIMENTS = ("grid/a", "grid/b", "eye/a", "maze/a")
+LIFT = 0.2
+SEEDS = 5
+#: the oracle's error (geometry 1 - 0.05 / 0.9 = 0.944) and the echo's on the maze (0.978)
+ORACLE_ERROR, ECHO_ERROR = 0.05, 0.02
+
+
+def suite_dict():
+    exp = {"env": "GridWorld-v0", "quality": "optimality", "budget": {"default": 100}}
+    return {"name": "synthetic-levels", "version": 3, "seeds": SEEDS,
+            "algorithms": ["fast", "slow", "late"], "measures": ["graded_error"],
+            "band": {"policies": 4}, "reading": {"levels": LEVELS, "primary": "competence"},
+            "margin": {"floor": 0.01, "fresh_starts": 3},
+            "experiments": {e: dict(exp, competence=0.9) for e in EXPERIMENTS}}  # fmt: skip
+
+
+def _reference_runs(rng, exp, seed):
+    base = {"experiment": exp, "seed": seed, "budget": 100, "checkpoint": 0, "timesteps": 0,
+            "embedded": 1, "eval_time": 0.1}  # fmt: skip
+    runs = {"random": [dict(base, algo="random", optimality=0.05, graded_error=E_RANDOM)]}
+    oracle = dict(base, algo="oracle", optimality=1.0, graded_error=ORACLE_ERROR)
+    runs["oracle"] = [oracle] + [
+        dict(oracle, draw=k, graded_error=ORACLE_ERROR + rng.normal(0, FRESH_SD))
+        for k in range(1, 4)
+    ]
+    runs["optimal"] = [
+        dict(base, algo="optimal", optimality=1.0, draw=k,
+             graded_error=0.06 + rng.normal(0, BAND_SD / 5))
+        for k in range(4)
+    ]  # fmt: skip
+    if exp.startswith("maze/"):
+        runs["echo"] = [dict(base, algo="echo", optimality=0.1, graded_error=ECHO_ERROR)]
+    return runs
+
+
+def _learners(exp):
+    """(algo, midpoint, snapshot block, lift) of the learners that run on ``exp``."""
+    slow = LIFT if exp.startswith("grid/") else -LIFT if exp.startswith("eye/") else 0.0
+    out = [("fast", 0.35, 1, 0.0), ("slow", 0.65, 8, slow)]
+    if exp == "grid/a":
+        out.append(("late", 0.5, 2, 0.3))
+    return out
+
+
+def synthetic_run(rng):
+    """Rows and trials of the run (module docstring)."""
+    results, trials = [], {}
+    for exp in EXPERIMENTS:
+        for seed in range(SEEDS):
+            runs = _reference_runs(rng, exp, seed)
+            for algo, midpoint, block, lift in _learners(exp):
+                q = _curve(rng, midpoint + rng.normal(0, 0.03), block)
+                noise = rng.normal(0, RUN_SD) + rng.normal(0, SNAPSHOT_SD, N)
+                g = np.clip(geometry(q) + lift + noise, 0, 1)
+                rows = _rows(f"{exp}|{algo}|{seed}", algo, exp, seed, q, g)
+                runs[algo] = [dict(r, eval_time=0.1 if r["embedded"] else 0.01) for r in rows]
+            for algo, rows in runs.items():
+                tid = f"{exp}|{algo}|{seed}"
+                results += [dict(r, trial=tid) for r in rows]
+                trials[tid] = {"trial": tid, "experiment": exp, "algo": algo, "seed": seed,
+                               "status": "done", "wall_time": 2.0,
+                               "eval_time": sum(r["eval_time"] for r in rows)}  # fmt: skip
+    return results, trials
+
+
+def write_run(folder: Path, results, trials, suite=None):
+    """A run folder as ``smembed suite run`` leaves it (text cells, checksums)."""
+    from smembed.benchmarks.suite.integrity import checksum
+    from smembed.benchmarks.suite.runner import write_trials
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "suite.yml").write_text(yaml.safe_dump(suite or suite_dict(), sort_keys=False))
+    columns = list(dict.fromkeys(k for r in results for k in r))
+    text = [{k: "" if r.get(k) is None else str(r.get(k, "")) for k in columns} for r in results]
+    with open(folder / "results.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        w.writerows(text)
+    recorded = {}
+    for tid, t in trials.items():
+        mine = [r for r in text if r["trial"] == tid]
+        recorded[tid] = {**t, "n_rows": len(mine), "checksum": checksum(mine)}
+    write_trials(folder, recorded)
+    info = {"suite": "synthetic-levels-v3", "planned": len(trials), "command": "made up"}
+    (folder / "run.json").write_text(json.dumps(info))
+    return folder
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("v3") / "run"
+    write_run(folder, *synthetic_run(np.random.default_rng(3)))
+    paths = write_report(folder, reps=300)
+    return folder, paths
+
+
+def _table(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _rows_of(markdown):
+    lines = [ln for ln in markdown.splitlines() if ln.startswith("| ")]
+    return [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
+
+
+def test_a_null_at_or_above_the_oracle_or_inside_the_band_cannot_credit_knowledge():
+    oracle, band = [0.90, 0.92, 0.91], [0.85, 0.88, 0.9, 0.93]
+    assert cannot_credit({"untrained ppo": [0.1, 0.2, 0.15]}, oracle, band) is None
+    flag = cannot_credit({"untrained ppo": [0.1, 0.2], "echo": [0.95, 0.96, 0.94]}, oracle, band)
+    assert flag is not None and flag["null"] == "echo" and flag["geometry"] == pytest.approx(0.95)
+    # inside the band (above its 5 % end) but below the oracle: flagged too
+    inside = cannot_credit({"echo": [0.87, 0.87]}, oracle, band)
+    assert inside is not None and inside["threshold"] == pytest.approx(np.percentile(band, 5))
+    # no band: the oracle alone decides; no finite null: nothing to flag
+    assert cannot_credit({"echo": [0.87]}, oracle) is None
+    assert cannot_credit({"echo": [math.nan]}, oracle, band) is None
+
+
+def test_the_levels_report_writes_every_file(report):
+    folder, paths = report
+    names = {p.name for p in paths}
+    assert names >= {"scores.csv", "pairs.csv", "reread.csv", "leaderboard.md",
+                     "leaderboard-readme.md", "experiments.md", "diagnostics.md", "summary.md",
+                     "profiles.png", "iqm.png", "poi.png", "curves.png", "heatmap.png",
+                     "steps.png"}  # fmt: skip
+    scores = _table(folder / "scores.csv")
+    # one row per run (a band draw and a fresh-start draw are runs), every read's column
+    assert len(scores) == len(EXPERIMENTS) * SEEDS * (1 + 4 + 4 + 2) + SEEDS * 2
+    assert {"reached_competence", "q_lo_full_half", "direct_graded_error_below",
+            "start_score_graded_error"} <= set(scores[0])  # fmt: skip
+    pairs = _table(folder / "pairs.csv")
+    assert {
+        "margin",
+        "margin_by",
+        "primary_verdict",
+        "verdict",
+        "reversed_at",
+        "difference_below",
+        "difference_full",
+        "difference_low",
+    } <= set(pairs[0])
+    reread = _table(folder / "reread.csv")
+    assert {"verdict", "verdict_half", "reversed"} <= set(reread[0])
+    diagnostics = (folder / "diagnostics.md").read_text()
+    assert (
+        "Spearman (q_hi - level, read) pooled" in diagnostics and "measurement share" in diagnostics
+    )
+
+
+def test_a_learner_ranked_on_fewer_experiments_is_not_put_above(report):
+    folder, _ = report
+    board = _rows_of((folder / "leaderboard.md").read_text().split("\n\n")[0])
+    names = [r[0].split(" ")[0] for r in board[1:]]
+    assert names.index("late") > max(names.index("fast"), names.index("slow"))
+    groups = {r[0].split(" ")[0]: r[1] for r in board[1:]}
+    assert groups["late"] != groups["fast"] == groups["slow"]
+    # late has the highest IQM of all: still, no headline puts it first by that IQM
+    summary = (folder / "summary.md").read_text()
+    here = next(ln for ln in summary.splitlines() if ln.startswith("**Here:**"))
+    assert "on the experiments each pair shares" in here and not here.startswith("**Here:** Late")
+    assert "Highest IQM" not in summary
+
+
+def test_the_headline_is_drawn_from_the_shared_pairs(report):
+    folder, _ = report
+    pairs = [p for p in _table(folder / "pairs.csv") if p["scope"] == "all"]
+    here = next(ln for ln in (folder / "summary.md").read_text().splitlines()
+                if ln.startswith("**Here:**"))  # fmt: skip
+    for p in pairs:
+        if p["verdict"] in ("X knows more", "Y knows more"):
+            a, b = (p["x"], p["y"]) if p["verdict"] == "X knows more" else (p["y"], p["x"])
+            assert f"{a} knows more geometry than" in here and b in here
+    # the pooled pairs leave the flagged maze out
+    assert all("maze/a" not in p["experiments_judged"] for p in pairs)
+
+
+def test_a_flagged_experiment_gets_no_verdict(report):
+    folder, _ = report
+    maze = [p for p in _table(folder / "pairs.csv") if p["scope"] == "maze"]
+    assert maze and all(p["verdict"] == NOT_JUDGED for p in maze)
+    summary = (folder / "summary.md").read_text()
+    assert "maze/a cannot credit knowledge: echo has geometry 0.978" in summary
+    maze_line = next(ln for ln in summary.splitlines() if ln.startswith("- **In the mazes**"))
+    assert "knows more" not in maze_line and "not judged" in maze_line
+    assert "maze/a cannot credit knowledge" in (folder / "experiments.md").read_text()
+
+
+def test_a_learner_that_wins_on_one_domain_and_loses_on_another_is_said(report):
+    folder, _ = report
+    pairs = {p["scope"]: p for p in _table(folder / "pairs.csv")
+             if {p["x"], p["y"]} == {"fast", "slow"}}  # fmt: skip
+
+    def winner(p):
+        return p["x"] if p["verdict"] == "X knows more" else p["y"]
+
+    assert "knows more" in pairs["grid"]["verdict"] and winner(pairs["grid"]) == "slow"
+    assert "knows more" in pairs["eye"]["verdict"] and winner(pairs["eye"]) == "fast"
+    summary = (folder / "summary.md").read_text()
+    assert "Not the same answer on every domain" in summary and "depends on the world" in summary
+
+
+def test_the_readme_leaderboard_block_reads_a_levels_folder(report, tmp_path):
+    from smembed.benchmarks.cli.readme import leaderboard_block, leaderboard_page
+
+    folder, _ = report
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "suite-v3").symlink_to(folder, target_is_directory=True)
+    block = leaderboard_block(results, tmp_path)
+    assert "at matched quality (competence level" in block and "| late |" in block
+    assert "results/suite-v3/summary.md" in block
+    page = leaderboard_page(results, tmp_path / "docs" / "leaderboard.md")
+    assert "![poi](../results/suite-v3/poi.png)" in page and "### grid/a" in page
+    assert "Diagnostics of the reading" in page
