@@ -88,9 +88,19 @@ def level_quality(row: dict[str, Any], kind: str, ref: dict[str, float]) -> floa
     return (_float(row.get("mean_score")) - lo) / span
 
 
+def is_embedded(row: dict[str, Any]) -> bool:
+    """Whether a row holds an embedding: ``embedded`` 1, or no ``embedded`` value at all.
+
+    Only a levels trial's quality-only rows say 0; a reference's rows leave the column empty in
+    ``results.csv`` (read back as ``""``), and rows written before the levels format lack it.
+    """
+    value = _float(row.get("embedded"))
+    return not math.isfinite(value) or value != 0
+
+
 def _score(row: dict[str, Any] | None, m: str, e_random: float) -> float:
     """``1 - E / E_random`` of an embedded row (NaN for a quality-only or missing row)."""
-    if row is None or not int(_float(row.get("embedded", 1)) or 0):
+    if row is None or not is_embedded(row):
         return math.nan
     e = _float(row.get(m))
     return 1.0 - e / e_random if math.isfinite(e_random) and e_random > 1e-12 else math.nan
@@ -130,7 +140,7 @@ def run_reads(
         "quality": q[last_i],
         "start_quality": q[min(by_index)],
         "n_evaluated": len(rows),
-        "n_embedded": sum(1 for r in rows if int(_float(r.get("embedded", 1)) or 0)),
+        "n_embedded": sum(1 for r in rows if is_embedded(r)),
         "unreadable": 0,
     }
     for m in measures:
@@ -319,6 +329,7 @@ __all__ = [
     "at_level",
     "fresh_strata",
     "iqm_difference",
+    "is_embedded",
     "level_quality",
     "level_table",
     "margin",

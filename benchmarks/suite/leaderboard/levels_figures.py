@@ -263,7 +263,7 @@ def run_curves(
     lb: LevelBoards, results: Sequence[dict[str, Any]], trials: Mapping[str, Any]
 ) -> list[dict[str, Any]]:
     """Each learner run's quality and geometry on :data:`PROGRESS` (timesteps / final)."""
-    from smembed.benchmarks.suite.reading import level_quality
+    from smembed.benchmarks.suite.reading import is_embedded, level_quality
 
     m, learners = lb.measure, set(lb.board.learners)
     e_random = {(s["experiment"], s["seed"]): s[f"random_{m}"] for s in lb.reads}
@@ -283,7 +283,7 @@ def run_curves(
         t = np.array([_float(r["timesteps"]) for r in rows])
         t = t / t[-1] if t[-1] > 0 else np.linspace(0, 1, len(t))
         q = np.array([level_quality(r, kind, refs.get(key, {})) for r in rows])
-        done = [int(_float(r.get("embedded", 1)) or 0) == 1 for r in rows]
+        done = [is_embedded(r) for r in rows]
         g = np.array([1 - _float(r.get(m)) / e_random.get(key, math.nan) for r in rows])
         ok_q, ok_g = np.isfinite(q), np.isfinite(g) & np.array(done)
         out.append(

@@ -35,6 +35,7 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     Scope,
     conflicts,
     credit_flags,
+    domains,
     flag_text,
     headline,
     judge_scopes,
@@ -174,9 +175,10 @@ def summary_md(
     every = next(s for s in scopes if s.name == ALL)
     near = adjacent_levels(lb.suite.reading.levels if lb.suite.reading else {}, lb.primary)
     changed = sum(1 for r in rows if r["scope"] == ALL and r["reversed"])
+    where = ", ".join(_where(d) for d in domains(lb.board.experiments))
     lines = [
         f"### The geometry suite ({lb.suite.tag}): at matched quality, whose policies know more "
-        "geometry on the grids, on the eye, in the mazes?", "",
+        f"geometry {where}?", "",
         "*Claim (beyond the paper):* a policy that knows more geometry embeds its world closer "
         "to the truth. Each run is read where its quality first reaches each level "
         f"({levels_line(lb)}), on the scale {SCALE}, primary measure `{lb.measure}`; learners "

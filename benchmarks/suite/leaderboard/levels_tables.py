@@ -28,15 +28,20 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     headline,
     reference_scores,
 )
-from smembed.benchmarks.suite.reading import MARGIN, RULE, fresh_strata
+from smembed.benchmarks.suite.reading import MARGIN, RULE, fresh_strata, is_embedded
 from smembed.benchmarks.suite.scores import MIN_RUNS, _float
 
 SCALE = "1 - E / E_random (0 = random walk on the same starts, 1 = perfect recovery)"
 
 
-def level_values(suite: Suite, level: str) -> str:
-    """Return a level's value: the most common over the experiments, the others by experiment."""
-    values = {e: x.levels[level] for e, x in suite.experiments.items() if level in x.levels}
+def level_values(suite: Suite, level: str, experiments: Sequence[str] | None = None) -> str:
+    """Return a level's value: the most common over the experiments, the others by experiment.
+
+    ``experiments``: those of the run (default: every experiment of the suite).
+    """
+    exps = suite.experiments if experiments is None else experiments
+    values = {e: suite.experiments[e].levels[level] for e in exps
+              if level in suite.experiments[e].levels}  # fmt: skip
     if not values:
         return "-"
     common = Counter(values.values()).most_common(1)[0][0]
@@ -47,7 +52,8 @@ def level_values(suite: Suite, level: str) -> str:
 def levels_line(lb: LevelBoards) -> str:
     """``below 0.5, competence 0.8 (grid/zigzag 0.9; primary), full 1.0 (eye/small 0.95)``."""
     return ", ".join(
-        f"{name} {level_values(lb.suite, name)}" + (" (primary)" if name == lb.primary else "")
+        f"{name} {level_values(lb.suite, name, lb.board.experiments)}"
+        + (" (primary)" if name == lb.primary else "")
         for name in lb.levels
     )
 
@@ -353,7 +359,8 @@ def reading_table(lb: LevelBoards) -> str:
     for d in lb.diagnostics:
         within, n = _within(lb, d["level"])
         body.append(
-            [d["level"], level_values(lb.suite, d["level"]), d["runs"], _f(d["rho_read"]),
+            [d["level"], level_values(lb.suite, d["level"], lb.board.experiments), d["runs"],
+             _f(d["rho_read"]),
              f"{_f(within)} ({n} cells)", _f(d["rho_direct"]),
              f"{d['matched']:.2f}" if math.isfinite(d["matched"]) else "-",
              f"{d['median_overshoot']:.3f}" if math.isfinite(d["median_overshoot"]) else "-",
@@ -398,10 +405,7 @@ def cost_table(trials: Mapping[str, dict[str, Any]], results: Sequence[dict[str,
     for r in results:
         acc = per.get(domain(r["experiment"]))
         if acc is not None and trials.get(r["trial"], {}).get("status") == "done":
-            embedded = _float(r.get("embedded"))
-            acc[3 if math.isfinite(embedded) and not embedded else 4] += (
-                _float(r.get("eval_time")) or 0.0
-            )
+            acc[4 if is_embedded(r) else 3] += _float(r.get("eval_time")) or 0.0
     total = [sum(v[i] for v in per.values()) for i in range(5)]
 
     def line(name: str, v: list[float]) -> list[Any]:

@@ -155,7 +155,7 @@ def test_the_checks_catch_what_they_check():
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(3, 2), dpi=80)
-    ax, empty = fig.subplots(1, 2)
+    ax, _ = fig.subplots(1, 2)  # the second stays empty
     ax.plot([10000, 12000, 14000, 16000, 18000], [0, 1, 0, 1, 0])
     ax.set_xticks([10000, 12000, 14000, 16000, 18000])
     ax.tick_params(labelsize=7)

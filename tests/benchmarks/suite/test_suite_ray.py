@@ -231,3 +231,48 @@ def test_v1_suite_on_a_made_up_world_runs_with_its_band(local_ray, tmp_path):
         if learner:
             scored = s["geometry_score"] not in ("", "nan")
             assert scored == (s["competent"] == "True"), s
+
+
+TINY_V3 = Path(__file__).with_name("tiny-v3.yml")
+
+
+def test_a_levels_suite_runs_quick_and_reports_the_levels_way(local_ray, tmp_path):
+    """`smembed suite run --suite tiny-v3.yml --quick`, then its report (geometry-v3)."""
+    from smembed.benchmarks.cli import main as cli
+
+    out = tmp_path / "run"
+    argv = ["suite", "run", "--suite", str(TINY_V3), "--quick", "-o", str(out), "--no-progress"]
+    assert cli(argv) == 0
+    trials = read_trials(out)
+    # grid/zigzag x (2 learners + random + oracle + band) x 2 seeds
+    assert len(trials) == 10 and {t["status"] for t in trials.values()} == {"done"}
+    rows = check_complete(out, trials)
+    learner = [r for r in rows if r["algo"] in ("lspi", "a2c")]
+    assert {r["embedded"] for r in learner} <= {"0", "1"} and any(
+        r["embedded"] == "1" for r in learner
+    )
+    # the run's own report (written after it) is the levels report
+    names = {p.name for p in out.iterdir()}
+    assert {"pairs.csv", "reread.csv", "diagnostics.md", "poi.png", "curves.png"} <= names
+    with open(out / "scores.csv", newline="") as f:
+        scores = list(csv.DictReader(f))
+    # per seed: 2 learners, random, oracle (a grid's starts are every cell: no fresh draw), band
+    assert len(scores) == 2 * (2 + 1 + 1 + load_suite(TINY_V3).band)
+    reads = [s for s in scores if s["algo"] in ("lspi", "a2c")]
+    for s in reads:  # a read at a level exactly when the run reached it, within its bracket
+        for level in ("below", "competence", "full"):
+            if s[f"reached_{level}"] == "True":
+                assert s[f"score_graded_error_{level}"] not in ("", "nan")
+                assert (
+                    float(s[f"q_hi_{level}"])
+                    >= {"below": 0.5, "competence": 0.9, "full": 1.0}[level]
+                )
+            else:
+                assert s[f"score_graded_error_{level}"] in ("", "nan")
+    summary = (out / "summary.md").read_text()
+    assert summary.startswith("### The geometry suite (tiny-levels-v3): at matched quality")
+    assert "*Rule:*" in summary and "*Margin:*" in summary and "Command:" in summary
+    # and the report again, from the command, gives the same files
+    before = (out / "leaderboard.md").read_text()
+    assert cli(["suite", "report", str(out), "--reps", "2000"]) == 0
+    assert (out / "leaderboard.md").read_text() == before
