@@ -10,6 +10,7 @@ theme:
     - content.code.copy
 extra_css:
   - stylesheets/api.css  # the API pages' long code lines wrap
+  - stylesheets/leaderboard.css  # the Leaderboard page uses the window's width
 hooks:
   - docs/hooks.py
 exclude_docs: |
@@ -63,6 +64,7 @@ nav:
   - Reproduction results: results.md
   - Benchmarks: benchmarks.md
   - The geometry suite: suite.md
+  - Leaderboard: leaderboard.md
   - Extending: extending.md
   - Development: development.md
   - API reference:

@@ -31,7 +31,7 @@ import struct
 import subprocess
 import sys
 import threading
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
@@ -60,6 +60,10 @@ class FigureJob:
     quality_name: str
     folder: str | None
     """Where the PNG files go (None: TensorBoard only)."""
+    history_graded: list[float | None] = field(default_factory=list)
+    """The graded error per checkpoint (empty: not drawn)."""
+    history_coverage: list[float | None] = field(default_factory=list)
+    """The share of starts that reached the goal per checkpoint (empty: not drawn)."""
 
 
 def _figures() -> Any:
@@ -105,6 +109,9 @@ def draw_checkpoint(job: FigureJob | dict[str, Any]) -> dict[str, npt.NDArray[np
             job.history_errors,
             job.history_quality,
             quality_name=job.quality_name,
+            title=f"step {job.step}: the paper's error, the graded error and coverage",
+            graded=_series(job.history_graded, job.history_steps),
+            coverage=_series(job.history_coverage, job.history_steps),
         ),
     }
     out = {}
@@ -117,6 +124,13 @@ def draw_checkpoint(job: FigureJob | dict[str, Any]) -> dict[str, npt.NDArray[np
                 save_figure(rgb, folder / f"embedding_{job.step:09d}.png")
         out[key] = rgb
     return out
+
+
+def _series(values: list[float | None], steps: list[float]) -> list[float] | None:
+    """Return a history to draw, or None when it was not recorded (or does not fit the steps)."""
+    if len(values) != len(steps) or not values:
+        return None
+    return [float("nan") if v is None else float(v) for v in values]
 
 
 # -- the frames: 4-byte length, then a pickle --------------------------------------------------

@@ -155,35 +155,50 @@ def error_quality_figure(
     quality_name: str = "policy quality",
     step_name: str = "timesteps",
     title: str | None = None,
+    graded: Sequence[float] | None = None,
+    coverage: Sequence[float] | None = None,
 ) -> Figure:
-    """Procrustes error and policy quality over checkpoints, and error against quality.
+    """Draw the errors, coverage and quality over checkpoints, and the errors against quality.
 
-    Left: both against ``steps`` (two y axes). Right: error against quality, one point per
-    checkpoint, coloured from first (light) to last (dark) — the paper's claim is that the
-    points fall from left to right.
+    Left: the paper's (Procrustes) error and, when given, the graded error against ``steps``
+    (left axis), quality and coverage (the share of starts that reached the goal) on a second
+    axis. Right: each error against quality, one point per checkpoint, coloured from first
+    (light) to last (dark): the paper's claim is that the points fall from left to right.
     """
     s, e, q = (np.asarray(v, dtype=float) for v in (steps, errors, quality))
-    if not (s.shape == e.shape == q.shape):
+    g = None if graded is None else np.asarray(graded, dtype=float)
+    c = None if coverage is None else np.asarray(coverage, dtype=float)
+    sizes = [v.size for v in (s, e, q, g, c) if v is not None]
+    if len(set(sizes)) > 1:
         raise ValueError(
-            "steps, errors and quality must have the same length; "
-            f"got {s.size}, {e.size}, {q.size}."
+            "steps, errors, quality (and graded, coverage when given) must have the same "
+            f"length; got {', '.join(map(str, sizes))}."
         )
-    fig = Figure(figsize=(9, 3.5), dpi=DPI)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.88, wspace=0.45)
+    fig = Figure(figsize=(10, 4.2), dpi=DPI)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.27, top=0.86, wspace=0.5)
     left, right = fig.subplots(1, 2)
-    left.plot(s, e, marker="o", ms=4, color="tab:red")
+    left.plot(s, e, marker="o", ms=4, color="tab:red", label="paper's error")
+    if g is not None:
+        left.plot(s, g, marker="^", ms=4, color="tab:purple", ls="--", label="graded error")
     left.set_xlabel(step_name)
-    left.set_ylabel("Procrustes error", color="tab:red")
+    left.set_ylabel("error (0 = exact)")
     twin = left.twinx()
-    twin.plot(s, q, marker="s", ms=3, color="tab:blue")
-    twin.set_ylabel(quality_name, color="tab:blue")
+    twin.plot(s, q, marker="s", ms=3, color="tab:blue", label=quality_name)
+    if c is not None:
+        twin.plot(s, c, marker="d", ms=3, color="tab:green", ls=":", label="coverage")
+    twin.set_ylabel(f"{quality_name}, coverage")
+    twin.set_ylim(-0.05, 1.05)
     order = np.linspace(0.25, 1.0, max(len(s), 1))
-    right.plot(q, e, color="0.8", zorder=1)
-    right.scatter(q, e, c=order, cmap="Reds", vmin=0, vmax=1, edgecolors="k", zorder=2)
+    for err, cmap, marker in ((e, "Reds", "o"), (g, "Purples", "^")):
+        if err is not None:
+            right.plot(q, err, color="0.8", zorder=1)
+            right.scatter(q, err, c=order, cmap=cmap, vmin=0, vmax=1, edgecolors="k",
+                          marker=marker, zorder=2)  # fmt: skip
     right.set_xlabel(quality_name)
-    right.set_ylabel("Procrustes error")
-    if title:
-        fig.suptitle(title, fontsize="medium")
+    right.set_ylabel("error (0 = exact)")
+    handles = [*left.get_legend_handles_labels()[0], *twin.get_legend_handles_labels()[0]]
+    fig.legend(handles=handles, loc="lower center", ncols=len(handles), frameon=False)
+    fig.suptitle(title or f"Errors and coverage against {quality_name}")
     return fig
 
 

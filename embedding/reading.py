@@ -275,9 +275,8 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
 
     Parameters
     ----------
-    eval_env, starts, n_eval_starts, seed, ...
-        As :class:`~embedding.callback.SensorimotorEmbeddingCallback` (``eval_freq`` and
-        ``eval_at_start`` do not apply: the schedule is the snapshots').
+    eval_env : gymnasium.Env, optional
+        As :class:`~embedding.callback.SensorimotorEmbeddingCallback`.
     levels : mapping of str to float
         The quality levels (``{"below": 0.8, "competence": 0.9, "full": 1.0}``).
     quality : str or callable, default="success_rate"
@@ -290,6 +289,10 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         The quality is first evaluated on every ``coarse``-th snapshot.
     strides : sequence of int, default=(1, 2)
         Snapshot grids on which the brackets are found (2: every other snapshot).
+    **kwargs
+        The callback's other arguments (``starts``, ``n_eval_starts``, ``seed``, ...), as
+        :class:`~embedding.callback.SensorimotorEmbeddingCallback` (``eval_freq`` and
+        ``eval_at_start`` do not apply: the schedule is the snapshots').
     """
 
     def __init__(

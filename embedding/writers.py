@@ -365,6 +365,8 @@ class FigureWriter(CheckpointWriter):
             history_quality=quality,
             quality_name=name.replace("_", " "),
             folder=None if self.folder is None else str(self.folder),
+            history_graded=[r.get("graded_error") for r in checkpoint.history],
+            history_coverage=[r.get("coverage") for r in checkpoint.history],
         )
         self._drawn_step = checkpoint.step
         if not self.background:

@@ -36,8 +36,8 @@ def test_readme_has_exactly_the_two_setup_commands_and_ci_runs_the_test_one():
 
 
 def test_generated_text_is_up_to_date(tmp_path):
-    """README blocks, docs/results.md and docs/suite.md's worked example: what
-    `smembed reproduce readme` writes from results/."""
+    """README blocks, docs/results.md, docs/leaderboard.md and docs/suite.md's worked example:
+    what `smembed reproduce readme` writes from results/."""
     (tmp_path / "results").symlink_to(ROOT / "results", target_is_directory=True)
     shutil.copy(README, tmp_path / "README.md")
     (tmp_path / "docs").mkdir()
@@ -50,6 +50,8 @@ def test_generated_text_is_up_to_date(tmp_path):
     assert (tmp_path / "README.md").read_text() == README.read_text(), hint
     page = (tmp_path / "docs" / "results.md").read_text()
     assert page == (ROOT / "docs" / "results.md").read_text(), hint
+    board = (tmp_path / "docs" / "leaderboard.md").read_text()
+    assert board == (ROOT / "docs" / "leaderboard.md").read_text(), hint
     assert (tmp_path / "docs" / "suite.md").read_text() == suite_page, hint
 
 
@@ -104,6 +106,21 @@ def test_mkdocs_build_strict(site):
     assert "smembed.agents.lspi" in (site / "api" / "agents" / "index.html").read_text()
     assert (site / "results" / "figure1" / "figure1.png").exists()
     assert "checkpoint  timesteps" in (site / "getting-started" / "index.html").read_text()
+
+
+@pytest.mark.slow
+def test_the_leaderboard_page_shows_the_newest_suite_run_with_its_figures(site):
+    from smembed.benchmarks.cli.readme import newest_suite
+
+    folder = newest_suite(ROOT / "results")
+    assert folder is not None
+    html = (site / "leaderboard" / "index.html").read_text()
+    assert "<table>" in html and "Per experiment" in html
+    figures = re.findall(r'<img[^>]+src="([^"]+\.png)"', html)
+    assert {Path(f).name for f in figures} >= {"iqm.png", "heatmap.png", "profiles.png"}
+    for f in figures:  # each image is in the site, where the page links it
+        assert (site / "leaderboard" / f).resolve().is_file(), f
+    assert f"results/{folder.name}/" in figures[0]
 
 
 API_PAGES = ("envs", "agents", "embedding", "benchmarks")

@@ -50,3 +50,25 @@ def test_grouped_bars_draw_mean_and_sd_per_group_and_series():
     assert heights == [2.0, 2.0, 4.0, 6.0]  # series x over groups a, b; then series y
     assert [t.get_text() for t in ax.get_xticklabels()] == ["a", "b"]
     assert ax.patches[0].get_x() < ax.patches[2].get_x()  # series side by side in a group
+
+
+def test_the_error_vs_quality_image_shows_both_errors_and_coverage_with_a_title():
+    """TensorBoard's ``figures/error_vs_quality`` (issue 30): drawn by the figure worker."""
+    from smembed.embedding.figure_worker import FigureJob, draw_checkpoint
+    from smembed.embedding.figures import error_quality_figure
+
+    fig = error_quality_figure([0, 1, 2], [0.9, 0.5, 0.2], [0.1, 0.6, 1.0], quality_name="SPL",
+                               graded=[0.8, 0.4, 0.1], coverage=[0.2, 0.7, 1.0])  # fmt: skip
+    labels = {t.get_text() for legend in fig.legends for t in legend.get_texts()}
+    assert labels == {"paper's error", "graded error", "SPL", "coverage"}
+    assert fig.get_suptitle() == "Errors and coverage against SPL"
+    with pytest.raises(ValueError, match="graded, coverage when given"):
+        error_quality_figure([0, 1], [0.9, 0.5], [0.1, 0.6], coverage=[0.2])
+    rng = np.random.default_rng(0)
+    poses = rng.random((10, 2))
+    job = FigureJob(3, poses, poses, np.array([0.7, 0.3]), "dtw", 0.2, [0, 3], [0.9, 0.2],
+                    [0.1, 1.0], "optimality", None, [0.8, None], [0.1, 1.0])  # fmt: skip
+    with_all = draw_checkpoint(job)["error_vs_quality"]
+    job.history_graded, job.history_coverage = [], []  # not recorded: drawn without them
+    without = draw_checkpoint(job)["error_vs_quality"]
+    assert with_all.shape == without.shape and (with_all != without).any()

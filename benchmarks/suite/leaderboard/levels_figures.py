@@ -77,11 +77,13 @@ def _profile_panel(ax: Any, lb: LevelBoards, exps: list[str], colors: dict[str, 
         pts = [(_level_x(lb, lv, exps), scope_iqm(lb.boards[lv], a, exps)) for lv in lb.levels]
         pts = [(x + width * (i / max(len(lb.board.learners) - 1, 1) - 0.5), v)
                for x, v in pts if math.isfinite(v[0])]  # fmt: skip
+        start = _runs(lb, {a}, exps)
         if pts:
             xs, (ys, lo, hi) = [p[0] for p in pts], np.array([p[1] for p in pts]).T
             ax.errorbar(xs, ys, yerr=[ys - lo, hi - ys], color=colors[a], marker="o", ms=5,
                         capsize=3, label=a)  # fmt: skip
-        start = _runs(lb, {a}, exps)
+        elif start:  # ranked at no level here: in the legend for its untrained policy's colour
+            ax.plot([], [], color=colors[a], marker="o", ms=5, label=f"{a} (no level ranked)")
         if start:
             ax.plot(_iqm([s["start_quality"] for s in start]),
                     _iqm([s[f"start_score_{m}"] for s in start]), marker="x", ms=8, ls="",

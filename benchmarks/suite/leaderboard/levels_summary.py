@@ -45,6 +45,7 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     winner,
 )
 from smembed.benchmarks.suite.reading import MARGIN, RULE, adjacent_levels
+from smembed.benchmarks.suite.scores import MIN_RUNS
 
 #: Figures of the levels report, in the summary's order (``poi.png`` sits by the pairs).
 FIGURES = ("profiles.png", "iqm.png", "curves.png", "heatmap.png", "steps.png")
@@ -59,7 +60,8 @@ def scope_lines(scope: Scope, level: str) -> list[str]:
     """One domain's verdicts: who knows more (with intervals), the spread, the level's say."""
     if not scope.pairs:
         why = "every experiment is flagged" if scope.flagged and not scope.experiments else (
-            f"no two learners have {level} reads enough on a shared experiment")  # fmt: skip
+            f"no two learners have {MIN_RUNS} runs that reached {level} on a shared "
+            "experiment")  # fmt: skip
         return [f"no verdict ({why})"]
     if scope.saturated.get(level):
         return [f"cannot separate learners at {level} ({scope.saturated[level]})"]
@@ -175,7 +177,8 @@ def summary_md(
     every = next(s for s in scopes if s.name == ALL)
     near = adjacent_levels(lb.suite.reading.levels if lb.suite.reading else {}, lb.primary)
     changed = sum(1 for r in rows if r["scope"] == ALL and r["reversed"])
-    where = ", ".join(_where(d) for d in domains(lb.board.experiments))
+    names = [_where(d) for d in domains(lb.board.experiments)]
+    where = " and ".join(names) if len(names) == 2 else ", ".join(names)
     lines = [
         f"### The geometry suite ({lb.suite.tag}): at matched quality, whose policies know more "
         f"geometry {where}?", "",

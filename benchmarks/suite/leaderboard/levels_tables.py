@@ -170,7 +170,8 @@ def references(lb: LevelBoards) -> str:
     strata = fresh_strata(lb.reads, m, board.experiments)
     if strata:
         fresh = band_spread(strata, reps=max(lb.reps, 200))
-        body.append(["oracle on fresh starts", _ci(*fresh), *(["1.000"] * len(kinds)),
+        body.append(["oracle on fresh starts (experiments with drawn starts)", _ci(*fresh),
+                     *(["-"] * len(kinds)),
                      "the oracle on other draws of starts: 5-95 % of its IQM (the "
                      "measurement's own spread)"])  # fmt: skip
     for null in sorted({s["algo"] for s in lb.reads if s["algo"] in NULLS}):
