@@ -277,8 +277,8 @@ def leaderboard_page(results: Path, page: Path) -> str:
         f"The geometry suite's newest committed run, `{results.name}/{folder.name}/`, as its "
         "report wrote it (`smembed suite report`): the verdicts, the leaderboard, the pairs and "
         "the figures, then every experiment's table. How to read it: "
-        "[The geometry suite](suite.md#reading-the-report). A click on a figure shows it at "
-        "its full size.",
+        f"[The geometry suite](suite.md#{_reading_anchor(folder)}). A click on a figure shows "
+        "it at its full size.",
     ]
     for name, title in (
         ("summary.md", None),
@@ -294,6 +294,17 @@ def leaderboard_page(results: Path, page: Path) -> str:
         text = re.sub(r"!\[([^]]*)\]\(([\w.-]+\.png)\)", rf"[![\1]({where}/\2)]({where}/\2)", text)
         parts += ["", f"## {title}", "", text] if title else ["", text]
     return "\n".join(parts) + "\n"
+
+
+def _reading_anchor(folder: Path) -> str:
+    """Return the anchor of ``docs/suite.md``'s section on this folder's report (its format)."""
+    from smembed.benchmarks.suite.definition import SuiteError, load_suite
+
+    try:
+        levels = load_suite(folder / "suite.yml").levels_format
+    except SuiteError:  # no suite file (an old folder): the first report's section
+        levels = False
+    return "reading-the-levels-report" if levels else "reading-the-report"
 
 
 def suite_example_block(results: Path) -> str:
