@@ -269,7 +269,7 @@ def write_levels_report(
     board_md = leaderboard(lb, scopes, flags)
     texts = {
         "leaderboard.md": board_md,
-        "leaderboard-readme.md": compact(lb, scopes),
+        "leaderboard-readme.md": compact(lb),
         "experiments.md": experiments_md(lb, flags),
         "diagnostics.md": diagnostics_md(lb, scopes, rows, trials, results),
     }

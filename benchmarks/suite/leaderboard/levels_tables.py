@@ -215,24 +215,23 @@ def _untrained_row(lb: LevelBoards, kinds: Mapping[str, list[str]]) -> list[Any]
             "null models: each learner's snapshot 0, before any training"]  # fmt: skip
 
 
-def compact(lb: LevelBoards, scopes: Sequence[Scope]) -> str:
-    """Return ``leaderboard-readme.md``: the README's short form (grouped, with the headline)."""
+def compact(lb: LevelBoards) -> str:
+    """Return ``leaderboard-readme.md``: the README's short form, as long as v2's.
+
+    Rows grouped as in :func:`order` (the ``ranked on`` column shows the groups); the verdicts
+    are the summary's (the README is short: ``tests/test_docs.py`` holds it under 12 KB).
+    """
     from smembed.benchmarks.common.tables import markdown_table
 
     board, m, p = lb.board, lb.measure, lb.primary
-    letter = groups(board)
-    body = [[a, letter[a], _ci(*board.rows[a][m]), _reached(lb, a, p),
-             ranked_on(board, a, "/", short=True)] for a in order(board)]  # fmt: skip
+    body = [[a, _ci(*board.rows[a][m]), _reached(lb, a, p), ranked_on(board, a, "/", short=True)]
+            for a in order(board)]  # fmt: skip
     if BAND in board.rows:
-        body.append(["optimal-policy band (5-95 %)", "-", _ci(*board.rows[BAND][m]), "-", "-"])
-    header = ["learner", "group", f"geometry at {p} ({m}) [95% CI]", f"reached {p}",
-              "ranked on"]  # fmt: skip
-    every = next(s for s in scopes if s.name == ALL)
+        body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
+    header = ["learner", f"geometry at {p} ({m}) [95% CI]", f"reached {p}", "ranked on"]
     note = (
-        "Grouped by the experiments ranked on (A: the most), by IQM within a group; across "
-        "groups the order is not a ranking. From the pairs on shared experiments: "
-        + headline(every, p)
-        + "."
+        "Grouped by the experiments ranked on (most first), by IQM within a group: across "
+        "groups not an ordering. Who knows more: the summary's pairs on shared experiments."
     )
     return markdown_table(header, body) + "\n\n" + note
 
