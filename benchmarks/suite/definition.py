@@ -30,7 +30,10 @@ DEFAULT_SUITE = _newest_shipped()
 #: Reference policies measured on every experiment: the random walk (the scale's 0), the
 #: oracle, and (suites with a ``band``) the optimal policies with random tie-breaks.
 RANDOM, ORACLE, BAND = "random", "oracle", "optimal"
-REFERENCES = (RANDOM, ORACLE, BAND)
+#: The pose echo (:class:`smembed.embedding.nulls.PoseEchoPolicy`): a null model a levels-format
+#: suite measures on every experiment and seed, beside each learner's untrained policy.
+ECHO = "echo"
+REFERENCES = (RANDOM, ORACLE, BAND, ECHO)
 #: Quality columns an experiment may score policies by. ``normalized_score`` is computed at
 #: report time: ``(mean_score - random) / (oracle - random)`` on the same experiment and seed.
 QUALITIES = ("optimality", "mean_score", "success_rate", "normalized_score")
@@ -166,7 +169,8 @@ class Suite:
     @property
     def references(self) -> tuple[str, ...]:
         """The reference policies a run measures on every experiment and seed."""
-        return (RANDOM, ORACLE, BAND) if self.band else (RANDOM, ORACLE)
+        refs = (RANDOM, ORACLE, BAND) if self.band else (RANDOM, ORACLE)
+        return (*refs, ECHO) if self.levels_format else refs
 
     @property
     def tag(self) -> str:
@@ -478,11 +482,16 @@ def load_suite(path: str | Path | None = None) -> Suite:
 
     p = DEFAULT_SUITE if path is None else Path(path)
     if not p.is_file():
-        raise SuiteError(f"--suite must be a suite YAML file; {str(p)!r} does not exist.")
+        what = "is a directory" if p.is_dir() else "does not exist"
+        raise SuiteError(f"--suite must be a suite YAML file; {str(p)!r} {what}.")
     try:
-        raw = yaml.safe_load(p.read_text())
+        raw = yaml.safe_load(p.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise SuiteError(
+            f"--suite {p} must be a YAML file; byte {e.start} is not UTF-8 text."
+        ) from e
     except yaml.YAMLError as e:
-        raise SuiteError(f"--suite {p}: not valid YAML: {e}") from e
+        raise SuiteError(f"--suite {p}: not valid YAML: {' '.join(str(e).split())}") from e
     return parse_suite(raw, str(p))
 
 
