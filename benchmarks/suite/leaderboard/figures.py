@@ -77,9 +77,8 @@ def iqm_figure(board: Board) -> Any:
         ax.set_title(title)
         ax.set_xlabel(label)
     axes[0].invert_yaxis()
-    fig.suptitle(f"{board.suite.tag}: IQM over competent runs (95 % CI); grey span: "
-                 "optimal-policy band (5-95 %)")  # fmt: skip
-    fig.tight_layout()
+    layout(fig, f"{board.suite.tag}: IQM over competent runs (95 % CI); grey span: "
+           "optimal-policy band (5-95 %)")  # fmt: skip
     return fig
 
 
@@ -130,9 +129,8 @@ def profiles_figure(board: Board) -> Any:
         say(axes[0], "no learner ranked (too few competent runs)")
     for ax in axes[max(len(profiles), 1) :]:
         ax.set_visible(False)
-    fig.suptitle(f"{board.suite.tag}: performance profiles at competence, 95 % bands (grey: "
-                 "the other learners; dashed: optimal-policy band)")  # fmt: skip
-    fig.tight_layout()
+    layout(fig, f"{board.suite.tag}: performance profiles at competence, 95 % bands (grey: "
+           "the other learners; dashed: optimal-policy band)")  # fmt: skip
     return fig
 
 
@@ -189,9 +187,8 @@ def heatmap_figure(board: Board) -> Any:
     )
     grey = Patch(facecolor="0.85", hatch="//", edgecolor="0.6",
                  label=f"no score: skipped, or fewer than {MIN_RUNS} competent runs")  # fmt: skip
-    fig.legend(handles=[grey], loc="lower center", frameon=False)
-    ax.set_title(f"{board.suite.tag}: geometry at competence per cell")
-    fig.tight_layout(rect=(0, 0.4 / fig.get_figheight(), 1, 1))
+    legend = fitted_legend(fig, [grey], [grey.get_label()], 1)
+    layout(fig, f"{board.suite.tag}: geometry at competence per cell", legend)
     return fig
 
 
@@ -244,18 +241,44 @@ def steps_figure(board: Board) -> Any:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
     found = [(handles[a], a) for a in board.learners if a in handles]
-    if found:
-        fig.legend([h for h, _ in found], [a for _, a in found], loc="lower center",
-                   ncols=min(len(found), 8), frameon=False)  # fmt: skip
-    fig.suptitle(f"{board.suite.tag}: sample efficiency vs geometry at competence (x: fewer "
-                 f"than {MIN_RUNS} competent runs; grey: the optimal-policy band's draws, 5-95 %)",
-                 wrap=True)  # fmt: skip
-    fig.tight_layout(rect=(0, 0.5 / fig.get_figheight(), 1, 1))
+    legend = fitted_legend(fig, [h for h, _ in found], [a for _, a in found],
+                           min(len(found), 8)) if found else None  # fmt: skip
+    layout(fig, f"{board.suite.tag}: sample efficiency vs geometry at competence (x: fewer "
+           f"than {MIN_RUNS} competent runs; grey: the optimal-policy band's draws, 5-95 %)",
+           legend)  # fmt: skip
     return fig
 
 
 def _steps_figure(folder: Path, board: Board) -> Path:
     return save(steps_figure(board), folder / "steps.png")
+
+
+def _renderer(fig: Any) -> Any:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if hasattr(fig.canvas, "get_renderer") else FigureCanvasAgg(fig)
+    return canvas.get_renderer()
+
+
+def fitted_legend(fig: Any, handles: list[Any], labels: list[str], ncols: int) -> Any:
+    """Return a legend at the bottom centre in at most ``ncols`` columns (fewer if too wide)."""
+    width = fig.get_figwidth() * fig.dpi
+    for n in range(max(ncols, 1), 0, -1):
+        legend = fig.legend(handles, labels, loc="lower center", ncols=n, frameon=False)
+        if n == 1 or legend.get_window_extent(_renderer(fig)).width <= 0.98 * width:
+            return legend
+        legend.remove()
+    return None  # pragma: no cover (n == 1 returns)
+
+
+def layout(fig: Any, title: str, legend: Any = None) -> None:
+    """Put ``title`` on top and the panels between it and ``legend`` (tight_layout, no overlap)."""
+    renderer = _renderer(fig)
+    height = fig.get_figheight() * fig.dpi
+    sup = fig.suptitle(title, wrap=True, y=1 - 6 / height, va="top")
+    top = sup.get_window_extent(renderer).height + 4
+    bottom = legend.get_window_extent(renderer).height + 6 if legend is not None else 0
+    fig.tight_layout(rect=(0, bottom / height, 1, 1 - top / height))
 
 
 def say(ax: Any, text: str) -> None:

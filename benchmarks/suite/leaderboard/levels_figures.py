@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM
-from smembed.benchmarks.suite.leaderboard.figures import say
+from smembed.benchmarks.suite.leaderboard.figures import fitted_legend, layout, say
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards
 from smembed.benchmarks.suite.leaderboard.metrics import QUALITY_NAMES, _iqm
 from smembed.benchmarks.suite.leaderboard.verdicts import (
@@ -142,27 +142,20 @@ def profiles_figure(lb: LevelBoards, flags: Mapping[str, Any]) -> Any:
         ax.set_ylabel(GEOMETRY)
         flagged = [e for e in exps if e in flags]
         ax.set_title(d + (f"\n({len(flagged)} cannot credit knowledge)" if flagged else ""))
-    _legend(fig, axes)
-    fig.suptitle(f"{lb.suite.tag}: geometry against quality (IQM, 95 % CI, at each level: "
-                 f"{', '.join(lb.levels)})")  # fmt: skip
-    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    layout(fig, f"{lb.suite.tag}: geometry against quality (IQM, 95 % CI, at each level: "
+           f"{', '.join(lb.levels)})", _legend(fig, axes))  # fmt: skip
     return fig
 
 
-def _legend(fig: Any, axes: Sequence[Any], bottom: float = 0.0) -> None:
+def _legend(fig: Any, axes: Sequence[Any]) -> Any:
+    """One legend under the panels for every label of ``axes``, in as many columns as fit."""
     handles: dict[str, Any] = {}
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
-    if handles:
-        fig.legend(
-            list(handles.values()),
-            list(handles),
-            loc="lower center",
-            ncols=min(5, len(handles)),
-            frameon=False,
-            bbox_to_anchor=(0.5, bottom),
-        )
+    if not handles:
+        return None
+    return fitted_legend(fig, list(handles.values()), list(handles), min(5, len(handles)))
 
 
 # -- iqm.png -------------------------------------------------------------------------------------
@@ -183,16 +176,17 @@ def _iqm_panel(ax: Any, lb: LevelBoards, level: str, exps: list[str]) -> None:
     if strata:
         _, blo, bhi = band_spread(strata, reps=max(lb.reps, 200))
         ax.axvspan(blo, bhi, color="0.5", alpha=0.25, lw=0, label="optimal-policy band")
+    ranked = {a: sum(board.cell(a, e).ranked for e in exps) for a in names}
     for y, a in enumerate(names):
         p, lo, hi = rows[a]
         if not math.isfinite(p):
             k = sum(board.cell(a, e).k for e in exps)
             n = sum(board.cell(a, e).n for e in exps)
-            ax.text(0.0, y, f" too few runs ({k}/{n} reached)", va="center")
+            why = "no geometry read" if ranked[a] else "too few runs"
+            ax.text(0.0, y, f" {why} ({k}/{n} reached)", va="center")
             continue
         ax.barh(y, max(hi - lo, 2e-3), left=lo, height=0.6, color="tab:blue", alpha=0.55)
         ax.plot([p, p], [y - 0.3, y + 0.3], color="k")
-    ranked = {a: sum(board.cell(a, e).ranked for e in exps) for a in names}
     ax.set_yticks(range(len(names)), [f"{a} ({ranked[a]} exp.)" for a in names])
     ax.set_ylim(len(names) - 0.5, -0.5)
     ax.set_xlim(-0.05, 1.05)
@@ -212,11 +206,8 @@ def iqm_figure(lb: LevelBoards) -> Any:
                 say(ax, "not run")
                 continue
             _iqm_panel(ax, lb, level, exps)
-    fig.suptitle(
-        f"{lb.suite.tag}: IQM over the runs that reached each level (95 % CI); "
-        "grey: optimal-policy band (5-95 %); (n exp.): experiments ranked on"
-    )
-    fig.tight_layout()
+    layout(fig, f"{lb.suite.tag}: IQM over the runs that reached each level (95 % CI); grey: "
+           "optimal-policy band (5-95 %); (n exp.): experiments ranked on")  # fmt: skip
     return fig
 
 
@@ -227,12 +218,18 @@ def _poi_panel(ax: Any, scope: Scope, level: str) -> None:
     for y, p in enumerate(pairs):
         color = VERDICT_COLORS.get(p["verdict"], "0.75")
         ax.plot([p["low"], p["high"]], [y, y], color=color, lw=6, alpha=0.6, solid_capstyle="butt")
-        ax.plot([p["p_x_better"]], [y], "o", color="k", ms=5)
+        ax.plot([p["p_x_better"]], [y], "o", mfc=color, mec="k", ms=6)  # seen at zero width
     ax.axvline(0.5, color="0.3", ls="--", lw=1)
     ax.set_yticks(range(len(pairs)), [f"P({p['x']} > {p['y']})" for p in pairs])
     ax.set_ylim(len(pairs) - 0.5, -0.5)
     ax.set_xlim(-0.02, 1.02)
     ax.set_xlabel(f"probability of improvement at {level}, 95 % CI (0.5: neither)")
+
+
+def _why_no_pairs(scope: Scope) -> str:
+    if scope.flagged and not scope.experiments:
+        return "not judged: no experiment here can credit knowledge (a null model embeds it)"
+    return f"not judged: no two learners have {MIN_RUNS} runs at the level on a shared experiment"
 
 
 def poi_figure(lb: LevelBoards, scopes: Sequence[Scope]) -> Any:
@@ -246,7 +243,7 @@ def poi_figure(lb: LevelBoards, scopes: Sequence[Scope]) -> Any:
         where = "every experiment that can credit knowledge" if s.name == ALL else s.name
         ax.set_title(f"{where} ({len(s.experiments)} experiment(s) judged)")
         if not s.pairs:
-            say(ax, "not judged: no two learners ranked on a shared experiment")
+            say(ax, _why_no_pairs(s))
             continue
         if s.pairs[0]["verdict"] == NOT_JUDGED:
             ax.set_title(f"{s.name}: {NOT_JUDGED}")
@@ -254,9 +251,8 @@ def poi_figure(lb: LevelBoards, scopes: Sequence[Scope]) -> Any:
     handles = [Line2D([], [], color=c, lw=5, alpha=0.6, label=v)
                for v, c in VERDICT_COLORS.items() if v != "Y knows more"]  # fmt: skip
     handles[0].set_label("knows more (X or Y)")
-    fig.legend(handles=handles, loc="lower center", ncols=4, frameon=False)
-    fig.suptitle(f"{lb.suite.tag}: P(X > Y) at {lb.primary}, coloured by the verdict")
-    fig.tight_layout(rect=(0, 0.5 / fig.get_figheight(), 1, 1))
+    legend = fitted_legend(fig, handles, [h.get_label() for h in handles], 4)
+    layout(fig, f"{lb.suite.tag}: P(X > Y) at {lb.primary}, coloured by the verdict", legend)
     return fig
 
 
@@ -342,11 +338,9 @@ def curves_figure(
             ax.set_ylabel(label)
         for level in lb.levels:
             qa.axhline(_level_x(lb, level, exps), color="0.5", ls=":", lw=1)
-    _legend(fig, axes.ravel())
-    fig.suptitle(f"{lb.suite.tag}: IQM over runs with 95 % stratified bootstrap bands (quality "
-                 "from every evaluated snapshot, geometry from the embedded ones; dotted: the "
-                 "levels)", wrap=True)  # fmt: skip
-    fig.tight_layout(rect=(0, 0.6 / fig.get_figheight(), 1, 1))
+    layout(fig, f"{lb.suite.tag}: IQM over runs with 95 % stratified bootstrap bands (quality "
+           "from every evaluated snapshot, geometry from the embedded ones; dotted: the levels)",
+           _legend(fig, axes.ravel()))  # fmt: skip
     return fig
 
 
@@ -384,9 +378,9 @@ def heatmap_figure(lb: LevelBoards, flags: Mapping[str, Any]) -> Any:
     grey = Patch(facecolor="0.85", hatch="//", edgecolor="0.6",
                  label=f"no score: skipped, or fewer than {MIN_RUNS} runs reached {lb.primary}"
                  + ("; (†) cannot credit knowledge" if flags else ""))  # fmt: skip
-    fig.legend(handles=[grey], loc="lower center", frameon=False)
-    ax.set_title(f"{lb.suite.tag}: geometry at {lb.primary} per cell (k/n: runs that reached it)")
-    fig.tight_layout(rect=(0, 0.4 / fig.get_figheight(), 1, 1))
+    legend = fitted_legend(fig, [grey], [grey.get_label()], 1)
+    layout(fig, f"{lb.suite.tag}: geometry at {lb.primary} per cell (k/n: runs that reached it)",
+           legend)  # fmt: skip
     return fig
 
 
@@ -430,11 +424,9 @@ def steps_figure(lb: LevelBoards) -> Any:
         ax.set_ylabel(f"geometry at {lb.primary}\n(0 = random, 1 = perfect)")
     for ax in axes[len(exps) :]:
         ax.set_visible(False)
-    _legend(fig, axes)
-    fig.suptitle(f"{lb.suite.tag}: sample efficiency against geometry at {lb.primary} (x: "
-                 f"fewer than {MIN_RUNS} runs reached it; grey: the band's draws, 5-95 %)",
-                 wrap=True)  # fmt: skip
-    fig.tight_layout(rect=(0, 0.5 / fig.get_figheight(), 1, 1))
+    layout(fig, f"{lb.suite.tag}: sample efficiency against geometry at {lb.primary} (x: "
+           f"fewer than {MIN_RUNS} runs reached it; grey: the band's draws, 5-95 %)",
+           _legend(fig, axes))  # fmt: skip
     return fig
 
 

@@ -114,10 +114,11 @@ def leaderboard(lb: LevelBoards, scopes: Sequence[Scope], flags: Mapping[str, An
               *(f"IQM at {level} [95% CI]" for level in others),
               *(f"reached {level}" for level in lb.levels), f"ranked on (at {p})",
               "untrained policy [95% CI]", "trials"]  # fmt: skip
-    letter = groups(board)
+    letter, idle = groups(board), not_run(board)
     body = []
     for a in order(board):
-        name = a if board.rows[a]["ranked"] else f"{a} (not ranked at {p}: too few runs)"
+        name = (a if board.rows[a]["ranked"] else f"{a} (not run: no done trial)"
+                if a in idle else f"{a} (not ranked at {p}: too few runs)")  # fmt: skip
         body.append(
             [name, letter[a], _ci(*board.rows[a][m]),
              *(_ci(*lb.boards[level].rows[a][m]) for level in others),
@@ -224,16 +225,24 @@ def compact(lb: LevelBoards) -> str:
     from smembed.benchmarks.common.tables import markdown_table
 
     board, m, p = lb.board, lb.measure, lb.primary
+    idle = not_run(board)
     body = [[a, _ci(*board.rows[a][m]), _reached(lb, a, p), ranked_on(board, a, "/", short=True)]
-            for a in order(board)]  # fmt: skip
+            for a in order(board) if a not in idle]  # fmt: skip
     if BAND in board.rows:
         body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
-    header = ["learner", f"geometry at {p} ({m}) [95% CI]", f"reached {p}", "ranked on"]
+    header = ["learner", f"IQM geometry at {p} [95% CI]", "reached", "ranked on"]
     note = (
-        "Grouped by the experiments ranked on (most first), by IQM within a group: across "
-        "groups not an ordering. Who knows more: the summary's pairs on shared experiments."
+        "Grouped by experiments ranked on, by IQM within a group (across groups not an "
+        "ordering); who knows more: the report's pairs."
     )
+    if idle:
+        note += f" Skipped on every experiment: {', '.join(idle)}."
     return markdown_table(header, body) + "\n\n" + note
+
+
+def not_run(board: Board) -> list[str]:
+    """Learners without a done run on any experiment (every trial of theirs skipped or failed)."""
+    return [a for a in board.learners if not any(board.cell(a, e).n for e in board.experiments)]
 
 
 # -- experiments.md ------------------------------------------------------------------------------

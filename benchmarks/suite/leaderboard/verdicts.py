@@ -25,13 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from smembed.benchmarks.suite.definition import BAND, ORACLE
+from smembed.benchmarks.suite.definition import BAND, ECHO, ORACLE
 from smembed.benchmarks.suite.formatting import _ci
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, judge
 from smembed.benchmarks.suite.leaderboard.metrics import Board, _iqm
 
-#: The pose echo: a fixed random smooth map from the observation to an action (issue 33).
-ECHO = "echo"
 #: Reference algorithms that are null models (besides each learner's untrained policy).
 NULLS = (ECHO,)
 #: Declared before any geometry-v3 result was seen (issue 33, item 2).

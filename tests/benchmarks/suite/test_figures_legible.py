@@ -86,12 +86,40 @@ def _axis_problems(ax, renderer) -> list[str]:
     return out
 
 
+def _inside(box, width, height) -> bool:
+    return box.x0 >= -1 and box.y0 >= -1 and box.x1 <= width + 1 and box.y1 <= height + 1
+
+
+def _layout_problems(fig, renderer) -> list[str]:
+    """Titles, labels and legends cut by the figure's edge, or covering a panel or its title."""
+    width, height = fig.bbox.width, fig.bbox.height
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    out = []
+    texts = [*fig.texts, *(t for ax in axes for t in (ax.title, ax.xaxis.label, ax.yaxis.label))]
+    for t in texts:
+        if t.get_visible() and t.get_text().strip():
+            if not _inside(t.get_window_extent(renderer), width, height):
+                out.append(f"text {t.get_text()[:40]!r} is cut by the figure's edge")
+    for legend in fig.legends:
+        box = legend.get_window_extent(renderer)
+        if not _inside(box, width, height):
+            out.append("a legend is cut by the figure's edge")
+        if any(_overlaps([box, ax.get_window_extent(renderer)]) for ax in axes):
+            out.append("a legend covers a panel")
+    for t in fig.texts:  # the suptitle
+        box = t.get_window_extent(renderer)
+        titles = [ax.title for ax in axes if ax.get_title()]
+        if any(_overlaps([box, s.get_window_extent(renderer)]) for s in titles):
+            out.append(f"the title {t.get_text()[:40]!r} covers a panel's title")
+    return out
+
+
 def legibility_problems(fig) -> list[str]:
     """What makes ``fig`` hard to read at 100 % (the module docstring's checks)."""
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
     renderer = canvas.get_renderer()
-    out = []
+    out = _layout_problems(fig, renderer)
     for t in fig.findobj(Text):
         if t.get_visible() and t.get_text().strip():
             pixels = t.get_fontsize() * fig.dpi / 72
@@ -151,6 +179,32 @@ def test_the_levels_figures_are_legible(levels):
     assert [t.get_text() for t in eye[0].texts] == ["not run"]
 
 
+def test_many_learners_fit(levels):
+    """Eight learners, two of them skipped everywhere: legends fit, titles clear the panels."""
+    from smembed.benchmarks.suite.definition import parse_suite
+
+    suite = parse_suite(suite_dict())
+    results, trials = synthetic_run(np.random.default_rng(6))
+    for i in range(2):
+        for base in ("fast", "slow"):
+            name = f"{base}-learner-copy-{i}"
+            results += [dict(r, algo=name, trial=r["trial"].replace(base, name))
+                        for r in results if r["algo"] == base]  # fmt: skip
+            trials.update({k.replace(base, name): dict(t, algo=name, trial=k.replace(base, name))
+                           for k, t in list(trials.items()) if t["algo"] == base})  # fmt: skip
+    for name in ("never-a", "never-b"):
+        for e in ("grid/a", "eye/a"):
+            trials[f"{e}|{name}|0"] = {"trial": f"{e}|{name}|0", "experiment": e, "algo": name,
+                                       "seed": 0, "status": "skipped"}  # fmt: skip
+    lb = build_levels(level_table(results, trials, suite), trials, suite, 100)
+    flags = credit_flags(lb)
+    figures = _levels_figures((lb, flags, judge_scopes(lb, flags), results, trials))
+    problems = {name: legibility_problems(fig) for name, fig in figures.items()}
+    assert not any(problems.values()), problems
+    legend = [t.get_text() for leg in figures["profiles"].legends for t in leg.get_texts()]
+    assert "fast-learner-copy-1" in legend and not any("never" in t for t in legend)
+
+
 def test_the_checks_catch_what_they_check():
     from matplotlib.figure import Figure
 
@@ -163,6 +217,16 @@ def test_the_checks_catch_what_they_check():
     assert any("overlap" in p for p in problems) and any("px <" in p for p in problems)
     assert any("no x axis label" in p for p in problems)
     assert any("empty panel" in p for p in problems)
+    fig = Figure(figsize=(3, 2), dpi=80)
+    ax = fig.subplots()
+    ax.set_title("a panel")
+    fig.suptitle("a title far too long for a figure three inches wide, so it is cut", y=0.95)
+    (line,) = ax.plot([0, 1], [0, 1])
+    fig.legend([line], ["a legend wider than the figure it is drawn on"], loc="center")
+    problems = legibility_problems(fig)
+    assert any("cut by the figure's edge" in p for p in problems)
+    assert any("covers a panel's title" in p for p in problems)
+    assert "a legend covers a panel" in problems
 
 
 def test_the_competence_format_figures_are_legible():

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 import yaml
 
+from smembed.benchmarks.suite.definition import ECHO
 from smembed.benchmarks.suite.leaderboard.verdicts import NOT_JUDGED, cannot_credit
 from smembed.benchmarks.suite.report import write_report
 from tests.benchmarks.suite.test_reading_levels import (
@@ -41,12 +42,16 @@ LIFT = 0.2
 SEEDS = 5
 #: the oracle's error (geometry 1 - 0.05 / 0.9 = 0.944) and the echo's on the maze (0.978)
 ORACLE_ERROR, ECHO_ERROR = 0.05, 0.02
+#: the echo's error on the other experiments (geometry 1 - 0.8 / 0.9 = 0.11)
+ECHO_ELSEWHERE = 0.8
 
 
 def suite_dict():
+    # The report reads its learners from the rows (fast, slow, late); the suite's algorithms
+    # are only checked by name (plan.check_names), so they name registry algorithms.
     exp = {"env": "GridWorld-v0", "quality": "optimality", "budget": {"default": 100}}
     return {"name": "synthetic-levels", "version": 3, "seeds": SEEDS,
-            "algorithms": ["fast", "slow", "late"], "measures": ["graded_error"],
+            "algorithms": ["ppo", "a2c", "dqn"], "measures": ["graded_error"],
             "band": {"policies": 4}, "reading": {"levels": LEVELS, "primary": "competence"},
             "margin": {"floor": 0.01, "fresh_starts": 3},
             "experiments": {e: dict(exp, competence=0.9) for e in EXPERIMENTS}}  # fmt: skip
@@ -66,8 +71,10 @@ def _reference_runs(rng, exp, seed):
              graded_error=0.06 + rng.normal(0, BAND_SD / 5))
         for k in range(4)
     ]  # fmt: skip
-    if exp.startswith("maze/"):
-        runs["echo"] = [dict(base, algo="echo", optimality=0.1, graded_error=ECHO_ERROR)]
+    # the pose echo runs everywhere (one row a seed, as main's trial writes it); only on the
+    # maze does it embed the world as well as the oracle
+    echo = ECHO_ERROR if exp.startswith("maze/") else ECHO_ELSEWHERE
+    runs[ECHO] = [dict(base, algo=ECHO, optimality=0.1, graded_error=echo)]
     return runs
 
 
@@ -164,7 +171,8 @@ def test_the_levels_report_writes_every_file(report):
                      "steps.png"}  # fmt: skip
     scores = _table(folder / "scores.csv")
     # one row per run (a band draw and a fresh-start draw are runs), every read's column
-    assert len(scores) == len(EXPERIMENTS) * SEEDS * (1 + 4 + 4 + 2) + SEEDS * 2
+    # (random, oracle and its 3 fresh draws, 4 band draws, the echo, fast, slow; late on one)
+    assert len(scores) == len(EXPERIMENTS) * SEEDS * (1 + 4 + 4 + 1 + 2) + SEEDS
     assert {"reached_competence", "q_lo_full_half", "direct_graded_error_below",
             "start_score_graded_error"} <= set(scores[0])  # fmt: skip
     pairs = _table(folder / "pairs.csv")
@@ -245,9 +253,39 @@ def test_the_readme_leaderboard_block_reads_a_levels_folder(report, tmp_path):
     results = tmp_path / "results"
     results.mkdir()
     (results / "suite-v3").symlink_to(folder, target_is_directory=True)
+    (results / "suite-v2").mkdir()  # an older run with a report: the newest is the README's
+    (results / "suite-v2" / "leaderboard.md").write_text("| learner |\n|---|\n| old |\n")
     block = leaderboard_block(results, tmp_path)
-    assert "at matched quality (competence level" in block and "| late |" in block
+    assert "(`graded_error`) at the competence level" in block and "| late |" in block
+    assert "| old |" not in block
     assert "results/suite-v3/summary.md" in block
     page = leaderboard_page(results, tmp_path / "docs" / "leaderboard.md")
     assert "![poi](../results/suite-v3/poi.png)" in page and "### grid/a" in page
     assert "Diagnostics of the reading" in page
+
+
+def test_the_pose_echo_is_a_null_model_never_a_learner(report, tmp_path):
+    folder, _ = report
+    scores = [s for s in _table(folder / "scores.csv") if s["algo"] == ECHO]
+    assert len(scores) == len(EXPERIMENTS) * SEEDS  # read, as a reference, on every experiment
+    board = _rows_of((folder / "leaderboard.md").read_text().split("\n\n")[0])
+    assert ECHO not in {r[0].split(" ")[0] for r in board[1:]}
+    assert ECHO not in {x for p in _table(folder / "pairs.csv") for x in (p["x"], p["y"])}
+    readme = (folder / "leaderboard-readme.md").read_text()
+    assert f"| {ECHO} |" not in readme
+    # a null model in the references' table; weak elsewhere, it flags the maze only
+    assert f"| {ECHO} | 0." in (folder / "leaderboard.md").read_text()
+    summary = (folder / "summary.md").read_text()
+    assert summary.count("cannot credit knowledge: echo") == summary.count("maze/a cannot credit")
+
+
+def test_a_learner_skipped_everywhere_is_named_not_ranked(tmp_path):
+    results, trials = synthetic_run(np.random.default_rng(3))
+    for e in EXPERIMENTS:
+        trials[f"{e}|idle|0"] = {"trial": f"{e}|idle|0", "experiment": e, "algo": "idle",
+                                 "seed": 0, "status": "skipped"}  # fmt: skip
+    folder = write_run(tmp_path / "run", results, trials)
+    write_report(folder, reps=100)
+    assert "| idle (not run: no done trial) |" in (folder / "leaderboard.md").read_text()
+    readme = (folder / "leaderboard-readme.md").read_text()
+    assert "| idle |" not in readme and "Skipped on every experiment: idle." in readme
