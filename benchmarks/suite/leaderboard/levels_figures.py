@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM
+from smembed.benchmarks.suite.definition import BAND, ECHO, ORACLE, RANDOM
 from smembed.benchmarks.suite.leaderboard.figures import fitted_legend, layout, say
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards
 from smembed.benchmarks.suite.leaderboard.metrics import QUALITY_NAMES, _iqm
@@ -121,7 +121,7 @@ def _profile_panel(ax: Any, lb: LevelBoards, exps: list[str], colors: dict[str, 
             _iqm([s[f"final_score_{m}"] for s in runs]),
             "kD",
             ms=7,
-            label=null,
+            label=f"pose {null} (null model)" if null == ECHO else null,
         )
 
 
@@ -143,18 +143,24 @@ def profiles_figure(lb: LevelBoards, flags: Mapping[str, Any]) -> Any:
         flagged = [e for e in exps if e in flags]
         ax.set_title(d + (f"\n({len(flagged)} cannot credit knowledge)" if flagged else ""))
     layout(fig, f"{lb.suite.tag}: geometry against quality (IQM, 95 % CI, at each level: "
-           f"{', '.join(lb.levels)})", _legend(fig, axes))  # fmt: skip
+           f"{', '.join(lb.levels)})", _legend(fig, axes, lb.board.learners))  # fmt: skip
     return fig
 
 
-def _legend(fig: Any, axes: Sequence[Any]) -> Any:
-    """One legend under the panels for every label of ``axes``, in as many columns as fit."""
+def _legend(fig: Any, axes: Sequence[Any], first: Sequence[str] = ()) -> Any:
+    """One legend under the panels for every label of ``axes``, in as many columns as fit.
+
+    Labels of ``first`` (learners: ``a`` or ``a (...)``) come first in that order, then the rest.
+    """
     handles: dict[str, Any] = {}
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
     if not handles:
         return None
+    rank = {lab: next((i for i, a in enumerate(first) if lab == a or lab.startswith(f"{a} (")),
+                      len(first)) for lab in handles}  # fmt: skip
+    handles = dict(sorted(handles.items(), key=lambda kv: rank[kv[0]]))
     return fitted_legend(fig, list(handles.values()), list(handles), min(5, len(handles)))
 
 
