@@ -316,8 +316,8 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     primary = suite.reading.primary if suite.reading else "competence"
     return (
         "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM geometry "
-        f"(`{suite.measures[0]}`) at the {primary} level (0 = random walk, 1 = perfect "
-        f"recovery) over the runs that reached it.{partial}\n\n{board}\n\nSuite "
+        f"(`{suite.measures[0]}`; 0 = random walk, 1 = perfect recovery) of the runs that "
+        f"reached {primary}.{partial}\n\n{board}\n\nSuite "
         f"`{info.get('suite', '?')}`{seeds_s}{took}: `{info.get('command') or 'smembed suite run'}`"
         f"; [the report]({where}/summary.md)."
     )

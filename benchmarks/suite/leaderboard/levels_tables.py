@@ -232,8 +232,8 @@ def compact(lb: LevelBoards) -> str:
         body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
     header = ["learner", f"IQM geometry at {p} [95% CI]", "reached", "ranked on"]
     note = (
-        "Grouped by experiments ranked on, by IQM within a group (across groups not an "
-        "ordering); who knows more: the report's pairs."
+        "Grouped by experiments ranked on, by IQM within a group (no order across groups); "
+        "who knows more: the report's pairs."
     )
     if idle:
         note += f" Skipped on every experiment: {', '.join(idle)}."

@@ -256,7 +256,7 @@ def test_the_readme_leaderboard_block_reads_a_levels_folder(report, tmp_path):
     (results / "suite-v2").mkdir()  # an older run with a report: the newest is the README's
     (results / "suite-v2" / "leaderboard.md").write_text("| learner |\n|---|\n| old |\n")
     block = leaderboard_block(results, tmp_path)
-    assert "(`graded_error`) at the competence level" in block and "| late |" in block
+    assert "(`graded_error`; 0 = random walk" in block and "| late |" in block
     assert "| old |" not in block
     assert "results/suite-v3/summary.md" in block
     page = leaderboard_page(results, tmp_path / "docs" / "leaderboard.md")
