@@ -413,8 +413,11 @@ def _steps_panel(ax: Any, lb: LevelBoards, e: str, colors: dict[str, str]) -> bo
     return True
 
 
-def steps_figure(lb: LevelBoards) -> Any:
-    """Draw the steps to the primary level against the geometry read there, per experiment."""
+def steps_figure(lb: LevelBoards, flags: Mapping[str, Any] | None = None) -> Any:
+    """Draw the steps to the primary level against the geometry read there, per experiment.
+
+    An experiment of ``flags`` (it cannot credit knowledge) is titled so.
+    """
     exps = lb.board.experiments
     cols = min(4, len(exps))
     rows = math.ceil(len(exps) / cols)
@@ -422,7 +425,7 @@ def steps_figure(lb: LevelBoards) -> Any:
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     colors = _colors(lb.board.learners)
     for ax, e in zip(axes, exps, strict=False):
-        ax.set_title(e)
+        ax.set_title(e + ("\n(cannot credit knowledge)" if e in (flags or {}) else ""))
         ran = any(lb.board.cell(a, e).n for a in lb.board.learners)
         if not _steps_panel(ax, lb, e, colors):
             say(ax, f"no run reached {lb.primary}" if ran else "not run")
@@ -453,6 +456,6 @@ def write_figures(
         "poi.png": poi_figure(lb, scopes),
         "curves.png": curves_figure(lb, results, trials),
         "heatmap.png": heatmap_figure(lb, flags),
-        "steps.png": steps_figure(lb),
+        "steps.png": steps_figure(lb, flags),
     }
     return [save_figure(fig, folder / name, palette=True) for name, fig in figures.items()]

@@ -161,7 +161,7 @@ def _levels_figures(levels):
         "poi": lf.poi_figure(lb, scopes),
         "curves": lf.curves_figure(lb, results, trials),
         "heatmap": lf.heatmap_figure(lb, flags),
-        "steps": lf.steps_figure(lb),
+        "steps": lf.steps_figure(lb, flags),
     }
 
 
@@ -177,6 +177,9 @@ def test_the_levels_figures_are_legible(levels):
     assert "not run" in texts
     eye = [ax for ax in figures["profiles"].axes if ax.get_title().startswith("eye")]
     assert [t.get_text() for t in eye[0].texts] == ["not run"]
+    # the maze cannot credit knowledge (its pose echo): its panels say so
+    titles = [ax.get_title() for ax in figures["steps"].axes]
+    assert "maze/a\n(cannot credit knowledge)" in titles and "grid/a" in titles
 
 
 def test_many_learners_fit(levels):
