@@ -187,7 +187,7 @@ def heatmap_figure(board: Board) -> Any:
     )
     grey = Patch(facecolor="0.85", hatch="//", edgecolor="0.6",
                  label=f"no score: skipped, or fewer than {MIN_RUNS} competent runs")  # fmt: skip
-    legend = fitted_legend(fig, [grey], [grey.get_label()], 1)
+    legend = fitted_legend(fig, [grey], [str(grey.get_label())], 1)
     layout(fig, f"{board.suite.tag}: geometry at competence per cell", legend)
     return fig
 

@@ -86,7 +86,8 @@ def build_levels(
     values = suite.reading.levels
     names = [k for k, _ in sorted(values.items(), key=lambda kv: kv[1])]
     ms = suite.measures
-    boards, half = {}, {}
+    boards: dict[str, Board] = {}
+    half: dict[str, Board] = {}
     for name in names:
         for target, key in ((boards, name), (half, f"{name}_half")):
             board = build(at_level(reads, key, ms), trials, suite, reps)

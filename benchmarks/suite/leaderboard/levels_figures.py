@@ -147,7 +147,7 @@ def profiles_figure(lb: LevelBoards, flags: Mapping[str, Any]) -> Any:
     return fig
 
 
-def _legend(fig: Any, axes: Sequence[Any], first: Sequence[str] = ()) -> Any:
+def _legend(fig: Any, axes: Any, first: Sequence[str] = ()) -> Any:
     """One legend under the panels for every label of ``axes``, in as many columns as fit.
 
     Labels of ``first`` (learners: ``a`` or ``a (...)``) come first in that order, then the rest.
@@ -257,7 +257,7 @@ def poi_figure(lb: LevelBoards, scopes: Sequence[Scope]) -> Any:
     handles = [Line2D([], [], color=c, lw=5, alpha=0.6, label=v)
                for v, c in VERDICT_COLORS.items() if v != "Y knows more"]  # fmt: skip
     handles[0].set_label("knows more (X or Y)")
-    legend = fitted_legend(fig, handles, [h.get_label() for h in handles], 4)
+    legend = fitted_legend(fig, handles, [str(h.get_label()) for h in handles], 4)
     layout(fig, f"{lb.suite.tag}: P(X > Y) at {lb.primary}, coloured by the verdict", legend)
     return fig
 
@@ -384,7 +384,7 @@ def heatmap_figure(lb: LevelBoards, flags: Mapping[str, Any]) -> Any:
     grey = Patch(facecolor="0.85", hatch="//", edgecolor="0.6",
                  label=f"no score: skipped, or fewer than {MIN_RUNS} runs reached {lb.primary}"
                  + ("; (†) cannot credit knowledge" if flags else ""))  # fmt: skip
-    legend = fitted_legend(fig, [grey], [grey.get_label()], 1)
+    legend = fitted_legend(fig, [grey], [str(grey.get_label())], 1)
     layout(fig, f"{lb.suite.tag}: geometry at {lb.primary} per cell (k/n: runs that reached it)",
            legend)  # fmt: skip
     return fig

@@ -412,9 +412,9 @@ def cost_table(trials: Mapping[str, dict[str, Any]], results: Sequence[dict[str,
             acc[1] += _float(t.get("wall_time")) or 0.0
             acc[2] += _float(t.get("eval_time")) or 0.0
     for r in results:
-        acc = per.get(domain(r["experiment"]))
-        if acc is not None and trials.get(r["trial"], {}).get("status") == "done":
-            acc[4 if is_embedded(r) else 3] += _float(r.get("eval_time")) or 0.0
+        mine = per.get(domain(r["experiment"]))
+        if mine is not None and trials.get(r["trial"], {}).get("status") == "done":
+            mine[4 if is_embedded(r) else 3] += _float(r.get("eval_time")) or 0.0
     total = [sum(v[i] for v in per.values()) for i in range(5)]
 
     def line(name: str, v: list[float]) -> list[Any]:
