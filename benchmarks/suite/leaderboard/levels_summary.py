@@ -246,9 +246,11 @@ def write_levels_report(
 
     Files: ``scores.csv`` (every run's reads), ``pairs.csv``, ``reread.csv``,
     ``leaderboard.md``, ``leaderboard-readme.md``, ``experiments.md``, ``diagnostics.md``,
+    ``claim.csv`` (the paper's claim per world, :mod:`~smembed.benchmarks.suite.claim`),
     ``summary.md`` and the figures of :mod:`levels_figures`.
     """
     from smembed.benchmarks.common.tables import write_csv
+    from smembed.benchmarks.suite.claim import claim_table
     from smembed.benchmarks.suite.definition import SuiteError
     from smembed.benchmarks.suite.reading import level_table
 
@@ -266,6 +268,8 @@ def write_levels_report(
         write_csv(folder / "pairs.csv", pair_rows(scopes, near) or [{"scope": ""}]),
         write_csv(folder / "reread.csv", rows or [{"scope": ""}]),
     ]
+    claims = claim_table(results, trials, suite)
+    paths.append(write_csv(folder / "claim.csv", claims or [{"world": ""}]))
     board_md = leaderboard(lb, scopes, flags)
     texts = {
         "leaderboard.md": board_md,
@@ -278,8 +282,31 @@ def write_levels_report(
         paths.append(folder / name)
     paths += write_figures(folder, lb, scopes, flags, (results, trials))
     summary = summary_md(lb, scopes, flags, board_md, (info, trials, rows))
-    (folder / "summary.md").write_text(summary)
+    (folder / "summary.md").write_text(summary + claim_md(claims))
     return [*paths, folder / "summary.md"]
+
+
+def claim_md(claims: list[dict[str, Any]]) -> str:
+    """Return the summary's section on the paper's claim per world (:data:`claim.CLAIM_RULE`)."""
+    from smembed.benchmarks.suite.claim import CLAIM_RULE
+
+    if not claims:
+        return ""
+    lines = [
+        "",
+        "**The paper's claim per world** (the error falls as the policy improves; `claim.csv`):",
+        "",
+        "| world | measure | runs | rho < 0 / rho > 0 | median rho | sign test p | verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in claims:
+        med = "-" if not math.isfinite(c["median_rho"]) else f"{c['median_rho']:+.2f}"
+        p = "-" if not math.isfinite(c["p"]) else f"{c['p']:.2g}"
+        lines.append(
+            f"| {c['world']} | `{c['measure']}` | {c['runs']} | {c['negative']} / "
+            f"{c['positive']} | {med} | {p} | {c['verdict']} |"
+        )
+    return "\n".join([*lines, "", f"*Claim rule:* {CLAIM_RULE}", ""])
 
 
 def _without_nulls(

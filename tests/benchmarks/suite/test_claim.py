@@ -53,3 +53,15 @@ def test_a_coin_flip_of_signs_is_not_settled():
 @pytest.mark.parametrize("bad", [[], [np.nan] * 12])
 def test_no_run_is_not_testable(bad):
     assert judge_claim(bad)["verdict"] == "not testable"
+
+
+def test_the_levels_summary_tables_the_claim_per_world_with_its_rule():
+    from smembed.benchmarks.suite.claim import CLAIM_RULE, judge_claim
+    from smembed.benchmarks.suite.leaderboard.levels_summary import claim_md
+
+    assert claim_md([]) == ""
+    held = {"world": "grid/x", "measure": "graded_error", **judge_claim([-0.9] * 12)}
+    refuted = {"world": "maze/y", "measure": "graded_error", **judge_claim([0.8] * 12)}
+    text = claim_md([held, refuted])
+    assert "| grid/x | `graded_error` | 12 | 12 / 0 | -0.90 |" in text and "| held |" in text
+    assert "| maze/y |" in text and "| refuted |" in text and CLAIM_RULE in text
