@@ -48,11 +48,22 @@ def verdict(board: Board) -> list[str]:
             f"No learner has {MIN_RUNS} competent runs on any experiment: there is no verdict "
             "(too few runs); the competence-rate table shows how far each got."
         ]
-    best = max(ranked, key=lambda a: _finite(board.rows[a][m][0]))
+    # An IQM over fewer experiments is over other worlds: the headline's highest IQM is taken
+    # among the learners ranked on the most experiments only (issue 30); the pairs compare all.
+    sets = {a: tuple(board.ranked(a)) for a in ranked}
+    top = max(sets.values(), key=lambda s: (len(s), sum(v == s for v in sets.values())))
+    peers = [a for a in ranked if sets[a] == top]
+    best = max(peers, key=lambda a: _finite(board.rows[a][m][0]))
+    others = [a for a in ranked if a not in peers]
     lines = [
-        f"Highest IQM geometry at competence: {best}, {_ci(*board.rows[best][m])} "
-        f"({m}; over {board.rows[best]['ranked']} experiment(s) where it has {MIN_RUNS}+ "
-        "competent runs)."
+        f"Highest IQM geometry at competence among the learners ranked on the same, largest set "
+        f"of experiments ({len(top)}, where each has {MIN_RUNS}+ competent runs): {best}, "
+        f"{_ci(*board.rows[best][m])} ({m})."
+        + (
+            f" Ranked on other experiments, so compared in the pairs only: {', '.join(others)}."
+            if others
+            else ""
+        )
     ]
     more = [p for p in board.pairs if p["verdict"] in ("X knows more", "Y knows more")]
     within = [p for p in board.pairs if p["verdict"] == "within the optimal-policy spread"]

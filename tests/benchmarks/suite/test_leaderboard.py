@@ -253,3 +253,23 @@ def test_ranked_on_names_each_domain_so_rows_over_different_worlds_show():
     assert ranked_on(board, "td3") == "-"  # ran nowhere
     assert ranked_on(board, "sac", "/", short=True) == "maze 1/1"  # where it is ranked
     assert ranked_on(board, "dqn", short=True) == "grid 1 of 2"
+
+
+def test_the_competence_headline_compares_only_learners_ranked_on_the_same_worlds(tmp_path):
+    """Issue 30: v2's headline put QR-DQN (ranked on 3 grids) first over learners ranked on 5."""
+    import re
+    import shutil
+
+    from smembed.benchmarks.suite.report import write_report
+
+    src = Path(__file__).resolve().parents[3] / "results" / "suite-v2"
+    shutil.copytree(src, tmp_path / "v2")
+    write_report(tmp_path / "v2", reps=200)
+    here = next(
+        line for line in (tmp_path / "v2" / "summary.md").read_text().splitlines()
+        if line.startswith("**Here:**")
+    )  # fmt: skip
+    best = re.search(r"largest set of experiments \((\d+), .*?\): (\w+),", here)
+    # the peers are ranked on the grids and the UMaze (6); QR-DQN on 3 grids is not among them
+    assert best and int(best.group(1)) == 6 and best.group(2) != "qrdqn"
+    assert "compared in the pairs only: " in here and "qrdqn" in here.split("pairs only: ")[1]
