@@ -208,7 +208,7 @@ def summary_md(
         "`pairs.csv`; the re-read: `reread.csv`; diagnostics of the reading and the "
         "measurement's cost: `diagnostics.md`.",
         *provenance(info, sorted({int(t["seed"]) for t in trials.values()}), model=True),
-        *_invocations(info), "",
+        "",
     ]  # fmt: skip
     return "\n".join(lines)
 
@@ -220,18 +220,6 @@ def _partial(info: dict[str, Any], trials: Mapping[str, Any]) -> list[str]:
         return [f"- **Partial run: {finished} of {planned} planned trials finished**; "
                 "`--resume` with the same command finishes the others."]  # fmt: skip
     return []
-
-
-def _invocations(info: dict[str, Any]) -> list[str]:
-    """One line per recorded invocation of the run (``run.json``'s ``invocations``, if any)."""
-    out = []
-    for i, inv in enumerate(info.get("invocations") or [], 1):
-        wall = inv.get("wall_time")
-        took = f", {wall / 60:.0f} min" if isinstance(wall, (int, float)) else ""
-        ran = f", {inv['trials_run']} trials run" if "trials_run" in inv else ""
-        out.append(f"- Invocation {i}: `{inv.get('command', '?')}` (started "
-                   f"{inv.get('start', '?')}{took}{ran}).")  # fmt: skip
-    return out
 
 
 def write_levels_report(

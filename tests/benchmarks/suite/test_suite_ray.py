@@ -244,8 +244,9 @@ def test_a_levels_suite_runs_quick_and_reports_the_levels_way(local_ray, tmp_pat
     argv = ["suite", "run", "--suite", str(TINY_V3), "--quick", "-o", str(out), "--no-progress"]
     assert cli(argv) == 0
     trials = read_trials(out)
-    # grid/zigzag x (2 learners + random + oracle + band) x 2 seeds
-    assert len(trials) == 10 and {t["status"] for t in trials.values()} == {"done"}
+    # grid/zigzag x (2 learners + random + oracle + pose echo + band) x 2 seeds
+    assert len(trials) == 12 and sum(t["algo"] == "echo" for t in trials.values()) == 2
+    assert {t["status"] for t in trials.values()} == {"done"}
     rows = check_complete(out, trials)
     learner = [r for r in rows if r["algo"] in ("lspi", "a2c")]
     assert {r["embedded"] for r in learner} <= {"0", "1"} and any(
@@ -256,8 +257,9 @@ def test_a_levels_suite_runs_quick_and_reports_the_levels_way(local_ray, tmp_pat
     assert {"pairs.csv", "reread.csv", "diagnostics.md", "poi.png", "curves.png"} <= names
     with open(out / "scores.csv", newline="") as f:
         scores = list(csv.DictReader(f))
-    # per seed: 2 learners, random, oracle (a grid's starts are every cell: no fresh draw), band
-    assert len(scores) == 2 * (2 + 1 + 1 + load_suite(TINY_V3).band)
+    # per seed: 2 learners, random, oracle (a grid's starts are every cell: no fresh draw), the
+    # pose echo, band
+    assert len(scores) == 2 * (2 + 1 + 1 + 1 + load_suite(TINY_V3).band)
     reads = [s for s in scores if s["algo"] in ("lspi", "a2c")]
     for s in reads:  # a read at a level exactly when the run reached it, within its bracket
         for level in ("below", "competence", "full"):
@@ -271,7 +273,9 @@ def test_a_levels_suite_runs_quick_and_reports_the_levels_way(local_ray, tmp_pat
                 assert s[f"score_graded_error_{level}"] in ("", "nan")
     summary = (out / "summary.md").read_text()
     assert summary.startswith("### The geometry suite (tiny-levels-v3): at matched quality")
-    assert "*Rule:*" in summary and "*Margin:*" in summary and "Command:" in summary
+    assert "*Rule:*" in summary and "*Margin:*" in summary
+    # provenance: one line per invocation (run.json's), with its command, once
+    assert summary.count("`smembed suite run --suite ") == 1 and "1 invocation" in summary
     # and the report again, from the command, gives the same files
     before = (out / "leaderboard.md").read_text()
     assert cli(["suite", "report", str(out), "--reps", "2000"]) == 0
