@@ -31,6 +31,34 @@ QUICK_HYPERPARAMS: dict[str, dict[str, Any]] = {
 LEARNER_CHECKPOINTS = 2
 #: Declared before any run: the oracle recovers the maze when 1 - E_oracle / E_random reaches it.
 RECOVERS_SCALE = 0.5
+#: The day the verdicts against the null models were declared, before any run with them.
+DECLARED = "2026-12-23"
+#: Pose echoes (:class:`~smembed.embedding.nulls.PoseEchoPolicy`) per seed, draw ``d`` seeded
+#: ``1000 * seed + d`` (``results/null-models/``'s seeds).
+ECHO_DRAWS = 3
+#: The declared verdicts, as the summary states them (the package docstring).
+VERDICT_TEXT = {
+    "recovers vs nulls": (
+        "Recovers the maze better than any null model (declared {date}: in every seed, the "
+        "oracle and every learner competent at its end below the strongest null, each "
+        "learner's untrained policy and {echoes} pose echoes on the same starts)"
+    ),
+    "recovers vs random": (
+        "Recovers the maze better than the random walk (declared before: the oracle below the "
+        "random walk in every seed and 1 - E/E_random >= {scale:g})"
+    ),
+    "walls vs nulls": (
+        "Follows the walls better than any null model (declared {date}: in every seed, the "
+        "oracle's map closer to the geodesic layout than to the true positions, and closer to "
+        "it than every null model's)"
+    ),
+}
+#: Said where a null model is at or below the oracle (no "recovers the maze" drawn there).
+CANNOT_CREDIT = (
+    "A null model embeds the maze at least as well as the oracle in {k}/{n} seed(s) by {what}: "
+    "on this world that measure cannot credit knowledge of the maze, and no 'recovers the maze' "
+    "is drawn from it."
+)
 #: A learner's success rate at which it counts as competent (the suite's threshold).
 COMPETENCE = 0.9
 REFERENCES = ("oracle", "random walk")
