@@ -9,14 +9,20 @@ from smembed.benchmarks.cli import main as cli
 from smembed.benchmarks.reproduce.beyond_maze import (
     ALGOS,
     CUSTOM_ID,
+    DECLARED,
+    ECHO_DRAWS,
+    ECHOES,
     LEARNER_CHECKPOINTS,
     MAZES,
     MIN_TIME_LIMIT,
     REFERENCES,
     STEPS_PER_CELL,
+    UNTRAINED,
+    against_nulls,
     resolve_maze,
     verdicts,
 )
+from smembed.benchmarks.reproduce.beyond_maze.analysis import _verdict
 
 #: A made-up maze: a ring of 8 cells around one wall, no border written (it is added).
 RING = ["G..", ".#.", "..."]
@@ -137,20 +143,37 @@ def test_beyond_maze_quick_on_a_made_up_maze(tmp_path):
     out = tmp_path / "beyond-maze--ring"
     world = resolve_maze(layout).label
     rows = _rows(out / "beyond-maze.csv")
-    assert [r["policy"] for r in rows] == [*REFERENCES, *ALGOS]
+    learners = [x for a in ALGOS for x in (a, f"untrained {a}")]
+    assert [r["policy"] for r in rows] == [*REFERENCES, *ECHOES, *learners]
     assert {r["world"] for r in rows} == {world}
+    kinds = {r["policy"]: r["kind"] for r in rows}
+    assert {p for p, k in kinds.items() if k == "null"} == {*ECHOES, *UNTRAINED}
+    assert {p for p, k in kinds.items() if k == "learner"} == set(ALGOS)
     oracle, walk = rows[0], rows[1]
     assert float(oracle["success_rate"]) == 1.0 > float(walk["success_rate"])
     assert float(oracle["procrustes_error"]) < float(walk["procrustes_error"])
+    echoes = {float(r["procrustes_error"]) for r in rows if r["policy"] in ECHOES}
+    assert len(echoes) == ECHO_DRAWS  # three different maps
     checkpoints = _rows(out / "beyond-maze_checkpoints.csv")
     steps = {r["policy"]: int(r["timesteps"]) for r in checkpoints}
     assert set(steps) == set(ALGOS) and min(steps.values()) >= 300  # every learner trained
     assert {r["world"] for r in checkpoints} == {world}
+    by_name = {r["policy"]: r for r in rows}
+    for algo in ALGOS:  # the untrained null is the learner's own checkpoint 0
+        first = next(r for r in checkpoints if r["policy"] == algo and r["timesteps"] == "0")
+        null = by_name[f"untrained {algo}"]
+        assert null["timesteps"] == "0"
+        for key in ("procrustes_error", "graded_error", "success_rate"):
+            assert float(null[key]) == pytest.approx(float(first[key]), abs=1e-9), (algo, key)
     speed = _rows(out / "beyond-maze_speed.csv")
     assert [r["rollout"] for r in speed] == ["random walk", "waypoint oracle"]
     assert all(float(r["gap"]) > 0 for r in speed) and {r["world"] for r in speed} == {world}
     summary = (out / "summary.md").read_text()
-    assert "Recovers the maze" in summary and "Follows the walls" in summary
+    assert f"Recovers the maze better than any null model (declared {DECLARED}" in summary
+    assert "Recovers the maze better than the random walk" in summary
+    assert "Follows the walls better than any null model" in summary
+    assert "| untrained SAC |" in summary and "| pose echo (3 draws) |" in summary
+    assert "strongest null" in summary and "1 - E/E_null" in summary
     assert f"World: {world}; goal cell (1, 1), step limit {MIN_TIME_LIMIT}." in summary
     ppo = max(int(r["timesteps"]) for r in checkpoints if r["policy"] == "ppo")
     assert f"budgets as run: SAC 300, TD3 300, PPO {ppo:,} timesteps (`--quick`" in summary
@@ -158,10 +181,22 @@ def test_beyond_maze_quick_on_a_made_up_maze(tmp_path):
     assert (out / "beyond-maze.png").stat().st_size > 10_000
 
 
-def _row(policy, seed, error, graded, geodesic):
+def test_a_pose_echo_is_drawn_from_its_seed_and_draw(tmp_path):
+    from smembed.benchmarks.reproduce.beyond_maze.run import _reference
+
+    env = resolve_maze(_layout(tmp_path, RING)).make()
+    starts = env.unwrapped.evaluation_starts(6, rng=np.random.default_rng(0))
+    again = [_reference(env, "pose echo 1", starts, seed=0) for _ in range(2)]
+    other = _reference(env, "pose echo 1", starts, seed=1)  # seeded 1001, not 1
+    assert again[0].procrustes_error == again[1].procrustes_error != other.procrustes_error
+    with pytest.raises(ValueError, match="who must be a reference or 'pose echo <d>'"):
+        _reference(env, "echo", starts, seed=0)
+
+
+def _row(policy, seed, error, graded, geodesic, success=1.0):
     return {
         "policy": policy, "seed": seed, "procrustes_error": error, "graded_error": graded,
-        "error_vs_geodesic": geodesic,
+        "error_vs_geodesic": geodesic, "success_rate": success,
     }  # fmt: skip
 
 
@@ -171,11 +206,11 @@ def test_the_declared_verdicts_follow_the_rules_and_can_fail():
         _row("oracle", 1, 0.3, 0.5, 0.2), _row("random walk", 1, 0.8, 0.9, 0.8),
     ]  # fmt: skip
     # paper's: 1 - 0.25 / 0.85 = 0.71; graded: 1 - 0.35 / 0.9 = 0.61; geodesic below in both
-    assert verdicts(good) == {
-        "recovers (procrustes_error)": True,
-        "recovers (graded_error)": True,
-        "follows the walls": True,
-    }
+    v = verdicts(good)
+    assert v["recovers (procrustes_error)"] and v["recovers (graded_error)"]
+    assert v["follows the walls"]
+    # no null model measured: nothing to beat, so nothing is credited against the nulls
+    assert not v["recovers vs nulls (procrustes_error)"] and not v["follows the walls vs nulls"]
     # Scale below 0.5 on the mean: not recovered, even though below the walk in every seed.
     weak = [_row("oracle", 0, 0.6, 0.6, 0.7), _row("random walk", 0, 0.9, 0.9, 0.9)]
     assert not verdicts(weak)["recovers (procrustes_error)"]
@@ -186,6 +221,54 @@ def test_the_declared_verdicts_follow_the_rules_and_can_fail():
         _row("oracle", 1, 0.8, 0.8, 0.1), _row("random walk", 1, 0.7, 0.7, 0.7),
     ]  # fmt: skip
     assert not verdicts(split)["recovers (procrustes_error)"]
+
+
+def _world(oracle, nulls, learners=(), seed=0):
+    """A seed's rows: the oracle, the walk, nulls ``(name, error, geodesic)``, learners."""
+    rows = [_row("oracle", seed, *oracle), _row("random walk", seed, 0.9, 0.9, 0.9, 0.1)]
+    rows += [_row(name, seed, e, e, g, 0.0) for name, e, g in nulls]
+    rows += [_row(name, seed, e, e, e, success) for name, e, success in learners]
+    return rows
+
+
+def test_the_verdicts_against_the_nulls_hold_where_every_knower_is_below_every_null():
+    # oracle 0.2, competent SAC 0.3, strongest null 0.4 (the echo), in both seeds
+    nulls = [("untrained ppo", 0.5, 0.5), ("pose echo 0", 0.4, 0.4)]
+    rows = _world((0.2, 0.2, 0.1), nulls, [("sac", 0.3, 0.95)])
+    rows += _world((0.25, 0.25, 0.1), nulls, [("sac", 0.35, 1.0)], seed=1)
+    v = verdicts(rows)
+    assert v["recovers vs nulls (procrustes_error)"] and v["recovers vs nulls (graded_error)"]
+    assert v["follows the walls vs nulls"] and v["follows the walls"]
+    seeds = against_nulls(rows, "procrustes_error")
+    assert [(s["worst_who"], s["null_who"]) for s in seeds] == [("sac", "pose echo 0")] * 2
+    assert [round(s["margin"], 3) for s in seeds] == [0.1, 0.05]
+    assert all(s["held"] and s["oracle_below"] for s in seeds)
+    assert "cannot credit" not in _verdict(rows)
+    # a learner that is not competent does not count as a knower
+    slow = _world((0.2, 0.2, 0.1), nulls, [("td3", 0.8, 0.5)])
+    assert verdicts(slow)["recovers vs nulls (procrustes_error)"]
+
+
+def test_the_verdicts_against_the_nulls_fail_where_a_null_embeds_as_well():
+    # seed 1: the untrained PPO (0.1) below the oracle (0.3): the issue-33 case
+    ok = _world((0.2, 0.2, 0.1), [("untrained ppo", 0.5, 0.5)])
+    echo = _world((0.3, 0.3, 0.1), [("untrained ppo", 0.1, 0.5)], seed=1)
+    v = verdicts(ok + echo)
+    assert not v["recovers vs nulls (procrustes_error)"]
+    assert v["recovers (procrustes_error)"]  # still far below the random walk
+    text = _verdict(ok + echo)
+    assert "better than any null model" in text and "paper's error no" in text
+    assert "in 1/2 seed(s) by the paper's error" in text and "cannot credit" in text
+    # the oracle below the null, but a competent learner above it
+    rows = _world((0.2, 0.2, 0.1), [("pose echo 1", 0.4, 0.4)], [("ppo", 0.45, 0.9)])
+    seed = against_nulls(rows, "procrustes_error")[0]
+    assert seed["oracle_below"] and not seed["held"] and seed["worst_who"] == "ppo"
+    assert not verdicts(rows)["recovers vs nulls (procrustes_error)"]
+    assert "cannot credit" not in _verdict(rows)  # the oracle itself is below every null
+    # closer to the geodesic layout than to the positions, but a null closer still
+    walls = _world((0.2, 0.2, 0.15), [("untrained sac", 0.5, 0.1)])
+    assert verdicts(walls)["follows the walls"]
+    assert not verdicts(walls)["follows the walls vs nulls"]
 
 
 def test_bench_maze_prints_both_rates_and_the_verdict(capsys):

@@ -62,6 +62,20 @@ CANNOT_CREDIT = (
 #: A learner's success rate at which it counts as competent (the suite's threshold).
 COMPETENCE = 0.9
 REFERENCES = ("oracle", "random walk")
+#: The null models' names: each learner's untrained policy, then the pose echoes.
+UNTRAINED = tuple(f"untrained {a}" for a in ALGOS)
+ECHOES = tuple(f"pose echo {d}" for d in range(ECHO_DRAWS))
+MEASURES = {"procrustes_error": "paper's error", "graded_error": "graded error"}
+
+
+def is_null(policy: str) -> bool:
+    """Whether ``policy`` names a null model (an untrained learner or a pose echo)."""
+    return policy.startswith(("untrained ", "pose echo "))
+
+
+def kind_of(policy: str) -> str:
+    """Return ``reference``, ``null`` or ``learner``: ``beyond-maze.csv``'s ``kind``."""
+    return "reference" if policy in REFERENCES else "null" if is_null(policy) else "learner"
 
 
 def _mean(rows: list[dict[str, Any]], who: str, key: str) -> float:
@@ -69,63 +83,205 @@ def _mean(rows: list[dict[str, Any]], who: str, key: str) -> float:
     return float(np.mean(vals)) if vals else float("nan")
 
 
+def _value(rows: list[dict[str, Any]], who: str, seed: int, key: str) -> float | None:
+    """Return the ``key`` of ``who`` on ``seed`` (None when it is not measured)."""
+    vals = [r[key] for r in rows if r["policy"] == who and r["seed"] == seed]
+    return None if not vals or vals[0] is None else float(vals[0])
+
+
+def against_nulls(rows: list[dict[str, Any]], key: str) -> list[dict[str, Any]]:
+    """Per seed, the knowers against the strongest null by ``key`` (the declared comparison).
+
+    The knowers are the oracle and every learner whose final success rate is at least
+    :data:`COMPETENCE`; the strongest null is the null model (:func:`is_null`) with the lowest
+    ``key`` on that seed. A row per seed with an oracle: ``seed``, ``oracle``, ``worst``
+    (the highest knower's error) and ``worst_who``, ``null`` and ``null_who`` (None when no
+    null was measured), ``margin`` (``null - worst``), ``oracle_below`` (the oracle below the
+    null) and ``held`` (every knower below it).
+    """
+    out = []
+    for seed in sorted({r["seed"] for r in rows if r["policy"] == "oracle"}):
+        mine = [r for r in rows if r["seed"] == seed and r[key] is not None]
+        knowers = [
+            r for r in mine
+            if r["policy"] == "oracle"
+            or (r["policy"] in ALGOS and (r.get("success_rate") or 0) >= COMPETENCE)
+        ]  # fmt: skip
+        nulls = [r for r in mine if is_null(r["policy"])]
+        oracle = _value(rows, "oracle", seed, key)
+        if not knowers or oracle is None:
+            continue
+        worst = max(knowers, key=lambda r: r[key])
+        best = min(nulls, key=lambda r: r[key]) if nulls else None
+        null = None if best is None else float(best[key])
+        out.append(
+            {
+                "seed": seed, "oracle": oracle, "worst": float(worst[key]),
+                "worst_who": worst["policy"], "null": null,
+                "null_who": None if best is None else best["policy"],
+                "margin": None if null is None else null - float(worst[key]),
+                "oracle_below": null is not None and oracle < null,
+                "held": null is not None and float(worst[key]) < null,
+            }
+        )  # fmt: skip
+    return out
+
+
 def verdicts(rows: list[dict[str, Any]]) -> dict[str, bool]:
-    """Compute the declared verdicts (the package docstring) from the per-seed rows."""
+    """Compute the declared verdicts (the package docstring) from the per-seed rows.
+
+    Keys: ``recovers vs nulls (<measure>)``, ``recovers (<measure>)`` (against the random walk),
+    for the paper's ``procrustes_error`` and the ``graded_error``; ``follows the walls vs
+    nulls`` and ``follows the walls`` (its first half alone, the verdict until 2026-12-23).
+    """
     out = {}
-    for key in ("procrustes_error", "graded_error"):
+    for key in MEASURES:
+        seeds = against_nulls(rows, key)
+        out[f"recovers vs nulls ({key})"] = bool(seeds) and all(s["held"] for s in seeds)
         by_seed = {
             r["seed"]: r[key] for r in rows if r["policy"] == "oracle" and r[key] is not None
         }
         walk = {
             r["seed"]: r[key] for r in rows if r["policy"] == "random walk" and r[key] is not None
         }
-        seeds = sorted(by_seed.keys() & walk.keys())
-        below = bool(seeds) and all(by_seed[s] < walk[s] for s in seeds)
-        scale = 1 - np.mean([by_seed[s] for s in seeds]) / np.mean([walk[s] for s in seeds])
+        common = sorted(by_seed.keys() & walk.keys())
+        below = bool(common) and all(by_seed[s] < walk[s] for s in common)
+        scale = (
+            1 - np.mean([by_seed[s] for s in common]) / np.mean([walk[s] for s in common])
+            if common
+            else float("nan")
+        )
         out[f"recovers ({key})"] = below and bool(scale >= RECOVERS_SCALE)
     oracle = [r for r in rows if r["policy"] == "oracle"]
     out["follows the walls"] = bool(oracle) and all(
         r["error_vs_geodesic"] < r["procrustes_error"] for r in oracle
     )
+    below_nulls = []
+    for r in oracle:
+        nulls = [
+            n["error_vs_geodesic"] for n in rows
+            if is_null(n["policy"]) and n["seed"] == r["seed"]
+            and n["error_vs_geodesic"] is not None
+        ]  # fmt: skip
+        below_nulls.append(bool(nulls) and r["error_vs_geodesic"] < min(nulls))
+    out["follows the walls vs nulls"] = out["follows the walls"] and all(below_nulls)
+    return out
+
+
+def _strongest_null(rows: list[dict[str, Any]], key: str) -> float:
+    """Return the mean over seeds of each seed's strongest null's ``key`` (nan: no null)."""
+    vals = [s["null"] for s in against_nulls(rows, key) if s["null"] is not None]
+    return float(np.mean(vals)) if vals else float("nan")
+
+
+def _groups(rows: list[dict[str, Any]]) -> list[tuple[str, list[dict[str, Any]]]]:
+    """Return the table's lines: references, untrained learners, the echoes pooled, learners."""
+    out = []
+    for who in (*REFERENCES, *UNTRAINED, "pose echo", *ALGOS):
+        if who == "pose echo":
+            mine = [r for r in rows if r["policy"].startswith("pose echo ")]
+            draws = len({r["policy"] for r in mine})
+            label = f"pose echo ({draws} draw{'s' * (draws != 1)})"
+        else:
+            mine = [r for r in rows if r["policy"] == who]
+            label = who
+        if mine:
+            out.append((label, mine))
     return out
 
 
 def _results_table(rows: list[dict[str, Any]], budgets: dict[str, int]) -> str:
-    """Return the summary's table: a line per policy, the mean ± sd over its seeds."""
+    """Return the summary's table: a line per policy, the mean ± sd over its seeds (and draws)."""
     table_rows = []
-    walk_mean = {k: _mean(rows, "random walk", k) for k in ("procrustes_error", "graded_error")}
-    for who in (*REFERENCES, *ALGOS):
-        mine = [r for r in rows if r["policy"] == who]
-        if not mine:
-            continue
+    walk_mean = _mean(rows, "random walk", "procrustes_error")
+    null_mean = _strongest_null(rows, "procrustes_error")
+    for label, mine in _groups(rows):
 
         def ms(key: str, mine: list[dict[str, Any]] = mine) -> str:
             vals = [float(r[key]) for r in mine if r[key] is not None]
             return mean_sd(vals) if vals else "-"
 
-        scale = 1 - _mean(rows, who, "procrustes_error") / walk_mean["procrustes_error"]
-        competent = sum(r["competent_at"] is not None for r in mine)
+        errors = [float(r["procrustes_error"]) for r in mine if r["procrustes_error"] is not None]
+        mean = float(np.mean(errors)) if errors else float("nan")
+        who = mine[0]["policy"]
+        learner = who in ALGOS
+        competent = sum(r["competent_at"] is not None for r in mine) if learner else 0
         table_rows.append(
             [
-                who if who in REFERENCES else f"{who.upper()} ({budgets[who]:,} steps)",
+                f"{who.upper()} ({budgets[who]:,} steps)" if learner else _label(label),
                 ms("success_rate"),
                 ms("procrustes_error"),
-                f"{scale:.2f}",
+                f"{1 - mean / walk_mean:.2f}",
+                f"{1 - mean / null_mean:.2f}",
                 ms("graded_error"),
                 ms("error_vs_geodesic"),
                 ms("spearman_geodesic"),
                 ms("spearman_euclidean"),
-                "-" if who in REFERENCES else f"{competent}/{len(mine)}",
+                f"{competent}/{len(mine)}" if learner else "-",
             ]
         )
     return markdown_table(
         [
-            "policy", "success", "error (paper's)", "1 - E/E_random", "graded error",
-            "error vs geodesic layout", "rho geodesic", "rho straight-line",
+            "policy", "success", "error (paper's)", "1 - E/E_random", "1 - E/E_null",
+            "graded error", "error vs geodesic layout", "rho geodesic", "rho straight-line",
             f"competent (success >= {COMPETENCE:g})",
         ],
         table_rows,
     )  # fmt: skip
+
+
+def _label(name: str) -> str:
+    """``untrained SAC`` for ``untrained sac``; other names as they are."""
+    if name.startswith("untrained "):
+        return f"untrained {name.split(' ', 1)[1].upper()}"
+    return name
+
+
+def _seeds_table(rows: list[dict[str, Any]]) -> str:
+    """Return the per-seed table: the oracle, the worst knower and the strongest null."""
+    lines = []
+    for key, what in MEASURES.items():
+        for s in against_nulls(rows, key):
+            null = "-" if s["null"] is None else f"{s['null']:.3f} ({_label(s['null_who'])})"
+            worst = s["worst_who"].upper() if s["worst_who"] in ALGOS else s["worst_who"]
+            lines.append(
+                [
+                    what, str(s["seed"]), f"{s['oracle']:.3f}", f"{s['worst']:.3f} ({worst})",
+                    null, "-" if s["margin"] is None else f"{s['margin']:+.3f}",
+                    "yes" if s["held"] else "no",
+                ]
+            )  # fmt: skip
+    return markdown_table(
+        [
+            "measure", "seed", "oracle", "worst knower", "strongest null",
+            "margin (null - worst knower)", "every knower below the null",
+        ],
+        lines,
+    )  # fmt: skip
+
+
+def _verdict(rows: list[dict[str, Any]]) -> str:
+    """Return the summary's verdict: the declared ones, then what a null at the oracle means."""
+    v = verdicts(rows)
+    said = {True: "yes", False: "no"}
+    fmt = {"date": DECLARED, "echoes": ECHO_DRAWS, "scale": RECOVERS_SCALE}
+    text = VERDICT_TEXT
+    parts = [
+        f"{text['recovers vs nulls'].format(**fmt)}: paper's error "
+        f"{said[v['recovers vs nulls (procrustes_error)']]}, graded "
+        f"{said[v['recovers vs nulls (graded_error)']]}.",
+        f"{text['recovers vs random'].format(**fmt)}: paper's error "
+        f"{said[v['recovers (procrustes_error)']]}, graded {said[v['recovers (graded_error)']]}.",
+        f"{text['walls vs nulls'].format(**fmt)}: {said[v['follows the walls vs nulls']]} "
+        f"(closer to the geodesic layout than to the true positions alone: "
+        f"{said[v['follows the walls']]}).",
+    ]
+    for key, what in MEASURES.items():
+        seeds = against_nulls(rows, key)
+        k = sum(not s["oracle_below"] for s in seeds)
+        if k:
+            parts.append(CANNOT_CREDIT.format(k=k, n=len(seeds), what=f"the {what}"))
+    return " ".join(parts)
 
 
 def _summary(
@@ -146,16 +302,7 @@ def _summary(
             for r in speed
         ],
     )  # fmt: skip
-    v = verdicts(rows)
-    said = {True: "yes", False: "no"}
-    verdict = (
-        f"Recovers the maze (declared: the oracle below the random walk in every seed and "
-        f"1 - E/E_random >= {RECOVERS_SCALE:g}): paper's error "
-        f"{said[v['recovers (procrustes_error)']]}, "
-        f"graded {said[v['recovers (graded_error)']]}. Follows the walls (declared: the oracle's "
-        f"map closer to the geodesic layout than to the true positions in every seed): "
-        f"{said[v['follows the walls']]}."
-    )
+    verdict = _verdict(rows)
     notes = [
         f"World: {maze.label}"
         + (
@@ -168,6 +315,14 @@ def _summary(
         f"{config.seeds} seed(s); {n_starts} starts per seed (uniform over the free cells, "
         "at rest), the same for every policy of a seed; learners measured at "
         f"{LEARNER_CHECKPOINTS} evenly spaced checkpoints plus the start and the end.",
+        "Null models (issue 33, `results/null-models/`): each learner's untrained policy (its "
+        f"checkpoint 0, the network before any update) and {ECHO_DRAWS} pose echoes "
+        "(`embedding.nulls.PoseEchoPolicy`, draw d of seed s seeded 1000 s + d), on the same "
+        "starts; the strongest null of a seed is the one with the lowest error there. "
+        "`1 - E/E_null` is anchored at the seeds' strongest nulls by the paper's error (mean "
+        "over seeds), `1 - E/E_random` at the random walk (the scale's anchor, not a null). "
+        "The second table compares, per seed, the knowers (the oracle and every learner whose "
+        f"final success is >= {COMPETENCE:g}) with the strongest null.",
         "Learners that did not reach the competence threshold within their budget are counted "
         "in the last column, not hidden: their geometry is that of a policy that does not yet "
         "reach the goal.",
@@ -178,7 +333,7 @@ def _summary(
         title=f"Beyond the paper: PointMaze {_short(maze)} (gymnasium-robotics, MuJoCo)",
         claim=CLAIM,
         verdict=verdict,
-        tables=[table],
+        tables=[table, _seeds_table(rows)],
         figures=["beyond-maze.png"],
         notes=notes,
     )

@@ -7,7 +7,14 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.reproduce._maze import Maze
-from smembed.benchmarks.reproduce.beyond_maze.analysis import ALGOS, COMPETENCE, REFERENCES
+from smembed.benchmarks.reproduce.beyond_maze.analysis import (
+    ALGOS,
+    COMPETENCE,
+    ECHOES,
+    REFERENCES,
+    UNTRAINED,
+    _label,
+)
 from smembed.embedding.figures import DPI
 
 
@@ -36,20 +43,23 @@ def _draw_maze(ax: Any, env: Any, ticks: bool = False) -> None:
 def _figure(
     env: Any, maze: Maze, shown: dict[str, Any], geo: dict[str, Any], budgets: dict[str, int]
 ) -> Any:
-    """Two rows: the maze, the geodesic layout and the references; below, the learners."""
+    """Three rows: the maze, the geodesic layout and the references; the learners; the nulls.
+
+    The bottom row holds each learner's untrained policy (its checkpoint 0) and the first pose
+    echo, the null models, on the same starts.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from smembed.embedding import procrustes
-    from smembed.embedding.figures import draw_embedding
 
     task = env.unwrapped.env
     h, w = task.walls.shape
     side = 3.0  # inches per panel, the maze's aspect kept
     fig, axes = plt.subplots(
-        2, 4, figsize=(4 * side, 2 * side * max(0.6, h / w) + 1.0), dpi=DPI, squeeze=False
+        3, 4, figsize=(4 * side, 3 * side * max(0.6, h / w) + 1.0), dpi=DPI, squeeze=False
     )
     starts = next(iter(shown.values())).poses
     colour = geo["to_goal"]
@@ -64,29 +74,19 @@ def _figure(
     axes[0, 1].set_title(f"geodesic layout (Isomap)\nerror vs positions {fit.error:.2f}")
     panels = [(axes[0, 2], "oracle"), (axes[0, 3], "random walk")]
     panels += [(axes[1, i], a) for i, a in enumerate(ALGOS)]
+    panels += [(axes[2, i], a) for i, a in enumerate((*UNTRAINED, ECHOES[0]))]
     for ax, name in panels:
-        if name not in shown:
-            ax.set_axis_off()
-            continue
-        report = shown[name]
-        _draw_maze(ax, env)
-        draw_embedding(ax, report.poses, report.aligned_points, colors=colour, sizes=(6, 14))
-        legend = ax.get_legend()
-        if legend is not None:
-            legend.remove()
-        head = name if name in REFERENCES else f"{name.upper()} ({budgets[name]:,} steps)"
-        title = f"{head}\nerror {report.procrustes_error:.2f}, success {report.success_rate:.0%}"
-        if name in ALGOS and report.success_rate < COMPETENCE:
-            title += f"\nnot competent (success < {COMPETENCE:.0%})"
-            ax.set_title(title, color="firebrick")
+        if name in shown:
+            _embedding_panel(ax, env, name, shown[name], colour, budgets)
         else:
-            ax.set_title(title)
+            ax.set_axis_off()
     axes[1, 3].set_axis_off()
     axes[1, 3].text(
         0.0, 0.5,
         "Each embedding: DTW over the force\nsequences, 2-D classical MDS,\n"
         "aligned (Procrustes) on the true\npositions; error: the paper's.\n"
-        "Grey: walls, to scale. Star: goal.",
+        "Grey: walls, to scale. Star: goal.\n"
+        "Bottom row: the null models\n(untrained networks, a pose echo).",
         transform=axes[1, 3].transAxes, va="center", fontsize=8,
     )  # fmt: skip
     for ax in axes.flat:
@@ -94,3 +94,25 @@ def _figure(
     fig.suptitle(f"beyond-maze on {maze.label}, seed 0", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _embedding_panel(
+    ax: Any, env: Any, name: str, report: Any, colour: Any, budgets: dict[str, int]
+) -> None:
+    """Draw one policy's embedding over the maze, titled with its error and success."""
+    from smembed.embedding.figures import draw_embedding
+
+    _draw_maze(ax, env)
+    draw_embedding(ax, report.poses, report.aligned_points, colors=colour, sizes=(6, 14))
+    legend = ax.get_legend()
+    if legend is not None:
+        legend.remove()
+    head = f"{name.upper()} ({budgets[name]:,} steps)" if name in ALGOS else _label(name)
+    if name not in REFERENCES and name not in ALGOS:
+        head += " (null model)"
+    title = f"{head}\nerror {report.procrustes_error:.2f}, success {report.success_rate:.0%}"
+    if name in ALGOS and report.success_rate < COMPETENCE:
+        title += f"\nnot competent (success < {COMPETENCE:.0%})"
+        ax.set_title(title, color="firebrick")
+    else:
+        ax.set_title(title)

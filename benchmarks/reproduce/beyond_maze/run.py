@@ -15,11 +15,13 @@ from smembed.benchmarks.reproduce._maze import Maze, resolve_maze
 from smembed.benchmarks.reproduce.beyond_maze.analysis import (
     ALGOS,
     COMPETENCE,
+    ECHOES,
     LEARNER_CHECKPOINTS,
     QUICK_BUDGET,
     QUICK_HYPERPARAMS,
     REFERENCES,
     _summary,
+    kind_of,
 )
 from smembed.benchmarks.reproduce.config import ReproduceConfig, Summary
 from smembed.benchmarks.train.untrained import Untrained
@@ -32,7 +34,11 @@ GRID_STEP = 0.1
 
 # -- the run -------------------------------------------------------------------------------------
 def run(config: ReproduceConfig, out: Path) -> Summary:
-    """Measure the references and the learners per seed, draw seed 0, summarise."""
+    """Measure the references, the null models and the learners per seed, draw seed 0, summarise.
+
+    A learner's checkpoint 0 (its network before any update) is its untrained null model, a row
+    ``untrained <algo>`` of its own.
+    """
     # the figures need matplotlib: imported to draw, not with the package
     from smembed.benchmarks.reproduce.beyond_maze.figures import _figure
     from smembed.embedding.figures import save_figure
@@ -44,7 +50,8 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
     shown: dict[str, Any] = {}
     budgets: dict[str, int] = {}
     env: Any = maze.make()
-    tasks = [(seed, who) for seed in range(config.seeds) for who in (*REFERENCES, *ALGOS)]
+    policies = (*REFERENCES, *ECHOES, *ALGOS)
+    tasks = [(seed, who) for seed in range(config.seeds) for who in policies]
     geo: dict[int, dict[str, Any]] = {}
     world = {"world": maze.label}
     with tempfile.TemporaryDirectory(prefix="beyond-maze-") as tmp:
@@ -53,17 +60,21 @@ def run(config: ReproduceConfig, out: Path) -> Summary:
             if seed not in geo:
                 geo[seed] = geodesic_reference(env, starts)
             history: list[dict[str, Any]] = []
-            if who in REFERENCES:
-                report = _reference(env, who, starts, seed)
+            measured = {}
+            if who not in ALGOS:
+                measured[who] = _reference(env, who, starts, seed)
             else:
-                report, history, budgets[who] = _learner(
+                measured[who], untrained, history, budgets[who] = _learner(
                     who, seed, maze, config.quick, n_starts, tmp
                 )
-            assert report is not None and np.allclose(report.poses, starts)
-            rows.append({**world, **_row(who, seed, report, geo[seed], history)})
+                measured[f"untrained {who}"] = untrained
+            for name, report in measured.items():
+                assert report is not None and np.allclose(report.poses, starts), name
+                mine = history if name == who else []
+                rows.append({**world, **_row(name, seed, report, geo[seed], mine)})
+                if seed == 0:
+                    shown[name] = report
             checkpoints += [{**world, "policy": who, "seed": seed, **_keep(r)} for r in history]
-            if seed == 0:
-                shown[who] = report
     write_csv(out / "beyond-maze.csv", rows)
     write_csv(out / "beyond-maze_checkpoints.csv", checkpoints)
     speed = [{**world, **r} for r in rollout_speed(env, maze, n_starts)]
@@ -110,16 +121,28 @@ def geodesic_reference(env: Any, starts: npt.NDArray[np.float64]) -> dict[str, A
 
 
 def _reference(env: Any, who: str, starts: npt.NDArray[np.float64], seed: int) -> Any:
-    """Measure the oracle or the random walk once through the callback, on ``starts``."""
+    """Measure the oracle, the random walk or a pose echo once through the callback.
+
+    ``pose echo <d>`` is :class:`~smembed.embedding.nulls.PoseEchoPolicy` seeded
+    ``1000 * seed + d``.
+    """
     from stable_baselines3.common.logger import Logger
 
     from smembed.agents.scripted import WaypointOraclePolicy
     from smembed.embedding.callback import SensorimotorEmbeddingCallback
+    from smembed.embedding.nulls import PoseEchoPolicy
     from smembed.embedding.rollouts import RandomPolicy
 
-    policy: Any = (
-        WaypointOraclePolicy(env) if who == "oracle" else RandomPolicy(env.action_space, seed=seed)
-    )
+    policy: Any
+    if who == "oracle":
+        policy = WaypointOraclePolicy(env)
+    elif who == "random walk":
+        policy = RandomPolicy(env.action_space, seed=seed)
+    elif who.startswith("pose echo "):
+        draw = int(who.rsplit(" ", 1)[1])
+        policy = PoseEchoPolicy(env.observation_space, env.action_space, seed=1000 * seed + draw)
+    else:
+        raise ValueError(f"who must be a reference or 'pose echo <d>'; got {who!r}.")
     cb: Any = SensorimotorEmbeddingCallback(env, starts=starts, seed=seed, log_figures=False)
     cb.init_callback(Untrained(policy, Logger(None, [])))
     cb.checkpoint()
@@ -152,18 +175,46 @@ def learner_config(
 
 def _learner(
     algo: str, seed: int, maze: Maze, quick: bool, n_starts: int | None, tmp: str
-) -> tuple[Any, list[dict[str, Any]], int]:
+) -> tuple[Any, Any, list[dict[str, Any]], int]:
     """Train ``algo`` with ``smembed train``'s code; its callback measures the checkpoints.
 
-    Returns the last report, the checkpoints and the timesteps trained (PPO's last rollout may
-    run past the budget).
+    Returns the last report, the report of checkpoint 0 (the untrained network, measured at
+    training start before any update), the checkpoints and the timesteps trained (PPO's last
+    rollout may run past the budget).
     """
     from smembed.benchmarks.train import prepare
 
     config, _ = learner_config(algo, seed, maze, quick, n_starts, tmp)
     run = prepare(config)
+    first = _first_report(run.embedding_callback)
+    run.callbacks.append(first)  # after the embedding callback: its start checkpoint is taken
     result = run.train()
-    return run.embedding_callback.last_report, result["history"], int(run.model.num_timesteps)
+    if first.report is None:
+        raise RuntimeError(f"{algo} (seed {seed}): no checkpoint was measured at timestep 0.")
+    report = run.embedding_callback.last_report
+    return report, first.report, result["history"], int(run.model.num_timesteps)
+
+
+def _first_report(embedding_cb: Any) -> Any:
+    """Return an SB3 callback that keeps ``embedding_cb``'s checkpoint at timestep 0.
+
+    Listed after ``embedding_cb``, its training start comes after the embedding callback's,
+    which measures the untrained network there (``eval_at_start``); ``report`` is that report.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class FirstReport(BaseCallback):  # type: ignore[misc]
+        report: Any = None
+
+        def _on_training_start(self) -> None:
+            last = embedding_cb.last_checkpoint
+            if last is not None and last.step == 0:
+                self.report = last.report
+
+        def _on_step(self) -> bool:
+            return True
+
+    return FirstReport()
 
 
 KEPT = ("timesteps", "procrustes_error", "graded_error", "success_rate", "mean_length")
@@ -187,6 +238,7 @@ def _row(
     competent = [r["timesteps"] for r in history if (r.get("success_rate") or 0) >= COMPETENCE]
     return {
         "policy": who,
+        "kind": kind_of(who),
         "seed": seed,
         "timesteps": history[-1]["timesteps"] if history else 0,
         "success_rate": report.success_rate,
