@@ -55,6 +55,7 @@ nav:
   - Tutorial: tutorial.md
   - Environments: environments.md
   - Measuring a policy: measuring.md
+  - Measures: measures.md
   - Measuring your own env: adapting.md
   - rl-baselines3-zoo: zoo.md
   - Trajectory distances: distances.md
