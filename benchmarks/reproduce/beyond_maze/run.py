@@ -203,7 +203,7 @@ def _first_report(embedding_cb: Any) -> Any:
     """
     from stable_baselines3.common.callbacks import BaseCallback
 
-    class FirstReport(BaseCallback):  # type: ignore[misc]
+    class FirstReport(BaseCallback):
         report: Any = None
 
         def _on_training_start(self) -> None:
