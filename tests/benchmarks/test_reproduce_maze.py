@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from smembed.benchmarks.cli import main as cli
+from smembed.benchmarks.cli.readme import verdict_lead
 from smembed.benchmarks.reproduce.beyond_maze import (
     ALGOS,
     CUSTOM_ID,
@@ -169,9 +170,10 @@ def test_beyond_maze_quick_on_a_made_up_maze(tmp_path):
     assert [r["rollout"] for r in speed] == ["random walk", "waypoint oracle"]
     assert all(float(r["gap"]) > 0 for r in speed) and {r["world"] for r in speed} == {world}
     summary = (out / "summary.md").read_text()
-    assert f"Recovers the maze better than any null model (declared {DECLARED}" in summary
-    assert "Recovers the maze better than the random walk" in summary
-    assert "Follows the walls better than any null model" in summary
+    assert "Recovers the maze better than any null model: paper's error" in summary
+    assert "; better than the random walk: paper's error" in summary
+    assert "Follows the walls better than any null model: " in summary
+    assert f"Declared on {DECLARED}, before any run with the null models: " in summary
     assert "| untrained SAC |" in summary and "| pose echo (3 draws) |" in summary
     assert "strongest null" in summary and "1 - E/E_null" in summary
     assert f"World: {world}; goal cell (1, 1), step limit {MIN_TIME_LIMIT}." in summary
@@ -257,7 +259,11 @@ def test_the_verdicts_against_the_nulls_fail_where_a_null_embeds_as_well():
     assert not v["recovers vs nulls (procrustes_error)"]
     assert v["recovers (procrustes_error)"]  # still far below the random walk
     text = _verdict(ok + echo)
-    assert "better than any null model" in text and "paper's error no" in text
+    # the README's line is the first sentence: the outcomes, short; the criteria follow
+    assert verdict_lead(f"**Here:** {text}") == (
+        "Recovers the maze better than any null model: paper's error no, graded no; better than "
+        "the random walk: paper's error yes, graded yes"
+    )
     assert "in 1/2 seed(s) by the paper's error" in text and "cannot credit" in text
     # the oracle below the null, but a competent learner above it
     rows = _world((0.2, 0.2, 0.1), [("pose echo 1", 0.4, 0.4)], [("ppo", 0.45, 0.9)])

@@ -36,21 +36,24 @@ DECLARED = "2026-12-23"
 #: Pose echoes (:class:`~smembed.embedding.nulls.PoseEchoPolicy`) per seed, draw ``d`` seeded
 #: ``1000 * seed + d`` (``results/null-models/``'s seeds).
 ECHO_DRAWS = 3
-#: The declared verdicts, as the summary states them (the package docstring).
+#: The declared verdicts, as the summary states them (the package docstring): the name, then
+#: the criterion, in a sentence after the outcomes (the README shows the first sentence).
 VERDICT_TEXT = {
     "recovers vs nulls": (
-        "Recovers the maze better than any null model (declared {date}: in every seed, the "
-        "oracle and every learner competent at its end below the strongest null, each "
-        "learner's untrained policy and {echoes} pose echoes on the same starts)"
+        "Recovers the maze better than any null model",
+        "in every seed, the oracle and every learner competent at its end (success >= "
+        "{competence:g}) below the strongest null (each learner's untrained policy and {echoes} "
+        "pose echoes, on the same starts)",
     ),
     "recovers vs random": (
-        "Recovers the maze better than the random walk (declared before: the oracle below the "
-        "random walk in every seed and 1 - E/E_random >= {scale:g})"
+        "better than the random walk",
+        "the oracle below the random walk in every seed and 1 - E/E_random >= {scale:g} "
+        "(declared before)",
     ),
     "walls vs nulls": (
-        "Follows the walls better than any null model (declared {date}: in every seed, the "
-        "oracle's map closer to the geodesic layout than to the true positions, and closer to "
-        "it than every null model's)"
+        "Follows the walls better than any null model",
+        "in every seed, the oracle's map closer to the geodesic layout than to the true "
+        "positions, and closer to it than every null model's",
     ),
 }
 #: Said where a null model is at or below the oracle (no "recovers the maze" drawn there).
@@ -261,20 +264,24 @@ def _seeds_table(rows: list[dict[str, Any]]) -> str:
 
 
 def _verdict(rows: list[dict[str, Any]]) -> str:
-    """Return the summary's verdict: the declared ones, then what a null at the oracle means."""
+    """Return the summary's verdict: the outcomes, the declared criteria, a null at the oracle."""
     v = verdicts(rows)
     said = {True: "yes", False: "no"}
-    fmt = {"date": DECLARED, "echoes": ECHO_DRAWS, "scale": RECOVERS_SCALE}
-    text = VERDICT_TEXT
+    fmt = {"echoes": ECHO_DRAWS, "scale": RECOVERS_SCALE, "competence": COMPETENCE}
+    name = {k: t[0] for k, t in VERDICT_TEXT.items()}
+    rule = {k: t[1].format(**fmt) for k, t in VERDICT_TEXT.items()}
     parts = [
-        f"{text['recovers vs nulls'].format(**fmt)}: paper's error "
+        f"{name['recovers vs nulls']}: paper's error "
         f"{said[v['recovers vs nulls (procrustes_error)']]}, graded "
-        f"{said[v['recovers vs nulls (graded_error)']]}.",
-        f"{text['recovers vs random'].format(**fmt)}: paper's error "
-        f"{said[v['recovers (procrustes_error)']]}, graded {said[v['recovers (graded_error)']]}.",
-        f"{text['walls vs nulls'].format(**fmt)}: {said[v['follows the walls vs nulls']]} "
-        f"(closer to the geodesic layout than to the true positions alone: "
-        f"{said[v['follows the walls']]}).",
+        f"{said[v['recovers vs nulls (graded_error)']]}; {name['recovers vs random']}: paper's "
+        f"error {said[v['recovers (procrustes_error)']]}, graded "
+        f"{said[v['recovers (graded_error)']]}.",
+        f"{name['walls vs nulls']}: {said[v['follows the walls vs nulls']]} (closer to the "
+        f"geodesic layout than to the true positions: {said[v['follows the walls']]}).",
+        f"Declared on {DECLARED}, before any run with the null models: "
+        f"{name['recovers vs nulls'].lower()} if {rule['recovers vs nulls']}; "
+        f"{name['recovers vs random']} if {rule['recovers vs random']}; "
+        f"{name['walls vs nulls'].lower()} if {rule['walls vs nulls']}.",
     ]
     for key, what in MEASURES.items():
         seeds = against_nulls(rows, key)
