@@ -264,7 +264,8 @@ def test_the_verdicts_against_the_nulls_fail_where_a_null_embeds_as_well():
         "Recovers the maze better than any null model: paper's error no, graded no; better than "
         "the random walk: paper's error yes, graded yes"
     )
-    assert "in 1/2 seed(s) by the paper's error" in text and "cannot credit" in text
+    assert "as the oracle (in 1/2 seed(s) by the paper's error): " in text
+    assert "cannot credit" in text
     # the oracle below the null, but a competent learner above it
     rows = _world((0.2, 0.2, 0.1), [("pose echo 1", 0.4, 0.4)], [("ppo", 0.45, 0.9)])
     seed = against_nulls(rows, "procrustes_error")[0]

@@ -42,24 +42,24 @@ VERDICT_TEXT = {
     "recovers vs nulls": (
         "Recovers the maze better than any null model",
         "in every seed, the oracle and every learner competent at its end (success >= "
-        "{competence:g}) below the strongest null (each learner's untrained policy and {echoes} "
-        "pose echoes, on the same starts)",
+        "{competence:g}) are below the strongest null (each learner's untrained policy and "
+        "{echoes} pose echoes, on the same starts)",
     ),
     "recovers vs random": (
         "better than the random walk",
-        "the oracle below the random walk in every seed and 1 - E/E_random >= {scale:g} "
+        "the oracle is below the random walk in every seed and 1 - E/E_random >= {scale:g} "
         "(declared before)",
     ),
     "walls vs nulls": (
         "Follows the walls better than any null model",
-        "in every seed, the oracle's map closer to the geodesic layout than to the true "
+        "in every seed, the oracle's map is closer to the geodesic layout than to the true "
         "positions, and closer to it than every null model's",
     ),
 }
 #: Said where a null model is at or below the oracle (no "recovers the maze" drawn there).
 CANNOT_CREDIT = (
-    "A null model embeds the maze at least as well as the oracle in {k}/{n} seed(s) by {what}: "
-    "on this world that measure cannot credit knowledge of the maze, and no 'recovers the maze' "
+    "A null model embeds the maze at least as well as the oracle ({where}): "
+    "on this world the measure cannot credit knowledge of the maze, and no 'recovers the maze' "
     "is drawn from it."
 )
 #: A learner's success rate at which it counts as competent (the suite's threshold).
@@ -279,15 +279,18 @@ def _verdict(rows: list[dict[str, Any]]) -> str:
         f"{name['walls vs nulls']}: {said[v['follows the walls vs nulls']]} (closer to the "
         f"geodesic layout than to the true positions: {said[v['follows the walls']]}).",
         f"Declared on {DECLARED}, before any run with the null models: "
-        f"{name['recovers vs nulls'].lower()} if {rule['recovers vs nulls']}; "
+        f"{name['recovers vs nulls'].lower()} if, {rule['recovers vs nulls']}; "
         f"{name['recovers vs random']} if {rule['recovers vs random']}; "
-        f"{name['walls vs nulls'].lower()} if {rule['walls vs nulls']}.",
+        f"{name['walls vs nulls'].lower()} if, {rule['walls vs nulls']}.",
     ]
+    where = []
     for key, what in MEASURES.items():
         seeds = against_nulls(rows, key)
         k = sum(not s["oracle_below"] for s in seeds)
         if k:
-            parts.append(CANNOT_CREDIT.format(k=k, n=len(seeds), what=f"the {what}"))
+            where.append(f"in {k}/{len(seeds)} seed(s) by the {what}")
+    if where:
+        parts.append(CANNOT_CREDIT.format(where=", ".join(where)))
     return " ".join(parts)
 
 
