@@ -264,7 +264,9 @@ def test_the_verdicts_against_the_nulls_fail_where_a_null_embeds_as_well():
         "Recovers the maze better than any null model: paper's error no, graded no; better than "
         "the random walk: paper's error yes, graded yes"
     )
-    assert "as the oracle (in 1/2 seed(s) by the paper's error): " in text
+    assert (
+        "as the oracle (in 1/2 seed(s) by the paper's error, in 1/2 seed(s) by the graded " in text
+    )
     assert "cannot credit" in text
     # the oracle below the null, but a competent learner above it
     rows = _world((0.2, 0.2, 0.1), [("pose echo 1", 0.4, 0.4)], [("ppo", 0.45, 0.9)])
