@@ -183,10 +183,11 @@ def test_beyond_maze_quick_on_a_made_up_maze(tmp_path):
     assert (out / "beyond-maze.png").stat().st_size > 10_000
 
 
-def test_a_pose_echo_is_drawn_from_its_seed_and_draw(tmp_path):
+@pytest.mark.parametrize("layout", ["ring", "medium"])
+def test_a_pose_echo_is_drawn_from_its_seed_and_draw(tmp_path, layout):
     from smembed.benchmarks.reproduce.beyond_maze.run import _reference
 
-    env = resolve_maze(_layout(tmp_path, RING)).make()
+    env = resolve_maze(_layout(tmp_path, RING) if layout == "ring" else layout).make()
     starts = env.unwrapped.evaluation_starts(6, rng=np.random.default_rng(0))
     again = [_reference(env, "pose echo 1", starts, seed=0) for _ in range(2)]
     other = _reference(env, "pose echo 1", starts, seed=1)  # seeded 1001, not 1
