@@ -60,8 +60,9 @@ until then were judged against the random walk only; they are kept, as the secon
   The first half alone (*follows the walls*, the verdict until then) is reported beside it.
 
 Tables: every policy (the references, the nulls, the learners at their end) with its errors,
-``1 - E/E_random`` and ``1 - E/E_null`` (anchored at each seed's strongest null); per seed, the
-oracle, the worst competent learner and the strongest null. A learner is competent where its
+``1 - E/E_random`` and ``1 - E/E_null`` (anchored at the strongest nulls by the paper's error:
+the mean over seeds of each seed's strongest null); per seed, the oracle, the worst competent
+learner and the strongest null. A learner is competent where its
 success rate reaches :data:`COMPETENCE`; one that does not within its budget is reported as such.
 Both mazes run: ``--layout umaze`` (the default) and ``--layout medium``.
 
