@@ -279,12 +279,12 @@ def _reference_table(lb: LevelBoards, e: str) -> str:
     from smembed.benchmarks.common.tables import markdown_table
 
     m, body = lb.measure, []
-    quality = {(s["algo"], s["draw"]): s["quality"] for s in lb.reads if s["experiment"] == e}
     for ref, what in ((RANDOM, "geometry 0 by construction"), (ORACLE, "the trials' starts"),
                       (BAND, "draws: median [5 %, 95 %]")):  # fmt: skip
         scores = reference_scores(lb.reads, e, ref, m)
-        if scores:
-            qs = [q for (a, _), q in quality.items() if a == ref]
+        if scores:  # the quality of the same runs: every seed's; the oracle's on its own starts
+            qs = [s["quality"] for s in lb.reads if s["experiment"] == e and s["algo"] == ref
+                  and (ref != ORACLE or s.get("draw", "") == "")]  # fmt: skip
             geo = _pct(scores) if ref == BAND else _ms(scores)
             body.append([ref, geo, _ms(qs), what])
     fresh = [x for s in fresh_strata(lb.reads, m, [e]) for x in s]

@@ -60,7 +60,10 @@ def suite_dict():
 def _reference_runs(rng, exp, seed):
     base = {"experiment": exp, "seed": seed, "budget": 100, "checkpoint": 0, "timesteps": 0,
             "embedded": 1, "eval_time": 0.1}  # fmt: skip
-    runs = {"random": [dict(base, algo="random", optimality=0.05, graded_error=E_RANDOM)]}
+    # the random walk's quality differs by seed (0.05, 0.06, ...): the references table averages
+    # every seed's
+    runs = {"random": [dict(base, algo="random", optimality=0.05 + 0.01 * seed,
+                            graded_error=E_RANDOM)]}  # fmt: skip
     oracle = dict(base, algo="oracle", optimality=1.0, graded_error=ORACLE_ERROR)
     runs["oracle"] = [oracle] + [
         dict(oracle, draw=k, graded_error=ORACLE_ERROR + rng.normal(0, FRESH_SD))
@@ -289,3 +292,15 @@ def test_a_learner_skipped_everywhere_is_named_not_ranked(tmp_path):
     assert "| idle (not run: no done trial) |" in (folder / "leaderboard.md").read_text()
     readme = (folder / "leaderboard-readme.md").read_text()
     assert "| idle |" not in readme and "Skipped on every experiment: idle." in readme
+
+
+def test_the_references_quality_is_every_seeds_and_the_oracles_on_its_own_starts(report):
+    """A reference's quality in experiments.md is the mean over its runs of every seed (the
+    random walk's 0.05..0.09: mean 0.070, sample SD 0.016), and the oracle's excludes its
+    fresh-start draws."""
+    folder, _ = report
+    text = (folder / "experiments.md").read_text()
+    rows = [line for line in text.splitlines() if line.startswith("| random |")]
+    assert rows and all(line.split("|")[3].strip() == "0.070 ± 0.016" for line in rows)
+    oracle = [line for line in text.splitlines() if line.startswith("| oracle |")]
+    assert oracle and all(line.split("|")[3].strip() == "1.000 ± 0.000" for line in oracle)
