@@ -18,7 +18,7 @@ import numpy as np
 
 from smembed.benchmarks.suite.definition import REFERENCES, Suite
 from smembed.benchmarks.suite.reading import level_quality
-from smembed.benchmarks.suite.scores import _by_run, _float
+from smembed.benchmarks.suite.scores import _by_run, _float, reference_values
 
 #: Declared before any geometry-v3 result was seen (issue 33, item 4).
 CLAIM_RULE = (
@@ -47,13 +47,8 @@ def run_rhos(
     results: Sequence[dict[str, Any]], trials: dict[str, dict[str, Any]], suite: Suite, measure: str
 ) -> dict[str, list[float]]:
     """Spearman's rho (quality, error) of every learner run, by experiment."""
-    refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
     runs = _by_run(results, trials)
-    for (_, draw), rows in runs.items():
-        algo = rows[0]["algo"]
-        if algo in ("random", "oracle") and not draw:
-            key = (rows[0]["experiment"], int(_float(rows[0]["seed"])))
-            refs[key][f"{algo}_score"] = _float(rows[0].get("mean_score"))
+    refs = reference_values(runs, ())
     out: dict[str, list[float]] = defaultdict(list)
     for rows in runs.values():
         exp = suite.experiments.get(rows[0]["experiment"])

@@ -97,6 +97,28 @@ def _versions(invs: list[dict[str, Any]], here: dict[str, str]) -> list[str]:
     ]
 
 
+def readme_run(folder: Any) -> tuple[str, str]:
+    """Return the README Leaderboard's partial-run note and its run line, for both formats.
+
+    The run line names the suite, the seeds, the wall time and machine, and the command.
+    """
+    from smembed.benchmarks.suite.folder import read_info
+    from smembed.benchmarks.suite.results import read_trials
+
+    info, trials = read_info(folder), read_trials(folder).values()
+    seeds = sorted({int(t["seed"]) for t in trials})
+    seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""
+    wall = info.get("wall_time")
+    took = f", {wall / 60:.0f} min on {info.get('machine', '?')}" if wall else ""
+    finished = sum(1 for t in trials if t["status"] != "failed")
+    planned = int(info.get("planned") or 0)
+    partial = (
+        f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
+    )
+    command = info.get("command") or "smembed suite run"
+    return partial, f"Suite `{info.get('suite', '?')}`{seeds_s}{took}: `{command}`"
+
+
 def first_errors(trials: Any) -> dict[str, str]:
     """Algorithm -> the error of its first failed trial (``trials.csv``'s ``error``), one line.
 

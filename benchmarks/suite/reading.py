@@ -35,12 +35,11 @@ from smembed.benchmarks.suite.definition import (
     BAND,
     NORMALIZED,
     ORACLE,
-    RANDOM,
     REFERENCES,
     Experiment,
     Suite,
 )
-from smembed.benchmarks.suite.scores import _batch, _by_run, _float
+from smembed.benchmarks.suite.scores import _batch, _by_run, _float, reference_values
 from smembed.embedding.reading import bracket, read_curve
 
 #: Declared before any geometry-v3 result was seen (issue 28, item 3).
@@ -216,14 +215,7 @@ def level_table(
     """
     runs = _by_run(results, trials)
     batch = {a: _batch(a) for a in {rows[0]["algo"] for rows in runs.values()} - set(REFERENCES)}
-    refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
-    for (_, draw), rows in runs.items():
-        last = max(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
-        if last["algo"] in (RANDOM, ORACLE) and not draw:
-            key = (last["experiment"], int(_float(last["seed"])))
-            refs[key][f"{last['algo']}_score"] = _float(last.get("mean_score"))
-            for m in suite.measures:
-                refs[key][f"{last['algo']}_{m}"] = _float(last.get(m))
+    refs = reference_values(runs, suite.measures)
     out = []
     for (_, draw), rows in runs.items():
         exp = suite.experiments.get(rows[0]["experiment"])

@@ -33,7 +33,7 @@ from smembed.benchmarks.common.io import FolderLock, replacing_outputs, write_te
 from smembed.benchmarks.suite import fingerprint
 from smembed.benchmarks.suite.definition import REFERENCES, Suite, SuiteError, load_suite
 from smembed.benchmarks.suite.folder import scale_of
-from smembed.benchmarks.suite.formatting import _ci, _ms, first_errors, provenance
+from smembed.benchmarks.suite.formatting import _ci, _ms, first_errors, provenance, readme_run
 from smembed.benchmarks.suite.plan import check_names
 from smembed.benchmarks.suite.runner import (
     DONE,
@@ -511,17 +511,7 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     short = folder / "leaderboard-readme.md"  # the v1 report's short form (the README is short)
     board = (short if short.exists() else folder / "leaderboard.md").read_text().strip()
     where = (folder if link is None else link).as_posix()
-    info = read_info(folder)
-    trials = read_trials(folder).values()
-    seeds = sorted({int(t["seed"]) for t in trials})
-    seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""
-    wall = info.get("wall_time")
-    took = f", {wall / 60:.0f} min on {info.get('machine', '?')}" if wall else ""
-    finished = sum(1 for t in trials if t["status"] != "failed")
-    planned = int(info.get("planned") or 0)
-    partial = (
-        f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
-    )
+    partial, run = readme_run(folder)
     scale = "IQM over experiments x seeds, 0 = random walk, 1 = oracle"
     if (folder / SUITE_COPY).exists() and load_suite(folder / SUITE_COPY).competence:
         scale = (
@@ -531,7 +521,5 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     return (
         "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): "
         f"{scale}.{partial}\n\n"
-        f"{board}\n\nSuite `{info.get('suite', '?')}`{seeds_s}{took}: "
-        f"`{info.get('command') or 'smembed suite run'}`. Details: "
-        f"[`{where}/summary.md`]({where}/summary.md)."
+        f"{board}\n\n{run}. Details: [`{where}/summary.md`]({where}/summary.md)."
     )

@@ -153,6 +153,25 @@ def _by_run(
     return runs
 
 
+def reference_values(
+    runs: dict[tuple[str, str], list[dict[str, Any]]], measures: Sequence[str]
+) -> dict[tuple[str, int], dict[str, float]]:
+    """Return the random walk's and the oracle's mean score and errors per (experiment, seed).
+
+    From :func:`_by_run`'s runs: each reference's last row on the trial's own starts (not the
+    oracle's fresh-start draws), as ``random_score``, ``oracle_<measure>``, ...
+    """
+    refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    for (_, draw), rows in runs.items():
+        last = max(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
+        if last["algo"] in (RANDOM, ORACLE) and not draw:
+            key = (last["experiment"], int(_float(last["seed"])))
+            refs[key][f"{last['algo']}_score"] = _float(last.get("mean_score"))
+            for m in measures:
+                refs[key][f"{last['algo']}_{m}"] = _float(last.get(m))
+    return refs
+
+
 def _batch(algo: str) -> bool:
     """Whether ``algo`` learns from a batch collected before its first update (LSPI).
 
@@ -245,14 +264,7 @@ def competence_table(
     """
     runs = _by_run(results, trials)
     batch = {a: _batch(a) for a in {rows[0]["algo"] for rows in runs.values()} - set(REFERENCES)}
-    refs: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
-    for (_, draw), rows in runs.items():
-        last = max(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
-        if last["algo"] in (RANDOM, ORACLE) and not draw:
-            key = (last["experiment"], int(_float(last["seed"])))
-            refs[key][f"{last['algo']}_score"] = _float(last.get("mean_score"))
-            for m in suite.measures:
-                refs[key][f"{last['algo']}_{m}"] = _float(last.get(m))
+    refs = reference_values(runs, suite.measures)
     scored = []
     for (_, draw), rows in runs.items():
         exp = suite.experiments.get(rows[0]["experiment"])

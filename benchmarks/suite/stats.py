@@ -122,6 +122,22 @@ def _poi(xs: list[npt.NDArray[np.float64]], ys: list[npt.NDArray[np.float64]]) -
     return np.mean(per_task, axis=0)
 
 
+def _shared_tasks(
+    x: Tasks, y: Tasks
+) -> tuple[list[npt.NDArray[np.float64]], list[npt.NDArray[np.float64]]]:
+    """Return X's and Y's finite runs on the tasks where both have one (same order)."""
+    pairs = [
+        (a, b)
+        for a, b in zip(
+            [np.asarray(v, float)[np.isfinite(v)] for v in x],
+            [np.asarray(v, float)[np.isfinite(v)] for v in y],
+            strict=True,
+        )
+        if a.size and b.size
+    ]
+    return [a for a, _ in pairs], [b for _, b in pairs]
+
+
 def probability_of_improvement(
     x: Tasks, y: Tasks, reps: int = 2000, seed: int = 0, confidence: float = 0.95
 ) -> tuple[float, float, float]:
@@ -132,18 +148,9 @@ def probability_of_improvement(
     x, y : one array of runs per task, the same tasks in the same order (a task where either
         has no finite score is left out)
     """
-    pairs = [
-        (a, b)
-        for a, b in zip(
-            [np.asarray(v, float)[np.isfinite(v)] for v in x],
-            [np.asarray(v, float)[np.isfinite(v)] for v in y],
-            strict=True,
-        )
-        if a.size and b.size
-    ]
-    if not pairs:
+    xs, ys = _shared_tasks(x, y)
+    if not xs:
         return (float("nan"),) * 3
-    xs, ys = [a for a, _ in pairs], [b for _, b in pairs]
 
     def stat(
         a: list[npt.NDArray[np.float64]], b: list[npt.NDArray[np.float64]]
@@ -167,18 +174,9 @@ def iqm_difference_interval(
     x, y : one array of runs per task, the same tasks in the same order (a task where either
         has no finite score is left out)
     """
-    pairs = [
-        (a, b)
-        for a, b in zip(
-            [np.asarray(v, float)[np.isfinite(v)] for v in x],
-            [np.asarray(v, float)[np.isfinite(v)] for v in y],
-            strict=True,
-        )
-        if a.size and b.size
-    ]
-    if not pairs:
+    xs, ys = _shared_tasks(x, y)
+    if not xs:
         return (float("nan"),) * 3
-    xs, ys = [a for a, _ in pairs], [b for _, b in pairs]
 
     def stat(
         a: list[npt.NDArray[np.float64]], b: list[npt.NDArray[np.float64]]

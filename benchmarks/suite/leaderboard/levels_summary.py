@@ -314,25 +314,16 @@ def readme_section(folder: Path, link: Path | None = None) -> str:
     (``leaderboard-readme.md``), the command, suite, seeds and machine.
     """
     from smembed.benchmarks.suite.definition import load_suite
-    from smembed.benchmarks.suite.runner import SUITE_COPY, read_info, read_trials
+    from smembed.benchmarks.suite.formatting import readme_run
+    from smembed.benchmarks.suite.runner import SUITE_COPY
 
     suite = load_suite(folder / SUITE_COPY)
     board = (folder / "leaderboard-readme.md").read_text().strip()
     where = (folder if link is None else link).as_posix()
-    info, trials = read_info(folder), read_trials(folder).values()
-    seeds = sorted({int(t["seed"]) for t in trials})
-    seeds_s = f", seeds {seeds[0]}..{seeds[-1]}" if seeds else ""
-    wall = info.get("wall_time")
-    took = f", {wall / 60:.0f} min on {info.get('machine', '?')}" if wall else ""
-    finished = sum(1 for t in trials if t["status"] != "failed")
-    planned = int(info.get("planned") or 0)
-    partial = f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished \
-        else ""  # fmt: skip
+    partial, run = readme_run(folder)
     primary = suite.reading.primary if suite.reading else "competence"
     return (
         "## Leaderboard\n\nThe geometry suite ([docs/suite.md](docs/suite.md)): IQM geometry "
         f"(`{suite.measures[0]}`; 0 = random walk, 1 = perfect recovery) of the runs that "
-        f"reached {primary}.{partial}\n\n{board}\n\nSuite "
-        f"`{info.get('suite', '?')}`{seeds_s}{took}: `{info.get('command') or 'smembed suite run'}`"
-        f"; [the report]({where}/summary.md)."
+        f"reached {primary}.{partial}\n\n{board}\n\n{run}; [the report]({where}/summary.md)."
     )
