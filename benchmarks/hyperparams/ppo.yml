@@ -54,8 +54,10 @@ SensorimotorPointMaze-UMaze-v3:
   gamma: 0.99
   ent_coef: 0.01
   policy_kwargs: "dict(net_arch=[64, 64])"
+# SensorimotorPointMaze-Medium-v3: 300k steps reached success 1.0 in 2 of 3 seeds (0.62 in the
+# third) at about 170 s a trial (results/null-models/learners.csv); geometry-v3's budget.
 SensorimotorPointMaze-Medium-v3:
-  n_timesteps: 100000
+  n_timesteps: 300000
   policy: MultiInputPolicy
   n_envs: 4
   n_steps: 512
