@@ -17,14 +17,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="action", metavar="ACTION")
     sub.required = True
     ls = sub.add_parser("list", help="print the suite's experiments")
-    ls.add_argument("--suite", default=None, help="a suite YAML file (default: the newest shipped)")
+    ls.add_argument(
+        "--suite",
+        default=None,
+        help="a suite YAML file or a shipped suite's name, e.g. geometry-v3 (default: the newest)",
+    )
 
     run = sub.add_parser("run", help="run the suite's trials on Ray")
     a = run.add_argument
     a(
         "--suite",
         default=None,
-        help="a suite YAML file (default: the newest shipped geometry-v*.yml)",
+        help=(
+            "a suite YAML file or a shipped suite's name, e.g. geometry-v3 (default: the newest "
+            "shipped geometry-v*.yml)"
+        ),
     )
     a("--algos", nargs="+", default=None, help="learners (default: the suite's)")
     a("--experiments", nargs="+", default=None, help="experiment ids (default: all)")

@@ -58,7 +58,7 @@ _TOP_KEYS = {
 }
 _QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
 _BAND_KEYS = {"policies"}
-_READING_KEYS = {"levels", "primary", "snapshots", "coarse"}
+_READING_KEYS = {"levels", "primary", "snapshots", "coarse", "spacing_check"}
 _MARGIN_KEYS = {"floor", "fresh_starts"}
 _LEARNER_KEYS = {"class", "family", "budget"}
 #: What a learner's name in the tables may be (a suite file's ``learners``, ``suite add --name``).
@@ -132,6 +132,9 @@ class Reading:
     fresh_starts: int = 5
     """Oracle measurements on fresh draws of starts per experiment and seed (the
     measurement's own spread; 0: none)."""
+    spacing_check: bool = field(default=False, metadata={"report_only": True})
+    """Whether a verdict of knowing more must also be the verdict on every other snapshot
+    (:data:`~smembed.benchmarks.suite.reading.SPACING_RULE`; geometry-v4 and later)."""
 
 
 @dataclass(frozen=True)
@@ -432,6 +435,9 @@ def _reading(t: dict[str, Any], where: str) -> Reading | None:
     floor = m.get("floor", 0.01)
     if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not 0 <= floor < 1:
         raise SuiteError(f"{where}: margin.floor must be a number in [0, 1); got {floor!r}.")
+    spacing = r.get("spacing_check", False)
+    if not isinstance(spacing, bool):
+        raise SuiteError(f"{where}: reading.spacing_check must be true or false; got {spacing!r}.")
     return Reading(
         levels=levels,
         primary=primary,
@@ -439,6 +445,7 @@ def _reading(t: dict[str, Any], where: str) -> Reading | None:
         coarse=_int(r.get("coarse", 10), f"{where}: reading.coarse", 1),
         floor=float(floor),
         fresh_starts=_int(m.get("fresh_starts", 5), f"{where}: margin.fresh_starts", 0),
+        spacing_check=spacing,
     )
 
 
@@ -538,6 +545,19 @@ def parse_suite(raw: Any, path: str = "<suite>") -> Suite:
     )
 
 
+def shipped(name: str | Path) -> Path | None:
+    """Return the shipped suite file a bare name stands for (``geometry-v3``), or None.
+
+    A path that exists is never a name: ``--suite geometry-v3`` reads the shipped file only when
+    there is no file of that name where the command runs.
+    """
+    text = str(name)
+    if Path(text).exists() or "/" in text or "\\" in text:
+        return None
+    f = DEFAULT_SUITE.parent / (text if text.endswith(".yml") else f"{text}.yml")
+    return f if f.is_file() and f.stem.startswith("geometry-v") else None
+
+
 def load_suite(path: str | Path | None = None) -> Suite:
     """Read and validate a suite file (default: :data:`DEFAULT_SUITE`, the newest shipped).
 
@@ -548,10 +568,14 @@ def load_suite(path: str | Path | None = None) -> Suite:
     """
     import yaml
 
-    p = DEFAULT_SUITE if path is None else Path(path)
+    p = DEFAULT_SUITE if path is None else shipped(path) or Path(path)
     if not p.is_file():
         what = "is a directory" if p.is_dir() else "does not exist"
-        raise SuiteError(f"--suite must be a suite YAML file; {str(p)!r} {what}.")
+        names = ", ".join(sorted(f.stem for f in DEFAULT_SUITE.parent.glob("geometry-v*.yml")))
+        raise SuiteError(
+            f"--suite must be a suite YAML file or a shipped suite's name ({names}); "
+            f"{str(p)!r} {what}."
+        )
     try:
         raw = yaml.safe_load(p.read_bytes().decode("utf-8"))
     except UnicodeDecodeError as e:

@@ -69,7 +69,8 @@ def _put(out: dict[str, Any], name: str, value: Any) -> None:
     """Add ``value`` under ``name``; a dataclass's fields one by one (``reading.levels``)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         for f in dataclasses.fields(value):
-            _put(out, f"{name}.{f.name}", getattr(value, f.name))
+            if not f.metadata.get("report_only"):  # how the report judges, not what a trial ran
+                _put(out, f"{name}.{f.name}", getattr(value, f.name))
     else:
         out[name] = _plain(value)
 

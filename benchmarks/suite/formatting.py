@@ -100,7 +100,9 @@ def _versions(invs: list[dict[str, Any]], here: dict[str, str]) -> list[str]:
 def readme_run(folder: Any) -> tuple[str, str]:
     """Return the README Leaderboard's partial-run note and its run line, for both formats.
 
-    The run line names the suite, the seeds, the wall time and machine, and the command.
+    The run line names the suite, the seeds, the wall time and machine, and the command; a
+    run of a suite that was the default then and is not now gets its ``--suite`` name, so that
+    the command still runs what it ran.
     """
     from smembed.benchmarks.suite.folder import read_info
     from smembed.benchmarks.suite.results import read_trials
@@ -116,7 +118,22 @@ def readme_run(folder: Any) -> tuple[str, str]:
         f" **Partial run: {finished} of {planned} planned trials.**" if planned > finished else ""
     )
     command = info.get("command") or "smembed suite run"
-    return partial, f"Suite `{info.get('suite', '?')}`{seeds_s}{took}: `{command}`"
+    tag = str(info.get("suite", "?"))
+    if (
+        "--suite" not in command
+        and command.startswith("smembed suite run")
+        and tag != _default_tag()
+    ):
+        # run on the then default suite: name it, or the command would now run the newest
+        command = command.replace("smembed suite run", f"smembed suite run --suite {tag}", 1)
+    return partial, f"Suite `{tag}`{seeds_s}{took}: `{command}`"
+
+
+def _default_tag() -> str:
+    """Return the tag (``geometry-v4``) of the suite ``smembed suite run`` runs by default."""
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
+
+    return DEFAULT_SUITE.stem
 
 
 def first_errors(trials: Any) -> dict[str, str]:

@@ -17,9 +17,12 @@ module reads those rows back, at report time:
   spread is the largest of the optimal-policy band's 5-95 % width, the 5-95 % width of the
   oracle's geometry over fresh draws of starts (the measurement's own spread: the same policy on
   other starts), and a floor;
-- **the verdict rule** (:data:`RULE`).
+- **the verdict rule** (:data:`RULE`), and for suites with ``reading.spacing_check``
+  (geometry-v4) the **spacing check** (:data:`SPACING_RULE`, :func:`check_spacing`): a verdict
+  must also hold on the reads with every other snapshot.
 
-Both declared here before any geometry-v3 result was seen.
+The margin and the rule were declared here before any geometry-v3 result was seen; the spacing
+check after v3's and before any v4 result.
 """
 
 from __future__ import annotations
@@ -65,6 +68,39 @@ RULE = (
     "primary level but reverses at an adjacent level, or that no adjacent level can check, is "
     "printed as depending on the level, never as knowing more."
 )
+#: Declared on 2026-12-24, after geometry-v3's verdicts were seen and before any geometry-v4
+#: result (issue 28: v3's re-read with half the snapshots changed 4 of its 15 verdicts over
+#: every experiment). A suite turns it on with ``reading.spacing_check``.
+SPACING_RULE = (
+    "Declared on 2026-12-24, before any geometry-v4 result was seen: a verdict of knowing more "
+    "is printed only where RULE gives the same verdict on the reads with every snapshot and on "
+    "the reads with every other snapshot (half of them: the same runs, read from coarser "
+    "brackets). Where the two differ the pair is printed as depending on the snapshot spacing, "
+    "never as knowing more. Hence no printed verdict differs on the re-read with half the "
+    "snapshots: that is true by construction, and the report says how many verdicts the check "
+    "withheld instead."
+)
+SPACING = "depends on the snapshot spacing"
+_FLIP = {"X knows more": "Y knows more", "Y knows more": "X knows more"}
+
+
+def check_spacing(pairs: list[dict[str, Any]], half: Sequence[dict[str, Any]]) -> None:
+    """Apply :data:`SPACING_RULE` to ``pairs`` in place, against the same pairs on ``half``.
+
+    Each pair keeps ``verdict_all`` (the verdict before the check) and ``verdict_half`` (the
+    half read's verdict, oriented as the pair; absent: not ranked there).
+    """
+    by_key = {(p["x"], p["y"]): p["verdict"] for p in half}
+    for p in pairs:
+        v_half = by_key.get((p["x"], p["y"]))
+        if v_half is None and (p["y"], p["x"]) in by_key:
+            v_half = _FLIP.get(by_key[(p["y"], p["x"])], by_key[(p["y"], p["x"])])
+        p["verdict_all"] = p["verdict"]
+        p["verdict_half"] = v_half if v_half is not None else "not ranked on every other snapshot"
+        if p["verdict"] in _FLIP and p["verdict_half"] != p["verdict"]:
+            p["verdict"] = SPACING
+
+
 #: Column suffix of a read on every ``stride``-th snapshot.
 SUFFIX = {1: "", 2: "_half"}
 
@@ -317,8 +353,11 @@ __all__ = [
     "BAND",
     "MARGIN",
     "RULE",
+    "SPACING",
+    "SPACING_RULE",
     "adjacent_levels",
     "at_level",
+    "check_spacing",
     "fresh_strata",
     "iqm_difference",
     "is_embedded",

@@ -30,6 +30,7 @@ from smembed.benchmarks.suite.leaderboard.metrics import Board, _finite, _iqm, a
 from smembed.benchmarks.suite.reading import (
     adjacent_levels,
     at_level,
+    check_spacing,
     fresh_strata,
     iqm_difference,
     margin,
@@ -96,6 +97,8 @@ def build_levels(
     lb = LevelBoards(suite, reads, names, suite.reading.primary, boards, half, reps)
     lb.pairs = judge(lb, boards)
     lb.half_pairs = judge(lb, half)
+    if suite.reading.spacing_check:
+        check_spacing(lb.pairs, lb.half_pairs)
     lb.diagnostics = diagnostics(lb)
     return lb
 

@@ -44,7 +44,13 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     reread,
     winner,
 )
-from smembed.benchmarks.suite.reading import MARGIN, RULE, adjacent_levels
+from smembed.benchmarks.suite.reading import (
+    MARGIN,
+    RULE,
+    SPACING,
+    SPACING_RULE,
+    adjacent_levels,
+)
 from smembed.benchmarks.suite.scores import MIN_RUNS
 
 #: Figures of the levels report, in the summary's order (``poi.png`` sits by the pairs).
@@ -76,6 +82,10 @@ def scope_lines(scope: Scope, level: str) -> list[str]:
     depends = [_depends(p) for p in scope.pairs if p["verdict"] == "depends on the level"]
     if depends:
         out.append("depends on the level: " + "; ".join(depends))
+    spaced = [f"{p['x']}-{p['y']} ({p['verdict_all']} on all snapshots, {p['verdict_half']} on "
+              "every other)" for p in scope.pairs if p["verdict"] == SPACING]  # fmt: skip
+    if spaced:
+        out.append(f"{SPACING}: " + "; ".join(spaced))
     apart = [f"{p['x']}-{p['y']}" for p in scope.pairs if p["verdict"] == "not told apart"]
     if apart:
         out.append("not told apart: " + ", ".join(apart))
@@ -176,7 +186,9 @@ def summary_md(
     info, trials, rows = context
     every = next(s for s in scopes if s.name == ALL)
     near = adjacent_levels(lb.suite.reading.levels if lb.suite.reading else {}, lb.primary)
-    changed = sum(1 for r in rows if r["scope"] == ALL and r["reversed"])
+    mine = [r for r in rows if r["scope"] == ALL]
+    changed, turned = sum(r["reversed"] for r in mine), sum(r["turned"] for r in mine)
+    spacing = lb.suite.reading is not None and lb.suite.reading.spacing_check
     names = [_where(d) for d in domains(lb.board.experiments)]
     where = " and ".join(names) if len(names) == 2 else ", ".join(names)
     lines = [
@@ -193,7 +205,9 @@ def summary_md(
         _same_answer(scopes), "",
         "**What each domain can and cannot tell apart:**", "",
         *_can_tell(lb, scopes, flags), "",
-        f"*Margin:* {MARGIN}", "", f"*Rule:* {RULE}", "", f"*Null models:* {CREDIT}", "",
+        f"*Margin:* {MARGIN}", "", f"*Rule:* {RULE}", "",
+        *([f"*Spacing check:* {SPACING_RULE}", ""] if spacing else []),
+        f"*Null models:* {CREDIT}", "",
         f"*Saturation:* {SATURATED}", "",
         board_md, "",
         "**Pairs** (every experiment that can credit knowledge, at the primary level; per "
@@ -201,8 +215,12 @@ def summary_md(
         _pairs_table(every, near), "",
         "![poi](poi.png)", "",
         *(line for fig in FIGURES for line in (f"![{fig[:-4]}]({fig})", "")),
-        f"- Re-read with half the snapshots: {changed} verdict(s) of {len(every.pairs)} "
-        "pair(s) reversed (target 0; `diagnostics.md`, `reread.csv`).",
+        f"- Re-read with half the snapshots: of {len(every.pairs)} pair(s), a verdict of knowing "
+        f"more appeared, vanished or turned in {changed}, and turned (the other learner, or "
+        f"within the spread) in {turned} (target 0)"
+        + ("; the spacing check withheld every verdict that differed, so no printed verdict "
+           "differs (true by construction)" if spacing else "")
+        + " (`diagnostics.md`, `reread.csv`).",
         *_partial(info, trials),
         "- Per-experiment tables: `experiments.md`; per-run reads: `scores.csv`; pairs: "
         "`pairs.csv`; the re-read: `reread.csv`; diagnostics of the reading and the "

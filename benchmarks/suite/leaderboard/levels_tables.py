@@ -21,6 +21,7 @@ from smembed.benchmarks.suite.leaderboard.metrics import QUALITY_NAMES, Board, _
 from smembed.benchmarks.suite.leaderboard.tables import _pct, _trials, ranked_on
 from smembed.benchmarks.suite.leaderboard.verdicts import (
     ALL,
+    KNOWS,
     NULLS,
     Scope,
     domain,
@@ -28,7 +29,13 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     headline,
     reference_scores,
 )
-from smembed.benchmarks.suite.reading import MARGIN, RULE, fresh_strata, is_embedded
+from smembed.benchmarks.suite.reading import (
+    MARGIN,
+    RULE,
+    SPACING_RULE,
+    fresh_strata,
+    is_embedded,
+)
 from smembed.benchmarks.suite.scores import MIN_RUNS, _float
 
 SCALE = "1 - E / E_random (0 = random walk on the same starts, 1 = perfect recovery)"
@@ -381,23 +388,50 @@ def reading_table(lb: LevelBoards) -> str:
     return markdown_table(header, body)
 
 
-def reread_table(scopes: Sequence[Scope], rows: Sequence[dict[str, Any]]) -> str:
-    """Per scope: verdicts on all snapshots, on every other one, and how many changed."""
+def reread_table(
+    scopes: Sequence[Scope], rows: Sequence[dict[str, Any]], spacing: bool = False
+) -> str:
+    """Per scope: verdicts on all snapshots, on every other one, and how many changed.
+
+    ``spacing``: the suite has the spacing check (else its column says ``-``).
+    """
     from smembed.benchmarks.common.tables import markdown_table
 
     body = []
     for s in scopes:
         mine = [r for r in rows if r["scope"] == s.name]
-        knows = sum(1 for r in mine if "knows more" in r["verdict"])
-        half = sum(1 for r in mine if "knows more" in r["verdict_half"])
+        knows = sum(1 for r in mine if r["verdict_all"] in KNOWS)
+        half = sum(1 for r in mine if r["verdict_half"] in KNOWS)
         body.append([s.name, len(mine), knows, half, sum(r["changed"] for r in mine),
-                     sum(r["reversed"] for r in mine)])  # fmt: skip
+                     sum(r["reversed"] for r in mine), sum(r["turned"] for r in mine),
+                     sum(r["withheld"] for r in mine) if spacing else "-"])  # fmt: skip
     table = markdown_table(["scope", "pairs", "knows more (all snapshots)",
                             "knows more (every other)", "verdicts changed",
-                            "verdicts reversed (target 0)"], body)  # fmt: skip
-    flips = [f"{r['scope']}: {r['x']}-{r['y']} ({r['verdict']} -> {r['verdict_half']})"
+                            "knows more appeared, vanished or turned",
+                            "knows more turned (target 0)",
+                            "withheld by the spacing check"], body)  # fmt: skip
+    flips = [f"{r['scope']}: {r['x']}-{r['y']} ({r['verdict_all']} -> {r['verdict_half']})"
              for r in rows if r["reversed"]]  # fmt: skip
-    return table + ("\n\nReversed: " + "; ".join(flips) + "." if flips else "")
+    return table + ("\n\nAppeared, vanished or turned: " + "; ".join(flips) + "." if flips else "")
+
+
+def _has_spacing(lb: LevelBoards) -> bool:
+    return lb.suite.reading is not None and lb.suite.reading.spacing_check
+
+
+def _spacing_note(lb: LevelBoards, rows: Sequence[dict[str, Any]]) -> str:
+    """Say what the spacing check did, or that the suite has none (:data:`SPACING_RULE`)."""
+    if not _has_spacing(lb):
+        return (
+            "This suite has no spacing check (`reading.spacing_check`, geometry-v4 and later): "
+            "its printed verdicts are those on all snapshots, whatever the re-read says."
+        )
+    withheld = sum(1 for r in rows if r["scope"] == ALL and r["withheld"])
+    return (
+        f"*Spacing check:* {SPACING_RULE} Over every experiment it withheld {withheld} "
+        "verdict(s); that no printed verdict changes on the re-read is true by construction "
+        "and is not evidence."
+    )
 
 
 def cost_table(trials: Mapping[str, dict[str, Any]], results: Sequence[dict[str, Any]]) -> str:
@@ -454,9 +488,11 @@ def diagnostics_md(
         "**The re-read with half the snapshots.** Every verdict again from the reads on every "
         "other snapshot (the `_half` columns of `scores.csv`): a verdict that depends on how "
         "densely the policies were kept is no verdict. *Changed*: the verdict's text differs; "
-        "*reversed*: a verdict of knowing more appears, vanishes or turns (target: none). Per "
-        "pair in `reread.csv`.", "",
-        reread_table(scopes, reread_rows), "",
+        "*appeared, vanished or turned*: a verdict of knowing more on one read is not the same "
+        "verdict on the other; *turned*: it is contradicted there (the other learner knows "
+        "more, or the two are within the spread; target: none). Per pair in `reread.csv`.",
+        "", reread_table(scopes, reread_rows, _has_spacing(lb)), "",
+        _spacing_note(lb, reread_rows), "",
         "**The measurement's cost.** *Trial time*: each done trial's wall time (training and "
         "measuring, `trials.csv`); *measurement*: its time spent measuring policies (quality "
         "rollouts on the snapshots and the embeddings); *share*: measurement over trial time; "

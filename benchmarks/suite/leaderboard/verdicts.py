@@ -29,6 +29,7 @@ from smembed.benchmarks.suite.definition import BAND, ECHO, ORACLE
 from smembed.benchmarks.suite.formatting import _ci
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, judge
 from smembed.benchmarks.suite.leaderboard.metrics import Board, _iqm
+from smembed.benchmarks.suite.reading import SPACING, check_spacing
 
 #: Reference algorithms that are null models (besides each learner's untrained policy).
 NULLS = (ECHO,)
@@ -211,6 +212,8 @@ def judge_scopes(lb: LevelBoards, flags: Mapping[str, Any]) -> list[Scope]:
         if scope.saturated.get(lb.primary):
             for p in [*scope.pairs, *scope.half_pairs]:
                 p["verdict"] = f"cannot separate learners at {lb.primary}"
+        if lb.suite.reading is not None and lb.suite.reading.spacing_check:
+            check_spacing(scope.pairs, scope.half_pairs)
         out.append(scope)
     return out
 
@@ -315,8 +318,12 @@ def oriented(p: dict[str, Any], x: str) -> dict[str, Any]:
 def reread(scope: Scope) -> list[dict[str, Any]]:
     """Each pair's verdict on all snapshots and on every other one (``reread.csv``).
 
-    ``changed``: the verdicts differ; ``reversed``: a verdict of knowing more on one read is not
-    the same verdict on the other (it vanished, appeared or turned).
+    ``verdict``: as printed; ``verdict_all``: the rule's on all snapshots (before the spacing
+    check of :data:`reading.SPACING_RULE`, where the suite has one); ``changed``: the two reads'
+    verdicts differ; ``reversed``: a verdict of knowing more on one read is not the same
+    verdict on the other (it vanished, appeared or turned); ``turned``: it is contradicted
+    there (the other learner knows more, or the two are within the spread); ``withheld``: the
+    spacing check printed the pair as depending on the snapshot spacing.
     """
     half = {frozenset((p["x"], p["y"])): p for p in scope.half_pairs}
     out = []
@@ -324,14 +331,22 @@ def reread(scope: Scope) -> list[dict[str, Any]]:
         h = half.get(frozenset((p["x"], p["y"])))
         h = oriented(h, p["x"]) if h is not None else None
         v_half = h["verdict"] if h is not None else "not ranked on every other snapshot"
-        knows = p["verdict"] in KNOWS or v_half in KNOWS
+        v_all = p.get("verdict_all", p["verdict"])
+        knows = v_all in KNOWS or v_half in KNOWS
         out.append(
             {"scope": scope.name, "x": p["x"], "y": p["y"], "verdict": p["verdict"],
-             "verdict_half": v_half, "iqm_difference": p["iqm_difference"],
+             "verdict_all": v_all, "verdict_half": v_half, "iqm_difference": p["iqm_difference"],
              "iqm_difference_half": h["iqm_difference"] if h is not None else math.nan,
-             "changed": p["verdict"] != v_half, "reversed": knows and p["verdict"] != v_half}
+             "changed": v_all != v_half, "reversed": knows and v_all != v_half,
+             "turned": _contradicts(v_all, v_half) or _contradicts(v_half, v_all),
+             "withheld": p["verdict"] == SPACING}
         )  # fmt: skip
     return out
+
+
+def _contradicts(a: str, b: str) -> bool:
+    """Whether verdict ``a`` of knowing more is contradicted by ``b`` (the other way, or a tie)."""
+    return a in KNOWS and ((b in KNOWS and b != a) or b == "within the spread")
 
 
 def pair_rows(scopes: Sequence[Scope], near: Sequence[str]) -> list[dict[str, Any]]:

@@ -273,3 +273,22 @@ def test_the_competence_headline_compares_only_learners_ranked_on_the_same_world
     # the peers are ranked on the grids and the UMaze (6); QR-DQN on 3 grids is not among them
     assert best and int(best.group(1)) == 6 and best.group(2) != "qrdqn"
     assert "compared in the pairs only: " in here and "qrdqn" in here.split("pairs only: ")[1]
+
+
+def test_the_readme_run_line_names_a_suite_that_is_no_longer_the_default(monkeypatch):
+    """A run of the then default suite keeps a command that runs it once a newer one ships."""
+    from smembed.benchmarks.suite import folder, formatting, results
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
+
+    trials = {"t": {"seed": "0", "status": "done"}}
+    monkeypatch.setattr(results, "read_trials", lambda f: trials)
+    for tag, command, shown in [
+        ("geometry-v3", "smembed suite run -o results/suite-v3",
+         "smembed suite run --suite geometry-v3 -o results/suite-v3"),
+        (DEFAULT_SUITE.stem, "smembed suite run -o out", "smembed suite run -o out"),
+        ("geometry-v3", "smembed suite run --suite mine.yml -o out",
+         "smembed suite run --suite mine.yml -o out"),
+    ]:  # fmt: skip
+        info = {"suite": tag, "command": command}
+        monkeypatch.setattr(folder, "read_info", lambda f, info=info: info)
+        assert formatting.readme_run("anywhere")[1].endswith(f": `{shown}`")

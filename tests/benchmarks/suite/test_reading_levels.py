@@ -7,6 +7,7 @@ picks the evaluated snapshots, the bracket ends are embedded. The suite's own re
 verdicts then judge them.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -14,7 +15,13 @@ import pytest
 
 from smembed.benchmarks.suite.definition import parse_suite
 from smembed.benchmarks.suite.leaderboard.levels import build_levels
-from smembed.benchmarks.suite.reading import level_table, run_reads, survives
+from smembed.benchmarks.suite.reading import (
+    SPACING,
+    check_spacing,
+    level_table,
+    run_reads,
+    survives,
+)
 from smembed.embedding.reading import bracket, search
 
 E_RANDOM = 0.9
@@ -30,7 +37,7 @@ EXPERIMENTS = ("w/a", "w/b", "w/c")
 LEVELS = {"below": 0.8, "competence": 0.9, "full": 1.0}
 
 
-def _suite():
+def _suite(spacing_check=False):
     exp = {
         "env": "GridWorld-v0",
         "quality": "optimality",
@@ -40,7 +47,7 @@ def _suite():
     return parse_suite(
         {"name": "synthetic", "version": 3, "seeds": 5, "algorithms": ["fast", "slow"],
          "measures": ["graded_error"], "band": {"policies": 4},
-         "reading": {"levels": LEVELS, "primary": "competence"},
+         "reading": {"levels": LEVELS, "primary": "competence", "spacing_check": spacing_check},
          "margin": {"floor": 0.01, "fresh_starts": 3},
          "experiments": {e: dict(exp) for e in EXPERIMENTS}}
     )  # fmt: skip
@@ -164,23 +171,61 @@ def test_a_reversal_at_an_adjacent_level_is_no_verdict():
     assert survives("within the spread", {"below": -1.0}, True)[0] == "within the spread"
 
 
+def test_the_spacing_check_withholds_a_verdict_the_half_read_does_not_give():
+    def pair(x, y, verdict):
+        return {"x": x, "y": y, "verdict": verdict}
+
+    pairs = [pair("a", "b", "X knows more"), pair("a", "c", "X knows more"),
+             pair("b", "c", "Y knows more"), pair("c", "d", "within the spread"),
+             pair("a", "d", "X knows more")]  # fmt: skip
+    # the half read lists (c, b) the other way round and lacks (a, d)
+    half = [pair("a", "b", "X knows more"), pair("a", "c", "not told apart"),
+            pair("c", "b", "X knows more"), pair("c", "d", "X knows more")]  # fmt: skip
+    check_spacing(pairs, half)
+    assert [p["verdict"] for p in pairs] == [
+        "X knows more",
+        SPACING,
+        "Y knows more",
+        "within the spread",
+        SPACING,
+    ]
+    assert pairs[1]["verdict_all"] == "X knows more"
+    assert pairs[1]["verdict_half"] == "not told apart"
+    assert pairs[2]["verdict_half"] == "Y knows more"  # oriented as the pair
+    assert pairs[4]["verdict_half"] == "not ranked on every other snapshot"
+
+
 @pytest.mark.slow
 def test_learners_with_one_curve_are_not_told_apart_and_a_lifted_one_knows_more():
-    """200 synthetic suites each way (issue 28: >= 95 % not told apart, >= 80 % knows more)."""
-    suite, rng = _suite(), np.random.default_rng(0)
-    same, lifted = [], []
-    for _ in range(200):
-        results, trials = synthetic_suite(rng)
-        same.append(_verdict(build_levels(level_table(results, trials, suite), trials, suite, 300)))
-        results, trials = synthetic_suite(rng, lift=LIFT)
-        lifted.append(
-            _verdict(build_levels(level_table(results, trials, suite), trials, suite, 300))
-        )
-    told = [p["verdict"] in ("X knows more", "Y knows more") for p in same]
-    assert np.mean(told) <= 0.05, [p["verdict"] for p in same]
-    more = [(p["verdict"] == "X knows more") == (p["x"] == "slow") and "knows" in p["verdict"]
-            for p in lifted]  # fmt: skip
-    assert np.mean(more) >= 0.8, [p["verdict"] for p in lifted]
+    """200 synthetic suites each way (issue 28: >= 95 % not told apart, >= 80 % knows more).
+
+    Judged twice, by v3's rule and with v4's spacing check, which may only withhold verdicts.
+    """
+    rng = np.random.default_rng(0)
+    v3, v4 = _suite(), _suite(spacing_check=True)
+    same, lifted = {"v3": [], "v4": []}, {"v3": [], "v4": []}
+    for i in range(200):
+        for lift, out in ((0.0, same), (LIFT, lifted)):
+            results, trials = synthetic_suite(rng, lift=lift)
+            lb = build_levels(level_table(results, trials, v3), trials, v3, 300)
+            checked = copy.deepcopy(lb.pairs)  # v4's verdicts from the same boards
+            check_spacing(checked, lb.half_pairs)
+            out["v3"].append(_verdict(lb))
+            out["v4"].append(next(p for p in checked if {p["x"], p["y"]} == {"fast", "slow"}))
+            if i == 0:  # and what build_levels gives a suite with the check
+                lb4 = build_levels(level_table(results, trials, v4), trials, v4, 300)
+                assert [p["verdict"] for p in lb4.pairs] == [p["verdict"] for p in checked]
+    for k in ("v3", "v4"):
+        told = [p["verdict"] in ("X knows more", "Y knows more") for p in same[k]]
+        assert np.mean(told) <= 0.05, (k, [p["verdict"] for p in same[k]])
+        more = [(p["verdict"] == "X knows more") == (p["x"] == "slow") and "knows" in p["verdict"]
+                for p in lifted[k]]  # fmt: skip
+        assert np.mean(more) >= 0.8, (k, [p["verdict"] for p in lifted[k]])
+    withheld = [p["verdict"] == SPACING for p in same["v4"] + lifted["v4"]]
+    pairs = zip(same["v3"] + lifted["v3"], same["v4"] + lifted["v4"], strict=True)
+    kept = [a["verdict"] == b["verdict"] or b["verdict"] == SPACING for a, b in pairs]
+    assert all(kept)  # the check changes a verdict only into "depends on the snapshot spacing"
+    assert np.mean(withheld) < 0.2, np.mean(withheld)
 
 
 # -- the trials of a levels-format suite (real training, no Ray) ---------------------------------

@@ -304,3 +304,32 @@ def test_the_references_quality_is_every_seeds_and_the_oracles_on_its_own_starts
     assert rows and all(line.split("|")[3].strip() == "0.070 ± 0.016" for line in rows)
     oracle = [line for line in text.splitlines() if line.startswith("| oracle |")]
     assert oracle and all(line.split("|")[3].strip() == "1.000 ± 0.000" for line in oracle)
+
+
+def test_the_spacing_check_withholds_what_the_re_read_does_not_confirm(report, tmp_path):
+    """v4's reading.spacing_check on the same rows: only verdicts the re-read gives are printed."""
+    from smembed.benchmarks.suite.reading import SPACING
+
+    folder, _ = report
+    assert "has no spacing check" in (folder / "diagnostics.md").read_text()
+    plain = {(r["scope"], r["x"], r["y"]): r for r in _table(folder / "reread.csv")}
+    assert all(r["verdict"] == r["verdict_all"] for r in plain.values())
+    checked = suite_dict()
+    checked["reading"]["spacing_check"] = True
+    rng = np.random.default_rng(3)
+    write_run(tmp_path / "v4", *synthetic_run(rng), suite=checked)
+    write_report(tmp_path / "v4", reps=300)
+    rows = _table(tmp_path / "v4" / "reread.csv")
+    assert {(r["scope"], r["x"], r["y"]) for r in rows} == set(plain)
+    for r in rows:
+        same = r["verdict_all"] == plain[(r["scope"], r["x"], r["y"])]["verdict"]
+        assert same, r  # the check changes no read, only what is printed
+        knows = r["verdict_all"] in ("X knows more", "Y knows more")
+        if knows and r["verdict_half"] != r["verdict_all"]:
+            assert r["verdict"] == SPACING and r["withheld"] == "True", r
+        else:
+            assert r["verdict"] == r["verdict_all"] and r["withheld"] == "False", r
+    diagnostics = (tmp_path / "v4" / "diagnostics.md").read_text()
+    withheld = sum(r["withheld"] == "True" for r in rows if r["scope"] == "all")
+    assert f"it withheld {withheld} verdict(s)" in diagnostics
+    assert "*Spacing check:* Declared on 2026-12-24" in (tmp_path / "v4" / "summary.md").read_text()

@@ -16,10 +16,11 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from smembed.benchmarks.cli import main
 from smembed.benchmarks.suite import fingerprint
-from smembed.benchmarks.suite.definition import load_suite
+from smembed.benchmarks.suite.definition import SuiteError, load_suite
 from smembed.benchmarks.suite.runner import (
     TRIALS,
     RunConfig,
@@ -32,6 +33,7 @@ ray = pytest.importorskip("ray")
 
 TINY = Path(__file__).with_name("tiny.yml")
 TINY_V1 = Path(__file__).with_name("tiny-v1.yml")
+TINY_V3 = Path(__file__).with_name("tiny-v3.yml")
 #: one experiment, LSPI and the two references, two seeds: 6 trials
 SELECT = ["--experiments", "grid/l-room", "--algos", "lspi", "--seeds", "2"]
 L_ROOM = "experiments['grid/l-room']"
@@ -118,6 +120,39 @@ def test_a_field_added_to_the_dataclasses_is_in_the_definition_without_a_change(
     assert set(grown) - set(base) == {f"{L_ROOM}.made_up_margin", "made_up_rule.threshold"}
     assert fingerprint.fingerprint(grown) != fingerprint.fingerprint(base)
     assert fingerprint.difference(base, grown) == (f"{L_ROOM}.made_up_margin", "<not set>", 0.05)
+
+
+def test_a_shipped_suite_is_named_by_its_name_and_a_file_of_that_name_wins(tmp_path, monkeypatch):
+    from smembed.benchmarks.suite.definition import DEFAULT_SUITE
+
+    v3 = load_suite("geometry-v3")
+    assert (v3.name, v3.version) == ("geometry", 3)
+    assert load_suite("geometry-v3.yml").version == 3
+    assert load_suite(None).path == str(DEFAULT_SUITE)
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(TINY_V3, tmp_path / "geometry-v3")  # a file where the command runs comes first
+    assert load_suite("geometry-v3").name == "tiny-levels"
+    with pytest.raises(SuiteError, match=r"shipped suite's name .*'geometry-v99' does not exist"):
+        load_suite("geometry-v99")
+
+
+def test_the_spacing_check_is_no_part_of_a_trials_definition():
+    """How the report judges the rows (reading.spacing_check) leaves v3's trials as they ran."""
+    from smembed.benchmarks.suite.definition import parse_suite
+
+    text = yaml.safe_load(TINY_V3.read_text())
+    checked = yaml.safe_load(TINY_V3.read_text())
+    checked["reading"]["spacing_check"] = True
+    a, b = parse_suite(text), parse_suite(checked)
+    assert b.reading.spacing_check and not a.reading.spacing_check
+    eid = next(iter(a.experiments))
+    spec = fingerprint.spec_of(a, eid, "lspi", 0, 1.0)
+    assert fingerprint.definition(a, spec) == fingerprint.definition(b, spec)
+    checked["reading"]["spacing_check"] = "yes"
+    with pytest.raises(
+        SuiteError, match=r"reading\.spacing_check must be true or false; got 'yes'"
+    ):
+        parse_suite(checked)
 
 
 # -- resume and report refuse a definition that differs ------------------------------------------
@@ -274,7 +309,11 @@ def test_a_misspelled_hyperparameter_fails_before_a_trial(tmp_path, capsys):
     ("make", "match"),
     [
         (lambda p: p.write_bytes(os.urandom(4096)), r"must be a YAML file; byte \d+ is not UTF-8"),
-        (lambda p: p.mkdir(), r"--suite must be a suite YAML file; '.*' is a directory\."),
+        (
+            lambda p: p.mkdir(),
+            r"--suite must be a suite YAML file or a shipped suite's name "
+            r"\(geometry-v0, .*geometry-v3.*\); '.*' is a directory\.",
+        ),
     ],
     ids=["random bytes", "a directory"],
 )
