@@ -279,7 +279,7 @@ def write_levels_report(
     board_md = leaderboard(lb, scopes, flags)
     texts = {
         "leaderboard.md": board_md,
-        "leaderboard-readme.md": compact(lb),
+        "leaderboard-readme.md": compact(lb, flags),
         "experiments.md": experiments_md(lb, flags),
         "diagnostics.md": diagnostics_md(lb, scopes, rows, trials, results),
     }

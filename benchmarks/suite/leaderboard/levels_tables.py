@@ -24,10 +24,12 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     KNOWS,
     NULLS,
     Scope,
+    credited,
     domain,
     flag_text,
     headline,
     reference_scores,
+    uncredited,
 )
 from smembed.benchmarks.suite.reading import (
     MARGIN,
@@ -39,6 +41,10 @@ from smembed.benchmarks.suite.reading import (
 from smembed.benchmarks.suite.scores import MIN_RUNS, _float
 
 SCALE = "1 - E / E_random (0 = random walk on the same starts, 1 = perfect recovery)"
+
+
+#: How the leaderboard names a learner that ran only where the measure cannot credit knowledge.
+ONLY = "only on experiments that cannot credit knowledge: no IQM"
 
 
 def level_values(suite: Suite, level: str, experiments: Sequence[str] | None = None) -> str:
@@ -115,17 +121,19 @@ def leaderboard(lb: LevelBoards, scopes: Sequence[Scope], flags: Mapping[str, An
     """Return ``leaderboard.md``: learners, the references, the margin and the rule."""
     from smembed.benchmarks.common.tables import markdown_table
 
+    everywhere, lb = lb, credited(lb, flags)
     board, m, p = lb.board, lb.measure, lb.primary
     others = [level for level in lb.levels if level != p]
     header = ["learner", "group", f"IQM geometry at {p} ({m}) [95% CI]",
               *(f"IQM at {level} [95% CI]" for level in others),
               *(f"reached {level}" for level in lb.levels), f"ranked on (at {p})",
               "untrained policy [95% CI]", "trials"]  # fmt: skip
-    letter, idle = groups(board), not_run(board)
+    letter, idle, only = groups(board), not_run(everywhere.board), uncredited(everywhere, flags)
     body = []
     for a in order(board):
         name = (a if board.rows[a]["ranked"] else f"{a} (not run: no done trial)"
-                if a in idle else f"{a} (not ranked at {p}: too few runs)")  # fmt: skip
+                if a in idle else f"{a} ({ONLY})" if a in only
+                else f"{a} (not ranked at {p}: too few runs)")  # fmt: skip
         body.append(
             [name, letter[a], _ci(*board.rows[a][m]),
              *(_ci(*lb.boards[level].rows[a][m]) for level in others),
@@ -147,7 +155,8 @@ def leaderboard(lb: LevelBoards, scopes: Sequence[Scope], flags: Mapping[str, An
         + ".",
     ]
     if flags:
-        note += ["", "**Cannot credit knowledge** (numbers shown, no verdict drawn): "
+        note += ["", "**Cannot credit knowledge** (left out of every IQM here and of every "
+                 "verdict; their numbers are in `experiments.md`): "
                  + "; ".join(flag_text(e, f) for e, f in flags.items()) + "."]  # fmt: skip
     refs = references(lb)
     return "\n".join([markdown_table(header, body), "", *note, "", refs, "",
@@ -223,18 +232,22 @@ def _untrained_row(lb: LevelBoards, kinds: Mapping[str, list[str]]) -> list[Any]
             "null models: each learner's snapshot 0, before any training"]  # fmt: skip
 
 
-def compact(lb: LevelBoards) -> str:
+def compact(lb: LevelBoards, flags: Mapping[str, Any] | None = None) -> str:
     """Return ``leaderboard-readme.md``: the README's short form, as long as v2's.
 
-    Rows grouped as in :func:`order` (the ``ranked on`` column shows the groups); the verdicts
-    are the summary's (the README is short: ``tests/test_docs.py`` holds it under 12 KB).
+    Rows grouped as in :func:`order` (the ``ranked on`` column shows the groups), over the
+    experiments that can credit knowledge (``flags``: those that cannot, :func:`credited`);
+    the verdicts are the summary's (the README is short: ``tests/test_docs.py`` holds it under
+    12 KB).
     """
     from smembed.benchmarks.common.tables import markdown_table
 
+    flags = flags or {}
+    idle, only = not_run(lb.board), uncredited(lb, flags)
+    lb = credited(lb, flags)
     board, m, p = lb.board, lb.measure, lb.primary
-    idle = not_run(board)
     body = [[a, _ci(*board.rows[a][m]), _reached(lb, a, p), ranked_on(board, a, "/", short=True)]
-            for a in order(board) if a not in idle]  # fmt: skip
+            for a in order(board) if a not in idle and a not in only]  # fmt: skip
     if BAND in board.rows:
         body.append(["optimal-policy band (5-95 %)", _ci(*board.rows[BAND][m]), "-", "-"])
     header = ["learner", f"IQM geometry at {p} [95% CI]", "reached", "ranked on"]
@@ -242,6 +255,9 @@ def compact(lb: LevelBoards) -> str:
         "Grouped by experiments ranked on, by IQM within a group (no order across groups); "
         "who knows more: the report's pairs."
     )
+    if flags:
+        note += f" Left out (cannot credit knowledge): {', '.join(flags)}"
+        note += f"; run only there: {', '.join(only)}." if only else "."
     if idle:
         note += f" Skipped on every experiment: {', '.join(idle)}."
     return markdown_table(header, body) + "\n\n" + note

@@ -3,7 +3,8 @@
 What the report of a levels-format folder (geometry-v3) concludes from the boards of
 :func:`~smembed.benchmarks.suite.leaderboard.levels.build_levels`:
 
-- **null models** and the flag of :data:`CREDIT` (:func:`cannot_credit`): policies that know
+- **null models** and the flag of :data:`CREDIT` (:func:`cannot_credit`; :func:`credited`: the
+  boards without the flagged experiments, which the leaderboard's IQMs are over): policies that know
   nothing about the task, measured on the same starts: each learner's untrained policy (its
   snapshot 0, ``start_score_<m>`` of the reads) and a pose echo (reads of algo :data:`ECHO`,
   when the folder has them). On an experiment where one of them embeds the world as well as the
@@ -154,6 +155,36 @@ def credit_flags(lb: LevelBoards) -> dict[str, dict[str, Any]]:
         if flag is not None:
             out[e] = flag
     return out
+
+
+def credited(lb: LevelBoards, flags: Mapping[str, Any]) -> LevelBoards:
+    """Return ``lb`` on the experiments that can credit knowledge only (the leaderboard's IQMs).
+
+    An experiment where a null model embeds the world as well as the oracle (:data:`CREDIT`)
+    gives no verdict, so it is no part of an IQM a row is ordered by either: its numbers stay in
+    ``experiments.md`` and the figures. The boards are re-aggregated over the others; ``lb``
+    itself is left as it was.
+    """
+    if not flags:
+        return lb
+    from smembed.benchmarks.suite.leaderboard.metrics import aggregate
+
+    def view(boards: Mapping[str, Board]) -> dict[str, Board]:
+        out = {}
+        for level, b in boards.items():
+            keep = [e for e in b.experiments if e not in flags]
+            out[level] = replace(b, experiments=keep, rows={}, pairs=[], worlds=[])
+            aggregate(out[level])
+        return out
+
+    return replace(lb, boards=view(lb.boards), half=view(lb.half))
+
+
+def uncredited(lb: LevelBoards, flags: Mapping[str, Any]) -> list[str]:
+    """Learners with done runs only on experiments that cannot credit knowledge."""
+    board = lb.board
+    ran = {a: [e for e in board.experiments if board.cell(a, e).n] for a in board.learners}
+    return [a for a, exps in ran.items() if exps and all(e in flags for e in exps)]
 
 
 def flag_text(e: str, flag: dict[str, Any]) -> str:

@@ -333,3 +333,23 @@ def test_the_spacing_check_withholds_what_the_re_read_does_not_confirm(report, t
     withheld = sum(r["withheld"] == "True" for r in rows if r["scope"] == "all")
     assert f"it withheld {withheld} verdict(s)" in diagnostics
     assert "*Spacing check:* Declared on 2026-12-24" in (tmp_path / "v4" / "summary.md").read_text()
+
+
+def test_the_leaderboard_iqms_leave_out_what_cannot_credit_knowledge(report):
+    """maze/a (the echo beats the oracle) is in no IQM a leaderboard row shows or is ordered by."""
+    from scipy.stats import trim_mean
+
+    folder, _ = report
+    reads = [r for r in _table(folder / "scores.csv")
+             if r["algo"] == "fast" and r["reached_competence"] == "True"]  # fmt: skip
+    credited = [float(r["score_graded_error_competence"]) for r in reads
+                if r["experiment"] != "maze/a"]  # fmt: skip
+    everywhere = [float(r["score_graded_error_competence"]) for r in reads]
+    assert abs(trim_mean(credited, 0.25) - trim_mean(everywhere, 0.25)) > 0.002  # it matters
+    compact = (folder / "leaderboard-readme.md").read_text()
+    (row,) = [r for r in _rows_of(compact) if r[0] == "fast"]
+    assert float(row[1].split()[0]) == pytest.approx(trim_mean(credited, 0.25), abs=6e-4)
+    assert "maze" not in row[3] and "Left out (cannot credit knowledge): maze/a." in compact
+    board = (folder / "leaderboard.md").read_text()
+    assert all("maze" not in r[8] for r in _rows_of(board)[2:] if r[0] in ("fast", "slow"))
+    assert "left out of every IQM here" in board
