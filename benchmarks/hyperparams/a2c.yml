@@ -21,17 +21,16 @@ RovingEye-v0:
   gamma: 0.9
   ent_coef: 0.01
   policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=PooledEyeExtractor)"
-# RovingEyeBallistic-v0: PPO's 16 envs, pooled eye and initial spread (ppo.yml). Learning rate
-# 1e-3 with Adam instead of SB3's RMSprop (use_rms_prop false): competent (normalised score 0.9)
-# in 5 of 5 seeds and 10 of 10 within 100k (first at 70-100k, median 80k), about 20 s a trial;
-# RMSprop at 1e-3 (v3) in 3 of 5 (results/tuning-eye/README.md, "A2C after v3": r8, r10, r11).
+# RovingEyeBallistic-v0: PPO's 16 envs, pooled eye and initial spread (ppo.yml); tuned for v3
+# (results/tuning-eye/README.md). geometry-v4 trains A2C here with learning rate 1e-3 and Adam
+# instead of SB3's RMSprop (`use_rms_prop: false`, in the suite file, so that v3's trials stay
+# what they ran): competent in 5 of 5 seeds and 10 of 10 within 100k (first at 70-100k), RMSprop
+# at 1e-3 (v3) in 3 of 5 ("A2C after v3": r8, r10, r11).
 RovingEyeBallistic-v0:
-  n_timesteps: 100000
+  n_timesteps: 50000
   policy: MlpPolicy
   n_envs: 16
   n_steps: 8
-  learning_rate: 0.001
-  use_rms_prop: false
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-2, features_extractor_class=PooledEyeExtractor, features_extractor_kwargs=dict(pool=4))"
 # SensorimotorPointMaze-* (the maze extra): the env's goal-conditioned Dict observation, hence
 # MultiInputPolicy; 4 envs as PPO's maze entry, the rest A2C's defaults but for the entropy bonus.

@@ -126,9 +126,12 @@ experiments:
     levels: {full: 0.95}
     # PPO and TRPO first at 0.9 at 30-90k in tuning; A2C with these settings in 3 of 4 seeds
     # (over two poolings of the eye; 5 of 12 over all its continuous variants).
+    # v4: A2C also with 32 steps per env and update (512 samples, not 128): competent in 4 of 5
+    # seeds (seeds 0-4) and 8 of 10 (0-9) within 100k, v3's settings 3 of 5
+    # (results/tuning-eye/README.md, "A2C after v3": r7, r9, r11).
     budget: {policy: 100000}
     hyperparams:
-      a2c: {normalize_advantage: true, ent_coef: 0.0}
+      a2c: {normalize_advantage: true, ent_coef: 0.0, n_steps: 32}
     skip:
       sac: &eye-offpolicy not in v3's CPU budget (a gradient step per env step); SAC and TD3 run on the UMaze
       td3: *eye-offpolicy
@@ -143,9 +146,11 @@ experiments:
     # PPO first at 0.9 at 17k, TRPO at 25k (both seeds by 30k; tuned at 100k) in tuning; A2C at
     # 70k in 1 of 2 seeds, hence its 100k. Normalised score 0.9 here is an average miss of about
     # 13 px (2.7 goal radii): success stayed at 0.02-0.40 (results/tuning-eye/README.md).
+    # v4: A2C with Adam instead of SB3's RMSprop: competent in 5 of 5 seeds and 10 of 10
+    # within 100k (first at 70-100k), RMSprop at 1e-3 (v3) 3 of 5 ("A2C after v3": r8, r10, r11).
     budget: {policy: 50000, a2c: 100000}
     hyperparams:
-      a2c: {learning_rate: 0.001}
+      a2c: {learning_rate: 0.001, use_rms_prop: false}
     skip:
       sac: *eye-offpolicy
       td3: *eye-offpolicy
