@@ -41,16 +41,15 @@ SensorimotorPointMaze-UMaze-v3: &maze
   gamma: 0.99
   n_steps: 5
   policy_kwargs: "dict(net_arch=[64, 64])"
-# Medium: the same entry with 4 envs and one gradient step per vector step, i.e. one per 4 env
-# steps (one per env step took 939-1220 s a 100k trial in results/null-models). In
-# results/tuning-medium/ (150k steps, 5 seeds, load ~3 on 2 cores) success reached 0.9 in 5 of 5
-# seeds, first at 60k-75k, and stayed at 1.00 from 90k on; 150k cost 386-498 s a trial, so 100k
-# (which covers every first-competent checkpoint) costs about 2/3 of that.
+# Medium: the UMaze entry, one gradient step per env step (939-1220 s a 100k trial in
+# results/null-models; `reproduce beyond-maze --layout medium` trains it so). geometry-v4 trains
+# SAC here with 4 envs and one gradient step per vector step, i.e. one per 4 env steps (`n_envs:
+# 4, gradient_steps: 1` in its suite file): in results/tuning-medium/ (150k steps, 5 seeds, load
+# ~3 on 2 cores) success reached 0.9 in 5 of 5 seeds, first at 60k-75k, and stayed at 1.00 from
+# 90k on; 150k cost 386-498 s a trial.
 SensorimotorPointMaze-Medium-v3:
   <<: *maze
   n_timesteps: 100000
-  n_envs: 4
-  gradient_steps: 1
 default:
   n_timesteps: 50000
   policy: MlpPolicy

@@ -173,9 +173,14 @@ experiments:
     # PPO with 300k steps reached success 1.0 in 2 of 3 seeds (0.62 in the third) at about
     # 170 s a trial; SAC reached it in 3 of 3 by 70k steps but at 940-1220 s a trial for 100k
     # (results/null-models/learners.csv): more than the whole maze budget of v3's default run.
-    budget: {ppo: 300000}
+    # v4: SAC with 4 envs and one gradient step per 4 env steps (its entry takes one per env
+    # step): competent in 5 of 5 seeds in results/tuning-medium/ (150k, first at 60-75k, success
+    # 1.00 from 90k on), 250-330 s a 100k trial at load ~3. TD3 with the same change needed
+    # 105-120k in 2 of 2 seeds: not enough evidence for 4 of 5, and 150k more CPU than v4 has.
+    budget: {ppo: 300000, sac: 100000}
+    hyperparams:
+      sac: {n_envs: 4, gradient_steps: 1}
     skip:
-      sac: &medium-cost not in v3's CPU budget (SAC took 940-1220 s a trial here, a gradient step per env step)
-      td3: *medium-cost
+      td3: not in v4's CPU budget (with SAC's change it first reached success 0.9 at 105-120k in 2 of 2 seeds, results/tuning-medium)
       a2c: &medium-untuned not tuned on the Medium maze; PPO's 300k steps would cost another 15 CPU-minutes
       trpo: *medium-untuned
