@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
@@ -126,11 +127,25 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         _say(f"smembed: {e.line()}")
         return e.exit_code
+    except BrokenPipeError:  # `smembed suite list | head`: the reader left, not an error of ours
+        if args.debug:
+            raise
+        _quiet_stdout()
+        return 1
     except (OutputError, OSError) as e:
         if args.debug or not (isinstance(e, OutputError) or is_output_error(e)):
             raise
         _say(f"smembed: error: {e if isinstance(e, OutputError) else output_error(e)}")
         return 1
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that flushing it at exit raises nothing more.
+
+    What the Python documentation advises for SIGPIPE (the ``signal`` module's note on it).
+    """
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
 
 
 def _say(line: str) -> None:

@@ -79,3 +79,15 @@ def test_bad_bench_flags_exit_2_with_one_line_and_print_nothing(argv, match, cap
     assert captured.out == ""
     assert captured.err.startswith("smembed: error: ") and captured.err.count("\n") == 1
     assert re.search(match, captured.err), captured.err
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback():
+    """`smembed suite list | true`: the reader is gone before the first write; exit quietly."""
+    import subprocess
+    import sys
+
+    cmd = f"{sys.executable} -m smembed.benchmarks suite list | true"
+    done = subprocess.run(["bash", "-c", f"set -o pipefail; {cmd}"], capture_output=True,
+                          text=True, timeout=120)  # fmt: skip
+    assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr, done.stderr
+    assert done.returncode == 1  # as a reader that left: no output was read
