@@ -9,7 +9,10 @@ from __future__ import annotations
 import argparse
 import shlex
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from smembed.benchmarks.suite.definition import Suite
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -77,7 +80,7 @@ def _add_arguments(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``list``, ``run``, ``add`` or ``report``; bad input exits with one line."""
     from smembed.benchmarks.common.errors import UsageError
-    from smembed.benchmarks.suite.definition import SuiteError, describe, load_suite
+    from smembed.benchmarks.suite.definition import SuiteError, load_suite
     from smembed.benchmarks.suite.plan import check_names
 
     try:
@@ -211,3 +214,36 @@ def report_after_run(folder: Path, reps: int = 2000) -> int | None:
         )
         return e.exit_code
     return None
+
+
+def describe(suite: Suite) -> str:
+    """Return the text ``smembed suite list`` prints (the suite's experiments, learners, quick)."""
+    from smembed.benchmarks.common.tables import markdown_table
+
+    rows = []
+    for e in suite.experiments.values():
+        kw = ", ".join(f"{k}={v}" for k, v in e.env_kwargs.items()) or "-"
+        budget = ", ".join(f"{k} {v:,}" for k, v in e.budget.items())
+        skip = ", ".join(e.skip) or "-"
+        starts = "all" if e.starts is None else str(e.starts)
+        quality = e.quality if e.competence is None else f"{e.quality} >= {e.competence:g}"
+        rows.append([e.id, e.env, kw, starts, quality, budget, skip])
+    plugins = "".join(
+        f"\nplug-in {n}: {c}, family {suite.family(n)}" for n, c in suite.learners.items()
+    )
+    head = (
+        f"{suite.tag} ({suite.path})\n"
+        f"learners: {', '.join(suite.algorithms)}; references: {', '.join(suite.references)}"
+        + (f" ({suite.band} optimal policies per experiment and seed)" if suite.band else "")
+        + plugins
+        + "\n"
+        f"seeds: {suite.seeds}; checkpoints: {suite.checkpoints} + start + end; "
+        f"measures: {', '.join(suite.measures)}\n"
+        f"--quick: {', '.join(suite.quick_experiments)} x {', '.join(suite.quick_algorithms)}, "
+        f"{suite.quick_seeds} seeds, budgets x {suite.quick_budget_scale:g}\n\n"
+    )
+    table = markdown_table(
+        ["experiment", "env", "env kwargs", "starts", "quality (competence)", "budget", "skipped"],
+        rows,
+    )
+    return head + table

@@ -588,36 +588,3 @@ def load_suite(path: str | Path | None = None) -> Suite:
 def scaled(suite: Suite, **changes: Any) -> Suite:
     """Return a copy of ``suite`` with fields replaced (tests and benchmarks shrink suites)."""
     return replace(suite, **changes)
-
-
-def describe(suite: Suite) -> str:
-    """Return the text ``smembed suite list`` prints."""
-    from smembed.benchmarks.common.tables import markdown_table
-
-    rows = []
-    for e in suite.experiments.values():
-        kw = ", ".join(f"{k}={v}" for k, v in e.env_kwargs.items()) or "-"
-        budget = ", ".join(f"{k} {v:,}" for k, v in e.budget.items())
-        skip = ", ".join(e.skip) or "-"
-        starts = "all" if e.starts is None else str(e.starts)
-        quality = e.quality if e.competence is None else f"{e.quality} >= {e.competence:g}"
-        rows.append([e.id, e.env, kw, starts, quality, budget, skip])
-    plugins = "".join(
-        f"\nplug-in {n}: {c}, family {suite.family(n)}" for n, c in suite.learners.items()
-    )
-    head = (
-        f"{suite.tag} ({suite.path})\n"
-        f"learners: {', '.join(suite.algorithms)}; references: {', '.join(suite.references)}"
-        + (f" ({suite.band} optimal policies per experiment and seed)" if suite.band else "")
-        + plugins
-        + "\n"
-        f"seeds: {suite.seeds}; checkpoints: {suite.checkpoints} + start + end; "
-        f"measures: {', '.join(suite.measures)}\n"
-        f"--quick: {', '.join(suite.quick_experiments)} x {', '.join(suite.quick_algorithms)}, "
-        f"{suite.quick_seeds} seeds, budgets x {suite.quick_budget_scale:g}\n\n"
-    )
-    table = markdown_table(
-        ["experiment", "env", "env kwargs", "starts", "quality (competence)", "budget", "skipped"],
-        rows,
-    )
-    return head + table
