@@ -133,7 +133,7 @@ experiments:
     hyperparams:
       a2c: {normalize_advantage: true, ent_coef: 0.0, n_steps: 32}
     skip:
-      sac: &eye-offpolicy not in v3's CPU budget (a gradient step per env step); SAC and TD3 run on the UMaze
+      sac: &eye-offpolicy not in v4's CPU budget (a gradient step per env step); SAC and TD3 run on the mazes
       td3: *eye-offpolicy
   eye/ballistic:
     description: RovingEye on china.jpg, one jump per episode
