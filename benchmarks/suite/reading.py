@@ -81,7 +81,8 @@ SPACING_RULE = (
     "withheld instead."
 )
 SPACING = "depends on the snapshot spacing"
-_FLIP = {"X knows more": "Y knows more", "Y knows more": "X knows more"}
+#: A verdict of knowing more with the pair turned round (X for Y).
+FLIP = {"X knows more": "Y knows more", "Y knows more": "X knows more"}
 
 
 def check_spacing(pairs: list[dict[str, Any]], half: Sequence[dict[str, Any]]) -> None:
@@ -94,10 +95,10 @@ def check_spacing(pairs: list[dict[str, Any]], half: Sequence[dict[str, Any]]) -
     for p in pairs:
         v_half = by_key.get((p["x"], p["y"]))
         if v_half is None and (p["y"], p["x"]) in by_key:
-            v_half = _FLIP.get(by_key[(p["y"], p["x"])], by_key[(p["y"], p["x"])])
+            v_half = FLIP.get(by_key[(p["y"], p["x"])], by_key[(p["y"], p["x"])])
         p["verdict_all"] = p["verdict"]
         p["verdict_half"] = v_half if v_half is not None else "not ranked on every other snapshot"
-        if p["verdict"] in _FLIP and p["verdict_half"] != p["verdict"]:
+        if p["verdict"] in FLIP and p["verdict_half"] != p["verdict"]:
             p["verdict"] = SPACING
 
 
@@ -351,6 +352,7 @@ def adjacent_levels(levels: dict[str, float], primary: str) -> list[str]:
 
 __all__ = [
     "BAND",
+    "FLIP",
     "MARGIN",
     "RULE",
     "SPACING",

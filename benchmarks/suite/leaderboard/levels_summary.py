@@ -35,6 +35,7 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     Scope,
     conflicts,
     credit_flags,
+    credited,
     domains,
     flag_text,
     headline,
@@ -276,10 +277,11 @@ def write_levels_report(
     ]
     claims = claim_table(results, trials, suite)
     paths.append(write_csv(folder / "claim.csv", claims or [{"world": ""}]))
-    board_md = leaderboard(lb, scopes, flags)
+    shown = credited(lb, flags)  # the leaderboard's IQMs, without the flagged experiments
+    board_md = leaderboard(lb, scopes, flags, shown)
     texts = {
         "leaderboard.md": board_md,
-        "leaderboard-readme.md": compact(lb, flags),
+        "leaderboard-readme.md": compact(lb, flags, shown),
         "experiments.md": experiments_md(lb, flags),
         "diagnostics.md": diagnostics_md(lb, scopes, rows, trials, results),
     }

@@ -117,11 +117,19 @@ def untrained(
     return iqm_interval([t for t in tasks if t], reps=lb.reps)
 
 
-def leaderboard(lb: LevelBoards, scopes: Sequence[Scope], flags: Mapping[str, Any]) -> str:
-    """Return ``leaderboard.md``: learners, the references, the margin and the rule."""
+def leaderboard(
+    lb: LevelBoards,
+    scopes: Sequence[Scope],
+    flags: Mapping[str, Any],
+    shown: LevelBoards | None = None,
+) -> str:
+    """Return ``leaderboard.md``: learners, the references, the margin and the rule.
+
+    ``shown``: ``credited(lb, flags)`` when the caller has it (the IQMs the table shows).
+    """
     from smembed.benchmarks.common.tables import markdown_table
 
-    everywhere, lb = lb, credited(lb, flags)
+    everywhere, lb = lb, shown or credited(lb, flags)
     board, m, p = lb.board, lb.measure, lb.primary
     others = [level for level in lb.levels if level != p]
     header = ["learner", "group", f"IQM geometry at {p} ({m}) [95% CI]",
@@ -232,11 +240,14 @@ def _untrained_row(lb: LevelBoards, kinds: Mapping[str, list[str]]) -> list[Any]
             "null models: each learner's snapshot 0, before any training"]  # fmt: skip
 
 
-def compact(lb: LevelBoards, flags: Mapping[str, Any] | None = None) -> str:
+def compact(
+    lb: LevelBoards, flags: Mapping[str, Any] | None = None, shown: LevelBoards | None = None
+) -> str:
     """Return ``leaderboard-readme.md``: the README's short form, as long as v2's.
 
     Rows grouped as in :func:`order` (the ``ranked on`` column shows the groups), over the
-    experiments that can credit knowledge (``flags``: those that cannot, :func:`credited`);
+    experiments that can credit knowledge (``flags``: those that cannot; ``shown``:
+    :func:`credited`'s view when the caller has it);
     the verdicts are the summary's (the README is short: ``tests/test_docs.py`` holds it under
     12 KB).
     """
@@ -244,7 +255,7 @@ def compact(lb: LevelBoards, flags: Mapping[str, Any] | None = None) -> str:
 
     flags = flags or {}
     idle, only = not_run(lb.board), uncredited(lb, flags)
-    lb = credited(lb, flags)
+    lb = shown or credited(lb, flags)
     board, m, p = lb.board, lb.measure, lb.primary
     body = [[a, _ci(*board.rows[a][m]), _reached(lb, a, p), ranked_on(board, a, "/", short=True)]
             for a in order(board) if a not in idle and a not in only]  # fmt: skip

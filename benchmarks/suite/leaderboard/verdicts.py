@@ -30,7 +30,7 @@ from smembed.benchmarks.suite.definition import BAND, ECHO, ORACLE
 from smembed.benchmarks.suite.formatting import _ci
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, judge
 from smembed.benchmarks.suite.leaderboard.metrics import Board, _iqm
-from smembed.benchmarks.suite.reading import SPACING, check_spacing
+from smembed.benchmarks.suite.reading import FLIP, SPACING, check_spacing
 
 #: Reference algorithms that are null models (besides each learner's untrained policy).
 NULLS = (ECHO,)
@@ -162,22 +162,20 @@ def credited(lb: LevelBoards, flags: Mapping[str, Any]) -> LevelBoards:
 
     An experiment where a null model embeds the world as well as the oracle (:data:`CREDIT`)
     gives no verdict, so it is no part of an IQM a row is ordered by either: its numbers stay in
-    ``experiments.md`` and the figures. The boards are re-aggregated over the others; ``lb``
-    itself is left as it was.
+    ``experiments.md`` and the figures. The boards are re-aggregated over the others (a
+    bootstrap per learner and level: compute it once per report); the view has no ``half``
+    boards (the leaderboard reads all snapshots only); ``lb`` itself is left as it was.
     """
     if not flags:
         return lb
     from smembed.benchmarks.suite.leaderboard.metrics import aggregate
 
-    def view(boards: Mapping[str, Board]) -> dict[str, Board]:
-        out = {}
-        for level, b in boards.items():
-            keep = [e for e in b.experiments if e not in flags]
-            out[level] = replace(b, experiments=keep, rows={}, pairs=[], worlds=[])
-            aggregate(out[level])
-        return out
-
-    return replace(lb, boards=view(lb.boards), half=view(lb.half))
+    boards = {}
+    for level, b in lb.boards.items():
+        keep = [e for e in b.experiments if e not in flags]
+        boards[level] = replace(b, experiments=keep, rows={}, pairs=[], worlds=[])
+        aggregate(boards[level])
+    return replace(lb, boards=boards, half={})
 
 
 def uncredited(lb: LevelBoards, flags: Mapping[str, Any]) -> list[str]:
@@ -336,9 +334,8 @@ def oriented(p: dict[str, Any], x: str) -> dict[str, Any]:
     """Return pair ``p`` with ``x`` as its X (verdicts and differences turned when needed)."""
     if p["x"] == x:
         return p
-    flip = {"X knows more": "Y knows more", "Y knows more": "X knows more"}
-    q = dict(p, x=p["y"], y=p["x"], verdict=flip.get(p["verdict"], p["verdict"]),
-             primary_verdict=flip.get(p["primary_verdict"], p["primary_verdict"]))  # fmt: skip
+    q = dict(p, x=p["y"], y=p["x"], verdict=FLIP.get(p["verdict"], p["verdict"]),
+             primary_verdict=FLIP.get(p["primary_verdict"], p["primary_verdict"]))  # fmt: skip
     for key in [k for k in p if k.startswith("difference") or k == "iqm_difference"]:
         q[key] = -p[key] if isinstance(p[key], float) else p[key]
     q["difference_low"], q["difference_high"] = -p["difference_high"], -p["difference_low"]
