@@ -10,11 +10,18 @@ in :data:`SUITE_OUT`, :data:`EXPERIMENT_OUT` and :data:`SPEC_OUT` (names, descri
 file is, what a run selects: none of them changes a trial's rows or scores). Fields keyed by
 algorithm (:data:`PER_ALGORITHM`: the budget, the hyperparameters, the skips) hold the trial's
 algorithm's entry only, the budget as the trial runs it (scaled by ``quick.budget_scale`` in a
-``--quick`` run), so that changing PPO's budget leaves LSPI's trials as they were.
+``--quick`` run), so that changing PPO's budget leaves LSPI's trials as they were. A learner's
+definition also holds the entry of its hyperparameter file (``benchmarks/hyperparams/``) that the
+trial merges, as written, under ``hyperparams file <algo>.yml[<env>]`` (:data:`ENTRY`; without
+``n_timesteps``, which the suite's budget replaces): editing it between a run and its
+``--resume`` would otherwise mix trials of two settings in one folder without a word.
 
 :func:`fingerprint` is a short hash of it: ``trials.csv`` records one per trial (column
 ``definition``) and ``definitions.json`` (:data:`DEFINITIONS`) the mapping behind each, so that
 :func:`compare` can name the first field that differs, the folder's value and the new one.
+Definitions recorded before the entries were (v4's and older folders) lack them; :func:`compare`
+then compares the rest, and so does a report (the files are not the folder's: editing an entry
+after a run changes no row it wrote).
 """
 
 from __future__ import annotations
@@ -50,6 +57,8 @@ EXPERIMENT_OUT = frozenset({"id", "description"})
 SPEC_OUT = frozenset({"experiment", "algo", "seed", "budget", "learner"})
 #: Experiment fields keyed by algorithm or family: a trial's definition holds its own entry.
 PER_ALGORITHM = frozenset({"budget", "hyperparams", "skip"})
+#: How a learner's definition names its hyperparameter file's entry (``... ppo.yml[GridWorld-v0]``).
+ENTRY = "hyperparams file "
 
 
 def _plain(value: Any) -> Any:
@@ -75,8 +84,12 @@ def _put(out: dict[str, Any], name: str, value: Any) -> None:
         out[name] = _plain(value)
 
 
-def definition(suite: Suite, spec: TrialSpec) -> dict[str, Any]:
-    """Every field of the suite that shapes this trial's result, by its name in the suite file."""
+def definition(suite: Suite, spec: TrialSpec, entries: bool = True) -> dict[str, Any]:
+    """Every field of the suite that shapes this trial's result, by its name in the suite file.
+
+    With ``entries`` (the default), a learner's also holds its hyperparameter file's entry
+    (:data:`ENTRY`).
+    """
     exp = spec.experiment
     where = f"experiments[{exp.id!r}]"
     algo = spec.algo.lower()
@@ -98,6 +111,11 @@ def definition(suite: Suite, spec: TrialSpec) -> dict[str, Any]:
             _put(out, f"trial.{f.name}", getattr(spec, f.name))
     if spec.learner:
         out["trial.learner"] = spec.learner
+    if entries and spec.algo not in REFERENCES:
+        from smembed.benchmarks.train import file_entry
+
+        name, entry = file_entry(spec.learner or spec.algo, exp.env)
+        out[ENTRY + name] = _plain({k: v for k, v in entry.items() if k != "n_timesteps"})
     return out
 
 
@@ -148,13 +166,19 @@ def _show(value: Any) -> str:
     return text if len(text) <= 120 else text[:117] + "..."
 
 
-def difference(old: dict[str, Any], new: dict[str, Any]) -> tuple[str, Any, Any] | None:
+def difference(
+    old: dict[str, Any], new: dict[str, Any], entries: bool = True
+) -> tuple[str, Any, Any] | None:
     """Return the first field (in the new definition's order) whose values differ, and both.
 
-    A field one of them lacks is ``<not set>`` there.
+    A field one of them lacks is ``<not set>`` there. Hyperparameter files' entries
+    (:data:`ENTRY`) count only with ``entries`` and where ``old`` has one (else it was recorded
+    before entries were).
     """
     missing = "<not set>"
     for name in [*new, *(k for k in old if k not in new)]:
+        if name.startswith(ENTRY) and not (entries and any(k.startswith(ENTRY) for k in old)):
+            continue
         a, b = old.get(name, missing), new.get(name, missing)
         if a != b:
             return name, a, b
@@ -168,6 +192,7 @@ def compare(
     scale: float,
     folder_was: str,
     new_is: str,
+    entries: bool = True,
 ) -> str | None:
     """Return the first trial whose recorded definition the suite no longer gives (one line).
 
@@ -183,6 +208,9 @@ def compare(
         The budget scale of the run (``quick.budget_scale`` for a ``--quick`` run, else 1).
     folder_was, new_is : str
         How to name the two sides (``ran with`` / ``--suite FILE gives``).
+    entries : bool
+        Compare the hyperparameter files' entries too (a resume: they are what its new trials
+        would run with); a report does not (they are not the folder's).
 
     Returns
     -------
@@ -195,7 +223,7 @@ def compare(
         if eid not in suite.experiments:
             return f"trial {tid}: experiments[{eid!r}] {folder_was} an experiment; {new_is} none"
         try:
-            new = definition(suite, spec_of(suite, eid, algo, int(row["seed"]), scale))
+            new = definition(suite, spec_of(suite, eid, algo, int(row["seed"]), scale), entries)
         except (KeyError, ValueError) as e:  # pragma: no cover - a table checked before
             raise SuiteError(f"trial {tid}: cannot be defined by {suite.tag} ({e}).") from e
         print_ = row.get(COLUMN, "")
@@ -207,8 +235,8 @@ def compare(
                 f"trial {tid}: its definition {print_} is not in {DEFINITIONS} (so which field "
                 f"changed is unknown); {new_is} {fingerprint(new)}"
             )
-        diff = difference(old, new)
-        if diff is None:  # pragma: no cover - equal definitions have equal fingerprints
+        diff = difference(old, new, entries)
+        if diff is None:  # equal but for an entry recorded on one side only
             continue
         name, a, b = diff
         return f"trial {tid}: {name} {folder_was} {_show(a)}; {new_is} {_show(b)}"

@@ -117,7 +117,7 @@ def check_definitions(
             spec = fingerprint.spec_of(
                 before, row["experiment"], row["algo"], int(row["seed"]), scale
             )
-            fields = fingerprint.definition(before, spec)
+            fields = fingerprint.definition(before, spec, entries=False)  # not known
             row[fingerprint.COLUMN] = fingerprint.fingerprint(fields)
             recorded.setdefault(row[fingerprint.COLUMN], fields)
     problem = fingerprint.compare(

@@ -108,6 +108,7 @@ def _check_definitions(
     problem = fingerprint.compare(
         suite, printed, fingerprint.read_definitions(folder),
         scale_of(suite, bool(info.get("quick"))), "ran with", f"{folder / SUITE_COPY} gives",
+        entries=False,  # the hyperparameter files are not the folder's
     )  # fmt: skip
     if problem:
         raise SuiteError(

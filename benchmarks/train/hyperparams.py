@@ -22,9 +22,11 @@ HYPERPARAMS_DIR = Path(__file__).parent.parent / "hyperparams"
 
 
 def load_hyperparams(
-    algo: str, env_id: str, directory: Path = HYPERPARAMS_DIR, conf_file: str | None = None
+    algo: str, env_id: str, directory: Path | None = None, conf_file: str | None = None
 ) -> dict[str, Any]:
     """Read the zoo-format entry for ``env_id`` (or ``default``) of ``<directory>/<algo>.yml``.
+
+    ``directory`` is :data:`HYPERPARAMS_DIR` unless given (looked up at each call).
 
     With ``conf_file`` (``-conf``), that file instead; it must exist and have the entry.
     Values are parsed by :func:`parse_value` (never evaluated); :func:`raw_hyperparams` gives
@@ -38,17 +40,18 @@ def load_hyperparams(
 
 
 def raw_hyperparams(
-    algo: str, env_id: str, directory: Path = HYPERPARAMS_DIR, conf_file: str | None = None
+    algo: str, env_id: str, directory: Path | None = None, conf_file: str | None = None
 ) -> dict[str, Any]:
     """Return the entry :func:`load_hyperparams` reads, with its values as written."""
     return dict(_entry(algo, env_id, directory, conf_file)[1])
 
 
 def _entry(
-    algo: str, env_id: str, directory: Path, conf_file: str | None
+    algo: str, env_id: str, directory: Path | None, conf_file: str | None
 ) -> tuple[str, dict[str, Any]]:
     import yaml
 
+    directory = HYPERPARAMS_DIR if directory is None else directory  # read when called
     path = directory / f"{algo}.yml" if conf_file is None else Path(conf_file)
     # a user's file is named by its flag, ours by its name
     what = f"hyperparameter file {path}" if conf_file is None else f"-conf {path}"

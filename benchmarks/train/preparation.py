@@ -122,7 +122,7 @@ def resolve(config: TrainConfig) -> Settings:
     measurement = _measurement(config)
     algo_cls = resolve_algorithm(config.algo)
     algo = algorithm_name(algo_cls)
-    algo_label = algo if ":" not in algo else algo_cls.__name__.lower()
+    algo_label = _label(algo_cls)
     env_id = check_env_id(config.env)
 
     hp = load_hyperparams(algo_label, env_id, conf_file=config.conf_file)
@@ -157,6 +157,29 @@ def resolve(config: TrainConfig) -> Settings:
         saved_hyperparams=dict(sorted(saved_hp.items())),
         env_module=config.env.rpartition(":")[0] or None,
     )
+
+
+def _label(algo_cls: type[Any]) -> str:
+    """Return the folder, TensorBoard and hyperparameter-file name of an algorithm class."""
+    from smembed.agents.registry import algorithm_name
+
+    algo = algorithm_name(algo_cls)
+    return algo if ":" not in algo else algo_cls.__name__.lower()
+
+
+def file_entry(algo: str, env: str) -> tuple[str, dict[str, Any]]:
+    """Return the hyperparameter file's entry :func:`resolve` merges for ``algo`` on ``env``.
+
+    As ``(name, entry)``: ``name`` the file and env (``ppo.yml[GridWorld-v0]``), ``entry`` its
+    values as written (the file's ``default`` entry where the env has none, as
+    :func:`load_hyperparams` falls back). Raises as :func:`resolve` does for an unknown
+    algorithm or env.
+    """
+    from smembed.agents.registry import resolve_algorithm
+
+    label = _label(resolve_algorithm(algo))
+    env_id = check_env_id(env)
+    return f"{hp_source(label, None)}[{env_id}]", raw_hyperparams(label, env_id)
 
 
 #: The fields of :class:`TrainConfig` that are settings of the measurement: field -> setting.

@@ -256,7 +256,83 @@ def test_a_folder_from_before_fingerprints_resumes_and_reports(complete, tmp_pat
     assert "resume: 6 finished trials of -o" in capsys.readouterr().err
     trials = read_trials(folder)
     assert len(trials) == 9 and all(t["definition"] for t in trials.values())
-    assert len({t["definition"] for t in trials.values() if t["algo"] == "lspi"}) == 1
+    lspi = [fingerprint.read_definitions(folder)[trials[f"grid/l-room|lspi|{k}"]["definition"]]
+            for k in range(3)]  # fmt: skip
+    assert lspi[0] == lspi[1] and LSPI_ENTRY not in lspi[0]  # which entry they ran is not known
+    assert {k: v for k, v in lspi[2].items() if k != LSPI_ENTRY} == lspi[0]  # the new trial's is
+    assert check_tables(folder)[0].ok
+
+
+LSPI_ENTRY = fingerprint.ENTRY + "lspi.yml[GridWorld-v0]"
+
+
+def _entries_dir(tmp_path, monkeypatch, old, new):
+    """A copy of benchmarks/hyperparams/ with lspi.yml edited, made the one trials read."""
+    from smembed.benchmarks.train import hyperparams
+
+    copy = tmp_path / "hyperparams"
+    shutil.copytree(Path(hyperparams.__file__).parents[1] / "hyperparams", copy)  # the shipped
+    (copy / "lspi.yml").write_text(_edited((copy / "lspi.yml").read_text(), old, new))
+    monkeypatch.setattr(hyperparams, "HYPERPARAMS_DIR", copy)
+
+
+@pytest.mark.slow
+def test_a_learners_definition_holds_its_hyperparameter_entry_as_written(complete):
+    from smembed.benchmarks.train import raw_hyperparams
+
+    trials = read_trials(complete)
+    recorded = fingerprint.read_definitions(complete)
+    entry = raw_hyperparams("lspi", "GridWorld-v0")
+    del entry["n_timesteps"]  # the suite's budget replaces it
+    assert recorded[trials["grid/l-room|lspi|0"]["definition"]][LSPI_ENTRY] == entry
+    assert not any(k.startswith(fingerprint.ENTRY) for k in
+                   recorded[trials["grid/l-room|oracle|0"]["definition"]])  # fmt: skip
+
+
+@pytest.mark.slow
+def test_an_entry_edited_after_the_run_refuses_a_resume_and_not_a_report(
+    complete, tmp_path, capsys, monkeypatch
+):
+    folder = _copy(complete, tmp_path)
+    _entries_dir(tmp_path, monkeypatch, "  gamma: 0.9\n", "  gamma: 0.5\n")
+    before = _files(folder)
+    assert main([*_resume(TINY, folder), "--seeds", "3"]) == 2
+    err = _one_line(capsys)
+    found = re.search(rf"{re.escape(LSPI_ENTRY)} ran with (.*); --suite .* gives (.*): a run", err)
+    assert found and '"gamma": 0.9' in found.group(1) and '"gamma": 0.5' in found.group(2), err
+    assert _files(folder) == before
+    # its budget in the file is not what a suite trial runs (the suite's budget is): no refusal
+    _entries_dir(tmp_path / "b", monkeypatch, "n_timesteps: 20000", "n_timesteps: 300")
+    assert main(_resume(TINY, folder)) == 0
+    # the rows were written with the old entry: what the files say now does not change them
+    _entries_dir(tmp_path / "c", monkeypatch, "  gamma: 0.9\n", "  gamma: 0.5\n")
+    assert main(["suite", "report", str(folder), "--reps", "50"]) == 0
+
+
+@pytest.mark.slow
+def test_a_folder_recorded_before_entries_resumes_and_records_them_for_new_trials(
+    complete, tmp_path, capsys
+):
+    """v4's and older folders' definitions have no entry: the rest of each is compared."""
+    folder = _copy(complete, tmp_path)
+    stripped = {p: {k: v for k, v in d.items() if not k.startswith(fingerprint.ENTRY)}
+                for p, d in fingerprint.read_definitions(folder).items()}  # fmt: skip
+    fingerprint.write_definitions(
+        folder, {fingerprint.fingerprint(d): d for d in stripped.values()}
+    )
+    with open(folder / TRIALS, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:  # each trial's fingerprint as it was recorded then
+        row["definition"] = fingerprint.fingerprint(stripped[row["definition"]])
+    with open(folder / TRIALS, "w", newline="") as f:
+        w = csv.DictWriter(f, list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    assert main(["suite", "report", str(folder), "--reps", "50"]) == 0
+    assert main([*_resume(TINY, folder), "--seeds", "3"]) == 0
+    trials, now = read_trials(folder), fingerprint.read_definitions(folder)
+    assert LSPI_ENTRY not in now[trials["grid/l-room|lspi|0"]["definition"]]
+    assert LSPI_ENTRY in now[trials["grid/l-room|lspi|2"]["definition"]]
     assert check_tables(folder)[0].ok
 
 
