@@ -26,7 +26,14 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import Suite
-from smembed.benchmarks.suite.leaderboard.metrics import Board, _finite, _iqm, aggregate, build
+from smembed.benchmarks.suite.leaderboard.metrics import (
+    Board,
+    _finite,
+    _iqm,
+    aggregate,
+    build,
+    domain,
+)
 from smembed.benchmarks.suite.reading import (
     adjacent_levels,
     at_level,
@@ -190,9 +197,12 @@ def diagnostics(lb: LevelBoards) -> list[dict[str, Any]]:
                 return math.nan
             return float(spearmanr(a[ok], b[ok]).statistic)
 
+        where = np.array([domain(s["experiment"]) for s in runs])
+        by_domain = {d: rho(over[where == d], read[where == d]) for d in dict.fromkeys(where)}
         out.append(
             {"level": name, "value": values.get(name, math.nan), "runs": len(runs),
              "rho_read": rho(over, read), "rho_direct": rho(over, direct),
+             "rho_by_domain": by_domain,
              "matched": float(np.mean(over <= 0.01)) if over.size else math.nan,
              "median_overshoot": float(np.median(over)) if over.size else math.nan,
              "iqm_read": _iqm(read), "iqm_direct": _iqm(direct)}

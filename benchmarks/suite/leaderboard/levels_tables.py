@@ -17,7 +17,13 @@ import numpy as np
 from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, Suite
 from smembed.benchmarks.suite.formatting import _ci, _ms
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards
-from smembed.benchmarks.suite.leaderboard.metrics import QUALITY_NAMES, Board, _finite, _kinds
+from smembed.benchmarks.suite.leaderboard.metrics import (
+    QUALITY_NAMES,
+    Board,
+    _finite,
+    _kinds,
+    domain,
+)
 from smembed.benchmarks.suite.leaderboard.tables import _pct, _trials, ranked_on
 from smembed.benchmarks.suite.leaderboard.verdicts import (
     ALL,
@@ -25,7 +31,6 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     NULLS,
     Scope,
     credited,
-    domain,
     flag_text,
     headline,
     reference_scores,
@@ -404,13 +409,14 @@ def reading_table(lb: LevelBoards) -> str:
         body.append(
             [d["level"], level_values(lb.suite, d["level"], lb.board.experiments), d["runs"],
              _f(d["rho_read"]),
+             ", ".join(f"{k} {_f(v)}" for k, v in d["rho_by_domain"].items()),
              f"{_f(within)} ({n} cells)", _f(d["rho_direct"]),
              f"{d['matched']:.2f}" if math.isfinite(d["matched"]) else "-",
              f"{d['median_overshoot']:.3f}" if math.isfinite(d["median_overshoot"]) else "-",
              f"{d['iqm_read']:.3f}", f"{d['iqm_direct']:.3f}"]
         )  # fmt: skip
     header = ["level", "value", "runs reached", "Spearman (q_hi - level, read) pooled",
-              "mean within cells", "Spearman (q_hi - level, direct read)",
+              "pooled per domain", "mean within cells", "Spearman (q_hi - level, direct read)",
               "share within 0.01", "median overshoot", "IQM read", "IQM direct"]  # fmt: skip
     return markdown_table(header, body)
 
@@ -505,6 +511,10 @@ def diagnostics_md(
         "(the overshoot a checkpoint read would have). *Spearman (q_hi - level, read) pooled*: "
         f"Spearman's rho between that overshoot and the geometry read at the level ({m}), all "
         "runs together (target |rho| <= 0.15: where a snapshot landed should not move the read); "
+        "*per domain*: the same within each domain (the shipped suites score quality by SPL on "
+        "the grids, a normalised score on the eye and a success rate in the mazes: an overshoot "
+        "of 0.02 does not mean the same on two of them, and a domain whose reads are all higher "
+        "would make the pooled rho alone misleading); "
         "*mean within cells*: the same within each (learner, experiment) cell with 3 or more "
         "runs, averaged (learners that differ in both would make the pooled rho alone "
         "misleading); *direct read*: the same for the geometry at that first snapshot itself, "

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -113,6 +114,19 @@ class Board:
 
         _, lo, hi = band_spread(self.band_strata(m, experiments), reps=max(self.reps, 200))
         return hi - lo
+
+
+def domain(experiment: str) -> str:
+    """Return an experiment's domain: its id before the first ``/`` (``grid/open`` -> ``grid``)."""
+    return experiment.split("/")[0]
+
+
+def domains(experiments: Sequence[str]) -> dict[str, list[str]]:
+    """Group experiment ids by domain, in first-seen order."""
+    out: dict[str, list[str]] = {}
+    for e in experiments:
+        out.setdefault(domain(e), []).append(e)
+    return out
 
 
 def build(scores: list[dict[str, Any]], trials: dict[str, Any], suite: Suite, reps: int) -> Board:

@@ -29,7 +29,7 @@ import numpy as np
 from smembed.benchmarks.suite.definition import BAND, ECHO, ORACLE
 from smembed.benchmarks.suite.formatting import _ci
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, judge
-from smembed.benchmarks.suite.leaderboard.metrics import Board, _iqm
+from smembed.benchmarks.suite.leaderboard.metrics import Board, _iqm, domains
 from smembed.benchmarks.suite.reading import FLIP, SPACING, check_spacing
 
 #: Reference algorithms that are null models (besides each learner's untrained policy).
@@ -56,19 +56,6 @@ SATURATED = (
 NOT_JUDGED = "not judged: a null model embeds it as well as the oracle"
 KNOWS = ("X knows more", "Y knows more")
 ALL = "all"
-
-
-def domain(experiment: str) -> str:
-    """Return an experiment's domain: its id before the first ``/`` (``grid/open`` -> ``grid``)."""
-    return experiment.split("/")[0]
-
-
-def domains(experiments: Sequence[str]) -> dict[str, list[str]]:
-    """Group experiment ids by domain, in first-seen order."""
-    out: dict[str, list[str]] = {}
-    for e in experiments:
-        out.setdefault(domain(e), []).append(e)
-    return out
 
 
 # -- null models ---------------------------------------------------------------------------------

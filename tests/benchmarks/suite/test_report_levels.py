@@ -197,6 +197,27 @@ def test_the_levels_report_writes_every_file(report):
     )
 
 
+
+def test_the_reading_diagnostics_give_spearman_per_domain_from_the_reads(report):
+    """The per-domain rho is the learners' reads' own, domain by domain (not the pooled one)."""
+    from scipy.stats import spearmanr
+
+    folder, _ = report
+    table = (folder / "diagnostics.md").read_text().split("\n\n")[2]
+    rows = _rows_of(table)
+    header, competence = rows[0], next(r for r in rows if r[0] == "competence")
+    cell = competence[header.index("pooled per domain")]
+    shown = dict(part.split(" ") for part in cell.split(", "))
+    assert list(shown) == ["grid", "eye", "maze"]
+    runs = [s for s in _table(folder / "scores.csv")
+            if s["algo"] in ("fast", "slow", "late") and s["reached_competence"] == "True"]  # fmt: skip
+    for dom, text in shown.items():
+        mine = [s for s in runs if s["experiment"].startswith(dom + "/")]
+        over = [float(s["q_hi_competence"]) - 0.9 for s in mine]
+        read = [float(s["score_graded_error_competence"]) for s in mine]
+        assert float(text) == pytest.approx(spearmanr(over, read).statistic, abs=0.006), dom
+
+
 def test_a_learner_ranked_on_fewer_experiments_is_not_put_above(report):
     folder, _ = report
     board = _rows_of((folder / "leaderboard.md").read_text().split("\n\n")[0])
