@@ -37,7 +37,7 @@ from smembed.embedding.embed import MDS_METHODS as MDS_METHODS
 from smembed.embedding.embed import embed_distances, embed_sequences
 from smembed.embedding.landmark import LANDMARK_ABOVE
 from smembed.embedding.protocol import Policy
-from smembed.embedding.quality import AGGREGATES, _finish, policy_quality
+from smembed.embedding.quality import AGGREGATES, _check_count, _finish, policy_quality
 from smembed.embedding.quality import _rollout_head as _rollout_head
 from smembed.embedding.report import (
     MEASURES,
@@ -84,6 +84,7 @@ def evaluate(
     landmark_method: str = DEFAULTS.landmark_method,
     graded: str | DistanceFn | None = DEFAULTS.graded,
     landmark_draws: int = DEFAULTS.landmark_draws,
+    trajectories: Trajectories | None = None,
 ) -> EmbeddingReport:
     """Sensorimotor embedding of ``policy`` on ``env`` and its Procrustes error.
 
@@ -122,6 +123,12 @@ def evaluate(
         landmarks; each draw alone gives one error (``landmark_errors``) and their spread (the
         ``landmark_spread`` measure) says how much one draw's error can be trusted. 1 draw: no
         spread, a third of the distances.
+    trajectories : Trajectories, optional
+        The rollouts of ``policy`` from ``starts`` with these ``n_samples``, ``deterministic``,
+        ``max_steps`` and ``seed``, made already (:func:`embedding.rollouts.rollout`; the
+        level-reading callback's quality search has them): embedded instead of rolling out
+        again (``timings["rollout"]`` is then 0). Their count of starts and of samples must be
+        the settings'.
 
     Returns
     -------
@@ -141,7 +148,25 @@ def evaluate(
         landmark_method=landmark_method, landmark_draws=landmark_draws, n_spectrum=n_spectrum,
         solver=solver, graded=graded,
     )  # fmt: skip
-    return _measure(policy, env, starts, m, seed, n_starts, t_start)
+    if trajectories is not None:
+        _check_given(trajectories, starts, m.n_samples)
+    return _measure(policy, env, starts, m, seed, n_starts, t_start, trajectories)
+
+
+def _check_given(trajs: Trajectories, starts: npt.ArrayLike | None, n_samples: int) -> None:
+    """Raise where ``trajectories`` cannot be the rollouts :func:`evaluate` would make."""
+    if not isinstance(trajs, Trajectories):
+        raise TypeError(f"trajectories must be a Trajectories; got {type(trajs).__name__}.")
+    if trajs.n_samples != n_samples:
+        raise ValueError(
+            f"trajectories must have n_samples ({n_samples}) samples per start; got "
+            f"{trajs.n_samples}."
+        )
+    if starts is not None and np.shape(starts)[0] != trajs.n_starts:
+        raise ValueError(
+            f"trajectories must start from the {np.shape(starts)[0]} starts given; got "
+            f"{trajs.n_starts}."
+        )
 
 
 def _measure(
@@ -152,16 +177,21 @@ def _measure(
     seed: int | None,
     n_starts: int | None,
     t_start: float,
+    given: Trajectories | None = None,
 ) -> EmbeddingReport:
     """:func:`evaluate` once its settings are checked: roll out, embed, add the policy's quality.
 
-    The rollout checks the env (the protocol).
+    The rollout checks the env (the protocol); ``given`` rollouts are embedded as they are.
     """
     timings: dict[str, float] = {}
-    trajs = _rollout_head(
-        policy, env, starts, timings, m.n_components, n_samples=m.n_samples,
-        deterministic=m.deterministic, max_steps=m.max_steps, seed=seed, n_starts=n_starts,
-    )  # fmt: skip
+    if given is None:
+        trajs = _rollout_head(
+            policy, env, starts, timings, m.n_components, n_samples=m.n_samples,
+            deterministic=m.deterministic, max_steps=m.max_steps, seed=seed, n_starts=n_starts,
+        )  # fmt: skip
+    else:
+        _check_count(given.n_starts, m.n_components)
+        trajs, timings["rollout"] = given, 0.0
     report, used = _embed(trajs, m, seed, timings)
     return _finish(report, policy_quality(used, env), trajs, t_start)
 

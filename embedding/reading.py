@@ -18,7 +18,10 @@ land on, and where geometry rises steeply with quality that landing point decide
    (``strides=(1, 2)``), so that a run can be re-read with half the snapshots;
 3. it runs the **embedding** only on the bracket ends, the untrained and the final policy, and
    writes every evaluated snapshot as a row (``embedded`` 1 for the embedded ones, 0 for the
-   quality-only rows).
+   quality-only rows). A snapshot the search evaluated is embedded from the search's own
+   rollouts (the same starts, seed and settings: the same trajectories), not rolled out again,
+   while they fit in ``keep_bytes``; its row's ``eval_time`` is the rollout's and the
+   embedding's together, as when it is rolled out again.
 
 A run's geometry at a level is then read at exactly the level, in quality, from its embedded
 snapshots: a monotone cubic through them (:func:`read_curve`), which between the bracket's two
@@ -53,7 +56,7 @@ from stable_baselines3.common.callbacks import EventCallback
 from smembed._checks import Int, check
 from smembed.embedding.callback import SensorimotorEmbeddingCallback, checkpoint_row
 from smembed.embedding.pipeline import evaluate, policy_quality
-from smembed.embedding.rollouts import rollout
+from smembed.embedding.rollouts import Trajectories, rollout
 from smembed.embedding.writers import Checkpoint
 
 __all__ = [
@@ -72,6 +75,8 @@ QUALITY_COLUMNS = ("success_rate", "mean_length", "mean_score", "optimality")
 #: Snapshots kept over a run (every 1 % of the budget) and the coarse grid's step.
 N_SNAPSHOTS, COARSE = 100, 10
 STRIDES = (1, 2)
+#: Memory for the search's rollouts kept for the embedding (:class:`LevelReadingCallback`).
+KEEP_BYTES = 256 * 2**20
 
 
 # -- the search, on qualities alone --------------------------------------------------------------
@@ -290,6 +295,9 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         The quality is first evaluated on every ``coarse``-th snapshot.
     strides : sequence of int, default=(1, 2)
         Snapshot grids on which the brackets are found (2: every other snapshot).
+    keep_bytes : int, default=256 MiB
+        Memory for the search's rollouts, kept until the embedding: beyond it a snapshot's
+        rollouts are not kept, and it is rolled out again if it is embedded.
     **kwargs
         Passed to :class:`~embedding.callback.SensorimotorEmbeddingCallback` (``starts``,
         ``n_eval_starts``, ``seed``, ``distance``, ``writers``, ...; ``eval_freq`` and
@@ -305,10 +313,12 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         n_snapshots: int = N_SNAPSHOTS,
         coarse: int = COARSE,
         strides: Sequence[int] = STRIDES,
+        keep_bytes: int = KEEP_BYTES,
         **kwargs: Any,
     ) -> None:
         check("n_snapshots", n_snapshots, Int(low=2))
         check("coarse", coarse, Int(low=1))
+        check("keep_bytes", keep_bytes, Int(low=0))
         if not levels or not all(
             isinstance(v, (int, float)) and math.isfinite(v) for v in levels.values()
         ):
@@ -325,6 +335,8 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         self.brackets: dict[tuple[str, int], Bracket] = {}
         self.quality_time = 0.0
         """Seconds spent on quality-only rollouts (``total_time`` counts the embeddings)."""
+        self.keep_bytes = int(keep_bytes)
+        self._kept: dict[int, Trajectories] = {}
         self._every = 1
         self._last_snap = 0
         self._last_updates: Any = None
@@ -416,7 +428,10 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         by_index: dict[int, dict[str, Any]] = {}
         kw = self.eval_kwargs
 
+        kept = 0
+
         def quality_of(i: int) -> float:
+            nonlocal kept
             snap = self._activate(i)
             t0 = time.perf_counter()
             trajs = rollout(
@@ -426,6 +441,9 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
             quality = policy_quality(trajs, self.eval_env)
             by_index[i] = quality_row(i, snap.timesteps, quality, time.perf_counter() - t0)
             self.quality_time += by_index[i]["eval_time"]
+            size = _nbytes(trajs)
+            if kept + size <= self.keep_bytes:  # for the embedding, if it is a bracket's end
+                self._kept[i], kept = trajs, kept + size
             return self._quality_value(by_index[i])
 
         n, levels = len(self.snapshots), list(self.levels.values())
@@ -436,13 +454,16 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         embed = {0, n - 1}
         for b in self.brackets.values():
             embed |= {i for i in (b.lower, b.upper) if i is not None}
-        for i in sorted(self.qualities.keys() | embed):
-            if i in embed:
-                self._embed(i, by_index.get(i), final=i == n - 1)
-            else:
-                self.rows.append(by_index[i])
-                for w in self.writers:
-                    w.write_quality(by_index[i])
+        try:
+            for i in sorted(self.qualities.keys() | embed):
+                if i in embed:
+                    self._embed(i, by_index.get(i), final=i == n - 1)
+                else:
+                    self.rows.append(by_index[i])
+                    for w in self.writers:
+                        w.write_quality(by_index[i])
+        finally:
+            self._kept.clear()
 
     def _embed(self, index: int, searched: dict[str, Any] | None, final: bool) -> None:
         """Measure snapshot ``index`` as a checkpoint and hand it to the writers.
@@ -452,7 +473,8 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         """
         snap = self._activate(index)
         t0 = time.perf_counter()
-        report, notes = self._measure_now()
+        given = self._kept.pop(index, None)
+        report, notes = self._measure_now(given)
         if report is not None and searched is not None:
             measured = {k: getattr(report, k) for k in QUALITY_COLUMNS}
             now, then = self._quality_value(measured), self._quality_value(searched)
@@ -461,7 +483,10 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
                     f"quality {now:.6g} differs from the search's {then:.6g} on the same "
                     "snapshot (a non-deterministic rollout)"
                 )
-        row = checkpoint_row(report, index, snap.timesteps, time.perf_counter() - t0, notes)
+        spent = time.perf_counter() - t0
+        if given is not None and searched is not None:  # its rollout was the search's
+            spent += searched["eval_time"]
+        row = checkpoint_row(report, index, snap.timesteps, spent, notes)
         if report is None and searched is not None:  # failed: the quality is the search's
             row.update({k: searched[k] for k in QUALITY_COLUMNS})
         row["embedded"] = 1
@@ -474,17 +499,27 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         if index not in self.qualities:
             self.qualities[index] = self._quality_value(row)
 
-    def _measure_now(self) -> tuple[Any, list[str]]:
+    def _measure_now(self, given: Trajectories | None = None) -> tuple[Any, list[str]]:
         from smembed._checks import ParameterError
 
         try:
-            report = evaluate(self.model, self.eval_env, self.starts, **self.eval_kwargs)
+            report = evaluate(
+                self.model, self.eval_env, self.starts, trajectories=given, **self.eval_kwargs
+            )
         except ParameterError:
             raise
         except (ValueError, np.linalg.LinAlgError) as e:
             self.n_failed += 1
             return None, [f"embedding failed: {e}"]
         return report, list(report.warnings)
+
+
+def _nbytes(trajs: Trajectories) -> int:
+    """Return the bytes of a rollout's arrays (its per-step lists and per-start tables)."""
+    steps = sum(a.nbytes for kind in (trajs.actions, trajs.motor, trajs.poses)
+                for per_start in kind for a in per_start)  # fmt: skip
+    tables = (trajs.starts, trajs.returns, trajs.scores, trajs.lengths, trajs.reached)
+    return int(steps + sum(t.nbytes for t in tables))
 
 
 def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 import smembed.envs  # noqa: F401
 from smembed.embedding.reading import (
+    KEEP_BYTES,
     Bracket,
     LevelReadingCallback,
     bracket,
@@ -128,6 +129,63 @@ def test_the_callback_embeds_the_brackets_and_writes_every_evaluated_snapshot(tm
     # the model is left with its final policy
     final = cb.snapshots[-1].state
     assert all((model.policy.state_dict()[k] == v).all() for k, v in final.items())
+
+
+def _read_ppo(keep_bytes, monkeypatch):
+    """Read a short PPO run on the open grid; return the callback and the rollouts it made."""
+    from stable_baselines3 import PPO
+
+    from smembed.embedding import quality, reading
+
+    calls = []
+    for module in (quality, reading):  # the embedding's rollouts, and the search's
+        real = module.rollout
+        monkeypatch.setattr(
+            module, "rollout", lambda *a, _r=real, **k: calls.append(1) or _r(*a, **k)
+        )
+    env = gym.make("GridWorld-v0", layout="open")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=4, seed=0, verbose=0)
+    cb = LevelReadingCallback(
+        gym.make("GridWorld-v0", layout="open"), levels={"below": 0.3, "competence": 0.6},
+        quality="optimality", n_snapshots=40, coarse=8, seed=0, log_figures=False,
+        keep_bytes=keep_bytes,
+    )  # fmt: skip
+    model.learn(2560, callback=cb)
+    return cb, len(calls)
+
+
+@pytest.mark.slow
+def test_a_searched_snapshot_is_embedded_from_the_searchs_rollouts(monkeypatch):
+    """The same rows as rolling it out again, with one rollout fewer per such snapshot."""
+    again, n_again = _read_ppo(0, monkeypatch)  # nothing kept: every embedding rolls out
+    reused, n_reused = _read_ppo(KEEP_BYTES, monkeypatch)
+    searched = set(reused.qualities) - {r["checkpoint"] for r in reused.rows if not r["embedded"]}
+    embedded = {r["checkpoint"] for r in reused.rows if r["embedded"]}
+    assert embedded and searched == embedded  # every embedded snapshot was searched here
+    assert n_again - n_reused == len(embedded)
+    timing = {"eval_time", "timings"}
+    for a, b in zip(again.rows, reused.rows, strict=True):
+        assert {k: v for k, v in a.items() if k not in timing and not k.startswith("time_")} == {
+            k: v for k, v in b.items() if k not in timing and not k.startswith("time_")
+        }
+    assert not reused._kept  # nothing is held after the read
+
+
+def test_given_trajectories_must_be_the_rollouts_asked_for():
+    from smembed.embedding import PoseEchoPolicy, evaluate, rollout
+
+    env = gym.make("GridWorld-v0", layout="open")
+    policy = PoseEchoPolicy(env.observation_space, env.action_space, seed=0)  # deterministic
+    starts = np.array([[0, 0], [0, 3], [4, 4], [7, 2]])
+    trajs = rollout(policy, env, starts, seed=0, max_steps=20)
+    report = evaluate(policy, env, starts, seed=0, max_steps=20, trajectories=trajs)
+    fresh = evaluate(policy, env, starts, seed=0, max_steps=20)
+    assert report.timings["rollout"] == 0.0 and report.trajectories is trajs
+    assert report.procrustes_error == pytest.approx(fresh.procrustes_error)
+    with pytest.raises(ValueError, match=r"trajectories must start from the 3 starts given; got 4"):
+        evaluate(policy, env, starts[:3], seed=0, trajectories=trajs)
+    with pytest.raises(ValueError, match=r"trajectories must have n_samples \(2\)"):
+        evaluate(policy, env, starts, seed=0, n_samples=2, trajectories=trajs)
 
 
 @pytest.mark.slow
