@@ -124,16 +124,12 @@ def evaluate(
         ``landmark_spread`` measure) says how much one draw's error can be trusted. 1 draw: no
         spread, a third of the distances.
     trajectories : Trajectories, optional
-        The rollouts of ``policy`` from ``starts`` with these ``n_samples``, ``deterministic``,
-        ``max_steps`` and ``seed``, made already (:func:`embedding.rollouts.rollout`; the
-        level-reading callback's quality search has them): embedded instead of rolling out
-        again (``timings["rollout"]`` is then 0). Their count of starts and of samples must be
-        the settings'.
+        This rollout, made already (the level-reading search's): embedded, not rolled out again.
 
     Returns
     -------
     EmbeddingReport
-        With :attr:`EmbeddingReport.measures` (:data:`MEASURES`).
+        With :attr:`EmbeddingReport.measures` (:data:`MEASURES`) and ``timings``.
 
     Raises
     ------
@@ -146,10 +142,7 @@ def evaluate(
         distance=distance, n_components=n_components, n_samples=n_samples, aggregate=aggregate,
         deterministic=deterministic, max_steps=max_steps, method=method, n_landmarks=n_landmarks,
         landmark_method=landmark_method, landmark_draws=landmark_draws, n_spectrum=n_spectrum,
-        solver=solver, graded=graded,
-    )  # fmt: skip
-    if trajectories is not None:
-        _check_given(trajectories, starts, m.n_samples)
+        solver=solver, graded=graded)  # fmt: skip
     return _measure(policy, env, starts, m, seed, n_starts, t_start, trajectories)
 
 
@@ -190,6 +183,7 @@ def _measure(
             deterministic=m.deterministic, max_steps=m.max_steps, seed=seed, n_starts=n_starts,
         )  # fmt: skip
     else:
+        _check_given(given, starts, m.n_samples)
         _check_count(given.n_starts, m.n_components)
         trajs, timings["rollout"] = given, 0.0
     report, used = _embed(trajs, m, seed, timings)
