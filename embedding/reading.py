@@ -15,7 +15,13 @@ land on, and where geometry rises steeply with quality that landing point decide
    interval whose right end reaches the level down to adjacent snapshots (:func:`search`): the
    level's **bracket** is the last snapshot below the level and the first at or above it
    (:func:`bracket`). It does so on the full snapshot grid and on every other snapshot
-   (``strides=(1, 2)``), so that a run can be re-read with half the snapshots;
+   (``strides=(1, 2)``), so that a run can be re-read with half the snapshots. With
+   ``bridge_steps``, where a bracket's upper end lies more than ``bridge_tolerance``
+   above its level, it searches the straight segment between the bracket's two snapshots in
+   parameter space for a policy at the level (:mod:`embedding.bridges`, quality only) and
+   narrows the bracket to the bridges around the level (:attr:`reads`); those are embedded too,
+   and written as rows with ``bridge_lo``, ``bridge_hi``, ``bridge_alpha`` (no checkpoints of
+   the run: the writers get them as :meth:`~embedding.writers.CheckpointWriter.write_quality`);
 3. it runs the **embedding** only on the bracket ends, the untrained and the final policy, and
    writes every evaluated snapshot as a row (``embedded`` 1 for the embedded ones, 0 for the
    quality-only rows). A snapshot the search evaluated is embedded from the search's own
@@ -53,13 +59,24 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import EventCallback
 
-from smembed._checks import Int, check
+from smembed._checks import Int, Real, check
+from smembed.embedding.brackets import (
+    COARSE,
+    STRIDES,
+    Bracket,
+    bracket,
+    interpolate,
+    read_curve,
+    search,
+)
+from smembed.embedding.bridges import blend, blend_normalization, read_points
 from smembed.embedding.callback import SensorimotorEmbeddingCallback, checkpoint_row
 from smembed.embedding.pipeline import evaluate, policy_quality
 from smembed.embedding.rollouts import Trajectories, rollout
 from smembed.embedding.writers import Checkpoint
 
 __all__ = [
+    "BRIDGE_COLUMNS",
     "QUALITY_COLUMNS",
     "Bracket",
     "LevelReadingCallback",
@@ -72,172 +89,15 @@ __all__ = [
 
 #: Columns of a quality-only row (besides ``checkpoint``, ``timesteps``, ``embedded``).
 QUALITY_COLUMNS = ("success_rate", "mean_length", "mean_score", "optimality")
-#: Snapshots kept over a run (every 1 % of the budget) and the coarse grid's step.
-N_SNAPSHOTS, COARSE = 100, 10
-STRIDES = (1, 2)
+#: Snapshots kept over a run (every 1 % of the budget).
+N_SNAPSHOTS = 100
 #: Memory for the search's rollouts kept for the embedding (:class:`LevelReadingCallback`).
 KEEP_BYTES = 256 * 2**20
-
-
-# -- the search, on qualities alone --------------------------------------------------------------
-@dataclass(frozen=True)
-class Bracket:
-    """Where a run first reaches a quality level, on one snapshot grid.
-
-    ``upper`` is the first evaluated snapshot on the grid whose quality is at or above
-    ``level`` (None: the run never reached it, censored); ``lower`` the evaluated grid snapshot
-    before it (None when ``upper`` is the grid's first).
-    """
-
-    level: float
-    stride: int
-    lower: int | None
-    upper: int | None
-
-    @property
-    def censored(self) -> bool:
-        """Whether the run never reached the level."""
-        return self.upper is None
-
-
-def _on_grid(index: int, stride: int, last: int) -> bool:
-    return index % stride == 0 or index == last
-
-
-def _reached(q: float, level: float) -> bool:
-    return math.isfinite(q) and q >= level
-
-
-def bracket(
-    qualities: Mapping[int, float], level: float, stride: int = 1, last: int | None = None
-) -> Bracket:
-    """Return the first evaluated snapshot at or above ``level`` and the one before it.
-
-    Parameters
-    ----------
-    qualities : mapping of snapshot index -> quality
-        The evaluated snapshots (NaN: the evaluation failed, below every level).
-    level : float
-    stride : int, default=1
-        Read on every ``stride``-th snapshot (and the last): 2 re-reads with half of them.
-    last : int, optional
-        The run's last snapshot (default: the highest evaluated index); always on the grid.
-    """
-    top = max(qualities) if last is None else last
-    grid = sorted(i for i in qualities if _on_grid(i, stride, top))
-    for k, i in enumerate(grid):
-        if _reached(qualities[i], level):
-            return Bracket(level, stride, grid[k - 1] if k else None, i)
-    return Bracket(level, stride, grid[-1] if grid else None, None)
-
-
-def search(
-    quality_of: Callable[[int], float],
-    n: int,
-    levels: Sequence[float],
-    coarse: int = COARSE,
-    strides: Sequence[int] = STRIDES,
-) -> dict[int, float]:
-    """Evaluate just enough snapshots that every level's bracket joins adjacent snapshots.
-
-    Quality is evaluated on every ``coarse``-th snapshot and the last; then, for each level
-    and stride, the bracket of the snapshots evaluated so far (:func:`bracket`) is bisected on
-    that stride's grid until no unevaluated grid snapshot lies between its ends. Repeated until
-    no bracket changes, so that :func:`bracket` of the returned qualities gives the same
-    brackets to whoever reads them again (the suite's report).
-
-    Parameters
-    ----------
-    quality_of : callable
-        Snapshot index -> quality (each index is asked once).
-    n : int
-        Number of snapshots (indices ``0 .. n - 1``).
-    levels : sequence of float
-    coarse : int, default=10
-    strides : sequence of int, default=(1, 2)
-
-    Returns
-    -------
-    dict
-        Evaluated snapshot index -> quality.
-    """
-    check("n", n, Int(low=1))
-    check("coarse", coarse, Int(low=1))
-    last = n - 1
-    q: dict[int, float] = {}
-
-    def ask(i: int) -> float:
-        if i not in q:
-            q[i] = float(quality_of(i))
-        return q[i]
-
-    for i in sorted({*range(0, n, coarse), last}):
-        ask(i)
-    changed = True
-    while changed:
-        changed = False
-        for level in sorted(levels):
-            for stride in sorted(strides, reverse=True):
-                b = bracket(q, level, stride, last)
-                if b.upper is None:
-                    continue
-                low = -1 if b.lower is None else b.lower
-                gap = [i for i in range(low + 1, b.upper) if _on_grid(i, stride, last)]
-                if not gap:
-                    continue
-                lo, hi = -1, len(gap)  # gap[lo] < level (or the lower end), gap[hi] >= level
-                while hi - lo > 1:
-                    mid = (lo + hi) // 2
-                    if _reached(ask(gap[mid]), level):
-                        hi = mid
-                    else:
-                        lo = mid
-                changed = True
-    return q
-
-
-def interpolate(level: float, q_lo: float, g_lo: float, q_hi: float, g_hi: float) -> float:
-    """Geometry at exactly ``level``, linear in quality between a bracket's two ends.
-
-    ``q_hi >= level > q_lo``; where ``q_hi == level`` (or the ends share a quality) it is
-    ``g_hi``. NaN when a needed end is NaN.
-    """
-    if q_hi == level or not q_hi > q_lo:
-        return g_hi
-    t = (level - q_lo) / (q_hi - q_lo)
-    return g_lo + t * (g_hi - g_lo)
-
-
-def read_curve(
-    level: float,
-    qualities: Sequence[float],
-    geometries: Sequence[float],
-    ends: tuple[float, float, float, float],
-) -> float:
-    """Geometry at exactly ``level`` from a run's embedded snapshots, by a monotone cubic.
-
-    The run's embedded snapshots give points (quality, geometry); scipy's
-    ``PchipInterpolator`` through them (sorted by quality, points at one quality averaged) is
-    evaluated at ``level``. Between a bracket's two ends it follows the curve's bend (the slopes
-    at the ends come from the neighbouring points), where a straight line between the ends
-    (:func:`interpolate`) overestimates a convex curve and underestimates a concave one by an
-    amount that grows with the bracket: a learner that jumps past a level in large updates
-    would be read higher than one that creeps up to it. With fewer than three distinct
-    qualities, or a level outside the bracket, it is :func:`interpolate` of ``ends``
-    (``q_lo, g_lo, q_hi, g_hi``).
-    """
-    from scipy.interpolate import PchipInterpolator
-
-    q_lo, g_lo, q_hi, g_hi = ends
-    line = interpolate(level, q_lo, g_lo, q_hi, g_hi)
-    q = np.asarray(qualities, dtype=float)
-    g = np.asarray(geometries, dtype=float)
-    ok = np.isfinite(q) & np.isfinite(g)
-    xs, inverse = np.unique(q[ok], return_inverse=True)
-    if xs.size < 3 or not (q_lo < level <= q_hi) or not math.isfinite(line):
-        return line
-    ys = np.bincount(inverse, weights=g[ok]) / np.bincount(inverse)
-    return float(PchipInterpolator(xs, ys)(level))
+#: Columns naming a bridge's row (:mod:`embedding.bridges`): its bracket's two snapshots and
+#: how far from the first to the second it lies (``checkpoint`` is the first).
+BRIDGE_COLUMNS = ("bridge_lo", "bridge_hi", "bridge_alpha")
+#: A bridge search's defaults: rollouts per bracket (0: none), and how close above a level.
+BRIDGE_STEPS, BRIDGE_TOLERANCE = 0, 0.01
 
 
 def quality_row(
@@ -298,6 +158,13 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
     keep_bytes : int, default=256 MiB
         Memory for the search's rollouts, kept until the embedding: beyond it a snapshot's
         rollouts are not kept, and it is rolled out again if it is embedded.
+    bridge_steps : int, default=0
+        Where a bracket's upper end lies more than ``bridge_tolerance`` above its level, search
+        the segment between its ends for a policy at the level (:mod:`embedding.bridges`) with
+        at most this many quality rollouts, and embed the one found: the level is read there
+        (:attr:`reads`). 0: no bridges (read between the bracket's ends).
+    bridge_tolerance : float, default=0.01
+        How far above a level a policy may be to be read as at it.
     **kwargs
         Passed to :class:`~embedding.callback.SensorimotorEmbeddingCallback` (``starts``,
         ``n_eval_starts``, ``seed``, ``distance``, ``writers``, ...; ``eval_freq`` and
@@ -314,9 +181,13 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         coarse: int = COARSE,
         strides: Sequence[int] = STRIDES,
         keep_bytes: int = KEEP_BYTES,
+        bridge_steps: int = BRIDGE_STEPS,
+        bridge_tolerance: float = BRIDGE_TOLERANCE,
         **kwargs: Any,
     ) -> None:
         check("n_snapshots", n_snapshots, Int(low=2))
+        check("bridge_steps", bridge_steps, Int(low=0))
+        check("bridge_tolerance", bridge_tolerance, Real(low=0.0, high=1.0))
         check("coarse", coarse, Int(low=1))
         check("keep_bytes", keep_bytes, Int(low=0))
         if not levels or not all(
@@ -336,7 +207,14 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         self.quality_time = 0.0
         """Seconds spent on quality-only rollouts (``total_time`` counts the embeddings)."""
         self.keep_bytes = int(keep_bytes)
-        self._kept: dict[int, Trajectories] = {}
+        self.bridge_steps, self.bridge_tolerance = int(bridge_steps), float(bridge_tolerance)
+        self.bridges: dict[tuple[int, int, float], float] = {}
+        """Evaluated bridges, ``(lower, upper, alpha) -> quality`` (:mod:`embedding.bridges`)."""
+        self.reads: dict[tuple[str, int], tuple[Any, Any]] = {}
+        """``(level name, stride) ->`` the two points the level is read between: snapshot
+        indices, or bridges ``(lower, upper, alpha)`` (the bracket's ends without bridges)."""
+        self._kept: dict[int | tuple[int, int, float], Trajectories] = {}
+        self._kept_bytes = 0
         self._every = 1
         self._last_snap = 0
         self._last_updates: Any = None
@@ -346,6 +224,7 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         if self.log_path is None and self.logger is not None and self.logger.get_dir():
             self.set_log_path(self.logger.get_dir())
         self.snapshots, self.rows, self.qualities, self.brackets = [], [], {}, {}
+        self.bridges, self.reads = {}, {}
         if getattr(self.model, "batch_learning", False):
             self._every = 1
         else:
@@ -411,42 +290,25 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         v = row.get(self.quality)
         return math.nan if v is None else float(v)
 
-    def _activate(self, index: int) -> _Snapshot:
-        """Load snapshot ``index`` into the model and its normalisation into the eval env."""
+    def _activate(self, snap: _Snapshot) -> None:
+        """Load ``snap`` into the model and its normalisation into the eval env."""
         from smembed.embedding.eval_env import sync_normalization
 
-        snap = self.snapshots[index]
         self._restore(snap)
         get_env = getattr(self.model, "get_env", None)
         training_env = get_env() if callable(get_env) else None
         if training_env is not None:
             sync_normalization(self.eval_env, training_env)
-        return snap
 
     def read(self) -> None:
         """Evaluate the snapshots' quality, find the brackets, embed their ends; write rows."""
         by_index: dict[int, dict[str, Any]] = {}
-        kw = self.eval_kwargs
-
-        kept = 0
+        n, levels = len(self.snapshots), list(self.levels.values())
 
         def quality_of(i: int) -> float:
-            nonlocal kept
-            snap = self._activate(i)
-            t0 = time.perf_counter()
-            trajs = rollout(
-                self.model, self.eval_env, self.starts, n_samples=kw["n_samples"],
-                deterministic=kw["deterministic"], max_steps=kw["max_steps"], seed=kw["seed"],
-            )  # fmt: skip
-            quality = policy_quality(trajs, self.eval_env)
-            by_index[i] = quality_row(i, snap.timesteps, quality, time.perf_counter() - t0)
-            self.quality_time += by_index[i]["eval_time"]
-            size = _nbytes(trajs)
-            if kept + size <= self.keep_bytes:  # for the embedding, if it is a bracket's end
-                self._kept[i], kept = trajs, kept + size
+            by_index[i] = self._quality_rollout(i, self.snapshots[i])
             return self._quality_value(by_index[i])
 
-        n, levels = len(self.snapshots), list(self.levels.values())
         self.qualities = search(quality_of, n, levels, self.coarse, self.strides)
         for name, level in self.levels.items():
             for stride in self.strides:
@@ -455,25 +317,86 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         for b in self.brackets.values():
             embed |= {i for i in (b.lower, b.upper) if i is not None}
         try:
+            bridged = self._search_bridges()
             for i in sorted(self.qualities.keys() | embed):
                 if i in embed:
                     self._embed(i, by_index.get(i), final=i == n - 1)
                 else:
-                    self.rows.append(by_index[i])
-                    for w in self.writers:
-                        w.write_quality(by_index[i])
+                    self._write_quality(by_index[i])
+            for key, row in sorted(bridged.items()):
+                if any(key in ends for ends in self.reads.values()):
+                    self._embed(key, row, final=False)
+                else:
+                    self._write_quality(row)
         finally:
             self._kept.clear()
+            self._kept_bytes = 0
 
-    def _embed(self, index: int, searched: dict[str, Any] | None, final: bool) -> None:
-        """Measure snapshot ``index`` as a checkpoint and hand it to the writers.
+    def _quality_rollout(self, key: int | tuple[int, int, float], snap: _Snapshot) -> dict:
+        """Roll ``snap`` out from the starts; return its quality row (its rollouts kept)."""
+        self._activate(snap)
+        kw = self.eval_kwargs
+        t0 = time.perf_counter()
+        trajs = rollout(
+            self.model, self.eval_env, self.starts, n_samples=kw["n_samples"],
+            deterministic=kw["deterministic"], max_steps=kw["max_steps"], seed=kw["seed"],
+        )  # fmt: skip
+        quality = policy_quality(trajs, self.eval_env)
+        row = quality_row(snap.index, snap.timesteps, quality, time.perf_counter() - t0)
+        if isinstance(key, tuple):
+            row.update(zip(BRIDGE_COLUMNS, key, strict=True))
+        self.quality_time += row["eval_time"]
+        size = _nbytes(trajs)
+        if self._kept_bytes + size <= self.keep_bytes:  # for the embedding, if it is read
+            self._kept[key], self._kept_bytes = trajs, self._kept_bytes + size
+        return row
+
+    def _search_bridges(self) -> dict[tuple[int, int, float], dict[str, Any]]:
+        """Search each wide bracket's segment for a policy at its level (:mod:`.bridges`).
+
+        Fills :attr:`bridges` and :attr:`reads` (:func:`embedding.bridges.read_points`);
+        returns the bridges' quality rows.
+        """
+        rows: dict[tuple[int, int, float], dict[str, Any]] = {}
+
+        def quality_of(lo: int, hi: int, alpha: float) -> float:
+            key = (lo, hi, alpha)
+            rows[key] = self._quality_rollout(key, self._bridge(lo, hi, alpha))
+            return self._quality_value(rows[key])
+
+        self.bridges, self.reads = read_points(
+            self.brackets, self.qualities, self.levels, quality_of, self.bridge_steps,
+            self.bridge_tolerance,
+        )  # fmt: skip
+        return rows
+
+    def _bridge(self, lo: int, hi: int, alpha: float) -> _Snapshot:
+        """Return the policy a fraction ``alpha`` of the way from snapshot ``lo`` to ``hi``."""
+        a, b = self.snapshots[lo], self.snapshots[hi]
+        step = round(a.timesteps + alpha * (b.timesteps - a.timesteps))
+        norm = blend_normalization(a.normalization, b.normalization, alpha)
+        return _Snapshot(lo, step, blend(a.state, b.state, alpha), norm)
+
+    def _write_quality(self, row: dict[str, Any]) -> None:
+        self.rows.append(row)
+        for w in self.writers:
+            w.write_quality(row)
+
+    def _embed(
+        self, key: int | tuple[int, int, float], searched: dict[str, Any] | None, final: bool
+    ) -> None:
+        """Measure a snapshot (``key`` its index) or a bridge (``key`` ``(lo, hi, alpha)``).
 
         ``searched`` is its quality row from the search, if it had one: a failed measurement
-        keeps that row's quality, and a quality that differs from it is noted.
+        keeps that row's quality, and a quality that differs from it is noted. A snapshot is
+        handed to the writers as a checkpoint; a bridge's row only to ``write_quality`` (it is
+        no checkpoint of the run: :class:`~embedding.writers.RowWriter` passes it on).
         """
-        snap = self._activate(index)
+        bridge = isinstance(key, tuple)
+        snap = self._bridge(*key) if bridge else self.snapshots[key]
+        self._activate(snap)
         t0 = time.perf_counter()
-        given = self._kept.pop(index, None)
+        given = self._kept.pop(key, None)
         report, notes = self._measure_now(given)
         if report is not None and searched is not None:
             measured = {k: getattr(report, k) for k in QUALITY_COLUMNS}
@@ -486,18 +409,23 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
         spent = time.perf_counter() - t0
         if given is not None and searched is not None:  # its rollout was the search's
             spent += searched["eval_time"]
-        row = checkpoint_row(report, index, snap.timesteps, spent, notes)
+        row = checkpoint_row(report, snap.index, snap.timesteps, spent, notes)
         if report is None and searched is not None:  # failed: the quality is the search's
             row.update({k: searched[k] for k in QUALITY_COLUMNS})
         row["embedded"] = 1
+        if bridge:
+            row.update(zip(BRIDGE_COLUMNS, key, strict=True))
+            self.total_time += time.perf_counter() - t0
+            self._write_quality(row)
+            return
         self.history.append(row)
         self.rows.append(row)
         self.last_report = report
         self.last_checkpoint = Checkpoint(row, report, notes, self.history, final, False)
         self._on_event()
         self.total_time += time.perf_counter() - t0
-        if index not in self.qualities:
-            self.qualities[index] = self._quality_value(row)
+        if key not in self.qualities:
+            self.qualities[key] = self._quality_value(row)
 
     def _measure_now(self, given: Trajectories | None = None) -> tuple[Any, list[str]]:
         from smembed._checks import ParameterError

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import REFERENCES, Suite
-from smembed.benchmarks.suite.reading import level_quality
+from smembed.benchmarks.suite.reading import is_bridge, level_quality
 from smembed.benchmarks.suite.scores import _by_run, _float, reference_values
 
 #: Declared before any geometry-v3 result was seen (issue 33, item 4).
@@ -55,7 +55,9 @@ def run_rhos(
         if exp is None or rows[0]["algo"] in REFERENCES:
             continue
         ref = refs.get((exp.id, int(_float(rows[0]["seed"]))), {})
-        measured = [r for r in rows if int(_float(r.get("embedded", 1)) or 0)]
+        measured = [  # the learner's own policies (a bridge is none it held)
+            r for r in rows if int(_float(r.get("embedded", 1)) or 0) and not is_bridge(r)
+        ]
         q = np.array([level_quality(r, exp.quality, ref) for r in measured], dtype=float)
         e = np.array([_float(r.get(measure)) for r in measured], dtype=float)
         rho = _rho(q, e)

@@ -40,41 +40,22 @@ REFERENCES = (RANDOM, ORACLE, BAND, ECHO)
 QUALITIES = ("optimality", "mean_score", "success_rate", "normalized_score")
 NORMALIZED = "normalized_score"
 
-_TOP_KEYS = {
-    "name",
-    "version",
-    "description",
-    "seeds",
-    "algorithms",
-    "families",
-    "checkpoints",
-    "measures",
-    "band",
-    "quick",
-    "experiments",
-    "reading",
-    "margin",
-    "learners",
-}
+_TOP_KEYS = set(
+    "name version description seeds algorithms families checkpoints measures band quick "
+    "experiments reading margin learners".split()
+)
 _QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
 _BAND_KEYS = {"policies"}
-_READING_KEYS = {"levels", "primary", "snapshots", "coarse", "spacing_check"}
+_READING_KEYS = set(
+    "levels primary snapshots coarse spacing_check bridge_steps bridge_tolerance".split()
+)
 _MARGIN_KEYS = {"floor", "fresh_starts"}
 _LEARNER_KEYS = {"class", "family", "budget"}
 #: What a learner's name in the tables may be (a suite file's ``learners``, ``suite add --name``).
 LEARNER_NAME = re.compile(r"[a-z][a-z0-9_.+-]*\Z")
-_EXPERIMENT_KEYS = {
-    "description",
-    "env",
-    "env_kwargs",
-    "starts",
-    "quality",
-    "competence",
-    "budget",
-    "hyperparams",
-    "skip",
-    "levels",
-}
+_EXPERIMENT_KEYS = set(
+    "description env env_kwargs starts quality competence budget hyperparams skip levels".split()
+)
 #: Budget of an algorithm that no family lists.
 DEFAULT_FAMILY = "default"
 _DEFAULT_BUDGET = 10_000
@@ -116,7 +97,9 @@ class Reading:
     """How a suite with ``reading`` reads its runs: at quality levels (docs/suite.md).
 
     Each run is read where its quality first reaches each level, by interpolation between the
-    two policy snapshots around it (:mod:`embedding.reading`).
+    two policy snapshots around it (:mod:`embedding.reading`; with ``bridge_steps``, between
+    policies found between them: :mod:`embedding.bridges`). A field marked ``since`` enters a
+    trial's definition only where it is not its default, so older runs keep theirs.
     """
 
     levels: dict[str, float]
@@ -135,6 +118,10 @@ class Reading:
     spacing_check: bool = field(default=False, metadata={"report_only": True})
     """Whether a verdict of knowing more must also be the verdict on every other snapshot
     (:data:`~smembed.benchmarks.suite.reading.SPACING_RULE`; geometry-v4 and later)."""
+    bridge_steps: int = field(default=0, metadata={"since": 5})
+    """Quality rollouts per wide bracket searching it for a policy at its level (0: none)."""
+    bridge_tolerance: float = field(default=0.01, metadata={"since": 5})
+    """How far above a level a policy may be to be read as at it."""
 
 
 @dataclass(frozen=True)
@@ -438,6 +425,15 @@ def _reading(t: dict[str, Any], where: str) -> Reading | None:
     spacing = r.get("spacing_check", False)
     if not isinstance(spacing, bool):
         raise SuiteError(f"{where}: reading.spacing_check must be true or false; got {spacing!r}.")
+    tolerance = r.get("bridge_tolerance", 0.01)
+    if (
+        isinstance(tolerance, bool)
+        or not isinstance(tolerance, (int, float))
+        or not 0 < tolerance < 1
+    ):
+        raise SuiteError(
+            f"{where}: reading.bridge_tolerance must be a number in (0, 1); got {tolerance!r}."
+        )
     return Reading(
         levels=levels,
         primary=primary,
@@ -446,6 +442,8 @@ def _reading(t: dict[str, Any], where: str) -> Reading | None:
         floor=float(floor),
         fresh_starts=_int(m.get("fresh_starts", 5), f"{where}: margin.fresh_starts", 0),
         spacing_check=spacing,
+        bridge_steps=_int(r.get("bridge_steps", 0), f"{where}: reading.bridge_steps", 0),
+        bridge_tolerance=float(tolerance),
     )
 
 

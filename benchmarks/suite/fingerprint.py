@@ -78,8 +78,12 @@ def _put(out: dict[str, Any], name: str, value: Any) -> None:
     """Add ``value`` under ``name``; a dataclass's fields one by one (``reading.levels``)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         for f in dataclasses.fields(value):
-            if not f.metadata.get("report_only"):  # how the report judges, not what a trial ran
-                _put(out, f"{name}.{f.name}", getattr(value, f.name))
+            v = getattr(value, f.name)
+            if f.metadata.get("report_only"):  # how the report judges, not what a trial ran
+                continue
+            if "since" in f.metadata and v == f.default:  # added later: older runs lack it
+                continue
+            _put(out, f"{name}.{f.name}", v)
     else:
         out[name] = _plain(value)
 

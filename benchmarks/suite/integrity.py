@@ -162,6 +162,8 @@ def verify(results: Table, trials: Table) -> Verdict:
     finished = {r["trial"]: r for r in trials.rows if r.get("status") in FINISHED}
     for bad in results.bad:
         damage(bad.trial if bad.trial in finished else None, bad.text())
+    from smembed.benchmarks.suite.trial import row_key
+
     by_trial: dict[str, list[dict[str, str]]] = defaultdict(list)
     for r in results.rows:
         by_trial[r["trial"]].append(r)
@@ -174,8 +176,9 @@ def verify(results: Table, trials: Table) -> Verdict:
             count = t.get("n_rows")
             damage(tid, f"{trials.path.name}: trial {tid} records no row count ({count!r})")
             continue
-        # (checkpoint, draw): the band's draws share a checkpoint (trial.row_key)
-        keys = Counter((r.get("checkpoint", ""), r.get("draw", "")) for r in rows)
+        # (checkpoint, draw): the band's draws share a checkpoint, a bridge its lower end's
+        # (trial.row_key)
+        keys = Counter(row_key(r)[1:] for r in rows)
         twice = [k[0] + (f" (draw {k[1]})" if k[1] else "") for k, n in keys.items() if n > 1]
         if len(rows) != expected:
             damage(tid, f"{name}: trial {tid} has {len(rows)} rows; trials.csv records {expected}")

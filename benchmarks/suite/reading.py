@@ -43,6 +43,7 @@ from smembed.benchmarks.suite.definition import (
     Suite,
 )
 from smembed.benchmarks.suite.scores import _batch, _by_run, _float, reference_values
+from smembed.embedding.bridges import narrow
 from smembed.embedding.reading import bracket, read_curve
 
 #: Declared before any geometry-v3 result was seen (issue 28, item 3).
@@ -124,6 +125,11 @@ def level_quality(row: dict[str, Any], kind: str, ref: dict[str, float]) -> floa
     return (_float(row.get("mean_score")) - lo) / span
 
 
+def is_bridge(row: dict[str, Any]) -> bool:
+    """Whether a row is a bridge's (:mod:`embedding.bridges`), not a snapshot's."""
+    return math.isfinite(_float(row.get("bridge_alpha")))
+
+
 def is_embedded(row: dict[str, Any]) -> bool:
     """Whether a row holds an embedding: ``embedded`` 1, or no ``embedded`` value at all.
 
@@ -148,6 +154,7 @@ def run_reads(
     ref: dict[str, float],
     measures: Sequence[str],
     reference: bool = False,
+    bridged: bool = False,
 ) -> dict[str, Any]:
     """Read one run at each of the experiment's levels (module docstring).
 
@@ -155,13 +162,16 @@ def run_reads(
     -------
     dict
         ``experiment``, ``algo``, ``seed``, ``budget``, ``final_timesteps``, ``quality`` (final),
-        ``start_quality``; per measure ``start_score_<m>`` (the untrained policy),
+        ``start_quality``, ``n_evaluated`` and ``n_embedded`` (snapshots), ``n_bridges``; per
+        measure ``start_score_<m>`` (the untrained policy),
         ``final_score_<m>``; per level ``L`` and suffix ``s`` (``""``, ``"_half"``):
         ``reached_L{s}``, ``steps_L{s}``, ``q_lo_L{s}``, ``q_hi_L{s}``, ``score_<m>_L{s}``; per
         level ``direct_<m>_L``; ``unreadable`` (bracket ends without an embedding: a damaged or
-        foreign folder).
+        foreign folder). With ``bridged`` (``reading.bridge_steps``): :func:`_read_bridged`'s
+        reads, and ``q_read_L{s}``.
     """
-    rows = sorted(rows, key=lambda r: int(_float(r.get("checkpoint")) or 0))
+    bridges = [r for r in rows if is_bridge(r)]
+    rows = sorted((r for r in rows if not is_bridge(r)), key=_checkpoint)
     by_index = {int(_float(r["checkpoint"])): r for r in rows}
     q = {i: level_quality(r, exp.quality, ref) for i, r in by_index.items()}
     last_i = max(by_index)
@@ -177,19 +187,86 @@ def run_reads(
         "start_quality": q[min(by_index)],
         "n_evaluated": len(rows),
         "n_embedded": sum(1 for r in rows if is_embedded(r)),
+        "n_bridges": len(bridges),
         "unreadable": 0,
     }
     for m in measures:
         out[f"random_{m}"] = e_random[m]
         out[f"start_score_{m}"] = _score(first, m, e_random[m])
         out[f"final_score_{m}"] = _score(last, m, e_random[m])
+    on = _segments(bridges if bridged else [])
     for name, level in exp.levels.items():
         for stride, sfx in SUFFIX.items():
-            _read_level(out, by_index, q, (name, level, stride, sfx), e_random, reference)
+            at, unreadable = (name, level, stride, sfx), out["unreadable"]
+            _read_level(out, by_index, q, at, e_random, reference)
+            if bridged and not reference:  # its read replaces the interpolated one
+                out["unreadable"] = unreadable
+                _read_bridged(out, by_index, q, at, e_random, on, (exp.quality, ref))
     out["censored_at"] = (
         math.nan if all(out[f"reached_{n}"] for n in exp.levels) else float(out["final_timesteps"])
     )
     return out
+
+
+def _checkpoint(row: dict[str, Any]) -> int:
+    return int(_float(row.get("checkpoint")) or 0)
+
+
+def _segments(bridges: list[dict[str, Any]]) -> dict[tuple[int, int], list[tuple[float, Any]]]:
+    """Return the bridges' rows by segment, ``(lower, upper) -> [(alpha, row), ...]``."""
+    on: dict[tuple[int, int], list[tuple[float, Any]]] = defaultdict(list)
+    for r in bridges:
+        on[(int(_float(r["bridge_lo"])), int(_float(r["bridge_hi"])))].append(
+            (_float(r["bridge_alpha"]), r)
+        )
+    return on
+
+
+def _read_bridged(
+    out: dict[str, Any],
+    by_index: dict[int, dict[str, Any]],
+    q: dict[int, float],
+    at: tuple[str, float, int, str],
+    e_random: dict[str, float],
+    on: dict[tuple[int, int], list[tuple[float, dict[str, Any]]]],
+    quality: tuple[str, dict[str, float]],
+) -> None:
+    """Replace a level's read by the read on its bracket narrowed by bridges.
+
+    The bridges between the bracket's ends narrow it (:func:`embedding.bridges.narrow`, as
+    the trial's callback did); the read is :func:`embedding.reading.read_curve` between the
+    narrowed ends, through the grid's embedded snapshots and the segment's embedded bridges.
+    ``q_read_<level>`` is the narrowed bracket's upper end's quality (the bracket's own upper
+    end's where no bridge narrows it).
+    """
+    name, level, stride, sfx = at
+    key = f"{name}{sfx}"
+    out[f"q_read_{key}"] = math.nan
+    last = max(by_index)
+    b = bracket(q, level, stride, last)
+    if b.upper is None:
+        return
+    if b.lower is None:  # the first snapshot is already at the level: read there
+        out[f"q_read_{key}"] = q[b.upper]
+        if not math.isfinite(out[f"score_{next(iter(e_random))}_{key}"]):
+            out["unreadable"] += 1
+        return
+    found = dict(on.get((b.lower, b.upper), []))
+    qs = {a: level_quality(r, *quality) for a, r in found.items()}
+    a_lo, a_hi = narrow(level, q[b.lower], q[b.upper], qs.items())
+    point = {0.0: (q[b.lower], by_index[b.lower]), 1.0: (q[b.upper], by_index[b.upper])}
+    point.update({a: (qs[a], r) for a, r in found.items()})
+    out[f"q_read_{key}"] = point[a_hi][0]
+    grid = [i for i in by_index if i % stride == 0 or i == last]
+    for m, e_r in e_random.items():
+        (q_l, r_l), (q_h, r_h) = point[a_lo], point[a_hi]
+        ends = (q_l, _score(r_l, m, e_r), q_h, _score(r_h, m, e_r))
+        points = [(q[i], _score(by_index[i], m, e_r)) for i in grid]
+        points += [(qs[a], _score(r, m, e_r)) for a, r in found.items()]
+        g = read_curve(level, [p[0] for p in points], [p[1] for p in points], ends)
+        if not math.isfinite(g) and m == next(iter(e_random)):
+            out["unreadable"] += 1
+        out[f"score_{m}_{key}"] = g
 
 
 def _read_level(
@@ -260,7 +337,8 @@ def level_table(
             continue
         algo = rows[0]["algo"]
         ref = refs.get((exp.id, int(_float(rows[0]["seed"]))), {})
-        s = run_reads(rows, exp, ref, suite.measures, reference=algo in REFERENCES)
+        bridged = suite.reading is not None and suite.reading.bridge_steps > 0
+        s = run_reads(rows, exp, ref, suite.measures, algo in REFERENCES, bridged)
         s["draw"] = int(draw) if draw else ""
         if batch.get(algo):  # LSPI: its timesteps count iterations; its samples are the budget
             for key in [k for k in s if k.startswith("steps_")]:

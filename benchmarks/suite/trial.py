@@ -92,10 +92,15 @@ def trial_id(experiment: str, algo: str, seed: int) -> str:
 def row_key(row: dict[str, Any]) -> tuple[str, str, str]:
     """Return the unique key of a ``results.csv`` row: (trial, checkpoint, draw).
 
-    ``draw`` is empty except in the band's rows (module docstring).
+    ``draw`` is empty except in the band's rows (module docstring); a bridge's row
+    (:mod:`embedding.bridges`) shares its ``checkpoint`` with its bracket's lower end and is
+    told apart by ``@<bridge_hi>:<bridge_alpha>`` after it.
     """
     draw = row.get(DRAW)
-    return (str(row["trial"]), str(row["checkpoint"]), "" if draw is None else str(draw))
+    point = str(row["checkpoint"])
+    if row.get("bridge_alpha") not in (None, ""):
+        point += f"@{row.get('bridge_hi')}:{row['bridge_alpha']}"
+    return (str(row["trial"]), point, "" if draw is None else str(draw))
 
 
 class TrialSkipped(Exception):
@@ -382,6 +387,8 @@ def _learner_callback(spec: TrialSpec, s: Any, eval_env: Any, writer: Any) -> An
         quality=exp.quality,
         n_snapshots=spec.reading.snapshots,
         coarse=spec.reading.coarse,
+        bridge_steps=spec.reading.bridge_steps,
+        bridge_tolerance=spec.reading.bridge_tolerance,
         **common,
     )
     if exp.quality == NORMALIZED:  # against the references on the same starts

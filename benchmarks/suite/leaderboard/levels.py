@@ -14,7 +14,9 @@ is new is here:
 - diagnostics per level: Spearman's rho between where the read's nearest snapshot landed
   (``q_hi - level``) and the geometry read, pooled over the runs that reached the level, and
   the same for a read at the first snapshot at or above the level (``direct_``), which is what
-  a checkpoint read gives.
+  a checkpoint read gives. With bridges (``reading.bridge_steps``) the read is at a measured
+  policy, and its own quality (``q_read - level``, :func:`read_point`) takes ``q_hi``'s place
+  for the read.
 """
 
 from __future__ import annotations
@@ -174,6 +176,15 @@ def _verdict(
     return "not told apart"
 
 
+def read_point(s: dict[str, Any], level: str) -> float:
+    """Return the quality a run's read at ``level`` is at: its bridged read's, else ``q_hi``.
+
+    An interpolated read is at the level itself; where it is interpolated from is ``q_hi``.
+    """
+    q = s.get(f"q_read_{level}", math.nan)
+    return q if isinstance(q, float) and math.isfinite(q) else s[f"q_hi_{level}"]
+
+
 def diagnostics(lb: LevelBoards) -> list[dict[str, Any]]:
     """Per level: Spearman of the read against where its nearest snapshot landed (module doc)."""
     from scipy.stats import spearmanr
@@ -187,7 +198,8 @@ def diagnostics(lb: LevelBoards) -> list[dict[str, Any]]:
             if s["algo"] in lb.boards[name].learners and s[f"reached_{name}"]
         ]  # fmt: skip
         level = {s["experiment"]: lb.suite.experiments[s["experiment"]].levels[name] for s in runs}
-        over = np.array([s[f"q_hi_{name}"] - level[s["experiment"]] for s in runs], dtype=float)
+        over = np.array([read_point(s, name) - level[s["experiment"]] for s in runs], dtype=float)
+        landed = np.array([s[f"q_hi_{name}"] - level[s["experiment"]] for s in runs], dtype=float)
         read = np.array([s[f"score_{m}_{name}"] for s in runs], dtype=float)
         direct = np.array([s[f"direct_{m}_{name}"] for s in runs], dtype=float)
 
@@ -201,7 +213,7 @@ def diagnostics(lb: LevelBoards) -> list[dict[str, Any]]:
         by_domain = {d: rho(over[where == d], read[where == d]) for d in dict.fromkeys(where)}
         out.append(
             {"level": name, "value": values.get(name, math.nan), "runs": len(runs),
-             "rho_read": rho(over, read), "rho_direct": rho(over, direct),
+             "rho_read": rho(over, read), "rho_direct": rho(landed, direct),
              "rho_by_domain": by_domain,
              "matched": float(np.mean(over <= 0.01)) if over.size else math.nan,
              "median_overshoot": float(np.median(over)) if over.size else math.nan,

@@ -267,7 +267,7 @@ def run_curves(
     lb: LevelBoards, results: Sequence[dict[str, Any]], trials: Mapping[str, Any]
 ) -> list[dict[str, Any]]:
     """Each learner run's quality and geometry on :data:`PROGRESS` (timesteps / final)."""
-    from smembed.benchmarks.suite.reading import is_embedded, level_quality
+    from smembed.benchmarks.suite.reading import is_bridge, is_embedded, level_quality
 
     m, learners = lb.measure, set(lb.board.learners)
     e_random = {(s["experiment"], s["seed"]): s[f"random_{m}"] for s in lb.reads}
@@ -283,7 +283,8 @@ def run_curves(
             continue
         key = (first["experiment"], int(_float(first["seed"])))
         kind = lb.suite.experiments[key[0]].quality
-        rows = sorted(rows, key=lambda r: _float(r["timesteps"]))
+        # the learner's own snapshots (a bridge is no policy it held: embedding.bridges)
+        rows = sorted((r for r in rows if not is_bridge(r)), key=lambda r: _float(r["timesteps"]))
         t = np.array([_float(r["timesteps"]) for r in rows])
         t = t / t[-1] if t[-1] > 0 else np.linspace(0, 1, len(t))
         q = np.array([level_quality(r, kind, refs.get(key, {})) for r in rows])

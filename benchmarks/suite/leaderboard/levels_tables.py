@@ -16,7 +16,7 @@ import numpy as np
 
 from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, Suite
 from smembed.benchmarks.suite.formatting import _ci, _ms
-from smembed.benchmarks.suite.leaderboard.levels import LevelBoards
+from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, read_point
 from smembed.benchmarks.suite.leaderboard.metrics import (
     QUALITY_NAMES,
     Board,
@@ -375,7 +375,10 @@ def experiments_md(lb: LevelBoards, flags: Mapping[str, Any]) -> str:
 
 # -- diagnostics.md ------------------------------------------------------------------------------
 def _within(lb: LevelBoards, level: str) -> tuple[float, int]:
-    """Mean Spearman of (q_hi - level, read) within (learner, experiment) cells, and the cells."""
+    """Return the mean Spearman of (read point - level, read) in (learner, experiment) cells.
+
+    And the number of cells (the read point: :func:`~.levels.read_point`).
+    """
     from scipy.stats import spearmanr
 
     m = lb.measure
@@ -384,7 +387,7 @@ def _within(lb: LevelBoards, level: str) -> tuple[float, int]:
         if s["algo"] in lb.board.learners and s[f"reached_{level}"]:
             value = lb.suite.experiments[s["experiment"]].levels[level]
             cells.setdefault((s["algo"], s["experiment"]), []).append(
-                (s[f"q_hi_{level}"] - value, s[f"score_{m}_{level}"])
+                (read_point(s, level) - value, s[f"score_{m}_{level}"])
             )
     rhos = []
     for pts in cells.values():
@@ -397,6 +400,15 @@ def _within(lb: LevelBoards, level: str) -> tuple[float, int]:
 
 def _f(v: float, digits: int = 2) -> str:
     return f"{v:+.{digits}f}" if math.isfinite(v) else "-"
+
+
+def _bridged(lb: LevelBoards) -> bool:
+    return lb.suite.reading is not None and lb.suite.reading.bridge_steps > 0
+
+
+def _point(lb: LevelBoards) -> str:
+    """Return the name of a read's quality: ``q_read`` with bridges, else ``q_hi``."""
+    return "q_read" if _bridged(lb) else "q_hi"
 
 
 def reading_table(lb: LevelBoards) -> str:
@@ -415,7 +427,8 @@ def reading_table(lb: LevelBoards) -> str:
              f"{d['median_overshoot']:.3f}" if math.isfinite(d["median_overshoot"]) else "-",
              f"{d['iqm_read']:.3f}", f"{d['iqm_direct']:.3f}"]
         )  # fmt: skip
-    header = ["level", "value", "runs reached", "Spearman (q_hi - level, read) pooled",
+    point = _point(lb)
+    header = ["level", "value", "runs reached", f"Spearman ({point} - level, read) pooled",
               "pooled per domain", "mean within cells", "Spearman (q_hi - level, direct read)",
               "share within 0.01", "median overshoot", "IQM read", "IQM direct"]  # fmt: skip
     return markdown_table(header, body)
@@ -504,11 +517,20 @@ def diagnostics_md(
 ) -> str:
     """Return ``diagnostics.md``: the reading's match, the re-read and the cost, explained."""
     m = lb.measure
+    point = (
+        "*q_read - level*: how far above the level the policy the run is read at lies (the "
+        "bridge or snapshot whose measured geometry is the read, `reading.bridge_steps`; "
+        "`q_read_<level>` in `scores.csv`), where *q_hi - level* is how far the first snapshot "
+        "at or above it landed (the overshoot a checkpoint read would have). "
+        "*Spearman (q_read - level, read) pooled*: "
+        if _bridged(lb)
+        else "*q_hi - level*: how far above the level the first snapshot at or above it landed "
+        "(the overshoot a checkpoint read would have). *Spearman (q_hi - level, read) pooled*: "
+    )
     return "\n".join([
         f"### Diagnostics of the reading ({lb.suite.tag})", "",
         "**Are the reads at matched quality?** Per level, over the learners' runs that reached "
-        "it. *q_hi - level*: how far above the level the first snapshot at or above it landed "
-        "(the overshoot a checkpoint read would have). *Spearman (q_hi - level, read) pooled*: "
+        "it. " + point +
         f"Spearman's rho between that overshoot and the geometry read at the level ({m}), all "
         "runs together (target |rho| <= 0.15: where a snapshot landed should not move the read); "
         "*per domain*: the same within each domain (the shipped suites score quality by SPL on "
@@ -517,10 +539,12 @@ def diagnostics_md(
         "would make the pooled rho alone misleading); "
         "*mean within cells*: the same within each (learner, experiment) cell with 3 or more "
         "runs, averaged (learners that differ in both would make the pooled rho alone "
-        "misleading); *direct read*: the same for the geometry at that first snapshot itself, "
-        "which is what a read at a checkpoint gives (the reads interpolate to the level, so "
-        "their rho should be the smaller); *share within 0.01*: runs whose nearest snapshot at "
-        "or above the level is within 0.01 of it; *IQM read / direct*: the IQM of each.", "",
+        "misleading); *Spearman (q_hi - level, direct read)*: between where the first snapshot "
+        "at or above the level landed and its own geometry, which is what a read at a "
+        "checkpoint gives (the reads are at the level, so their rho should be the smaller); "
+        f"*share within 0.01*: runs whose read point ({_point(lb)}) is within 0.01 above the "
+        "level; *median overshoot*: of the read point; *IQM read / direct*: the IQM of each.",
+        "",
         reading_table(lb), "",
         "**The re-read with half the snapshots.** Every verdict again from the reads on every "
         "other snapshot (the `_half` columns of `scores.csv`): a verdict that depends on how "

@@ -197,7 +197,6 @@ def test_the_levels_report_writes_every_file(report):
     )
 
 
-
 def test_the_reading_diagnostics_give_spearman_per_domain_from_the_reads(report):
     """The per-domain rho is the learners' reads' own, domain by domain (not the pooled one)."""
     from scipy.stats import spearmanr
@@ -209,8 +208,9 @@ def test_the_reading_diagnostics_give_spearman_per_domain_from_the_reads(report)
     cell = competence[header.index("pooled per domain")]
     shown = dict(part.split(" ") for part in cell.split(", "))
     assert list(shown) == ["grid", "eye", "maze"]
+    learners = ("fast", "slow", "late")
     runs = [s for s in _table(folder / "scores.csv")
-            if s["algo"] in ("fast", "slow", "late") and s["reached_competence"] == "True"]  # fmt: skip
+            if s["algo"] in learners and s["reached_competence"] == "True"]  # fmt: skip
     for dom, text in shown.items():
         mine = [s for s in runs if s["experiment"].startswith(dom + "/")]
         over = [float(s["q_hi_competence"]) - 0.9 for s in mine]
