@@ -180,8 +180,9 @@ def difference(
     before entries were).
     """
     missing = "<not set>"
+    with_entries = entries and any(k.startswith(ENTRY) for k in old)
     for name in [*new, *(k for k in old if k not in new)]:
-        if name.startswith(ENTRY) and not (entries and any(k.startswith(ENTRY) for k in old)):
+        if name.startswith(ENTRY) and not with_entries:
             continue
         a, b = old.get(name, missing), new.get(name, missing)
         if a != b:
