@@ -115,8 +115,18 @@ def cluster():
                 "--temp-dir", str(tmp / "head"), *_ports("--ray-client-server-port")]  # fmt: skip
         start(node(*head), "head")
         _wait_for_port(port, procs[0], tmp / "head.log")
-        start(node("--address", address, "--temp-dir", str(tmp / "worker")), "worker")
-        nodes = _wait_for_nodes(address, 2, env)
+        # The worker's ports are free when drawn, but a test running beside this one may take
+        # one before `ray start` binds it (seen once in CI: the worker never joined). A worker
+        # that exits before it joins is started again on fresh ports, twice at most.
+        for attempt in range(3):
+            name = f"worker-{attempt}"
+            start(node("--address", address, "--temp-dir", str(tmp / name)), name)
+            nodes = _wait_for_nodes(address, 2, env, procs[-1], tmp / f"{name}.log")
+            if nodes is not None:
+                break
+        else:
+            log = (tmp / f"{name}.log").read_text()[-2000:]
+            raise AssertionError(f"no worker joined {address}; the last one's log ends: {log}")
         yield address, nodes, env
     finally:
         for proc in reversed(procs):
@@ -143,8 +153,8 @@ def _wait_for_port(port, proc, log, timeout=120):
     raise AssertionError(f"the head did not answer on {port}: {log.read_text()}")
 
 
-def _wait_for_nodes(address, n, env, timeout=120):
-    """Return the ids of the cluster's nodes once ``n`` are alive."""
+def _wait_for_nodes(address, n, env, worker, log, timeout=120):
+    """Return the ids of the cluster's nodes once ``n`` are alive; None if ``worker`` exited."""
     code = (
         "import ray, sys; ray.init(address=sys.argv[1], log_to_driver=False);"
         "print(' '.join(x['NodeID'] for x in ray.nodes() if x['Alive']))"
@@ -156,8 +166,12 @@ def _wait_for_nodes(address, n, env, timeout=120):
         nodes = out.stdout.split()
         if len(nodes) >= n:
             return set(nodes)
+        if worker.poll() is not None:
+            return None
         time.sleep(1)
-    raise AssertionError(f"fewer than {n} nodes joined {address}: {out.stderr[-2000:]}")
+    raise AssertionError(
+        f"fewer than {n} nodes joined {address}; the worker's log ends: {log.read_text()[-2000:]}"
+    )
 
 
 def _suite(out, *flags, env=None):
