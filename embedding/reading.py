@@ -323,8 +323,9 @@ class LevelReadingCallback(SensorimotorEmbeddingCallback):
                     self._embed(i, by_index.get(i), final=i == n - 1)
                 else:
                     self._write_quality(by_index[i])
+            read_at = {point for ends in self.reads.values() for point in ends}
             for key, row in sorted(bridged.items()):
-                if any(key in ends for ends in self.reads.values()):
+                if key in read_at:
                     self._embed(key, row, final=False)
                 else:
                     self._write_quality(row)

@@ -157,6 +157,11 @@ class Suite:
         return self.reading is not None
 
     @property
+    def bridged(self) -> bool:
+        """Whether wide brackets are narrowed by bridges (``reading.bridge_steps`` above 0)."""
+        return self.reading is not None and self.reading.bridge_steps > 0
+
+    @property
     def competence(self) -> bool:
         """Whether the suite declares competence thresholds (the geometry-v1 format).
 

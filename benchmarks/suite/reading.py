@@ -167,8 +167,8 @@ def run_reads(
         ``final_score_<m>``; per level ``L`` and suffix ``s`` (``""``, ``"_half"``):
         ``reached_L{s}``, ``steps_L{s}``, ``q_lo_L{s}``, ``q_hi_L{s}``, ``score_<m>_L{s}``; per
         level ``direct_<m>_L``; ``unreadable`` (bracket ends without an embedding: a damaged or
-        foreign folder). With ``bridged`` (``reading.bridge_steps``): :func:`_read_bridged`'s
-        reads, and ``q_read_L{s}``.
+        foreign folder). With ``bridged`` (``reading.bridge_steps``) the reads are between
+        brackets narrowed by the bridges (:func:`_read_level`), and ``q_read_L{s}``.
     """
     bridges = [r for r in rows if is_bridge(r)]
     rows = sorted((r for r in rows if not is_bridge(r)), key=_checkpoint)
@@ -194,14 +194,10 @@ def run_reads(
         out[f"random_{m}"] = e_random[m]
         out[f"start_score_{m}"] = _score(first, m, e_random[m])
         out[f"final_score_{m}"] = _score(last, m, e_random[m])
-    on = _segments(bridges if bridged else [])
+    segments = _segments(bridges, exp.quality, ref) if bridged and not reference else None
     for name, level in exp.levels.items():
         for stride, sfx in SUFFIX.items():
-            at, unreadable = (name, level, stride, sfx), out["unreadable"]
-            _read_level(out, by_index, q, at, e_random, reference)
-            if bridged and not reference:  # its read replaces the interpolated one
-                out["unreadable"] = unreadable
-                _read_bridged(out, by_index, q, at, e_random, on, (exp.quality, ref))
+            _read_level(out, by_index, q, (name, level, stride, sfx), e_random, reference, segments)
     out["censored_at"] = (
         math.nan if all(out[f"reached_{n}"] for n in exp.levels) else float(out["final_timesteps"])
     )
@@ -212,61 +208,17 @@ def _checkpoint(row: dict[str, Any]) -> int:
     return int(_float(row.get("checkpoint")) or 0)
 
 
-def _segments(bridges: list[dict[str, Any]]) -> dict[tuple[int, int], list[tuple[float, Any]]]:
-    """Return the bridges' rows by segment, ``(lower, upper) -> [(alpha, row), ...]``."""
-    on: dict[tuple[int, int], list[tuple[float, Any]]] = defaultdict(list)
+Segments = dict[tuple[int, int], list[tuple[float, float, dict[str, Any]]]]
+
+
+def _segments(bridges: list[dict[str, Any]], kind: str, ref: dict[str, float]) -> Segments:
+    """Return the bridges by segment, ``(lower, upper) -> [(alpha, quality, row), ...]``."""
+    on: Segments = defaultdict(list)
     for r in bridges:
         on[(int(_float(r["bridge_lo"])), int(_float(r["bridge_hi"])))].append(
-            (_float(r["bridge_alpha"]), r)
+            (_float(r["bridge_alpha"]), level_quality(r, kind, ref), r)
         )
     return on
-
-
-def _read_bridged(
-    out: dict[str, Any],
-    by_index: dict[int, dict[str, Any]],
-    q: dict[int, float],
-    at: tuple[str, float, int, str],
-    e_random: dict[str, float],
-    on: dict[tuple[int, int], list[tuple[float, dict[str, Any]]]],
-    quality: tuple[str, dict[str, float]],
-) -> None:
-    """Replace a level's read by the read on its bracket narrowed by bridges.
-
-    The bridges between the bracket's ends narrow it (:func:`embedding.bridges.narrow`, as
-    the trial's callback did); the read is :func:`embedding.reading.read_curve` between the
-    narrowed ends, through the grid's embedded snapshots and the segment's embedded bridges.
-    ``q_read_<level>`` is the narrowed bracket's upper end's quality (the bracket's own upper
-    end's where no bridge narrows it).
-    """
-    name, level, stride, sfx = at
-    key = f"{name}{sfx}"
-    out[f"q_read_{key}"] = math.nan
-    last = max(by_index)
-    b = bracket(q, level, stride, last)
-    if b.upper is None:
-        return
-    if b.lower is None:  # the first snapshot is already at the level: read there
-        out[f"q_read_{key}"] = q[b.upper]
-        if not math.isfinite(out[f"score_{next(iter(e_random))}_{key}"]):
-            out["unreadable"] += 1
-        return
-    found = dict(on.get((b.lower, b.upper), []))
-    qs = {a: level_quality(r, *quality) for a, r in found.items()}
-    a_lo, a_hi = narrow(level, q[b.lower], q[b.upper], qs.items())
-    point = {0.0: (q[b.lower], by_index[b.lower]), 1.0: (q[b.upper], by_index[b.upper])}
-    point.update({a: (qs[a], r) for a, r in found.items()})
-    out[f"q_read_{key}"] = point[a_hi][0]
-    grid = [i for i in by_index if i % stride == 0 or i == last]
-    for m, e_r in e_random.items():
-        (q_l, r_l), (q_h, r_h) = point[a_lo], point[a_hi]
-        ends = (q_l, _score(r_l, m, e_r), q_h, _score(r_h, m, e_r))
-        points = [(q[i], _score(by_index[i], m, e_r)) for i in grid]
-        points += [(qs[a], _score(r, m, e_r)) for a, r in found.items()]
-        g = read_curve(level, [p[0] for p in points], [p[1] for p in points], ends)
-        if not math.isfinite(g) and m == next(iter(e_random)):
-            out["unreadable"] += 1
-        out[f"score_{m}_{key}"] = g
 
 
 def _read_level(
@@ -276,14 +228,23 @@ def _read_level(
     at: tuple[str, float, int, str],
     e_random: dict[str, float],
     reference: bool,
+    segments: Segments | None = None,
 ) -> None:
-    """Fill one level's columns of :func:`run_reads` (a reference: its single checkpoint)."""
+    """Fill one level's columns of :func:`run_reads` (a reference: its single checkpoint).
+
+    With ``segments`` (a bridged suite) the bracket is first narrowed by the bridges on its
+    segment (:func:`embedding.bridges.narrow`, as the trial's callback did): the read is
+    between the narrowed ends, with the segment's bridges among the cubic's points, and
+    ``q_read_<level>`` is the narrowed upper end's quality.
+    """
     name, level, stride, sfx = at
     b = bracket(q, level, 1 if reference else stride, max(by_index))
     key = f"{name}{sfx}"
     out[f"reached_{key}"] = b.upper is not None
     out[f"steps_{key}"] = math.nan
     out[f"q_lo_{key}"] = out[f"q_hi_{key}"] = math.nan
+    if segments is not None:
+        out[f"q_read_{key}"] = math.nan
     for m in e_random:
         out[f"score_{m}_{key}"] = math.nan
         if not sfx:
@@ -296,25 +257,36 @@ def _read_level(
     if b.upper is None:
         return
     hi = by_index[b.upper]
-    lo = by_index.get(b.lower) if b.lower is not None else None
     out[f"steps_{key}"] = _float(hi.get("timesteps"))
     out[f"q_hi_{key}"] = q[b.upper]
     out[f"q_lo_{key}"] = q[b.lower] if b.lower is not None else math.nan
+    # the two points read between, and the bridges among the cubic's points
+    upper, lower, found = (q[b.upper], hi), None, []
+    if b.lower is not None:
+        lower = (q[b.lower], by_index[b.lower])
+        if segments is not None:
+            found = segments.get((b.lower, b.upper), [])
+            a_lo, a_hi = narrow(level, lower[0], upper[0], [(a, qa) for a, qa, _ in found])
+            point = {0.0: lower, 1.0: upper, **{a: (qa, r) for a, qa, r in found}}
+            lower, upper = point[a_lo], point[a_hi]
+    if segments is not None:
+        out[f"q_read_{key}"] = upper[0]
     last = max(by_index)
     grid = [i for i in by_index if i % stride == 0 or i == last]
     for m, e_r in e_random.items():
-        g_hi = _score(hi, m, e_r)
-        if lo is None:  # the first snapshot is already at the level: read there
+        g_hi = _score(upper[1], m, e_r)
+        if lower is None:  # the first snapshot is already at the level: read there
             g = g_hi
         else:
-            ends = (q[b.lower], _score(lo, m, e_r), q[b.upper], g_hi)
+            ends = (lower[0], _score(lower[1], m, e_r), upper[0], g_hi)
             points = [(q[i], _score(by_index[i], m, e_r)) for i in grid]
+            points += [(qa, _score(r, m, e_r)) for _, qa, r in found]
             g = read_curve(level, [p[0] for p in points], [p[1] for p in points], ends)
         if not math.isfinite(g) and m == next(iter(e_random)):
             out["unreadable"] += 1
         out[f"score_{m}_{key}"] = g
         if not sfx:
-            out[f"direct_{m}_{name}"] = g_hi
+            out[f"direct_{m}_{name}"] = _score(hi, m, e_r)
 
 
 def level_table(
@@ -337,8 +309,7 @@ def level_table(
             continue
         algo = rows[0]["algo"]
         ref = refs.get((exp.id, int(_float(rows[0]["seed"]))), {})
-        bridged = suite.reading is not None and suite.reading.bridge_steps > 0
-        s = run_reads(rows, exp, ref, suite.measures, algo in REFERENCES, bridged)
+        s = run_reads(rows, exp, ref, suite.measures, algo in REFERENCES, suite.bridged)
         s["draw"] = int(draw) if draw else ""
         if batch.get(algo):  # LSPI: its timesteps count iterations; its samples are the budget
             for key in [k for k in s if k.startswith("steps_")]:

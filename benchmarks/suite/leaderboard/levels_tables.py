@@ -402,13 +402,9 @@ def _f(v: float, digits: int = 2) -> str:
     return f"{v:+.{digits}f}" if math.isfinite(v) else "-"
 
 
-def _bridged(lb: LevelBoards) -> bool:
-    return lb.suite.reading is not None and lb.suite.reading.bridge_steps > 0
-
-
 def _point(lb: LevelBoards) -> str:
     """Return the name of a read's quality: ``q_read`` with bridges, else ``q_hi``."""
-    return "q_read" if _bridged(lb) else "q_hi"
+    return "q_read" if lb.suite.bridged else "q_hi"
 
 
 def reading_table(lb: LevelBoards) -> str:
@@ -523,7 +519,7 @@ def diagnostics_md(
         "`q_read_<level>` in `scores.csv`), where *q_hi - level* is how far the first snapshot "
         "at or above it landed (the overshoot a checkpoint read would have). "
         "*Spearman (q_read - level, read) pooled*: "
-        if _bridged(lb)
+        if lb.suite.bridged
         else "*q_hi - level*: how far above the level the first snapshot at or above it landed "
         "(the overshoot a checkpoint read would have). *Spearman (q_hi - level, read) pooled*: "
     )
