@@ -82,6 +82,28 @@ SPACING_RULE = (
     "withheld instead."
 )
 SPACING = "depends on the snapshot spacing"
+#: Declared on 2026-12-24, before any within-run figure was computed on any suite (issue 28:
+#: the pooled rho between where a read's snapshot landed and the read mixes the reading's own
+#: dependence with what differs between runs).
+LANDING_RULE = (
+    "Declared on 2026-12-24, before any within-run figure was computed on any suite: the "
+    "reading's own dependence on where a snapshot landed is measured within runs. A run read "
+    "on every snapshot and on every other snapshot (the _half read) is the same training, "
+    "learner and seed read from two brackets; where its first crossing is at an odd snapshot "
+    "the two brackets' upper ends land at different qualities. Over the learners' runs that "
+    "reached a level on both reads with q_hi_half != q_hi, the within-run rho is Spearman's "
+    "rho between q_hi_half - q_hi and read_half - read, and the within-run slope is the "
+    "Theil-Sen slope of the second on the first with its 95 % interval. The between-run slope "
+    "is the Theil-Sen slope of the read on q_hi - level after subtracting each (learner, "
+    "experiment) cell's medians (cells of 3 or more runs): what a reading that made the "
+    "pooled dependence would show within runs too. Per level and domain with at least 20 "
+    "such runs, the read is free of its landing point where |within-run rho| <= 0.15 and the "
+    "within-run slope's interval excludes the between-run slope (the test could have seen "
+    "the between-run dependence); it depends on it where the interval excludes 0 on the side "
+    "of the between-run slope; otherwise it is undecided. Where the read is free of its "
+    "landing point, the pooled rho (issue 28's target |rho| <= 0.15) says how the runs differ "
+    "(runs that jump further past a level know more or less there), not how they are read."
+)
 #: A verdict of knowing more with the pair turned round (X for Y).
 FLIP = {"X knows more": "Y knows more", "Y knows more": "X knows more"}
 
@@ -402,6 +424,7 @@ def adjacent_levels(levels: dict[str, float], primary: str) -> list[str]:
 __all__ = [
     "BAND",
     "FLIP",
+    "LANDING_RULE",
     "MARGIN",
     "RULE",
     "SPACING",
