@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from smembed.benchmarks.suite.definition import Suite
+from smembed.benchmarks.suite.leaderboard.landing import landing
 from smembed.benchmarks.suite.leaderboard.metrics import (
     Board,
     _finite,
@@ -62,6 +63,8 @@ class LevelBoards:
     pairs: list[dict[str, Any]] = field(default_factory=list)
     half_pairs: list[dict[str, Any]] = field(default_factory=list)
     diagnostics: list[dict[str, Any]] = field(default_factory=list)
+    landing: list[dict[str, Any]] = field(default_factory=list)
+    """:data:`~benchmarks.suite.reading.LANDING_RULE` per level and domain (:mod:`.landing`)."""
 
     @property
     def board(self) -> Board:
@@ -109,6 +112,9 @@ def build_levels(
     if suite.reading.spacing_check:
         check_spacing(lb.pairs, lb.half_pairs)
     lb.diagnostics = diagnostics(lb)
+    values = {n: {e: x.levels[n] for e, x in suite.experiments.items()} for n in names}
+    learners = {n: boards[n].learners for n in names}
+    lb.landing = landing(reads, values, learners, suite.measures[0])
     return lb
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from smembed.benchmarks.suite.definition import BAND, ORACLE, RANDOM, Suite
 from smembed.benchmarks.suite.formatting import _ci, _ms
+from smembed.benchmarks.suite.leaderboard.landing import landing_note, landing_table
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, read_point
 from smembed.benchmarks.suite.leaderboard.metrics import (
     QUALITY_NAMES,
@@ -542,6 +543,7 @@ def diagnostics_md(
         "level; *median overshoot*: of the read point; *IQM read / direct*: the IQM of each.",
         "",
         reading_table(lb), "",
+        landing_note(), "", landing_table(lb.landing), "",
         "**The re-read with half the snapshots.** Every verdict again from the reads on every "
         "other snapshot (the `_half` columns of `scores.csv`): a verdict that depends on how "
         "densely the policies were kept is no verdict. *Changed*: the verdict's text differs; "
