@@ -82,6 +82,27 @@ SPACING_RULE = (
     "withheld instead."
 )
 SPACING = "depends on the snapshot spacing"
+#: Declared on 2026-12-24, after LANDING_RULE's figures were seen on v3, v4 and the bridges
+#: runs and before this check was computed on any verdict. A suite turns it on with
+#: ``reading.landing_check``; the report of one without it says what it would withhold.
+LANDING_CHECK = (
+    "Declared on 2026-12-24, after the within-run figures of LANDING_RULE were seen and before "
+    "this check was computed on any verdict: a verdict of knowing more is printed only where "
+    "it clears the margin after the most that the reading's own dependence on where a "
+    "snapshot landed could have added to it. For a pair X, Y at the primary level, D is the "
+    "mean of q_hi - level over X's runs that reached the primary level on the experiments "
+    "compared minus the same over Y's. [bl, bh] is the 95 % interval of LANDING_RULE's "
+    "within-run slope at the primary level in the pair's scope (its domain; every domain for "
+    "the scope over every experiment), or over every domain where the scope has fewer than 20 "
+    "runs whose upper ends differ; where that has fewer too, the check cannot be made and the "
+    "verdict stands, counted as unchecked. The reading could have added between "
+    "min(0, bl D, bh D) and max(0, bl D, bh D) to the difference X - Y: X knows more stands "
+    "only where the IQM difference's lower bound minus max(0, bl D, bh D) is at least the "
+    "margin, Y knows more only where its upper bound minus min(0, bl D, bh D) is at most minus "
+    "the margin; otherwise the pair is printed as depending on where the snapshots landed, "
+    "never as knowing more."
+)
+LANDING = "depends on where the snapshots landed"
 #: Declared on 2026-12-24, before any within-run figure was computed on any suite (issue 28:
 #: the pooled rho between where a read's snapshot landed and the read mixes the reading's own
 #: dependence with what differs between runs).
@@ -424,6 +445,8 @@ def adjacent_levels(levels: dict[str, float], primary: str) -> list[str]:
 __all__ = [
     "BAND",
     "FLIP",
+    "LANDING",
+    "LANDING_CHECK",
     "LANDING_RULE",
     "MARGIN",
     "RULE",
