@@ -165,17 +165,23 @@ def write_report(folder: str | Path, reps: int = 2000) -> list[Path]:
     """Write the report files into ``folder``; return their paths.
 
     The folder is locked while the report is written (a driver writing it: one line naming
-    it); the previous report stays until the new one is whole (the module docstring).
+    it); the previous report stays until the new one is whole (the module docstring). The
+    run is read and checked before the previous report is moved aside: a bad folder is an
+    error that touched nothing, and the imports its check makes (the agents, so torch) are
+    done before a signal can arrive while files are in motion (a signal raised inside torch's
+    C++ import aborts the process, skipping the clean-up).
     """
     folder = Path(folder)
     _holds_a_run(folder)
     lock = FolderLock(folder, "smembed suite report", f"folder {folder}", SuiteError)
-    with lock, replacing_outputs(folder, keep=_is_input):
-        return _write_report(folder, reps)
+    with lock:
+        loaded = _load(folder)
+        with replacing_outputs(folder, keep=_is_input):
+            return _write_report(folder, loaded, reps)
 
 
-def _write_report(folder: Path, reps: int) -> list[Path]:
-    suite, rows, trials, info = _load(folder)
+def _write_report(folder: Path, loaded: tuple, reps: int) -> list[Path]:
+    suite, rows, trials, info = loaded
     if suite.levels_format:  # the geometry-v3 format: geometry read at quality levels
         from smembed.benchmarks.suite.leaderboard import write_levels_report
 

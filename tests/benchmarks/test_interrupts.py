@@ -192,3 +192,25 @@ def test_sigterm_while_ray_starts_leaves_no_ray_process(tmp_path):
     assert not left, [cmd for _, cmd in left]
     if (tmp_path / "run").exists():  # written before Ray: whole tables that a resume finishes
         shutil.rmtree(tmp_path / "run")
+
+
+def test_a_report_reads_its_run_and_imports_torch_before_moving_the_previous_report(tmp_path):
+    """A signal raised inside torch's C++ import aborts the process (no clean-up, exit -6, as a
+    full run once saw): the report's check imports the agents before any file moves."""
+    folder = _synthetic_run(tmp_path / "run")
+    code = (
+        "import sys\n"
+        "from smembed.benchmarks.suite import report\n"
+        "real = report.replacing_outputs\n"
+        "def spy(*a, **k):\n"
+        "    print('torch' in sys.modules, 'smembed.agents' in sys.modules, flush=True)\n"
+        "    return real(*a, **k)\n"
+        "report.replacing_outputs = spy\n"
+        f"report.write_report({str(folder)!r}, reps=20)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+        cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True", "True"]
