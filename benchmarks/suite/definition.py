@@ -47,7 +47,8 @@ _TOP_KEYS = set(
 _QUICK_KEYS = {"experiments", "algorithms", "seeds", "budget_scale"}
 _BAND_KEYS = {"policies"}
 _READING_KEYS = set(
-    "levels primary snapshots coarse spacing_check bridge_steps bridge_tolerance".split()
+    "levels primary snapshots coarse spacing_check landing_check bridge_steps "
+    "bridge_tolerance".split()
 )
 _MARGIN_KEYS = {"floor", "fresh_starts"}
 _LEARNER_KEYS = {"class", "family", "budget"}
@@ -118,6 +119,9 @@ class Reading:
     spacing_check: bool = field(default=False, metadata={"report_only": True})
     """Whether a verdict of knowing more must also be the verdict on every other snapshot
     (:data:`~smembed.benchmarks.suite.reading.SPACING_RULE`; geometry-v4 and later)."""
+    landing_check: bool = field(default=False, metadata={"report_only": True})
+    """Whether a verdict must clear the margin after what its reads' landing points could add
+    (:data:`~smembed.benchmarks.suite.reading.LANDING_CHECK`; geometry-v5 and later)."""
     bridge_steps: int = field(default=0, metadata={"since": 5})
     """Quality rollouts per wide bracket searching it for a policy at its level (0: none)."""
     bridge_tolerance: float = field(default=0.01, metadata={"since": 5})
@@ -427,9 +431,10 @@ def _reading(t: dict[str, Any], where: str) -> Reading | None:
     floor = m.get("floor", 0.01)
     if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not 0 <= floor < 1:
         raise SuiteError(f"{where}: margin.floor must be a number in [0, 1); got {floor!r}.")
-    spacing = r.get("spacing_check", False)
-    if not isinstance(spacing, bool):
-        raise SuiteError(f"{where}: reading.spacing_check must be true or false; got {spacing!r}.")
+    spacing, landing = r.get("spacing_check", False), r.get("landing_check", False)
+    for key, value in (("spacing_check", spacing), ("landing_check", landing)):
+        if not isinstance(value, bool):
+            raise SuiteError(f"{where}: reading.{key} must be true or false; got {value!r}.")
     tolerance = r.get("bridge_tolerance", 0.01)
     if (
         isinstance(tolerance, bool)
@@ -447,6 +452,7 @@ def _reading(t: dict[str, Any], where: str) -> Reading | None:
         floor=float(floor),
         fresh_starts=_int(m.get("fresh_starts", 5), f"{where}: margin.fresh_starts", 0),
         spacing_check=spacing,
+        landing_check=landing,
         bridge_steps=_int(r.get("bridge_steps", 0), f"{where}: reading.bridge_steps", 0),
         bridge_tolerance=float(tolerance),
     )

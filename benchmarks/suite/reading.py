@@ -146,6 +146,31 @@ def check_spacing(pairs: list[dict[str, Any]], half: Sequence[dict[str, Any]]) -
             p["verdict"] = SPACING
 
 
+def check_landing(pairs: list[dict[str, Any]], interval: tuple[float, float] | None) -> None:
+    """Apply :data:`LANDING_CHECK` to ``pairs`` in place.
+
+    ``interval``: the within-run slope's 95 % interval ``(bl, bh)`` of the pairs' scope
+    (:func:`~smembed.benchmarks.suite.leaderboard.landing.slope_interval`), None where it
+    cannot be had. Each pair keeps ``verdict_before_landing``, ``landing_added_low`` and
+    ``landing_added_high`` (what the reading could have added to X - Y) and ``landing``
+    (``unchecked`` for a verdict of knowing more the check could not test).
+    """
+    for p in pairs:
+        p["verdict_before_landing"], p["landing"] = p["verdict"], ""
+        d = _float(p.get("overshoot_difference"))
+        if interval is None or not math.isfinite(d):
+            p["landing_added_low"] = p["landing_added_high"] = math.nan
+            p["landing"] = "unchecked" if p["verdict"] in FLIP else ""
+            continue
+        low = min(0.0, interval[0] * d, interval[1] * d)
+        high = max(0.0, interval[0] * d, interval[1] * d)
+        p["landing_added_low"], p["landing_added_high"] = low, high
+        if (p["verdict"] == "X knows more" and p["difference_low"] - high < p["margin"]) or (
+            p["verdict"] == "Y knows more" and p["difference_high"] - low > -p["margin"]
+        ):
+            p["verdict"] = LANDING
+
+
 #: Column suffix of a read on every ``stride``-th snapshot.
 SUFFIX = {1: "", 2: "_half"}
 
@@ -454,6 +479,7 @@ __all__ = [
     "SPACING_RULE",
     "adjacent_levels",
     "at_level",
+    "check_landing",
     "check_spacing",
     "fresh_strata",
     "iqm_difference",

@@ -45,7 +45,10 @@ builds one such board per level and writes its own report,
   :data:`CREDIT`, the pairs per scope (every unflagged experiment, each domain), the headline
   drawn from shared pairs, the saturated domains and the re-read with half the snapshots;
 - :mod:`~smembed.benchmarks.suite.leaderboard.levels_tables`: ``leaderboard.md``, its README
-  form, ``experiments.md`` and ``diagnostics.md``;
+  form and ``experiments.md``;
+- :mod:`~smembed.benchmarks.suite.leaderboard.diagnostics`: ``diagnostics.md`` (with
+  :mod:`~smembed.benchmarks.suite.leaderboard.landing`: the within-run test of where a read's
+  snapshot landed, :data:`~smembed.benchmarks.suite.reading.LANDING_RULE`);
 - :mod:`~smembed.benchmarks.suite.leaderboard.levels_figures`: ``profiles.png``, ``iqm.png``,
   ``poi.png``, ``curves.png``, ``heatmap.png``, ``steps.png``;
 - :mod:`~smembed.benchmarks.suite.leaderboard.levels_summary`: ``summary.md`` and

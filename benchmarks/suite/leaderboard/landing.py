@@ -15,7 +15,7 @@ bracket changes a lot.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -53,7 +53,9 @@ def _rho(a: np.ndarray, b: np.ndarray) -> float:
     return float(spearmanr(a, b).statistic)
 
 
-def _between(runs: Sequence[dict[str, Any]], level: str, value: dict[str, float], m: str):
+def _between(
+    runs: Sequence[dict[str, Any]], level: str, value: Mapping[str, float], m: str
+) -> np.ndarray:
     """Return (q_hi - level, read) with each (learner, experiment) cell's medians subtracted."""
     cells: dict[tuple[str, str], list[tuple[float, float]]] = {}
     for s in runs:
@@ -91,8 +93,8 @@ def verdict(n: int, rho: float, within: tuple[float, float, float], between: flo
 
 def landing(
     reads: Sequence[dict[str, Any]],
-    levels: dict[str, dict[str, float]],
-    learners: dict[str, Sequence[str]],
+    levels: Mapping[str, Mapping[str, float]],
+    learners: Mapping[str, Sequence[str]],
     measure: str,
 ) -> list[dict[str, Any]]:
     """Return :data:`reading.LANDING_RULE`'s figures per level and domain (and all domains).
@@ -117,6 +119,22 @@ def landing(
                  "verdict": verdict(len(within), rho, w, b)}
             )  # fmt: skip
     return out
+
+
+def slope_interval(
+    rows: Sequence[dict[str, Any]], level: str, scope: str
+) -> tuple[float, float] | None:
+    """Return the within-run slope's interval a scope's check uses (:data:`LANDING_CHECK`).
+
+    The scope's own at ``level`` where it has :data:`MIN_LANDING_RUNS` runs, else every
+    domain's; None where neither has.
+    """
+    by = {(r["level"], r["scope"]): r for r in rows}
+    for key in ((level, scope), (level, ALL)):
+        r = by.get(key)
+        if r is not None and r["runs"] >= MIN_LANDING_RUNS and math.isfinite(r["slope_low"]):
+            return r["slope_low"], r["slope_high"]
+    return None
 
 
 def _num(v: float, digits: int = 2) -> str:
@@ -164,4 +182,5 @@ __all__ = [
     "landing",
     "landing_note",
     "landing_table",
+    "slope_interval",
 ]

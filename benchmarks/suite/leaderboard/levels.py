@@ -112,9 +112,8 @@ def build_levels(
     if suite.reading.spacing_check:
         check_spacing(lb.pairs, lb.half_pairs)
     lb.diagnostics = diagnostics(lb)
-    values = {n: {e: x.levels[n] for e, x in suite.experiments.items()} for n in names}
-    learners = {n: boards[n].learners for n in names}
-    lb.landing = landing(reads, values, learners, suite.measures[0])
+    at = {n: {e: x.levels[n] for e, x in suite.experiments.items()} for n in names}
+    lb.landing = landing(reads, at, {n: boards[n].learners for n in names}, suite.measures[0])
     return lb
 
 
@@ -130,6 +129,7 @@ def judge(lb: LevelBoards, boards: dict[str, Board]) -> list[dict[str, Any]]:
     m, primary = lb.measure, boards[lb.primary]
     order = sorted(primary.learners, key=lambda a: -_finite(primary.rows[a][m][0]))
     near = adjacent_levels(lb.suite.reading.levels if lb.suite.reading else {}, lb.primary)
+    over = overshoots(lb)
     out = []
     for i, a in enumerate(order):
         for b in order[i + 1 :]:
@@ -157,9 +157,26 @@ def judge(lb: LevelBoards, boards: dict[str, Board]) -> list[dict[str, Any]]:
                  "difference_low": d_lo, "difference_high": d_hi, "margin": mg, "margin_by": by,
                  "primary_verdict": first, "verdict": verdict,
                  "reversed_at": reversed_at, "experiments": len(common),
+                 "overshoot_difference": _mean(over, a, common) - _mean(over, b, common),
                  **{f"difference_{k}": v for k, v in adjacent.items()}}
             )  # fmt: skip
     return out
+
+
+def overshoots(lb: LevelBoards) -> dict[tuple[str, str], list[float]]:
+    """Return ``(learner, experiment) ->`` its runs' ``q_hi - level`` at the primary level."""
+    out: dict[tuple[str, str], list[float]] = {}
+    p = lb.primary
+    for s in lb.reads:
+        if s[f"reached_{p}"] and math.isfinite(s[f"q_hi_{p}"]):
+            level = lb.suite.experiments[s["experiment"]].levels[p]
+            out.setdefault((s["algo"], s["experiment"]), []).append(s[f"q_hi_{p}"] - level)
+    return out
+
+
+def _mean(over: dict[tuple[str, str], list[float]], algo: str, experiments: list[str]) -> float:
+    values = [v for e in experiments for v in over.get((algo, e), [])]
+    return float(np.mean(values)) if values else math.nan
 
 
 def _verdict(

@@ -16,12 +16,12 @@ from typing import Any
 
 from smembed.benchmarks.suite.definition import Suite
 from smembed.benchmarks.suite.formatting import _ci, provenance
+from smembed.benchmarks.suite.leaderboard.diagnostics import diagnostics_md
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, build_levels
 from smembed.benchmarks.suite.leaderboard.levels_figures import write_figures
 from smembed.benchmarks.suite.leaderboard.levels_tables import (
     SCALE,
     compact,
-    diagnostics_md,
     experiments_md,
     leaderboard,
     levels_line,
@@ -46,6 +46,8 @@ from smembed.benchmarks.suite.leaderboard.verdicts import (
     winner,
 )
 from smembed.benchmarks.suite.reading import (
+    LANDING,
+    LANDING_CHECK,
     MARGIN,
     RULE,
     SPACING,
@@ -87,6 +89,10 @@ def scope_lines(scope: Scope, level: str) -> list[str]:
               "every other)" for p in scope.pairs if p["verdict"] == SPACING]  # fmt: skip
     if spaced:
         out.append(f"{SPACING}: " + "; ".join(spaced))
+    landed = [f"{p['x']}-{p['y']} ({p['verdict_before_landing']} before the landing check)"
+              for p in scope.pairs if p["verdict"] == LANDING]  # fmt: skip
+    if landed:
+        out.append(f"{LANDING}: " + "; ".join(landed))
     apart = [f"{p['x']}-{p['y']}" for p in scope.pairs if p["verdict"] == "not told apart"]
     if apart:
         out.append("not told apart: " + ", ".join(apart))
@@ -190,6 +196,7 @@ def summary_md(
     mine = [r for r in rows if r["scope"] == ALL]
     changed, turned = sum(r["reversed"] for r in mine), sum(r["turned"] for r in mine)
     spacing = lb.suite.reading is not None and lb.suite.reading.spacing_check
+    landing = lb.suite.reading is not None and lb.suite.reading.landing_check
     names = [_where(d) for d in domains(lb.board.experiments)]
     where = " and ".join(names) if len(names) == 2 else ", ".join(names)
     lines = [
@@ -208,6 +215,7 @@ def summary_md(
         *_can_tell(lb, scopes, flags), "",
         f"*Margin:* {MARGIN}", "", f"*Rule:* {RULE}", "",
         *([f"*Spacing check:* {SPACING_RULE}", ""] if spacing else []),
+        *([f"*Landing check:* {LANDING_CHECK}", ""] if landing else []),
         f"*Null models:* {CREDIT}", "",
         f"*Saturation:* {SATURATED}", "",
         board_md, "",

@@ -28,9 +28,10 @@ import numpy as np
 
 from smembed.benchmarks.suite.definition import BAND, ECHO, ORACLE
 from smembed.benchmarks.suite.formatting import _ci
+from smembed.benchmarks.suite.leaderboard.landing import slope_interval
 from smembed.benchmarks.suite.leaderboard.levels import LevelBoards, judge
 from smembed.benchmarks.suite.leaderboard.metrics import Board, _iqm, domains
-from smembed.benchmarks.suite.reading import FLIP, SPACING, check_spacing
+from smembed.benchmarks.suite.reading import FLIP, SPACING, check_landing, check_spacing
 
 #: Reference algorithms that are null models (besides each learner's untrained policy).
 NULLS = (ECHO,)
@@ -230,6 +231,8 @@ def judge_scopes(lb: LevelBoards, flags: Mapping[str, Any]) -> list[Scope]:
                 p["verdict"] = f"cannot separate learners at {lb.primary}"
         if lb.suite.reading is not None and lb.suite.reading.spacing_check:
             check_spacing(scope.pairs, scope.half_pairs)
+        if lb.suite.reading is not None and lb.suite.reading.landing_check:
+            check_landing(scope.pairs, slope_interval(lb.landing, lb.primary, name))
         out.append(scope)
     return out
 
@@ -378,6 +381,10 @@ def pair_rows(scopes: Sequence[Scope], near: Sequence[str]) -> list[dict[str, An
             for level in near:
                 row[f"difference_{level}"] = p.get(f"difference_{level}", math.nan)
             row["reversed_at"] = " ".join(p.get("reversed_at", []))
+            row["overshoot_difference"] = p.get("overshoot_difference", math.nan)
+            if "landing" in p:  # the suite has the landing check (reading.LANDING_CHECK)
+                row.update({k: p[k] for k in ("verdict_before_landing", "landing_added_low",
+                                              "landing_added_high", "landing")})  # fmt: skip
             out.append(row)
     return out
 

@@ -14,8 +14,10 @@ from smembed.benchmarks.suite.leaderboard.landing import (
     UNDECIDED,
     landing,
     landing_table,
+    slope_interval,
     verdict,
 )
+from smembed.benchmarks.suite.reading import LANDING, check_landing
 
 LEVEL = 0.9
 M = "graded_error"
@@ -108,3 +110,57 @@ def test_the_table_names_every_scope_with_runs():
     assert "| competence | all | 30 |" in table
     assert "| competence | grid | 30 |" in table
     assert landing_table([]) == "No run's two upper ends differ."
+
+
+# -- the landing check (LANDING_CHECK) -----------------------------------------------------------
+def _pair(verdict="X knows more", low=0.05, high=0.09, d=0.1):
+    return {"x": "a", "y": "b", "verdict": verdict, "difference_low": low,
+            "difference_high": high, "margin": 0.03, "overshoot_difference": d}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("pair", "interval", "want", "added"),
+    [
+        # X landed 0.1 further above the level; the reading could add up to 0.3 * 0.1 = 0.03
+        (_pair(), (0.1, 0.3), LANDING, (0.0, 0.03)),
+        (_pair(), (0.0, 0.1), "X knows more", (0.0, 0.01)),
+        # X landed lower: a rising reading favours Y, so it can only have cut X's lead
+        (_pair(d=-0.1), (0.1, 0.3), "X knows more", (-0.03, 0.0)),
+        # an interval across 0 counts both ways
+        (_pair(d=-0.1), (-0.3, 0.1), LANDING, (-0.01, 0.03)),
+        (_pair("Y knows more", -0.09, -0.05, -0.1), (0.1, 0.3), LANDING, (-0.03, 0.0)),
+        (_pair("Y knows more", -0.09, -0.05, 0.1), (0.1, 0.3), "Y knows more", (0.0, 0.03)),
+        (_pair("within the spread"), (0.1, 0.3), "within the spread", (0.0, 0.03)),
+    ],
+)
+def test_the_landing_check_withholds_what_the_reading_could_have_made(pair, interval, want, added):
+    before = pair["verdict"]
+    check_landing([pair], interval)
+    assert pair["verdict"] == want
+    assert pair["verdict_before_landing"] == before
+    assert (pair["landing_added_low"], pair["landing_added_high"]) == pytest.approx(added)
+    assert pair["landing"] == ""
+
+
+def test_a_verdict_the_landing_check_cannot_test_stands_and_is_counted():
+    pairs = [_pair(), _pair("not told apart"), _pair(d=math.nan)]
+    check_landing(pairs[:2], None)
+    check_landing(pairs[2:], (0.1, 0.3))
+    assert [p["verdict"] for p in pairs] == ["X knows more", "not told apart", "X knows more"]
+    assert [p["landing"] for p in pairs] == ["unchecked", "", "unchecked"]
+
+
+def test_the_check_takes_the_scopes_interval_or_every_domains():
+    reads = _reads(30, within=1.0, between=1.0)
+    for s in reads[:12]:
+        s["experiment"] = "eye/x"
+    rows = landing(reads, {"competence": {"grid/x": LEVEL, "grid/y": LEVEL, "eye/x": LEVEL}},
+                   {"competence": ["a", "b"]}, M)  # fmt: skip
+    by = {r["scope"]: r for r in rows}
+    assert by["grid"]["runs"] == 18 and by["eye"]["runs"] == 12  # both under 20: every domain's
+    assert slope_interval(rows, "competence", "grid") == (by["all"]["slope_low"],
+                                                          by["all"]["slope_high"])  # fmt: skip
+    assert slope_interval(rows, "below", "grid") is None
+    few = landing(reads[:15], {"competence": {"grid/x": LEVEL, "grid/y": LEVEL, "eye/x": LEVEL}},
+                  {"competence": ["a", "b"]}, M)  # fmt: skip
+    assert slope_interval(few, "competence", "all") is None

@@ -356,6 +356,39 @@ def test_the_spacing_check_withholds_what_the_re_read_does_not_confirm(report, t
     assert "*Spacing check:* Declared on 2026-12-24" in (tmp_path / "v4" / "summary.md").read_text()
 
 
+def test_the_landing_check_withholds_only_what_its_reads_landing_could_have_made(report, tmp_path):
+    """reading.landing_check on the same rows: a verdict of knowing more stands only where it
+    clears the margin after what the pair's landing difference could add (LANDING_CHECK)."""
+    from smembed.benchmarks.suite.reading import LANDING
+
+    folder, _ = report
+    plain = {(r["scope"], r["x"], r["y"]): r for r in _table(folder / "pairs.csv")}
+    assert "has no landing check" in (folder / "diagnostics.md").read_text()
+    assert "landing" not in next(iter(plain.values()))
+    checked = suite_dict()
+    checked["reading"]["landing_check"] = True
+    write_run(tmp_path / "v5", *synthetic_run(np.random.default_rng(3)), suite=checked)
+    write_report(tmp_path / "v5", reps=300)
+    rows = _table(tmp_path / "v5" / "pairs.csv")
+    assert {(r["scope"], r["x"], r["y"]) for r in rows} == set(plain)
+    held = 0
+    for r in rows:
+        assert r["verdict_before_landing"] == plain[(r["scope"], r["x"], r["y"])]["verdict"], r
+        if r["verdict"] == LANDING:
+            held += 1
+            lost = float(r["difference_low"]) - float(r["landing_added_high"])
+            won = float(r["difference_high"]) - float(r["landing_added_low"])
+            assert lost < float(r["margin"]) or won > -float(r["margin"]), r
+        elif r["verdict"] == "X knows more" and r["landing"] != "unchecked":
+            lost = float(r["difference_low"]) - float(r["landing_added_high"])
+            assert lost >= float(r["margin"]), r
+    diagnostics = (tmp_path / "v5" / "diagnostics.md").read_text()
+    assert f"Over every scope it withheld {held} of" in diagnostics
+    unchecked = sum(r["landing"] == "unchecked" for r in rows)
+    assert f"; {unchecked} could not be checked" in diagnostics
+    assert "*Landing check:* Declared on 2026-12-24" in diagnostics
+
+
 def test_the_leaderboard_iqms_leave_out_what_cannot_credit_knowledge(report):
     """maze/a (the echo beats the oracle) is in no IQM a leaderboard row shows or is ordered by."""
     from scipy.stats import trim_mean

@@ -136,22 +136,22 @@ def test_a_shipped_suite_is_named_by_its_name_and_a_file_of_that_name_wins(tmp_p
         load_suite("geometry-v99")
 
 
-def test_the_spacing_check_is_no_part_of_a_trials_definition():
-    """How the report judges the rows (reading.spacing_check) leaves v3's trials as they ran."""
+@pytest.mark.parametrize("key", ["spacing_check", "landing_check"])
+def test_a_report_check_is_no_part_of_a_trials_definition(key):
+    """How the report judges the rows (reading.spacing_check, .landing_check) leaves v3's
+    trials as they ran."""
     from smembed.benchmarks.suite.definition import parse_suite
 
     text = yaml.safe_load(TINY_V3.read_text())
     checked = yaml.safe_load(TINY_V3.read_text())
-    checked["reading"]["spacing_check"] = True
+    checked["reading"][key] = True
     a, b = parse_suite(text), parse_suite(checked)
-    assert b.reading.spacing_check and not a.reading.spacing_check
+    assert getattr(b.reading, key) and not getattr(a.reading, key)
     eid = next(iter(a.experiments))
     spec = fingerprint.spec_of(a, eid, "lspi", 0, 1.0)
     assert fingerprint.definition(a, spec) == fingerprint.definition(b, spec)
-    checked["reading"]["spacing_check"] = "yes"
-    with pytest.raises(
-        SuiteError, match=r"reading\.spacing_check must be true or false; got 'yes'"
-    ):
+    checked["reading"][key] = "yes"
+    with pytest.raises(SuiteError, match=rf"reading\.{key} must be true or false; got 'yes'"):
         parse_suite(checked)
 
 
