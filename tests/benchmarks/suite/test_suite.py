@@ -502,6 +502,28 @@ def test_v2_is_v1_with_the_maze():
     assert v2.quick_experiments == v1.quick_experiments  # --quick needs no maze extra
 
 
+def test_v5_is_v4_with_the_landing_check():
+    """geometry-v5 changes how the report judges, not what a trial runs: every trial of v4 has
+    the same definition in v5, and its reading differs only by the landing check."""
+    import dataclasses
+
+    from smembed.benchmarks.suite import fingerprint
+
+    v4, v5 = load_suite("geometry-v4"), load_suite("geometry-v5")
+    assert v5.reading.landing_check and not v4.reading.landing_check
+    assert dataclasses.replace(v4.reading, landing_check=True) == v5.reading
+    assert (v4.experiments.keys(), v4.algorithms, v4.seeds) == (
+        v5.experiments.keys(), v5.algorithms, v5.seeds
+    )  # fmt: skip
+    for eid in v4.experiments:
+        for algo in v4.algorithms:
+            a, b = (
+                fingerprint.spec_of(v4, eid, algo, 0, 1.0),
+                fingerprint.spec_of(v5, eid, algo, 0, 1.0),
+            )
+            assert fingerprint.definition(v4, a) == fingerprint.definition(v5, b), (eid, algo)
+
+
 def test_the_default_suite_without_the_maze_extra_names_it_and_quick_still_plans(monkeypatch):
     """No gymnasium-robotics: the full default run stops before anything starts, naming the
     experiment and the extra; --quick (no maze) and --experiments without it still plan."""
