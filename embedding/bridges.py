@@ -34,10 +34,30 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-__all__ = ["blend", "blend_normalization", "bridge_search", "narrow", "read_points"]
+__all__ = [
+    "blend",
+    "blend_normalization",
+    "bridge_search",
+    "is_bridge_row",
+    "narrow",
+    "read_points",
+]
 
 #: A bridge: its bracket's two snapshot indices and how far from the first it lies.
 Key = tuple[int, int, float]
+
+
+def is_bridge_row(row: Mapping[str, Any]) -> bool:
+    """Whether a written row is a bridge's: its ``bridge_alpha`` is a finite number.
+
+    A snapshot's row leaves the column empty (``""`` in a CSV read back) or has none; the one
+    test that the suite's row keys and its reading both use, so they never disagree.
+    """
+    value = row.get("bridge_alpha")
+    try:
+        return value not in (None, "") and math.isfinite(float(value))
+    except (TypeError, ValueError):
+        return False
 
 
 def blend(lo: dict[str, Any], hi: dict[str, Any], alpha: float) -> dict[str, Any]:

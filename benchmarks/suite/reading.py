@@ -43,7 +43,7 @@ from smembed.benchmarks.suite.definition import (
     Suite,
 )
 from smembed.benchmarks.suite.scores import _batch, _by_run, _float, reference_values
-from smembed.embedding.bridges import narrow
+from smembed.embedding.bridges import is_bridge_row, narrow
 from smembed.embedding.reading import bracket, read_curve
 
 #: Declared before any geometry-v3 result was seen (issue 28, item 3).
@@ -194,8 +194,8 @@ def level_quality(row: dict[str, Any], kind: str, ref: dict[str, float]) -> floa
 
 
 def is_bridge(row: dict[str, Any]) -> bool:
-    """Whether a row is a bridge's (:mod:`embedding.bridges`), not a snapshot's."""
-    return math.isfinite(_float(row.get("bridge_alpha")))
+    """Whether a row is a bridge's (:func:`embedding.bridges.is_bridge_row`), not a snapshot's."""
+    return is_bridge_row(row)
 
 
 def is_embedded(row: dict[str, Any]) -> bool:

@@ -43,6 +43,7 @@ from smembed.benchmarks.suite.definition import (
     Reading,
 )
 from smembed.benchmarks.train.untrained import Untrained
+from smembed.embedding.bridges import is_bridge_row
 
 Emit = Callable[[dict[str, Any]], None]
 
@@ -98,7 +99,7 @@ def row_key(row: dict[str, Any]) -> tuple[str, str, str]:
     """
     draw = row.get(DRAW)
     point = str(row["checkpoint"])
-    if row.get("bridge_alpha") not in (None, ""):
+    if is_bridge_row(row):
         point += f"@{row.get('bridge_hi')}:{row['bridge_alpha']}"
     return (str(row["trial"]), point, "" if draw is None else str(draw))
 

@@ -128,3 +128,19 @@ def test_bridge_settings_are_checked_and_recorded_only_where_set():
     fields = definition(new, spec(new, "w/a", "ppo", 0, 1.0), False)
     assert fields["reading.bridge_steps"] == 4 and "reading.bridge_tolerance" not in fields
     assert math.isclose(new.reading.bridge_tolerance, 0.01)
+
+
+@pytest.mark.parametrize(
+    ("alpha", "bridge"),
+    [(0.25, True), ("0.25", True), ("", False), (None, False), ("nan", False), (math.nan, False),
+     ("x", False)],
+)  # fmt: skip
+def test_the_row_key_and_the_reading_tell_a_bridge_alike(alpha, bridge):
+    """One test of "is a bridge" (is_bridge_row): the results' keys and the reads agree."""
+    from smembed.benchmarks.suite.reading import is_bridge
+    from smembed.benchmarks.suite.trial import row_key
+    from smembed.embedding.bridges import is_bridge_row
+
+    row = {"trial": "t", "checkpoint": 3, "bridge_hi": 4, "bridge_alpha": alpha}
+    assert is_bridge_row(row) is bridge and is_bridge(row) is bridge
+    assert (row_key(row)[1] != "3") is bridge
