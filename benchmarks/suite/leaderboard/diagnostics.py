@@ -234,7 +234,9 @@ def diagnostics_md(
         "**Are the reads at matched quality?** Per level, over the learners' runs that reached "
         "it. " + point +
         f"Spearman's rho between that overshoot and the geometry read at the level ({m}), all "
-        "runs together (target |rho| <= 0.15: where a snapshot landed should not move the read); "
+        "runs together (issue 28's target was |rho| <= 0.15: where a snapshot landed should not "
+        "move the read; but it also counts how runs differ, which the within-run test below "
+        "leaves out); "
         "*per domain*: the same within each domain (the shipped suites score quality by SPL on "
         "the grids, a normalised score on the eye and a success rate in the mazes: an overshoot "
         "of 0.02 does not mean the same on two of them, and a domain whose reads are all higher "
