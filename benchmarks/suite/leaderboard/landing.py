@@ -46,11 +46,11 @@ def _slope(y: np.ndarray, x: np.ndarray) -> tuple[float, float, float]:
 
 
 def _rho(a: np.ndarray, b: np.ndarray) -> float:
-    from scipy.stats import spearmanr
+    """:func:`~smembed.benchmarks.common.tables.spearman` of finite arrays, NaN if undefined."""
+    from smembed.benchmarks.common.tables import spearman
 
-    if len(a) < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
-        return math.nan
-    return float(spearmanr(a, b).statistic)
+    rho, _ = spearman(a.tolist(), b.tolist())
+    return math.nan if rho is None else rho
 
 
 def _between(
